@@ -1,0 +1,27 @@
+# Controller node parameters, joint space (standard ROS 2 form: ros2 run ... --params-file).
+sit_controller:
+  ros__parameters:
+    joint_names: [fr3_joint1, fr3_joint2, fr3_joint3, fr3_joint4, fr3_joint5, fr3_joint6, fr3_joint7]
+    control_period_s: 0.001
+    gains:
+      # Tuning (docs/theory.md): near zeta = 0 the law is a PD with damping 4 rho G / omega and
+      # stiffness K times that: 48 Nm s/rad and 1200 Nm/rad on joints 1-4, scaled down on 5-7 in
+      # the ratio of Franka's joint impedance example (d = 30, 30, 30, 30, 10, 10, 5).
+      K: [25.0, 25.0, 25.0, 25.0, 25.0, 25.0, 25.0]
+      rho: 6.0
+      omega: 0.5
+      alpha: 0.01
+      beta: 50.0
+      joint_scale: [1.0, 1.0, 1.0, 1.0, 0.4, 0.3, 0.15]
+    barrier:
+      min_margin_fraction: 0.02
+    constraints:
+      kappa: [5.0, 5.0, 5.0, 5.0, 5.0, 5.0, 5.0]
+      margin_c: 0.05
+    tbg:
+      T_s: [4.0]
+    reference:
+      type: quintic
+      start_rad: [0.0, -0.7853981633974483, 0.0, -2.356194490192345, 0.0, 1.5707963267948966, 0.7853981633974483]
+      goal_rad: [0.4, -0.5, -0.4, -1.95, 0.5, 1.95, 1.25]
+      duration_s: 5.0

@@ -1,0 +1,271 @@
+"""MuJoCo plant that behaves like a Franka Research 3 under joint torque control (no ROS import).
+
+What the real robot does with a torque command (FR3.md, libfranka): the command tau_d is the torque
+beyond gravity; the robot adds gravity compensation itself; |tau| <= tau_max; the command is
+rate-limited against the last one by dtau_max * dt (franka::limitRate); the first command is zero;
+non-finite commands are an error. The plant reproduces that on the model of
+sit_controller/models/fr3.xml, adds optional disturbances (a payload attached at the flange at a
+given time, wrench pulses at the flange, a load hanging on a cable) and measurement noise, and is
+deterministic: the same seed and commands give bitwise-identical trajectories.
+
+Stepping is split as mj_step2 (apply the command, integrate) then mj_step1 (positions and
+velocities of the new state), which is bitwise identical to mj_step; so between steps every
+position-dependent quantity (flange pose, gravity-compensation torque) belongs to the state that
+observe() reports.
+"""
+
+import copy
+import math
+from dataclasses import dataclass
+
+import mujoco
+import numpy as np
+
+from sit_controller.models import (DTAU_MAX_NM_S, FLANGE_SITE_NAME, FR3_MJCF_PATH, HOME_Q,
+                                   JOINT_NAMES, TAU_MAX_NM)
+
+PAYLOAD_BODY_NAME = "payload"
+PAYLOAD_RADIUS_M = 0.05  # the attached payload's inertia is that of a solid sphere of this radius
+LOAD_BODY_NAME = "load"
+LOAD_RADIUS_M = 0.03
+CABLE_TENDON_NAME = "cable"
+CABLE_SENSOR_NAME = "cable_limit_force"
+LOAD_START_DEPTH_FRACTION = 0.9  # the load starts at rest this fraction of the cable length below
+                                 # the flange: the cable is slack at t = 0
+
+
+def build_model(suspended_load_mass_kg=None, cable_length_m=0.3):
+    """Compile fr3.xml; optionally add a load hanging from the flange on a cable (via MjSpec).
+
+    The load is a free body (sphere of radius LOAD_RADIUS_M and the given mass, no collisions, no
+    gravity compensation); the cable is a spatial tendon from the flange site to the load's centre
+    with range [0, cable_length_m]: slack below that length, a one-sided limit constraint at it.
+    Its force is read by a tendonlimitfrc sensor (Fr3Plant.cable_tension_n). The load's default
+    pose (model.qpos0) is at rest LOAD_START_DEPTH_FRACTION * cable_length_m below the flange
+    at HOME_Q. The free joint comes after the arm joints: 7 more qpos, 6 more dofs.
+    """
+    spec = mujoco.MjSpec.from_file(str(FR3_MJCF_PATH))
+    if suspended_load_mass_kg is None:
+        return spec.compile()
+    load = spec.worldbody.add_body(name=LOAD_BODY_NAME, gravcomp=0.0)
+    load.add_freejoint(name=f"{LOAD_BODY_NAME}_free")
+    load.add_geom(type=mujoco.mjtGeom.mjGEOM_SPHERE, size=[LOAD_RADIUS_M, 0.0, 0.0],
+                  mass=suspended_load_mass_kg, contype=0, conaffinity=0, rgba=[0.8, 0.3, 0.1, 1.0])
+    load.add_site(name=f"{LOAD_BODY_NAME}_site")
+    cable = spec.add_tendon(name=CABLE_TENDON_NAME, limited=mujoco.mjtLimited.mjLIMITED_TRUE,
+                            range=[0.0, cable_length_m], rgba=[0.1, 0.1, 0.1, 1.0])
+    cable.wrap_site(FLANGE_SITE_NAME)
+    cable.wrap_site(f"{LOAD_BODY_NAME}_site")
+    spec.add_sensor(name=CABLE_SENSOR_NAME, type=mujoco.mjtSensor.mjSENS_TENDONLIMITFRC,
+                    objtype=mujoco.mjtObj.mjOBJ_TENDON, objname=CABLE_TENDON_NAME)
+    model = spec.compile()
+    data = mujoco.MjData(model)
+    data.qpos[_arm_slices(model)[0]] = HOME_Q
+    mujoco.mj_kinematics(model, data)
+    qpos_slice = _hang_load_below_flange(model, data)
+    model.qpos0[qpos_slice] = data.qpos[qpos_slice]
+    return model
+
+
+@dataclass(frozen=True)
+class WrenchPulse:
+    """A constant wrench at the flange point, world frame, during [start_s, start_s + duration_s)."""
+    start_s: float
+    duration_s: float
+    force_n: tuple = (0.0, 0.0, 0.0)
+    torque_nm: tuple = (0.0, 0.0, 0.0)
+
+
+class Fr3Plant:
+    """Simulated FR3 taking libfranka-style torque commands, one MuJoCo step per command.
+
+    step(tau_cmd_nm) clips to +-tau_max_nm, rate-limits against the last applied torque by
+    dtau_max_nm_s * dt_s, and applies it as the motor ctrl; gravity compensation (when on) is
+    MuJoCo's body gravcomp of link1..link7, like the robot's own. It never compensates the payload
+    or the suspended load. The plant works on its own copy of `model`.
+    """
+
+    def __init__(self, model=None, dt_s=0.001, gravity_compensation=True, tau_max_nm=TAU_MAX_NM,
+                 dtau_max_nm_s=DTAU_MAX_NM_S, seed=0, q_noise_std_rad=0.0, dq_noise_std_rad_s=0.0,
+                 payload_mass_kg=0.0, payload_attach_time_s=0.0, wrench_pulses=()):
+        self.model = copy.copy(model if model is not None else build_model())
+        self.model.opt.timestep = dt_s
+        self.data = mujoco.MjData(self.model)
+        self.dt_s = dt_s
+        qpos_slice, dof_slice, act_slice, arm_body_ids = _arm_slices(self.model)
+        n = len(JOINT_NAMES)
+        tau_max_nm = np.asarray(tau_max_nm, dtype=float)
+        if np.any(tau_max_nm > self.model.actuator_ctrlrange[act_slice, 1]):
+            raise ValueError("tau_max_nm exceeds the model's actuator ctrlrange")
+        self._tau_max = tau_max_nm.tolist()  # step() works on Python floats
+        self._dtau_step = (np.asarray(dtau_max_nm_s, dtype=float) * dt_s).tolist()
+        if not gravity_compensation:
+            self.model.body_gravcomp[arm_body_ids] = 0.0
+        self._seed = seed
+        self._q_noise_std_rad = q_noise_std_rad
+        self._dq_noise_std_rad_s = dq_noise_std_rad_s
+
+        self._payload_id = self.model.body(PAYLOAD_BODY_NAME).id
+        self._payload_idle_mass_kg = float(self.model.body_mass[self._payload_id])
+        self._payload_idle_inertia = self.model.body_inertia[self._payload_id].copy()
+        self._payload_mass_kg = payload_mass_kg
+        self._payload_attach_tick = round(payload_attach_time_s / dt_s)
+        # The payload body's centre of mass is the flange point, so its xfrc_applied row is a
+        # wrench at the flange in the world frame.
+        self._pulses = tuple((round(p.start_s / dt_s), round((p.start_s + p.duration_s) / dt_s),
+                              np.concatenate([p.force_n, p.torque_nm]).astype(float))
+                             for p in wrench_pulses)
+        self._flange_id = self.model.site(FLANGE_SITE_NAME).id
+        cable = mujoco.mj_name2id(self.model, mujoco.mjtObj.mjOBJ_SENSOR, CABLE_SENSOR_NAME)
+        self._cable_adr = int(self.model.sensor_adr[cable]) if cable >= 0 else None
+
+        # Persistent views into MjData and preallocated buffers: step() allocates no numpy arrays.
+        self._qpos = self.data.qpos[qpos_slice]
+        self._qvel = self.data.qvel[dof_slice]
+        self._gravcomp_nm = self.data.qfrc_gravcomp[dof_slice]
+        self._ctrl = self.data.ctrl[act_slice]
+        self._wrench = self.data.xfrc_applied[self._payload_id]
+        self._applied = [0.0] * n
+        self._applied_nm = np.zeros(n)
+        self._q_obs_rad = np.zeros(n)
+        self._dq_obs_rad_s = np.zeros(n)
+        self._tau_obs_nm = np.zeros(n)
+        self._noise = np.zeros(n)
+        self.reset(HOME_Q)
+
+    def reset(self, q0_rad, dq0_rad_s=None):
+        """Arm at q0_rad / dq0_rad_s (default 0), t = 0, last command zero, counters zero, noise
+        generator re-seeded, payload attached only if its attach time is 0; a suspended load is
+        put at rest below the flange (cable slack)."""
+        mujoco.mj_resetData(self.model, self.data)
+        self._qpos[:] = q0_rad
+        self._qvel[:] = 0.0 if dq0_rad_s is None else dq0_rad_s
+        if self._cable_adr is not None:
+            mujoco.mj_kinematics(self.model, self.data)
+            _hang_load_below_flange(self.model, self.data)
+        self._set_payload(self._payload_mass_kg if self._payload_attach_tick <= 0 else 0.0)
+        self._tick = 0
+        self._applied[:] = [0.0] * len(self._applied)
+        self._applied_nm[:] = 0.0
+        self.clipped_ticks = 0
+        self.rate_limited_ticks = 0
+        self._rng = np.random.default_rng(self._seed)
+        mujoco.mj_forward(self.model, self.data)
+
+    def step(self, tau_cmd_nm):
+        """Apply one torque command (beyond gravity, like libfranka's tau_d) for one tick.
+
+        Raises ValueError on a non-finite command or one not of length 7. Counts the ticks on which
+        any joint was clipped to tau_max (clipped_ticks) or rate-limited (rate_limited_ticks).
+        """
+        commands = tau_cmd_nm.tolist() if isinstance(tau_cmd_nm, np.ndarray) else list(tau_cmd_nm)
+        if len(commands) != len(self._applied):
+            raise ValueError(f"expected {len(self._applied)} torques, got {len(commands)}")
+        if not all(map(math.isfinite, commands)):
+            raise ValueError(f"non-finite torque command {commands}")
+        # Per joint on Python floats (conditional expressions, not numpy or min/max: ~5x faster).
+        clipped = rate_limited = False
+        last_applied = self._applied
+        for i, (command, limit, last, window) in enumerate(
+                zip(commands, self._tau_max, last_applied, self._dtau_step)):
+            target = limit if command > limit else -limit if command < -limit else command
+            hi, lo = last + window, last - window  # franka::limitRate window
+            applied = hi if target > hi else lo if target < lo else target
+            clipped = clipped or target != command
+            rate_limited = rate_limited or applied != target
+            last_applied[i] = applied
+        self.clipped_ticks += clipped
+        self.rate_limited_ticks += rate_limited
+        self._applied_nm[:] = self._applied
+        self._ctrl[:] = self._applied_nm
+        self._wrench.fill(0.0)
+        for start_tick, stop_tick, wrench in self._pulses:
+            if start_tick <= self._tick < stop_tick:
+                self._wrench += wrench
+        mujoco.mj_step2(self.model, self.data)
+        self._tick += 1
+        if self._tick == self._payload_attach_tick:
+            self._set_payload(self._payload_mass_kg)
+        mujoco.mj_step1(self.model, self.data)
+
+    def observe(self):
+        """(t_s, q_rad, dq_rad_s, tau_measured_nm) of the current state.
+
+        q and dq carry seeded Gaussian noise; tau_measured = applied motor torque + gravity
+        compensation torque (what the joint torque sensors roughly see). The arrays are
+        preallocated and overwritten on the next call: copy them to keep them.
+        """
+        np.copyto(self._q_obs_rad, self._qpos)
+        np.copyto(self._dq_obs_rad_s, self._qvel)
+        for obs, std in ((self._q_obs_rad, self._q_noise_std_rad),
+                         (self._dq_obs_rad_s, self._dq_noise_std_rad_s)):
+            if std > 0.0:
+                self._rng.standard_normal(out=self._noise)
+                self._noise *= std
+                obs += self._noise
+        np.add(self._applied_nm, self._gravcomp_nm, out=self._tau_obs_nm)
+        return self.time_s, self._q_obs_rad, self._dq_obs_rad_s, self._tau_obs_nm
+
+    @property
+    def time_s(self):
+        """Simulated time: ticks since reset times dt_s."""
+        return self._tick * self.dt_s
+
+    @property
+    def last_applied_torque_nm(self):
+        """Torque applied on the last tick, after clip and rate limit (overwritten by step)."""
+        return self._applied_nm
+
+    def flange_position_m(self):
+        """Flange position in the world frame (copy)."""
+        return self.data.site_xpos[self._flange_id].copy()
+
+    def flange_rotation(self):
+        """Flange rotation matrix, world from flange (copy)."""
+        return self.data.site_xmat[self._flange_id].reshape(3, 3).copy()
+
+    def cable_tension_n(self):
+        """Cable force of the last tick (tendon limit force, 0 when slack); needs a model from
+        build_model(suspended_load_mass_kg=...)."""
+        if self._cable_adr is None:
+            raise RuntimeError("the model has no suspended load")
+        return float(self.data.sensordata[self._cable_adr])
+
+    def _set_payload(self, mass_kg):
+        """Payload body mass (an idle near-zero mass when mass_kg is 0) and sphere inertia."""
+        if mass_kg > 0.0:
+            self.model.body_mass[self._payload_id] = mass_kg
+            self.model.body_inertia[self._payload_id] = 0.4 * mass_kg * PAYLOAD_RADIUS_M ** 2
+        else:
+            self.model.body_mass[self._payload_id] = self._payload_idle_mass_kg
+            self.model.body_inertia[self._payload_id] = self._payload_idle_inertia
+
+
+def _consecutive(addresses, what):
+    """slice over addresses, which must be consecutive (so that MjData views can be kept)."""
+    start = int(addresses[0])
+    if not np.array_equal(addresses, np.arange(start, start + len(addresses))):
+        raise ValueError(f"the arm's {what} are not consecutive: {addresses}")
+    return slice(start, start + len(addresses))
+
+
+def _arm_slices(model):
+    """qpos, dof and actuator slices of the named arm joints, and the arm body ids."""
+    joint_ids = np.array([model.joint(name).id for name in JOINT_NAMES])
+    actuator_ids = np.array([model.actuator(f"{name}_motor").id for name in JOINT_NAMES])
+    return (_consecutive(model.jnt_qposadr[joint_ids], "qpos"),
+            _consecutive(model.jnt_dofadr[joint_ids], "dofs"),
+            _consecutive(actuator_ids, "actuators"),
+            model.jnt_bodyid[joint_ids])
+
+
+def _hang_load_below_flange(model, data):
+    """Put the load at rest LOAD_START_DEPTH_FRACTION * cable length straight below the flange
+    (needs the kinematics of data); returns the load's qpos slice."""
+    joint = model.joint(f"{LOAD_BODY_NAME}_free")
+    qpos_slice = slice(joint.qposadr[0], joint.qposadr[0] + 7)
+    cable_length_m = model.tendon_range[model.tendon(CABLE_TENDON_NAME).id, 1]
+    data.qpos[qpos_slice] = [*data.site_xpos[model.site(FLANGE_SITE_NAME).id], 1.0, 0.0, 0.0, 0.0]
+    data.qpos[qpos_slice.start + 2] -= LOAD_START_DEPTH_FRACTION * cable_length_m
+    data.qvel[joint.dofadr[0]:joint.dofadr[0] + 6] = 0.0
+    return qpos_slice

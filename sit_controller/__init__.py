@@ -1,0 +1,1 @@
+"""sit_controller: SIT-constrained adaptive barrier torque control for the Franka Research 3."""

@@ -1,0 +1,308 @@
+"""The controller's parameters: one declarative table, validated once, shared by YAML and ROS.
+
+Every parameter is a dotted name (the ROS 2 parameter name, e.g. ``gains.rho``) with a kind, a
+default, an allowed range, a unit-bearing description and, when it cannot change while the loop
+runs, the reason. `ControllerConfig.from_parameters` turns a flat {name: value} mapping into a
+typed, validated configuration and raises `ConfigError` naming the field, the value and what is
+allowed. The ROS node declares exactly these parameters (with descriptors built from this table).
+"""
+from __future__ import annotations
+
+import dataclasses
+import difflib
+import math
+from collections.abc import Mapping
+from pathlib import Path
+from typing import Any
+
+import numpy as np
+import yaml
+
+from sit_controller.models import (
+    DQ_MAX_RAD_S, DTAU_MAX_NM_S, JOINT_NAMES, Q_MAX_TIGHT_RAD, Q_MIN_TIGHT_RAD, TAU_MAX_NM)
+
+N_JOINTS = 7
+
+
+class ConfigError(ValueError):
+    """A configuration value is missing, malformed or outside its allowed range."""
+
+    def __init__(self, field: str, value: Any, allowed: str):
+        self.field, self.value, self.allowed = field, value, allowed
+        super().__init__(f"parameter '{field}' = {value!r} is invalid: allowed {allowed}")
+
+
+@dataclasses.dataclass(frozen=True)
+class ParamSpec:
+    """One parameter: dotted name, kind, default, inclusive element range, description."""
+
+    name: str
+    kind: str                      # 'double', 'double_array', 'integer', 'string', 'string_array', 'bool'
+    default: Any
+    description: str
+    low: float | None = None
+    high: float | None = None
+    length: tuple[int, ...] | None = None   # allowed array lengths (None: any)
+    choices: tuple[str, ...] | None = None
+    read_only_reason: str | None = None
+
+    @property
+    def read_only(self) -> bool:
+        return self.read_only_reason is not None
+
+    def allowed(self) -> str:
+        """Human-readable statement of what this parameter accepts."""
+        parts = [self.kind.replace('_', ' ')]
+        if self.length is not None:
+            parts.append('of length ' + ' or '.join(str(n) for n in self.length))
+        if self.choices is not None:
+            parts.append('one of ' + ', '.join(self.choices))
+        if self.low is not None or self.high is not None:
+            parts.append(f'with values in [{self.low}, {self.high}]')
+        return ' '.join(parts)
+
+    def coerce(self, value: Any) -> Any:
+        """Check the value against kind, length, finiteness, range and choices; return it typed."""
+        bad = ConfigError(self.name, value, self.allowed())
+        if self.kind == 'bool':
+            if not isinstance(value, bool):
+                raise bad
+            return value
+        if self.kind == 'integer':
+            if isinstance(value, bool) or not isinstance(value, int):
+                raise bad
+            self._check_range(value, bad)
+            return int(value)
+        if self.kind == 'double':
+            return self._number(value, bad)
+        if self.kind == 'string':
+            if not isinstance(value, str) or (self.choices is not None and value not in self.choices):
+                raise bad
+            return value
+        if not isinstance(value, (list, tuple, np.ndarray)):
+            raise bad
+        if self.length is not None and len(value) not in self.length:
+            raise bad
+        if self.kind == 'string_array':
+            if not all(isinstance(v, str) and v for v in value):
+                raise bad
+            return tuple(value)
+        return np.array([self._number(v, bad) for v in value], dtype=float)
+
+    def _number(self, value: Any, bad: ConfigError) -> float:
+        if isinstance(value, bool) or not isinstance(value, (int, float, np.floating, np.integer)):
+            raise bad
+        value = float(value)
+        if not math.isfinite(value):
+            raise bad
+        self._check_range(value, bad)
+        return value
+
+    def _check_range(self, value: float, bad: ConfigError) -> None:
+        if (self.low is not None and value < self.low) or (self.high is not None and value > self.high):
+            raise bad
+
+
+_N = (N_JOINTS,)
+_LIMITS_FIXED = 'safety limits are fixed for the node lifetime; edit the parameter file and restart'
+_ARMING_FIXED = 'the reference and horizons are built at start-up; edit the parameter file and restart'
+
+
+def _joint_array(name, default, description, low, high, read_only_reason=None):
+    return ParamSpec(name, 'double_array', [float(v) for v in default], description, low, high,
+                     _N, read_only_reason=read_only_reason)
+
+
+PARAMETERS: tuple[ParamSpec, ...] = (
+    ParamSpec('joint_names', 'string_array', list(JOINT_NAMES),
+              'joint names, in the order of the effort command (matched by name in JointState)',
+              length=_N, read_only_reason='the joint order fixes the command layout'),
+    ParamSpec('control_period_s', 'double', 0.001,
+              'nominal control period (s): the torque-rate limit is dtau_max * period per tick',
+              1e-4, 0.01, read_only_reason='the rate limit per tick is derived from it'),
+    # --- the law (9): tau = -rho (gamma + |D| |xi|) / (omega - |zeta|) * G W zeta
+    _joint_array('gains.K', [8.0] * N_JOINTS,
+                 'K (1/s): diagonal of the filtered-error gain, zeta = eps_dot + K eps', 0.1, 500.0),
+    ParamSpec('gains.rho', 'double', 1.0, 'rho (Nm s/rad): barrier gain scale', 1e-6, 1e4),
+    ParamSpec('gains.omega', 'double', 1.0,
+              'omega (rad/s): barrier radius, |zeta| is kept below it', 1e-4, 1e3),
+    ParamSpec('gains.alpha', 'double', 0.01,
+              'alpha (1): coupling of zeta into the constraint law (8); |xi| < c needs alpha < c/(sqrt(2) omega)',
+              0.0, 1e3),
+    ParamSpec('gains.beta', 'double', 50.0, 'beta (1/s): convergence rate of xi in the constraint law (8)',
+              0.0, 1e5),
+    _joint_array('gains.joint_scale', [1.0] * N_JOINTS,
+                 'G (1): positive per-joint scaling of the torque direction, tau = -a G W zeta '
+                 '(our addition; G = I is the paper)', 1e-6, 1e3),
+    ParamSpec('barrier.min_margin_fraction', 'double', 0.02,
+              'floor on (omega - |zeta|) as a fraction of omega; reaching it counts as a barrier breach',
+              1e-6, 0.5),
+    # --- state constraints: x_lo = max(-dq_max, kappa (q_min - q)), x_hi = min(dq_max, kappa (q_max - q))
+    _joint_array('constraints.kappa', [5.0] * N_JOINTS,
+                 'kappa (1/s): position-to-velocity bound gain of the dynamic velocity bounds', 1e-3, 1e3),
+    ParamSpec('constraints.margin_c', 'double', 0.05,
+              'c (rad/s): safety margin on the dynamic velocity bounds', 0.0, 10.0),
+    _joint_array('limits.q_min_rad', Q_MIN_TIGHT_RAD, 'lower joint position limits (rad)', -2 * math.pi,
+                 2 * math.pi, _LIMITS_FIXED),
+    _joint_array('limits.q_max_rad', Q_MAX_TIGHT_RAD, 'upper joint position limits (rad)', -2 * math.pi,
+                 2 * math.pi, _LIMITS_FIXED),
+    _joint_array('limits.dq_max_rad_s', DQ_MAX_RAD_S, 'joint speed limits (rad/s)', 1e-3, 10.0,
+                 _LIMITS_FIXED),
+    _joint_array('limits.tau_max_nm', TAU_MAX_NM, 'torque limits |u_i| <= tau_max_i (Nm)', 1e-3, 87.0,
+                 _LIMITS_FIXED),
+    _joint_array('limits.dtau_max_nm_s', DTAU_MAX_NM_S, 'torque-rate limits (Nm/s)', 1.0, 1000.0,
+                 _LIMITS_FIXED),
+    # --- TBG horizons and reference
+    ParamSpec('tbg.T_s', 'double_array', [4.0],
+              'prescribed settling times T_i (s), one for all components or one per task', 0.01, 3600.0,
+              read_only_reason=_ARMING_FIXED),
+    ParamSpec('reference.type', 'string', 'quintic',
+              'joint reference: quintic (start -> goal in duration_s) or hold (stay at start)',
+              choices=('quintic', 'hold'), read_only_reason=_ARMING_FIXED),
+    ParamSpec('reference.start_rad', 'double_array', [],
+              'reference start (rad); empty = the measured position at arming', -2 * math.pi, 2 * math.pi,
+              length=(0, N_JOINTS), read_only_reason=_ARMING_FIXED),
+    ParamSpec('reference.goal_rad', 'double_array', [],
+              'reference goal (rad); empty = the start', -2 * math.pi, 2 * math.pi,
+              length=(0, N_JOINTS), read_only_reason=_ARMING_FIXED),
+    ParamSpec('reference.duration_s', 'double', 4.0, 'duration of the quintic from start to goal (s)',
+              0.01, 3600.0, read_only_reason=_ARMING_FIXED),
+)
+SPECS: dict[str, ParamSpec] = {spec.name: spec for spec in PARAMETERS}
+LIVE_PARAMETERS = tuple(spec.name for spec in PARAMETERS if not spec.read_only)
+
+
+@dataclasses.dataclass(frozen=True)
+class Gains:
+    """Gains of the law (9) and the constraint law (8)."""
+
+    K: np.ndarray
+    rho: float
+    omega: float
+    alpha: float
+    beta: float
+    joint_scale: np.ndarray
+    min_margin_fraction: float
+    kappa: np.ndarray
+    margin_c: float
+
+
+@dataclasses.dataclass(frozen=True)
+class Limits:
+    """Joint state and input limits enforced by the controller."""
+
+    q_min_rad: np.ndarray
+    q_max_rad: np.ndarray
+    dq_max_rad_s: np.ndarray
+    tau_max_nm: np.ndarray
+    dtau_max_nm_s: np.ndarray
+
+
+@dataclasses.dataclass(frozen=True)
+class ControllerConfig:
+    """A validated controller configuration; `parameters` is the flat dotted-name view."""
+
+    parameters: Mapping[str, Any]
+    joint_names: tuple[str, ...]
+    control_period_s: float
+    gains: Gains
+    limits: Limits
+    horizons_s: np.ndarray
+
+    @classmethod
+    def from_parameters(cls, values: Mapping[str, Any] | None = None) -> ControllerConfig:
+        """Validate flat dotted-name values (missing ones take their defaults)."""
+        values = dict(values or {})
+        unknown = sorted(set(values) - set(SPECS))
+        if unknown:
+            name = unknown[0]
+            close = difflib.get_close_matches(name, SPECS, n=1)
+            hint = f"did you mean '{close[0]}'?" if close else 'see config.PARAMETERS'
+            raise ConfigError(name, values[name], f'a known parameter name ({hint})')
+        p = {spec.name: spec.coerce(values.get(spec.name, spec.default)) for spec in PARAMETERS}
+        _check_consistency(p)
+        gains = Gains(K=p['gains.K'], rho=p['gains.rho'], omega=p['gains.omega'], alpha=p['gains.alpha'],
+                      beta=p['gains.beta'], joint_scale=p['gains.joint_scale'],
+                      min_margin_fraction=p['barrier.min_margin_fraction'], kappa=p['constraints.kappa'],
+                      margin_c=p['constraints.margin_c'])
+        limits = Limits(q_min_rad=p['limits.q_min_rad'], q_max_rad=p['limits.q_max_rad'],
+                        dq_max_rad_s=p['limits.dq_max_rad_s'], tau_max_nm=p['limits.tau_max_nm'],
+                        dtau_max_nm_s=p['limits.dtau_max_nm_s'])
+        return cls(parameters=p, joint_names=p['joint_names'], control_period_s=p['control_period_s'],
+                   gains=gains, limits=limits, horizons_s=p['tbg.T_s'])
+
+    def with_changes(self, changes: Mapping[str, Any]) -> ControllerConfig:
+        """A new validated config with some parameters changed; this one is left untouched."""
+        merged = dict(self.parameters)
+        merged.update(changes)
+        return ControllerConfig.from_parameters(merged)
+
+    def theorem_error_bound(self) -> float:
+        """Theorem 1: eps = sqrt((omega / K_min)^2 + omega^2 (1 + K_max / K_min)^2)."""
+        k_min, k_max, omega = float(self.gains.K.min()), float(self.gains.K.max()), self.gains.omega
+        return math.sqrt((omega / k_min) ** 2 + omega**2 * (1.0 + k_max / k_min) ** 2)
+
+
+def _check_consistency(p: Mapping[str, Any]) -> None:
+    q_min, q_max = p['limits.q_min_rad'], p['limits.q_max_rad']
+    for i in np.flatnonzero(q_min >= q_max):
+        raise ConfigError(f'limits.q_min_rad[{i}]', float(q_min[i]),
+                          f'a value below limits.q_max_rad[{i}] = {q_max[i]}')
+    if len(set(p['joint_names'])) != len(p['joint_names']):
+        raise ConfigError('joint_names', list(p['joint_names']), 'distinct names')
+    for name in ('reference.start_rad', 'reference.goal_rad'):
+        ref = p[name]
+        if ref.size and (np.any(ref < q_min) or np.any(ref > q_max)):
+            i = int(np.flatnonzero((ref < q_min) | (ref > q_max))[0])
+            raise ConfigError(f'{name}[{i}]', float(ref[i]),
+                              f'a value inside [limits.q_min_rad, limits.q_max_rad] = [{q_min[i]}, {q_max[i]}]')
+
+
+def flatten_parameters(nested: Mapping[str, Any], prefix: str = '') -> dict[str, Any]:
+    """{'gains': {'rho': 1}} -> {'gains.rho': 1} (the ROS 2 nested-parameter convention)."""
+    flat: dict[str, Any] = {}
+    for key, value in nested.items():
+        name = f'{prefix}{key}'
+        if isinstance(value, Mapping):
+            flat.update(flatten_parameters(value, name + '.'))
+        else:
+            flat[name] = value
+    return flat
+
+
+def read_yaml(path: str | Path) -> Any:
+    """Parse a YAML file; a syntax error becomes a ConfigError naming the file, line and column."""
+    path = Path(path)
+    try:
+        text = path.read_text()
+    except OSError as err:
+        raise ConfigError(str(path), None, f'a readable YAML file ({err.strerror})') from err
+    try:
+        return yaml.safe_load(text)
+    except yaml.YAMLError as err:
+        mark = getattr(err, 'problem_mark', None)
+        where = f'{path}:{mark.line + 1}:{mark.column + 1}' if mark else str(path)
+        raise ConfigError(where, None, f'valid YAML ({getattr(err, "problem", err)})') from err
+
+
+def ros_parameters_from_yaml(document: Any, node_name: str, source: str = 'YAML') -> dict[str, Any]:
+    """Extract the flat parameters of `node_name` from a `node: {ros__parameters: ...}` document.
+
+    Accepts the node name with or without a leading namespace, and the `/**` wildcard section,
+    as `--params-file` does (the node-specific section wins over the wildcard).
+    """
+    if not isinstance(document, Mapping):
+        raise ConfigError(source, document, f"a mapping '{node_name}: {{ros__parameters: ...}}'")
+    flat: dict[str, Any] = {}
+    matched = False
+    for key in ('/**', node_name, '/' + node_name):
+        section = document.get(key)
+        if section is None:
+            continue
+        if not isinstance(section, Mapping) or not isinstance(section.get('ros__parameters'), Mapping):
+            raise ConfigError(f'{source}: {key}', section, "a mapping with a 'ros__parameters' mapping")
+        flat.update(flatten_parameters(section['ros__parameters']))
+        matched = True
+    if not matched:
+        raise ConfigError(source, sorted(document), f"a top-level key '{node_name}' or '/**'")
+    return flat

@@ -1,0 +1,191 @@
+"""The SIT control law (9) with the TBG filtered error (7), the constraint law (8) and input limits.
+
+    e = x - x_r,  e_dot = J dq - x_r_dot,  eps = e - r(t),  zeta = eps_dot + K eps
+    gamma = 4 max(1, |eps|, |eps_dot|, |eps| |eps_dot|)
+    tau = -rho (gamma + |D| |xi|) / (omega - |zeta|) * G W zeta,   W = J^-1, |D| = sqrt(2)
+    u = rate_limit(clip(tau, -tau_max, tau_max))
+The denominator is floored at min_margin_fraction * omega; a tick on the floor is a barrier
+breach (counted, never a NaN). t = 0 of the generators is the arming instant.
+"""
+from __future__ import annotations
+
+import math
+from collections.abc import Mapping
+from typing import Any
+
+import numpy as np
+
+from sit_controller.core.config import SPECS, ConfigError, ControllerConfig
+from sit_controller.core.constraints import ConstraintLaw
+from sit_controller.core.generators import TimeBasedGenerator
+from sit_controller.core.references import QuinticJointReference
+from sit_controller.core.saturation import InputLimiter
+from sit_controller.core.tasks import JointSpaceTask
+
+
+def build_joint_reference(config: ControllerConfig) -> QuinticJointReference:
+    """The joint reference described by the `reference.*` parameters."""
+    p = config.parameters
+    start = p['reference.start_rad'] if p['reference.start_rad'].size else None
+    goal = p['reference.goal_rad'] if p['reference.goal_rad'].size and p['reference.type'] == 'quintic' else None
+    return QuinticJointReference(start, goal, p['reference.duration_s'], len(config.joint_names))
+
+
+def horizons_per_component(config: ControllerConfig, task) -> np.ndarray:
+    """Expand tbg.T_s (one value, or one per task) to one horizon per task component."""
+    horizons = config.horizons_s
+    sizes = getattr(task, 'task_sizes', (task.dim,))
+    if horizons.size == 1:
+        return np.full(task.dim, horizons[0])
+    if horizons.size != len(sizes):
+        raise ConfigError('tbg.T_s', horizons.tolist(), f'1 or {len(sizes)} values (one per task)')
+    return np.repeat(horizons, sizes)
+
+
+class SitController:
+    """One `step(t, q, dq) -> u` per tick, preallocated; telemetry stays readable after each step."""
+
+    def __init__(self, config: ControllerConfig, task=None, reference=None):
+        n = len(config.joint_names)
+        self.config = config
+        self.task = task if task is not None else JointSpaceTask(n)
+        self.reference = reference if reference is not None else build_joint_reference(config)
+        if self.task.dim != n:
+            raise ConfigError('task', self.task.dim, f'a task stack of total dimension {n}')
+        lim = config.limits
+        self.tbg = TimeBasedGenerator(horizons_per_component(config, self.task))
+        self.constraints = ConstraintLaw(lim.q_min_rad, lim.q_max_rad, lim.dq_max_rad_s,
+                                         config.gains.kappa, config.gains.margin_c,
+                                         config.gains.alpha, config.gains.beta)
+        self.limiter = InputLimiter(lim.tau_max_nm, lim.dtau_max_nm_s, config.control_period_s)
+        self._set_gains(config)
+        self.armed = False
+        self.t_armed_s = 0.0
+        self._t_prev_s = 0.0
+        # telemetry, overwritten every tick
+        self.e = np.zeros(n)
+        self.e_dot = np.zeros(n)
+        self.eps = np.zeros(n)
+        self.eps_dot = np.zeros(n)
+        self.zeta = np.zeros(n)
+        self.tau = np.zeros(n)
+        self.zeta_norm = 0.0
+        self.barrier_margin = config.gains.omega
+        self.a_gain = 0.0
+        self.gamma = 4.0
+        self.in_breach = False
+        self.breach_ticks = 0
+        self.breach_events = 0
+        self.ticks = 0
+        self._w_zeta = np.zeros(n)
+
+    def _set_gains(self, config: ControllerConfig) -> None:
+        g = config.gains
+        self.K = g.K.copy()
+        self.rho, self.omega = g.rho, g.omega
+        self.joint_scale = g.joint_scale.copy()
+        self.min_margin = g.min_margin_fraction * g.omega
+        self.constraints.set_gains(g.kappa, g.margin_c, g.alpha, g.beta)
+
+    @property
+    def u(self) -> np.ndarray:
+        """The last command (Nm), after saturation and rate limiting."""
+        return self.limiter.u
+
+    def arm(self, t_s: float, q: np.ndarray, dq: np.ndarray) -> None:
+        """Start the generators at t_s from the measured state: e(0), e_dot(0) latched, eps(0) = 0.
+
+        Raises ConfigError if the reference cannot be followed inside the limits (Assumption 2).
+        """
+        self.task.evaluate(q, dq)
+        self.reference.arm(self.task.x)
+        if self.task.is_identity:
+            self._check_joint_reference()
+        self.reference.evaluate(0.0)
+        np.subtract(self.task.x, self.reference.x, out=self.e)
+        np.subtract(self.task.x_dot, self.reference.x_dot, out=self.e_dot)
+        self.tbg.start(self.e, self.e_dot)
+        self.t_armed_s = self._t_prev_s = float(t_s)
+        self.zeta[:] = 0.0
+        self.constraints.start(q, dq, self.zeta)
+        self.in_breach = False
+        self.armed = True
+
+    def disarm(self) -> None:
+        """Stop commanding; the limiter forgets its history (the next command starts from zero)."""
+        self.armed = False
+        self.limiter.reset()
+
+    def _check_joint_reference(self) -> None:
+        lim = self.config.limits
+        lo, hi = self.reference.extremes()
+        bad = np.flatnonzero((lo < lim.q_min_rad) | (hi > lim.q_max_rad))
+        if bad.size:
+            i = int(bad[0])
+            raise ConfigError(f'reference (joint {i + 1})', [float(lo[i]), float(hi[i])],
+                              f'positions inside [{lim.q_min_rad[i]}, {lim.q_max_rad[i]}] rad (Assumption 2)')
+        speed = self.reference.peak_speed()
+        bad = np.flatnonzero(speed > lim.dq_max_rad_s)
+        if bad.size:
+            i = int(bad[0])
+            raise ConfigError('reference.duration_s', self.reference.duration_s,
+                              f'a duration giving joint {i + 1} a peak speed below {lim.dq_max_rad_s[i]} rad/s '
+                              f'(now {speed[i]:.3f}; Assumption 2)')
+
+    def step(self, t_s: float, q: np.ndarray, dq: np.ndarray) -> np.ndarray:
+        """One control tick at time t_s (s) from measured q (rad), dq (rad/s): returns u (Nm)."""
+        t_rel = t_s - self.t_armed_s
+        dt_s = max(t_s - self._t_prev_s, 0.0)
+        self._t_prev_s = t_s
+        task, ref = self.task, self.reference
+        task.evaluate(q, dq)
+        ref.evaluate(t_rel)
+        self.tbg.evaluate(t_rel)
+        np.subtract(task.x, ref.x, out=self.e)
+        np.subtract(task.x_dot, ref.x_dot, out=self.e_dot)
+        np.subtract(self.e, self.tbg.r, out=self.eps)
+        np.subtract(self.e_dot, self.tbg.r_dot, out=self.eps_dot)
+        np.multiply(self.K, self.eps, out=self.zeta)
+        self.zeta += self.eps_dot
+        self.constraints.update(q, dq, self.zeta, dt_s)
+
+        zeta_norm = math.sqrt(self.zeta @ self.zeta)
+        margin = self.omega - zeta_norm
+        breach = margin < self.min_margin
+        if breach:
+            self.breach_ticks += 1
+            self.breach_events += not self.in_breach
+            margin = self.min_margin
+        self.in_breach = breach
+        eps_norm = math.sqrt(self.eps @ self.eps)
+        eps_dot_norm = math.sqrt(self.eps_dot @ self.eps_dot)
+        self.gamma = 4.0 * max(1.0, eps_norm, eps_dot_norm, eps_norm * eps_dot_norm)
+        coefficient = self.rho * (self.gamma + ConstraintLaw.D_NORM * self.constraints.xi_norm) / margin
+        self.zeta_norm, self.barrier_margin = zeta_norm, self.omega - zeta_norm
+        self.a_gain = self.rho * zeta_norm / margin
+        if task.is_identity:
+            self._w_zeta[:] = self.zeta
+        else:
+            np.matmul(task.W, self.zeta, out=self._w_zeta)
+        np.multiply(self.joint_scale, self._w_zeta, out=self.tau)
+        self.tau *= -coefficient
+        self.ticks += 1
+        return self.limiter.apply(self.tau)
+
+    def apply_parameters(self, changes: Mapping[str, Any]) -> None:
+        """Retune live: all changes are validated together and applied at once, or none is.
+
+        Read-only parameters and an omega at or below the current |zeta| (it would put the state
+        outside the barrier) are refused with ConfigError.
+        """
+        for name, value in changes.items():
+            spec = SPECS.get(name)
+            if spec is not None and spec.read_only:
+                raise ConfigError(name, value, f'no live change ({spec.read_only_reason})')
+        new_config = self.config.with_changes(changes)
+        omega_floor = self.zeta_norm / (1.0 - new_config.gains.min_margin_fraction)
+        if self.armed and new_config.gains.omega <= omega_floor:
+            raise ConfigError('gains.omega', new_config.gains.omega,
+                              f'a value above {omega_floor:.6g} (the current |zeta| with the breach margin)')
+        self.config = new_config
+        self._set_gains(new_config)

@@ -1,0 +1,49 @@
+"""sit-experiment SCENARIO.yaml --out DIR: run a closed-loop experiment and write its results."""
+from __future__ import annotations
+
+import argparse
+import dataclasses
+import json
+import math
+import sys
+from pathlib import Path
+
+from sit_controller.core.config import ConfigError
+from sit_controller.experiment.metrics import summarize
+from sit_controller.experiment.plots import plot_recording
+from sit_controller.experiment.runner import CONTROLLER_FACTORIES, run_in_process
+from sit_controller.experiment.scenario import initial_offset_state, load_scenario
+
+
+def main(argv: list[str] | None = None) -> int:
+    parser = argparse.ArgumentParser(prog='sit-experiment', description=__doc__)
+    parser.add_argument('scenario', type=Path, help='scenario YAML (config/experiments/*.yaml)')
+    parser.add_argument('--out', type=Path, required=True, help='output directory')
+    parser.add_argument('--controller', default='sit', choices=sorted(CONTROLLER_FACTORIES))
+    parser.add_argument('--initial-offset-deg', type=float, default=None,
+                        help='override the scenario initial offset of every joint (deg)')
+    parser.add_argument('--no-plots', action='store_true', help='write summary.json only')
+    args = parser.parse_args(argv)
+    try:
+        scenario = load_scenario(args.scenario)
+        if args.initial_offset_deg is not None:
+            config = scenario.controller_config()
+            start = config.parameters['reference.start_rad']
+            scenario = dataclasses.replace(scenario, initial_q_rad=initial_offset_state(
+                start, math.radians(args.initial_offset_deg), config.limits.q_min_rad, config.limits.q_max_rad))
+        recording, wall_time_s = run_in_process(scenario, args.controller)
+    except ConfigError as err:
+        print(f'sit-experiment: {err}', file=sys.stderr)
+        return 2
+    summary = summarize(recording, scenario=scenario.name, controller=args.controller,
+                        tolerance=scenario.tolerance, wall_time_s=wall_time_s)
+    args.out.mkdir(parents=True, exist_ok=True)
+    (args.out / 'summary.json').write_text(json.dumps(summary, indent=2) + '\n')
+    figures = [] if args.no_plots else plot_recording(recording, args.out, f'{scenario.name} ({args.controller})')
+    print(json.dumps(summary, indent=2))
+    print(f'wrote {args.out / "summary.json"}' + ''.join(f'\nwrote {p}' for p in figures))
+    return 0
+
+
+if __name__ == '__main__':
+    sys.exit(main())

@@ -1,0 +1,71 @@
+"""A closed-loop run as arrays, one row per control tick: what the plots and the metrics read.
+
+Filled by the in-process runner, by the ROS experiment and by the bag reader alike, so figures and
+summaries are computed by one piece of code whatever produced the run.
+"""
+from __future__ import annotations
+
+import dataclasses
+from typing import Any
+
+import numpy as np
+
+# name -> per-tick width (0 = scalar); n = number of joints / task components
+VECTOR_FIELDS = ('q', 'dq', 'u', 'tau', 'e', 'e_dot', 'x_ref')
+SCALAR_FIELDS = ('zeta_norm', 'barrier_margin', 'a_gain', 'xi_norm')
+FLAG_FIELDS = ('saturated', 'rate_limited', 'breach')
+
+
+@dataclasses.dataclass
+class Recording:
+    """Per-tick series (t_s relative to arming) plus the limits and gains they are judged against."""
+
+    t_s: np.ndarray
+    series: dict[str, np.ndarray]
+    q_min_rad: np.ndarray
+    q_max_rad: np.ndarray
+    dq_max_rad_s: np.ndarray
+    tau_max_nm: np.ndarray
+    omega: float
+    horizon_s: float
+    eps_bound: float
+    error_unit: str = 'rad'
+    extras: dict[str, Any] = dataclasses.field(default_factory=dict)
+
+    def __getitem__(self, name: str) -> np.ndarray:
+        return self.series[name]
+
+
+class RecordingBuffer:
+    """Preallocated rows for `capacity` ticks; `record` copies one tick of a controller's telemetry."""
+
+    def __init__(self, capacity: int, n: int):
+        self.t_s = np.zeros(capacity)
+        self.series = {name: np.full((capacity, n), np.nan) for name in VECTOR_FIELDS}
+        self.series.update({name: np.full(capacity, np.nan) for name in SCALAR_FIELDS})
+        self.series.update({name: np.zeros(capacity, dtype=bool) for name in FLAG_FIELDS})
+        self.size = 0
+
+    def record(self, t_s: float, q: np.ndarray, dq: np.ndarray, controller) -> None:
+        """Append one tick: the measured state and the controller's telemetry attributes."""
+        k, s = self.size, self.series
+        self.t_s[k] = t_s
+        s['q'][k] = q
+        s['dq'][k] = dq
+        s['u'][k] = controller.u
+        s['tau'][k] = controller.tau
+        s['e'][k] = controller.e
+        s['e_dot'][k] = controller.e_dot
+        s['x_ref'][k] = controller.reference.x
+        s['zeta_norm'][k] = getattr(controller, 'zeta_norm', np.nan)
+        s['barrier_margin'][k] = getattr(controller, 'barrier_margin', np.nan)
+        s['a_gain'][k] = getattr(controller, 'a_gain', np.nan)
+        constraints = getattr(controller, 'constraints', None)
+        s['xi_norm'][k] = constraints.xi_norm if constraints is not None else np.nan
+        s['saturated'][k] = controller.limiter.saturated.any()
+        s['rate_limited'][k] = controller.limiter.rate_limited.any()
+        s['breach'][k] = getattr(controller, 'in_breach', False)
+        self.size = k + 1
+
+    def trimmed(self) -> tuple[np.ndarray, dict[str, np.ndarray]]:
+        return self.t_s[:self.size], {name: v[:self.size] for name, v in self.series.items()}

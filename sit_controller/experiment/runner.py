@@ -1,0 +1,51 @@
+"""Closed loop in one process: the control core against the MuJoCo plant, tick by tick."""
+from __future__ import annotations
+
+import time
+
+import numpy as np
+
+from sit_controller.core.law import SitController
+from sit_controller.experiment.recording import Recording, RecordingBuffer
+from sit_controller.experiment.scenario import Scenario
+from sim_bridge.plant import Fr3Plant, WrenchPulse, build_model
+
+CONTROLLER_FACTORIES = {'sit': SitController}
+
+
+def build_plant(scenario: Scenario) -> Fr3Plant:
+    """The plant a scenario describes, reset to its initial state."""
+    p = dict(scenario.plant)
+    model = build_model(p.pop('suspended_load_mass_kg', None), p.pop('cable_length_m', 0.3))
+    pulses = [WrenchPulse(**pulse) for pulse in p.pop('wrench_pulses', []) or []]
+    plant = Fr3Plant(model=model, seed=scenario.seed, wrench_pulses=pulses, **p)
+    plant.reset(scenario.initial_q_rad)
+    return plant
+
+
+def recording_from_buffer(buffer: RecordingBuffer, controller, scenario: Scenario) -> Recording:
+    config = scenario.controller_config()
+    t_s, series = buffer.trimmed()
+    return Recording(t_s=t_s, series=series, q_min_rad=config.limits.q_min_rad,
+                     q_max_rad=config.limits.q_max_rad, dq_max_rad_s=config.limits.dq_max_rad_s,
+                     tau_max_nm=config.limits.tau_max_nm, omega=config.gains.omega,
+                     horizon_s=float(config.horizons_s.max()), eps_bound=config.theorem_error_bound())
+
+
+def run_in_process(scenario: Scenario, controller_name: str = 'sit') -> tuple[Recording, float]:
+    """Run the scenario; returns the recording (t = 0 at arming) and the wall time (s)."""
+    config = scenario.controller_config()
+    controller = CONTROLLER_FACTORIES[controller_name](config)
+    plant = build_plant(scenario)
+    ticks = int(round(scenario.duration_s / plant.dt_s))
+    buffer = RecordingBuffer(ticks, len(config.joint_names))
+    started = time.perf_counter()
+    for k in range(ticks):
+        t_s, q, dq, _ = plant.observe()
+        if k == 0:
+            controller.arm(t_s, q, dq)
+        u = controller.step(t_s, q, dq)
+        buffer.record(t_s - controller.t_armed_s, q, dq, controller)
+        plant.step(u)
+    wall_time_s = time.perf_counter() - started
+    return recording_from_buffer(buffer, controller, scenario), wall_time_s

@@ -1,0 +1,74 @@
+"""Configuration validation: every error names the field, the value and what is allowed."""
+import numpy as np
+import pytest
+
+from sit_controller.core.config import (
+    PARAMETERS, ConfigError, ControllerConfig, read_yaml, ros_parameters_from_yaml)
+
+
+def test_defaults_are_valid_and_typed():
+    config = ControllerConfig.from_parameters()
+    assert config.joint_names[0] == 'fr3_joint1'
+    assert config.limits.tau_max_nm.shape == (7,)
+    assert all(spec.description for spec in PARAMETERS)
+
+
+@pytest.mark.parametrize('name, value, fragment', [
+    ('gains.rho', -1.0, '[1e-06, 10000.0]'),
+    ('gains.rho', 'big', 'double'),
+    ('gains.rho', float('nan'), 'double'),
+    ('gains.K', [1.0] * 6, 'length 7'),
+    ('gains.K', [1.0] * 6 + [0.0], '[0.1, 500.0]'),
+    ('reference.type', 'spline', 'quintic, hold'),
+    ('tbg.T_s', [0.0], '[0.01, 3600.0]'),
+    ('gains.omega', True, 'double'),
+])
+def test_bad_values_name_field_and_range(name, value, fragment):
+    with pytest.raises(ConfigError) as info:
+        ControllerConfig.from_parameters({name: value})
+    assert info.value.field == name
+    assert name in str(info.value) and fragment in str(info.value)
+
+
+def test_unknown_key_suggests_the_right_one():
+    with pytest.raises(ConfigError, match="did you mean 'gains.omega'"):
+        ControllerConfig.from_parameters({'gains.omgea': 1.0})
+
+
+def test_inconsistent_limits_are_refused():
+    q_min = list(ControllerConfig.from_parameters().limits.q_max_rad)
+    with pytest.raises(ConfigError, match=r'limits.q_min_rad\[0\]'):
+        ControllerConfig.from_parameters({'limits.q_min_rad': q_min})
+
+
+def test_reference_outside_limits_is_refused():
+    goal = [0.0, -0.8, 0.0, 0.5, 0.0, 1.6, 0.8]      # joint 4 above its upper limit
+    with pytest.raises(ConfigError, match=r'reference.goal_rad\[3\]'):
+        ControllerConfig.from_parameters({'reference.goal_rad': goal})
+
+
+def test_ros_yaml_sections_and_wildcard(tmp_path):
+    path = tmp_path / 'p.yaml'
+    path.write_text('/**:\n  ros__parameters:\n    gains: {rho: 2.0, omega: 3.0}\n'
+                    'sit_controller:\n  ros__parameters:\n    gains:\n      rho: 4.0\n')
+    flat = ros_parameters_from_yaml(read_yaml(path), 'sit_controller', str(path))
+    assert flat == {'gains.rho': 4.0, 'gains.omega': 3.0}
+    config = ControllerConfig.from_parameters(flat)
+    assert config.gains.rho == 4.0 and config.gains.omega == 3.0
+
+
+def test_malformed_yaml_names_file_and_line(tmp_path):
+    path = tmp_path / 'bad.yaml'
+    path.write_text('a:\n  b: [1, 2\n  c: 3\n')
+    with pytest.raises(ConfigError, match=r'bad.yaml:\d+:\d+'):
+        read_yaml(path)
+
+
+def test_missing_node_section_is_named(tmp_path):
+    with pytest.raises(ConfigError, match="'sit_controller'"):
+        ros_parameters_from_yaml({'other_node': {'ros__parameters': {}}}, 'sit_controller')
+
+
+def test_theorem_bound():
+    config = ControllerConfig.from_parameters({'gains.K': [2.0] * 6 + [4.0], 'gains.omega': 0.5})
+    assert config.theorem_error_bound() == pytest.approx(np.sqrt(0.25**2 + 0.25 * 9))

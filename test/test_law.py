@@ -1,0 +1,132 @@
+"""The SIT law: zeta(0) = 0, the constraint slack, the barrier guard, live retuning, no allocation."""
+import tracemalloc
+
+import numpy as np
+import pytest
+
+from sit_controller.core.config import ConfigError, ControllerConfig
+from sit_controller.core.constraints import ConstraintLaw
+from sit_controller.core.law import SitController
+from sit_controller.models import HOME_Q, Q_MAX_TIGHT_RAD, Q_MIN_TIGHT_RAD
+
+RNG = np.random.default_rng(7)
+
+
+def make_controller(**changes):
+    params = {'reference.type': 'hold', 'tbg.T_s': [2.0]}
+    params.update(changes)
+    return SitController(ControllerConfig.from_parameters(params))
+
+
+@pytest.mark.parametrize('trial', range(10))
+def test_zeta_is_zero_at_arming_for_random_initial_errors(trial):
+    goal = HOME_Q + RNG.uniform(-0.4, 0.4, 7)
+    ctrl = make_controller(**{'reference.type': 'quintic', 'reference.start_rad': list(goal),
+                              'reference.goal_rad': list(HOME_Q), 'reference.duration_s': 3.0})
+    q = HOME_Q + RNG.uniform(-0.4, 0.4, 7)
+    dq = RNG.uniform(-0.3, 0.3, 7)
+    ctrl.arm(0.0, q, dq)
+    u = ctrl.step(0.0, q, dq)
+    assert np.linalg.norm(ctrl.e) > 0.1          # a real initial error ...
+    np.testing.assert_allclose(ctrl.eps, 0.0, atol=1e-14)       # ... that the TBG absorbs
+    np.testing.assert_allclose(ctrl.eps_dot, 0.0, atol=1e-14)
+    np.testing.assert_allclose(ctrl.zeta, 0.0, atol=1e-14)
+    np.testing.assert_allclose(u, 0.0, atol=1e-12)
+
+
+def test_error_is_pushed_back_and_sign_is_restoring():
+    ctrl = make_controller()
+    ctrl.arm(0.0, HOME_Q, np.zeros(7))
+    q = HOME_Q + 0.001 * np.arange(1, 8)
+    ctrl.step(0.001, q, np.zeros(7))
+    assert np.all(ctrl.tau < 0.0)                 # positive error -> negative torque
+
+
+def test_slack_nonnegative_and_xi_zero_inside_margin():
+    law = ConstraintLaw(Q_MIN_TIGHT_RAD, Q_MAX_TIGHT_RAD, np.full(7, 2.0), np.full(7, 5.0), 0.05, 0.1, 20.0)
+    for _ in range(50):
+        q = RNG.uniform(Q_MIN_TIGHT_RAD + 0.05, Q_MAX_TIGHT_RAD - 0.05)
+        dq = RNG.uniform(-0.1, 0.1, 7)
+        law.start(q, dq, np.zeros(7))
+        assert not law.start_outside_margin
+        np.testing.assert_allclose(law.xi, 0.0, atol=1e-12)
+        assert np.all(law.sigma >= 0.0)
+        for _ in range(100):
+            q = q + 0.001 * dq
+            law.update(q, dq + RNG.normal(scale=0.5, size=7), RNG.normal(size=7), 0.001)
+            assert np.all(law.sigma >= 0.0)
+
+
+def test_start_outside_margin_is_reported():
+    law = ConstraintLaw(Q_MIN_TIGHT_RAD, Q_MAX_TIGHT_RAD, np.full(7, 2.0), np.full(7, 5.0), 0.05, 0.1, 20.0)
+    q = HOME_Q.copy()
+    q[3] = Q_MAX_TIGHT_RAD[3] - 0.001          # kappa (q_max - q) = 0.005 < c
+    law.start(q, np.zeros(7), np.zeros(7))
+    assert law.start_outside_margin
+
+
+def test_velocity_bounds_shrink_near_position_limit():
+    law = ConstraintLaw(Q_MIN_TIGHT_RAD, Q_MAX_TIGHT_RAD, np.full(7, 2.0), np.full(7, 5.0), 0.0, 0.1, 20.0)
+    q = HOME_Q.copy()
+    q[0] = Q_MAX_TIGHT_RAD[0] - 0.1
+    law.start(q, np.zeros(7), np.zeros(7))
+    assert law.x_hi[0] == pytest.approx(0.5)
+    assert law.x_lo[0] == pytest.approx(-2.0)
+
+
+def test_barrier_guard_never_yields_non_finite_and_counts_breaches():
+    ctrl = make_controller(**{'gains.omega': 0.05})
+    ctrl.arm(0.0, HOME_Q, np.zeros(7))
+    for k, scale in enumerate([0.0, 1.0, 10.0, 1e3, 1e6, 0.0]):
+        q = HOME_Q + scale * 1e-3
+        u = ctrl.step(0.001 * (k + 1), q, np.full(7, scale))
+        assert np.all(np.isfinite(u)) and np.all(np.isfinite(ctrl.tau))
+    assert ctrl.breach_ticks == 4 and ctrl.breach_events == 1
+    ctrl.step(0.01, HOME_Q, np.full(7, 5.0))
+    assert ctrl.breach_ticks == 5 and ctrl.breach_events == 2
+
+
+def test_live_retune_is_atomic_and_refuses_read_only_and_out_of_range():
+    ctrl = make_controller()
+    ctrl.arm(0.0, HOME_Q, np.zeros(7))
+    ctrl.apply_parameters({'gains.rho': 2.5})
+    assert ctrl.rho == 2.5
+    with pytest.raises(ConfigError, match='gains.rho'):
+        ctrl.apply_parameters({'gains.beta': 3.0, 'gains.rho': -1.0})
+    assert ctrl.rho == 2.5 and ctrl.constraints.beta == ctrl.config.gains.beta != 3.0
+    with pytest.raises(ConfigError, match='limits.tau_max_nm'):
+        ctrl.apply_parameters({'limits.tau_max_nm': [1.0] * 7})
+
+
+def test_omega_below_current_zeta_is_refused():
+    ctrl = make_controller(**{'gains.omega': 1.0})
+    ctrl.arm(0.0, HOME_Q, np.zeros(7))
+    ctrl.step(0.001, HOME_Q, np.full(7, 0.2))       # |zeta| = 0.2 sqrt(7) = 0.53
+    with pytest.raises(ConfigError, match='gains.omega'):
+        ctrl.apply_parameters({'gains.omega': 0.5})
+    assert ctrl.omega == 1.0
+
+
+def test_reference_outside_limits_is_refused_at_arming():
+    goal = HOME_Q.copy()
+    goal[3] = Q_MAX_TIGHT_RAD[3] - 0.01
+    ctrl = make_controller(**{'reference.type': 'quintic', 'reference.goal_rad': list(goal),
+                              'reference.duration_s': 0.05})
+    with pytest.raises(ConfigError, match='reference.duration_s'):
+        ctrl.arm(0.0, HOME_Q, np.zeros(7))
+
+
+def test_step_allocates_no_arrays():
+    ctrl = make_controller(**{'reference.type': 'quintic', 'reference.goal_rad': list(HOME_Q + 0.1)})
+    q, dq = HOME_Q.copy(), np.zeros(7)
+    ctrl.arm(0.0, q, dq)
+    for k in range(100):
+        ctrl.step(0.001 * k, q, dq)
+    tracemalloc.start()
+    before = tracemalloc.take_snapshot()
+    for k in range(100, 1100):
+        ctrl.step(0.001 * k, q, dq)
+    after = tracemalloc.take_snapshot()
+    tracemalloc.stop()
+    grown = sum(stat.size_diff for stat in after.compare_to(before, 'filename'))
+    assert grown < 2048, f'step() retained {grown} bytes over 1000 ticks'

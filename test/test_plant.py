@@ -1,0 +1,137 @@
+"""Fr3Plant behaves like the real FR3 under torque control: gravity compensation, torque clip and
+rate limit, bad commands, determinism, payload, wrench pulses and a load on a cable."""
+
+import numpy as np
+import pytest
+
+from sim_bridge.plant import Fr3Plant, WrenchPulse, build_model
+from sit_controller.models import HOME_Q, TAU_MAX_NM
+
+ZERO_NM = np.zeros(7)
+GRAVITY_M_S2 = 9.81
+
+
+def run(plant, seconds, command_nm=ZERO_NM):
+    for _ in range(round(seconds / plant.dt_s)):
+        plant.step(command_nm)
+    return plant.observe()
+
+
+def drift_rad(plant):
+    return np.abs(plant.observe()[1] - HOME_Q).max()
+
+
+def test_gravity_compensation_holds_the_arm_and_without_it_the_arm_falls():
+    held, falling = Fr3Plant(), Fr3Plant(gravity_compensation=False)
+    t_s, _, _, tau_nm = run(held, 1.0)
+    assert t_s == 1.0
+    assert drift_rad(held) < 1e-3
+    # the joint torque sensors see the gravity-compensation torque
+    assert np.abs(tau_nm).max() > 10.0
+    _, _, _, tau_nm = run(falling, 1.0)
+    assert drift_rad(falling) > 0.05
+    np.testing.assert_array_equal(tau_nm, ZERO_NM)
+
+
+def test_step_command_is_clipped_and_rises_one_newton_metre_per_tick():
+    plant = Fr3Plant()
+    step_nm = np.full(7, 87.0)
+    for tick in range(1, 101):
+        plant.step(step_nm)
+        np.testing.assert_array_equal(plant.last_applied_torque_nm,
+                                      np.minimum(float(tick), TAU_MAX_NM))
+        assert np.all(np.abs(plant.data.ctrl) <= TAU_MAX_NM)
+    assert plant.clipped_ticks == 100  # joints 5-7: 87 > 12 Nm on every tick
+    assert plant.rate_limited_ticks == 86  # ticks 1..86, until joints 1-4 reach 87 Nm
+    plant.reset(HOME_Q)
+    assert plant.clipped_ticks == plant.rate_limited_ticks == 0
+    plant.step(-step_nm)  # after reset the last command is zero again
+    np.testing.assert_array_equal(plant.last_applied_torque_nm, -np.ones(7))
+
+
+@pytest.mark.parametrize("bad", [np.nan, np.inf, -np.inf])
+def test_non_finite_command_raises_and_changes_nothing(bad):
+    plant = Fr3Plant()
+    plant.step(np.full(7, 0.5))
+    command_nm = np.full(7, 0.5)
+    command_nm[3] = bad
+    with pytest.raises(ValueError):
+        plant.step(command_nm)
+    with pytest.raises(ValueError):
+        plant.step(np.zeros(6))
+    assert plant.time_s == 0.001
+    np.testing.assert_array_equal(plant.last_applied_torque_nm, np.full(7, 0.5))
+
+
+def test_deterministic_for_a_seed():
+    def trajectory(seed):
+        plant = Fr3Plant(seed=seed, q_noise_std_rad=1e-4, dq_noise_std_rad_s=1e-3)
+        rows = []
+        for tick in range(300):
+            plant.step(np.sin(0.02 * tick) * np.array([5.0, 5.0, 3.0, 3.0, 1.0, 1.0, 1.0]))
+            _, q, dq, tau = plant.observe()
+            rows.append(np.concatenate([q, dq, tau, plant.data.qpos]))
+        return np.array(rows)
+
+    first, again, other = trajectory(3), trajectory(3), trajectory(4)
+    np.testing.assert_array_equal(first, again)
+    assert not np.array_equal(first[:, :7], other[:, :7])  # the measurement noise differs
+    np.testing.assert_array_equal(first[:, 21:], other[:, 21:])  # the true state does not
+
+
+def test_observe_returns_preallocated_arrays():
+    plant = Fr3Plant()
+    first = plant.observe()
+    plant.step(ZERO_NM)
+    assert all(a is b for a, b in zip(first[1:], plant.observe()[1:]))
+
+
+def test_payload_makes_the_arm_sag_only_after_it_is_attached():
+    plant = Fr3Plant(payload_mass_kg=2.0, payload_attach_time_s=0.5)
+    z0_m = plant.flange_position_m()[2]
+    run(plant, 0.5)
+    assert drift_rad(plant) < 1e-6
+    assert plant.model.body("payload").mass[0] == 2.0
+    run(plant, 0.5)
+    assert drift_rad(plant) > 0.01
+    assert plant.flange_position_m()[2] < z0_m - 0.005
+    plant.reset(HOME_Q)  # detaches again until the attach time
+    assert plant.model.body("payload").mass[0] < 1e-5
+
+
+def test_wrench_pulse_moves_the_arm_only_from_its_start():
+    pulse = WrenchPulse(start_s=0.3, duration_s=0.1, force_n=(0.0, 0.0, -40.0), torque_nm=(0, 0, 2))
+    plant = Fr3Plant(wrench_pulses=[pulse])
+    rotation0 = plant.flange_rotation()
+    run(plant, 0.3)
+    assert drift_rad(plant) < 1e-6
+    run(plant, 0.1)
+    assert drift_rad(plant) > 1e-2
+    assert not np.allclose(plant.flange_rotation(), rotation0)
+    # the last pulse tick: the wrench sits on the payload body, whose centre of mass is the flange
+    np.testing.assert_array_equal(plant.data.xfrc_applied[plant.model.body("payload").id],
+                                  [0, 0, -40, 0, 0, 2])
+    np.testing.assert_array_equal(plant.data.xipos[plant.model.body("payload").id],
+                                  plant.flange_position_m())
+    plant.step(ZERO_NM)
+    assert np.all(plant.data.xfrc_applied == 0)
+
+
+def test_suspended_load_cable_slack_at_start_then_taut():
+    mass_kg, length_m = 1.0, 0.3
+    model = build_model(suspended_load_mass_kg=mass_kg, cable_length_m=length_m)
+    assert (model.nq, model.nv) == (14, 13)  # the free joint adds 7 qpos / 6 dofs
+    plant = Fr3Plant(model=model)
+    np.testing.assert_array_equal(plant.observe()[1], HOME_Q)
+    gains_nm_rad, damping_nm_s_rad = 300.0, 30.0  # hold the arm at home with a PD law
+    tensions_n = []
+    for _ in range(1000):
+        _, q, dq, _ = plant.observe()
+        plant.step(gains_nm_rad * (HOME_Q - q) - damping_nm_s_rad * dq)
+        tensions_n.append(plant.cable_tension_n())
+    # falling free over the 3 cm of slack takes sqrt(2 * 0.03 / g) = 78 ms
+    assert max(tensions_n[:60]) == 0.0
+    assert min(tensions_n[-500:]) > 0.0
+    assert np.mean(tensions_n[-500:]) == pytest.approx(mass_kg * GRAVITY_M_S2, rel=0.02)
+    with pytest.raises(RuntimeError):
+        Fr3Plant().cable_tension_n()
