@@ -15,12 +15,12 @@ observe() reports.
 """
 
 import copy
-import math
 from dataclasses import dataclass
 
 import mujoco
 import numpy as np
 
+from sit_controller.core.saturation import InputLimiter
 from sit_controller.models import (DTAU_MAX_NM_S, FLANGE_SITE_NAME, FR3_MJCF_PATH, HOME_Q,
                                    JOINT_NAMES, TAU_MAX_NM)
 
@@ -69,7 +69,7 @@ def build_model(suspended_load_mass_kg=None, cable_length_m=0.3):
 
 @dataclass(frozen=True)
 class WrenchPulse:
-    """A constant wrench at the flange point, world frame, during [start_s, start_s + duration_s)."""
+    """A constant world-frame wrench at the flange while start_s <= t < start_s + duration_s."""
     start_s: float
     duration_s: float
     force_n: tuple = (0.0, 0.0, 0.0)
@@ -97,13 +97,13 @@ class Fr3Plant:
         tau_max_nm = np.asarray(tau_max_nm, dtype=float)
         if np.any(tau_max_nm > self.model.actuator_ctrlrange[act_slice, 1]):
             raise ValueError("tau_max_nm exceeds the model's actuator ctrlrange")
-        self._tau_max = tau_max_nm.tolist()  # step() works on Python floats
-        self._dtau_step = (np.asarray(dtau_max_nm_s, dtype=float) * dt_s).tolist()
+        # The robot's own clip and franka::limitRate window: the same limiter as the controller's.
+        self._limiter = InputLimiter(tau_max_nm, dtau_max_nm_s, dt_s)
         if not gravity_compensation:
             self.model.body_gravcomp[arm_body_ids] = 0.0
         self._seed = seed
-        self._q_noise_std_rad = q_noise_std_rad
-        self._dq_noise_std_rad_s = dq_noise_std_rad_s
+        self._noise_std = np.array([[q_noise_std_rad], [dq_noise_std_rad_s]])  # rows: q, dq
+        self._noisy = bool(np.any(self._noise_std > 0.0))
 
         self._payload_id = self.model.body(PAYLOAD_BODY_NAME).id
         self._payload_idle_mass_kg = float(self.model.body_mass[self._payload_id])
@@ -125,12 +125,11 @@ class Fr3Plant:
         self._gravcomp_nm = self.data.qfrc_gravcomp[dof_slice]
         self._ctrl = self.data.ctrl[act_slice]
         self._wrench = self.data.xfrc_applied[self._payload_id]
-        self._applied = [0.0] * n
-        self._applied_nm = np.zeros(n)
-        self._q_obs_rad = np.zeros(n)
-        self._dq_obs_rad_s = np.zeros(n)
+        self._applied_nm = self._limiter.u
+        self._state_obs = np.zeros((2, n))
+        self._q_obs_rad, self._dq_obs_rad_s = self._state_obs
+        self._noise = np.zeros((2, n))
         self._tau_obs_nm = np.zeros(n)
-        self._noise = np.zeros(n)
         self.reset(HOME_Q)
 
     def reset(self, q0_rad, dq0_rad_s=None):
@@ -145,8 +144,7 @@ class Fr3Plant:
             _hang_load_below_flange(self.model, self.data)
         self._set_payload(self._payload_mass_kg if self._payload_attach_tick <= 0 else 0.0)
         self._tick = 0
-        self._applied[:] = [0.0] * len(self._applied)
-        self._applied_nm[:] = 0.0
+        self._limiter.reset()
         self.clipped_ticks = 0
         self.rate_limited_ticks = 0
         self._rng = np.random.default_rng(self._seed)
@@ -158,26 +156,15 @@ class Fr3Plant:
         Raises ValueError on a non-finite command or one not of length 7. Counts the ticks on which
         any joint was clipped to tau_max (clipped_ticks) or rate-limited (rate_limited_ticks).
         """
-        commands = tau_cmd_nm.tolist() if isinstance(tau_cmd_nm, np.ndarray) else list(tau_cmd_nm)
-        if len(commands) != len(self._applied):
-            raise ValueError(f"expected {len(self._applied)} torques, got {len(commands)}")
-        if not all(map(math.isfinite, commands)):
-            raise ValueError(f"non-finite torque command {commands}")
-        # Per joint on Python floats (conditional expressions, not numpy or min/max: ~5x faster).
-        clipped = rate_limited = False
-        last_applied = self._applied
-        for i, (command, limit, last, window) in enumerate(
-                zip(commands, self._tau_max, last_applied, self._dtau_step)):
-            target = limit if command > limit else -limit if command < -limit else command
-            hi, lo = last + window, last - window  # franka::limitRate window
-            applied = hi if target > hi else lo if target < lo else target
-            clipped = clipped or target != command
-            rate_limited = rate_limited or applied != target
-            last_applied[i] = applied
-        self.clipped_ticks += clipped
-        self.rate_limited_ticks += rate_limited
-        self._applied_nm[:] = self._applied
-        self._ctrl[:] = self._applied_nm
+        command = np.asarray(tau_cmd_nm, dtype=float)
+        if command.shape != (len(JOINT_NAMES),):
+            raise ValueError(f"expected {len(JOINT_NAMES)} torques, got shape {command.shape}")
+        if not np.isfinite(command).all():
+            raise ValueError(f"non-finite torque command {command.tolist()}")
+        applied_nm = self._limiter.apply(command)
+        self.clipped_ticks += bool(self._limiter.saturated.any())
+        self.rate_limited_ticks += bool(self._limiter.rate_limited.any())
+        self._ctrl[:] = applied_nm
         self._wrench.fill(0.0)
         for start_tick, stop_tick, wrench in self._pulses:
             if start_tick <= self._tick < stop_tick:
@@ -197,12 +184,10 @@ class Fr3Plant:
         """
         np.copyto(self._q_obs_rad, self._qpos)
         np.copyto(self._dq_obs_rad_s, self._qvel)
-        for obs, std in ((self._q_obs_rad, self._q_noise_std_rad),
-                         (self._dq_obs_rad_s, self._dq_noise_std_rad_s)):
-            if std > 0.0:
-                self._rng.standard_normal(out=self._noise)
-                self._noise *= std
-                obs += self._noise
+        if self._noisy:
+            self._rng.standard_normal(out=self._noise)
+            self._noise *= self._noise_std
+            self._state_obs += self._noise
         np.add(self._applied_nm, self._gravcomp_nm, out=self._tau_obs_nm)
         return self.time_s, self._q_obs_rad, self._dq_obs_rad_s, self._tau_obs_nm
 

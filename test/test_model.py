@@ -1,4 +1,4 @@
-"""The FR3 MJCF against Franka's published kinematics, and MuJoCo against Pinocchio on the same file."""
+"""Our FR3 MJCF against Franka's published kinematics; MuJoCo against Pinocchio on that file."""
 
 import mujoco
 import numpy as np

@@ -100,7 +100,7 @@ def test_payload_makes_the_arm_sag_only_after_it_is_attached():
 
 
 def test_wrench_pulse_moves_the_arm_only_from_its_start():
-    pulse = WrenchPulse(start_s=0.3, duration_s=0.1, force_n=(0.0, 0.0, -40.0), torque_nm=(0, 0, 2))
+    pulse = WrenchPulse(start_s=0.3, duration_s=0.1, force_n=(0, 0, -40.0), torque_nm=(0, 0, 2.0))
     plant = Fr3Plant(wrench_pulses=[pulse])
     rotation0 = plant.flange_rotation()
     run(plant, 0.3)
