@@ -39,3 +39,10 @@ def test_masks_report_which_clip_acted():
     np.testing.assert_allclose(u, [0.5, 1.0, 1.0, 0, 0, 0, -1.0])
     np.testing.assert_array_equal(limiter.saturated, [0, 0, 1, 0, 0, 0, 1])
     np.testing.assert_array_equal(limiter.rate_limited, [0, 1, 1, 0, 0, 0, 1])
+
+
+def test_non_finite_torques_never_pass():
+    limiter = InputLimiter(TAU_MAX_NM, DTAU_MAX_NM_S, 0.001)
+    u = limiter.apply(np.array([np.inf, -np.inf, np.nan, 0.5, 0.0, 0.0, 0.0]))
+    np.testing.assert_array_equal(u, [1.0, -1.0, 0.0, 0.5, 0.0, 0.0, 0.0])
+    assert limiter.saturated[:3].all()

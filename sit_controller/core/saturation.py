@@ -20,6 +20,8 @@ class InputLimiter:
 
     The second clip is franka::limitRate's torque-rate limit against the last command sent; the
     masks `saturated` and `rate_limited` say which joints each clip changed on the last tick.
+    A non-finite tau_i (overflow on absurd inputs) is never passed on: +-inf clips to the limit,
+    NaN is replaced by 0 and marked saturated, so u is always finite, bounded and rate-limited.
     """
 
     def __init__(self, tau_max_nm: np.ndarray, dtau_max_nm_s: np.ndarray, period_s: float):
@@ -43,6 +45,7 @@ class InputLimiter:
         """Limit tau and return u (an internal buffer, overwritten on the next call)."""
         np.clip(tau, -self.tau_max_nm, self.tau_max_nm, out=self._clipped)
         np.not_equal(self._clipped, tau, out=self.saturated)
+        np.nan_to_num(self._clipped, copy=False, nan=0.0)
         np.subtract(self.u_prev, self.du_max_nm, out=self._lo)
         np.add(self.u_prev, self.du_max_nm, out=self._hi)
         np.clip(self._clipped, self._lo, self._hi, out=self.u)

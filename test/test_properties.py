@@ -1,0 +1,55 @@
+"""Property-based tests of the core: for any valid gains and any state, finite or not, the command
+is finite, within the torque limits and within the rate limit of the previous command."""
+import math
+
+import numpy as np
+from hypothesis import HealthCheck, given, settings
+from hypothesis import strategies as st
+
+from sit_controller.core.config import ControllerConfig
+from sit_controller.core.law import SitController
+from sit_controller.models import HOME_Q, TAU_MAX_NM
+
+SETTINGS = settings(max_examples=60, deadline=None, suppress_health_check=[HealthCheck.too_slow])
+ANY_FLOAT = st.floats(allow_nan=True, allow_infinity=True, width=64)
+STATE = st.lists(ANY_FLOAT, min_size=7, max_size=7)
+gains = st.fixed_dictionaries({
+    'gains.K': st.lists(st.floats(0.1, 500.0), min_size=7, max_size=7),
+    'gains.rho': st.floats(1e-6, 1e4),
+    'gains.omega': st.floats(1e-4, 1e3),
+    'gains.alpha': st.floats(0.0, 1e3),
+    'gains.beta': st.floats(0.0, 1e5),
+    'gains.joint_scale': st.lists(st.floats(1e-6, 1e3), min_size=7, max_size=7),
+    'barrier.min_margin_fraction': st.floats(1e-6, 0.5),
+    'constraints.kappa': st.lists(st.floats(1e-3, 1e3), min_size=7, max_size=7),
+    'constraints.margin_c': st.floats(0.0, 10.0),
+    'tbg.T_s': st.lists(st.floats(0.01, 10.0), min_size=1, max_size=1),
+})
+
+
+@SETTINGS
+@given(params=gains, states=st.lists(st.tuples(STATE, STATE), min_size=1, max_size=12))
+def test_command_is_finite_bounded_and_rate_limited(params, states):
+    params = dict(params, **{'reference.type': 'hold'})
+    controller = SitController(ControllerConfig.from_parameters(params))
+    controller.arm(0.0, HOME_Q, np.zeros(7))
+    previous = np.zeros(7)
+    for k, (q, dq) in enumerate(states):
+        with np.errstate(all='ignore'):      # overflow on absurd inputs is expected, not a leak
+            u = controller.step(0.001 * (k + 1), np.array(q), np.array(dq)).copy()
+        assert np.all(np.isfinite(u)), (q, dq, u)
+        assert np.all(np.abs(u) <= TAU_MAX_NM)
+        assert np.all(np.abs(u - previous) <= 1.0 + 1e-9)
+        previous = u
+
+
+@SETTINGS
+@given(params=gains, dq_scale=st.floats(0.0, 1e6), q_offset=st.floats(-10.0, 10.0))
+def test_extreme_finite_states_give_finite_bounded_commands(params, dq_scale, q_offset):
+    params = dict(params, **{'reference.type': 'hold'})
+    controller = SitController(ControllerConfig.from_parameters(params))
+    controller.arm(0.0, HOME_Q, np.zeros(7))
+    with np.errstate(all='ignore'):
+        u = controller.step(0.001, HOME_Q + q_offset, np.full(7, dq_scale))
+    assert np.all(np.isfinite(u)) and np.all(np.abs(u) <= 1.0 + 1e-12)
+    assert math.isfinite(controller.a_gain) and math.isfinite(controller.barrier_margin)
