@@ -1,0 +1,1 @@
+"""sit-bench: measured figures of the control loop (benchmarks report; tests do not time)."""
