@@ -28,12 +28,14 @@ class InputLimiter:
         self.tau_max_nm = np.array(tau_max_nm, dtype=float)
         self.du_max_nm = np.array(dtau_max_nm_s, dtype=float) * period_s
         n = self.tau_max_nm.size
+        self._tau_min_nm = -self.tau_max_nm
+        self._du_window = np.stack([-self.du_max_nm, self.du_max_nm])   # rows: lower, upper step
+        self._window = np.zeros((2, n))
+        self._lo, self._hi = self._window
         self.u = np.zeros(n)
         self.u_prev = np.zeros(n)
         self.saturated = np.zeros(n, dtype=bool)
         self.rate_limited = np.zeros(n, dtype=bool)
-        self._lo = np.zeros(n)
-        self._hi = np.zeros(n)
         self._clipped = np.zeros(n)
 
     def reset(self, u_prev: np.ndarray | None = None) -> None:
@@ -43,12 +45,16 @@ class InputLimiter:
 
     def apply(self, tau: np.ndarray) -> np.ndarray:
         """Limit tau and return u (an internal buffer, overwritten on the next call)."""
-        np.clip(tau, -self.tau_max_nm, self.tau_max_nm, out=self._clipped)
-        np.not_equal(self._clipped, tau, out=self.saturated)
-        np.nan_to_num(self._clipped, copy=False, nan=0.0)
-        np.subtract(self.u_prev, self.du_max_nm, out=self._lo)
-        np.add(self.u_prev, self.du_max_nm, out=self._hi)
-        np.clip(self._clipped, self._lo, self._hi, out=self.u)
-        np.not_equal(self.u, self._clipped, out=self.rate_limited)
-        self.u_prev[:] = self.u
+        clipped = self._clipped
+        np.minimum(tau, self.tau_max_nm, out=clipped)
+        np.maximum(clipped, self._tau_min_nm, out=clipped)       # NaN propagates through both
+        np.not_equal(clipped, tau, out=self.saturated)
+        total = np.add.reduce(clipped)
+        if total != total:                                        # a NaN somewhere: rare path
+            np.nan_to_num(clipped, copy=False, nan=0.0)
+        np.add(self._du_window, self.u_prev, out=self._window)
+        np.maximum(clipped, self._lo, out=self.u)
+        np.minimum(self.u, self._hi, out=self.u)
+        np.not_equal(self.u, clipped, out=self.rate_limited)
+        np.copyto(self.u_prev, self.u)
         return self.u
