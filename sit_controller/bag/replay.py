@@ -1,0 +1,303 @@
+"""`sit-replay BAG`: publish a bag's topics with their recorded timing, like `ros2 bag play`;
+`sit-replay BAG --offline --out DIR`: re-run the control core on a controller log's recorded states.
+
+Online: messages go out serialized (rclpy publishes bytes directly) in log-time order, message k at
+wall time start + (log_k - log_first - start_offset) / rate. `--clock` also publishes
+rosgraph_msgs/Clock with the bag time (at --clock-hz and before every message). Reads our bags and
+bags written by rosbag2 (storage mcap).
+
+Offline (see `offline_replay`): every recorded telemetry tick is recomputed by SitController from
+the recorded JointState decoded exactly as the node does (its StateReader and header-stamp time),
+arming where the recorded controller armed; DIR/replay.npz holds recorded and recomputed commands,
+DIR/replay.json `max_abs_diff_nm` and `ticks_compared`.
+"""
+from __future__ import annotations
+
+import argparse
+import json
+import signal
+import sys
+import time
+from pathlib import Path
+
+import numpy as np
+import yaml
+
+from sit_controller.bag.reader import BagError, BagReader, message_class
+
+CLOCK_TOPIC = '/clock'
+
+
+# ---------------------------------------------------------------------------------------- online
+def _sleep_until(deadline_s: float, stop: list) -> None:
+    while not stop:
+        remaining = deadline_s - time.monotonic()
+        if remaining <= 0.0:
+            return
+        time.sleep(min(remaining, 0.05))
+
+
+def play(reader: BagReader, *, rate: float = 1.0, start_offset_s: float = 0.0, loop: bool = False,
+         clock_hz: float | None = None, topics: list[str] | None = None, wait_for_subscribers_s: float = 0.0,
+         stop: list | None = None) -> dict[str, int]:
+    """Publish the bag (rclpy must be initialized); returns messages published per topic."""
+    from rclpy.duration import Duration
+    from rclpy.node import Node
+    from rosgraph_msgs.msg import Clock
+
+    from sit_controller.bag.qos import playback_qos
+
+    if rate <= 0.0:
+        raise ValueError(f'--rate must be positive, got {rate}')
+    stop = [] if stop is None else stop
+    wanted = topics or list(reader.topics)
+    node = Node('sit_replay')
+    publishers = {name: node.create_publisher(message_class(reader.topics[name].type), name,
+                                              playback_qos(reader.topics[name].offered_qos_profiles))
+                  for name in wanted}
+    clock_pub = node.create_publisher(Clock, CLOCK_TOPIC, 10) if clock_hz is not None else None
+    clock_msg = Clock()
+    deadline = time.monotonic() + wait_for_subscribers_s
+    while time.monotonic() < deadline and not stop and \
+            any(p.get_subscription_count() == 0 for p in publishers.values()):
+        time.sleep(0.02)
+    published = {name: 0 for name in wanted}
+    first_ns = min((m.log_time_ns for m in reader.messages(wanted)), default=None)
+    if first_ns is None:
+        node.destroy_node()
+        return published
+    begin_ns = first_ns + int(start_offset_s * 1e9)
+    clock_period_s = 1.0 / clock_hz if clock_hz else None
+
+    def publish_clock(bag_ns: int) -> None:
+        clock_msg.clock.sec, clock_msg.clock.nanosec = divmod(bag_ns, 1_000_000_000)
+        clock_pub.publish(clock_msg)
+
+    try:
+        while not stop:
+            start_wall = time.monotonic()
+            next_clock_wall = start_wall
+            for message in reader.messages(wanted):
+                if stop:
+                    break
+                if message.log_time_ns < begin_ns:
+                    continue
+                due = start_wall + (message.log_time_ns - begin_ns) * 1e-9 / rate
+                if clock_pub is not None and clock_period_s:
+                    while next_clock_wall < due and not stop:
+                        _sleep_until(next_clock_wall, stop)
+                        publish_clock(begin_ns + int((next_clock_wall - start_wall) * rate * 1e9))
+                        next_clock_wall += clock_period_s
+                _sleep_until(due, stop)
+                if clock_pub is not None:
+                    publish_clock(message.log_time_ns)
+                publishers[message.topic].publish(message.data)
+                published[message.topic] += 1
+            if not loop:
+                break
+        for publisher in publishers.values():
+            publisher.wait_for_all_acked(Duration(seconds=2.0))
+    finally:
+        node.destroy_node()
+    return published
+
+
+# ---------------------------------------------------------------------------------------- offline
+def _controller_topics(reader: BagReader) -> dict[str, str]:
+    """The state, telemetry and parameters topics of a controller log (custom_data, else by type)."""
+    from sit_controller.bag.controller_log import ROLE_KEYS
+
+    roles = {role: reader.custom_data[key] for role, key in ROLE_KEYS.items() if key in reader.custom_data}
+    if 'state' not in roles:
+        states = reader.topics_of_type('sensor_msgs/msg/JointState')
+        if len(states) == 1:
+            roles['state'] = states[0]
+    for role, type_name in (('telemetry', 'std_msgs/msg/Float64MultiArray'), ('parameters', 'std_msgs/msg/String')):
+        if role not in roles:
+            found = [t for t in reader.topics_of_type(type_name) if t.endswith('/' + role)]
+            if found:
+                roles[role] = found[0]
+    for role in ('state', 'telemetry'):
+        if role not in roles or roles[role] not in reader.topics:
+            raise BagError(f'{reader.path}: not a controller log: no {role} topic '
+                           f'(topics: {", ".join(sorted(reader.topics))})')
+    return roles
+
+
+def _core_parameters(flat: dict) -> dict:
+    from sit_controller.core.config import SPECS
+    return {name: value for name, value in flat.items() if name in SPECS}
+
+
+def offline_replay(bag: str | Path, out_dir: str | Path, params_file: str | Path | None = None) -> dict:
+    """Recompute every recorded tick; writes DIR/replay.npz and DIR/replay.json, returns the latter.
+
+    Parameters: `params_file` (ROS params-file form, node `sit_controller`) for the whole run, else
+    the recorded ones: the first parameters message, then each recorded change applied before the
+    first tick logged after it. Arming: wherever the recorded t_since_arming_s is 0 or drops (a
+    re-arm), on the recorded state at t_s - t_since_arming_s; ticks before the first arming cannot
+    be reproduced and are skipped (counted). At an arming tick the
+    limiter starts from zero after unanswered states (the node's stale disarm) or at the start of
+    the log, else from the previous recorded command (the node's ~/rearm keeps u continuous).
+    """
+    from sit_controller import telemetry
+    from sit_controller.controller_node import NODE_NAME
+    from sit_controller.core.config import ControllerConfig, read_yaml, ros_parameters_from_yaml
+    from sit_controller.core.law import SitController
+
+    reader = BagReader(bag)
+    roles = _controller_topics(reader)
+    if params_file is not None:
+        base = _core_parameters(ros_parameters_from_yaml(read_yaml(params_file), NODE_NAME, str(params_file)))
+        source = str(params_file)
+    else:
+        base, source = None, 'recorded'
+    controller, pending_changes = None, {}
+    rows_t, rows_recorded, rows_replayed = [], [], []
+    arming_ticks = ticks_without_state = ticks_before_first_arming = 0
+    previous_index = previous_u = previous_t_since_s = None
+    states: dict[float, tuple[np.ndarray, np.ndarray, int]] | None = None
+    tick_topics = [roles[r] for r in ('telemetry', 'parameters') if r in roles]
+    for message, msg in reader.decoded(tick_topics):
+        if message.topic == roles.get('parameters'):
+            recorded = _core_parameters(yaml_parameters(msg.data))
+            if controller is None:
+                base = recorded if base is None else base
+            elif source == 'recorded':
+                current = controller.config.parameters
+                pending_changes.update({k: v for k, v in recorded.items()
+                                        if not np.array_equal(np.asarray(current[k], dtype=object),
+                                                              np.asarray(v, dtype=object))})
+            continue
+        if controller is None:
+            if base is None:
+                raise BagError(f'{reader.path}: no recorded parameters topic; give --params-file')
+            controller = SitController(ControllerConfig.from_parameters(base))
+            states = _recorded_states(reader, roles['state'], controller.config.joint_names)
+        row = telemetry.unpack(msg.data)
+        t_s = row['t_s']
+        if t_s not in states:
+            ticks_without_state += 1
+            continue
+        q, dq, index = states[t_s]
+        if pending_changes:
+            controller.apply_parameters(pending_changes)
+            pending_changes = {}
+        t_since_s = row['t_since_arming_s']
+        if t_since_s == 0.0 or (previous_t_since_s is not None and t_since_s < previous_t_since_s):
+            stale_gap = previous_index is not None and index > previous_index + 1
+            if stale_gap or previous_u is None:
+                controller.disarm()                     # the node's disarm: next command from zero
+            elif not controller.armed:
+                controller.limiter.reset(previous_u)    # re-armed while running: u continues
+            t_armed_s = _arming_state_time(states, t_s - t_since_s)
+            q_armed, dq_armed, _ = states[t_armed_s]
+            controller.arm(t_armed_s, q_armed, dq_armed)
+            arming_ticks += 1
+        previous_t_since_s = t_since_s
+        previous_index, previous_u = index, row['u']
+        if not controller.armed:
+            ticks_before_first_arming += 1
+            continue
+        u = controller.step(t_s, q, dq)
+        rows_t.append(t_s)
+        rows_recorded.append(row['u'])
+        rows_replayed.append(u.copy())
+    if not rows_t:
+        raise BagError(f'{reader.path}: no recorded tick to compare (no arming tick with t_since_arming_s == 0 '
+                       f'matched to a recorded state; {ticks_without_state} ticks had no state)')
+    u_recorded, u_replayed = np.array(rows_recorded), np.array(rows_replayed)
+    out_dir = Path(out_dir)
+    out_dir.mkdir(parents=True, exist_ok=True)
+    np.savez(out_dir / 'replay.npz', t_s=np.array(rows_t), u_recorded_nm=u_recorded, u_replayed_nm=u_replayed)
+    report = {
+        'bag': str(reader.path),
+        'parameters': source,
+        'max_abs_diff_nm': float(np.max(np.abs(u_replayed - u_recorded))),
+        'ticks_compared': len(rows_t),
+        'ticks_without_state': ticks_without_state,
+        'ticks_before_first_arming': ticks_before_first_arming,
+        'arming_ticks': arming_ticks,
+        'state_topic': roles['state'],
+        'telemetry_topic': roles['telemetry'],
+    }
+    (out_dir / 'replay.json').write_text(json.dumps(report, indent=2) + '\n')
+    return report
+
+
+def _recorded_states(reader: BagReader, topic: str, joint_names) -> dict[float, tuple[np.ndarray, np.ndarray, int]]:
+    """t_s -> (q, dq, index among accepted states), decoded exactly as the node does: its StateReader
+    (validity, reordering by name) and header-stamp time, keeping only states newer than the last."""
+    from sit_controller.controller_node import StateReader, stamp_s
+
+    prefix = reader.custom_data.get('sit_controller.arm_prefix', '')
+    state_reader = StateReader(tuple(prefix + name for name in joint_names))
+    states, last_t_s = {}, -np.inf
+    for _, msg in reader.decoded([topic]):
+        if state_reader.read(msg) is None:
+            t_s = stamp_s(msg.header.stamp)
+            if t_s > last_t_s:
+                last_t_s = t_s
+                states[t_s] = (state_reader.q.copy(), state_reader.dq.copy(), len(states))
+    return states
+
+
+def _arming_state_time(states: dict, t_armed_estimate_s: float) -> float:
+    """The recorded state stamp the controller armed on (t_s - t_since_arming_s, up to rounding)."""
+    return min(states, key=lambda t_s: abs(t_s - t_armed_estimate_s))
+
+
+def yaml_parameters(text: str) -> dict:
+    """The flat core parameters of a recorded parameters message (ROS params-file YAML)."""
+    from sit_controller.controller_node import NODE_NAME
+    from sit_controller.core.config import ros_parameters_from_yaml
+    return ros_parameters_from_yaml(yaml.safe_load(text), NODE_NAME, 'recorded parameters')
+
+
+# ---------------------------------------------------------------------------------------- CLI
+def main(argv: list[str] | None = None) -> int:
+    parser = argparse.ArgumentParser(prog='sit-replay', description=__doc__.split('\n\n')[0])
+    parser.add_argument('bag', help='bag directory (ours or rosbag2 mcap) or .mcap file')
+    parser.add_argument('--rate', type=float, default=1.0, help='playback rate factor (2 = twice as fast)')
+    parser.add_argument('--start-offset', type=float, default=0.0, metavar='S',
+                        help='skip the first S seconds of the bag')
+    parser.add_argument('--loop', action='store_true', help='play again from the start until interrupted')
+    parser.add_argument('--clock', type=float, nargs='?', const=100.0, default=None, metavar='HZ',
+                        help='publish /clock from the bag time (at HZ, default 100, and before every message)')
+    parser.add_argument('--topics', nargs='+', help='only these topics')
+    parser.add_argument('--wait-for-subscribers', type=float, default=0.0, metavar='S',
+                        help='wait up to S seconds for every topic to have a subscriber before playing')
+    parser.add_argument('--offline', action='store_true', help='re-run the control core instead of publishing')
+    parser.add_argument('--params-file', help='offline: parameters (ROS params-file YAML); default: the recorded ones')
+    parser.add_argument('--out', help='offline: output directory (replay.json, replay.npz)')
+    args, ros_args = parser.parse_known_args(argv)
+    try:
+        if args.offline:
+            if not args.out:
+                parser.error('--offline needs --out DIR')
+            report = offline_replay(args.bag, args.out, args.params_file)
+            print(json.dumps(report, indent=2))
+            return 0
+        reader = BagReader(args.bag)
+        import rclpy
+        from rclpy.signals import SignalHandlerOptions
+        stop: list = []
+        rclpy.init(args=ros_args, signal_handler_options=SignalHandlerOptions.NO)
+        signal.signal(signal.SIGINT, lambda *_: stop.append('SIGINT'))
+        signal.signal(signal.SIGTERM, lambda *_: stop.append('SIGTERM'))
+        try:
+            published = play(reader, rate=args.rate, start_offset_s=args.start_offset, loop=args.loop,
+                             clock_hz=args.clock, topics=args.topics,
+                             wait_for_subscribers_s=args.wait_for_subscribers, stop=stop)
+        finally:
+            if rclpy.ok():
+                rclpy.shutdown()
+        print(f'sit-replay: published {sum(published.values())} messages: {published}')
+        return 0
+    except (BagError, ValueError, OSError) as err:
+        print(f'sit-replay: {err}', file=sys.stderr)
+        return 1
+
+
+if __name__ == '__main__':
+    sys.exit(main())

@@ -1,0 +1,153 @@
+"""Bags on a live ROS graph: a recorded closed loop (bridge + controller, lockstep) read back with the
+mcap library, offline replay exactness, sit-plot, sit-replay timing, SIGINT / SIGTERM finalization."""
+from __future__ import annotations
+
+import json
+import os
+import signal
+import subprocess
+import sys
+import time
+
+import numpy as np
+import pytest
+import yaml
+from mcap.reader import make_reader
+from mcap_ros2.decoder import DecoderFactory
+
+from ros_helpers import CONTROLLER_PARAMS, ros_domain, wait_for  # noqa: F401  (fixture)
+
+from rclpy.serialization import serialize_message  # noqa: E402
+from std_msgs.msg import Float64MultiArray, String  # noqa: E402
+from std_srvs.srv import Trigger  # noqa: E402
+
+from sit_controller.bag.reader import BagReader  # noqa: E402
+from sit_controller.bag.writer import BagWriter, TopicSpec  # noqa: E402
+
+STATE, COMMAND, TELEMETRY = '/franka/joint_states', '/effort_controller/commands', '/sit_controller/telemetry'
+
+
+@pytest.fixture
+def cli(tmp_path):
+    """start(module, args, domain_id) -> Popen of one of our CLIs; all killed at the end."""
+    procs = []
+
+    def start(module, args, domain_id):
+        env = dict(os.environ, ROS_DOMAIN_ID=str(domain_id), PYTHONUNBUFFERED='1')
+        log = open(tmp_path / f'{module.rsplit(".", 1)[-1]}-{len(procs)}.log', 'w')
+        proc = subprocess.Popen([sys.executable, '-m', module, *args], env=env, stdout=log,
+                                stderr=subprocess.STDOUT, start_new_session=True)
+        procs.append((proc, log))
+        return proc
+
+    yield start
+    for proc, log in procs:
+        if proc.poll() is None:
+            os.killpg(proc.pid, signal.SIGKILL)
+            proc.wait()
+        log.close()
+
+
+def _finish(proc, signum=signal.SIGINT) -> int:
+    proc.send_signal(signum)
+    return proc.wait(30)
+
+
+def _recording(probe, topic: str) -> bool:
+    return any(info.node_name == 'sit_record' for info in probe.node.get_subscriptions_info_by_topic(topic))
+
+
+@pytest.fixture
+def closed_loop_bag(ros_domain, cli, tmp_path):
+    """A recorded lockstep closed loop (3 s sim time), re-armed once the recorder records all topics."""
+    domain_id, start, probe = ros_domain
+    bag = tmp_path / 'closed_loop'
+    telemetry = probe.collect(Float64MultiArray, TELEMETRY)
+    recorder = cli('sit_controller.bag.record', [str(bag), '--topics', STATE, COMMAND, TELEMETRY], domain_id)
+    start('sim_bridge.bridge_node', ['-p', 'mode:=lockstep', '-p', 'duration_s:=3.0'], 'bridge')
+    assert wait_for(lambda: _recording(probe, STATE), 60.0), 'recorder never subscribed to the state'
+    start('sit_controller.controller_node', ['--params-file', str(CONTROLLER_PARAMS), '-p', 'use_sim_time:=true'],
+          'controller')
+    # the recorder subscribes when it sees each publisher: re-arm once it records all three topics
+    assert wait_for(lambda: _recording(probe, COMMAND) and _recording(probe, TELEMETRY), 60.0)
+    time.sleep(0.3)
+    assert probe.call(Trigger, '/sit_controller/rearm', Trigger.Request()).success
+    count = -1
+    while count != len(telemetry):               # lockstep run over: no more ticks
+        count = len(telemetry)
+        time.sleep(1.0)
+    assert _finish(recorder) == 0
+    return bag
+
+
+def test_closed_loop_bag_reads_back_and_replays_exactly(closed_loop_bag, tmp_path):
+    bag = closed_loop_bag
+    info = yaml.safe_load((bag / 'metadata.yaml').read_text())['rosbag2_bagfile_information']
+    expected = {t['topic_metadata']['name']: (t['topic_metadata']['type'], t['message_count'])
+                for t in info['topics_with_message_count']}
+    assert expected.keys() == {STATE, COMMAND, TELEMETRY}
+    assert expected[STATE][0] == 'sensor_msgs/msg/JointState'
+    assert expected[COMMAND][0] == expected[TELEMETRY][0] == 'std_msgs/msg/Float64MultiArray'
+    counts, last_ns = {name: 0 for name in expected}, 0
+    with open(bag / info['relative_file_paths'][0], 'rb') as f:     # the mcap library's own reader
+        reader = make_reader(f, decoder_factories=[DecoderFactory()])
+        for schema, channel, message, decoded in reader.iter_decoded_messages():
+            assert schema.name == expected[channel.topic][0]
+            assert message.log_time >= last_ns
+            last_ns = message.log_time
+            counts[channel.topic] += 1
+    assert counts == {name: n for name, (_, n) in expected.items()}
+    assert sum(counts.values()) == info['message_count'] and counts[TELEMETRY] > 1000
+
+    from sit_controller.bag.replay import offline_replay
+    same = offline_replay(bag, tmp_path / 'same', CONTROLLER_PARAMS)
+    assert same['ticks_compared'] > 1000 and same['arming_ticks'] >= 1
+    assert same['max_abs_diff_nm'] == 0.0
+    assert json.loads((tmp_path / 'same' / 'replay.json').read_text())['max_abs_diff_nm'] == 0.0
+    assert set(np.load(tmp_path / 'same' / 'replay.npz')) == {'t_s', 'u_recorded_nm', 'u_replayed_nm'}
+    changed = yaml.safe_load(CONTROLLER_PARAMS.read_text())
+    changed['sit_controller']['ros__parameters']['gains']['rho'] *= 1.5
+    changed_file = tmp_path / 'changed.yaml'
+    changed_file.write_text(yaml.safe_dump(changed))
+    assert offline_replay(bag, tmp_path / 'changed', changed_file)['max_abs_diff_nm'] > 0.0
+
+    from sit_controller.bag.plot import main as plot_main
+    assert plot_main([str(bag), '--out', str(tmp_path / 'figures'), '--params-file', str(CONTROLLER_PARAMS)]) == 0
+    assert {p.name for p in (tmp_path / 'figures').iterdir()} >= {'errors.png', 'joints.png', 'torques.png'}
+
+
+def test_replay_republishes_with_recorded_spacing(ros_domain, cli, tmp_path):
+    domain_id, _, probe = ros_domain
+    spacing_ns, n = 20_000_000, 50
+    with BagWriter(tmp_path / 'notes', [TopicSpec('/notes', 'std_msgs/msg/String')]) as writer:
+        for k in range(n):
+            writer.write('/notes', serialize_message(String(data=str(k))), 1_000_000_000 + k * spacing_ns)
+    arrivals = []
+    probe.node.create_subscription(String, '/notes', lambda m: arrivals.append((time.monotonic(), int(m.data))), 100)
+    player = cli('sit_controller.bag.replay', [str(tmp_path / 'notes'), '--wait-for-subscribers', '20'], domain_id)
+    assert player.wait(60) == 0
+    assert wait_for(lambda: len(arrivals) == n, 10.0)
+    assert [k for _, k in arrivals] == list(range(n))
+    gaps_s = np.diff([t for t, _ in arrivals])
+    span_s = arrivals[-1][0] - arrivals[0][0]
+    assert 0.5 * (n - 1) * spacing_ns * 1e-9 < span_s < 3.0 * (n - 1) * spacing_ns * 1e-9   # scheduling noise
+    assert 0.005 < float(np.median(gaps_s)) < 0.06
+
+
+@pytest.mark.parametrize('signum', [signal.SIGINT, signal.SIGTERM])
+def test_signal_finalizes_the_recording(ros_domain, cli, tmp_path, signum):
+    domain_id, _, probe = ros_domain
+    publisher = probe.publisher(String, '/chatter')
+    bag = tmp_path / 'chatter'
+    recorder = cli('sit_controller.bag.record', [str(bag), '--topics', '/chatter'], domain_id)
+    assert wait_for(lambda: publisher.get_subscription_count() > 0, 30.0)
+    for k in range(200):
+        publisher.publish(String(data=str(k)))
+        time.sleep(0.002)
+    time.sleep(0.5)
+    assert _finish(recorder, signum) == 0
+    reader = BagReader(bag)
+    values = [int(msg.data) for _, msg in reader.decoded()]
+    assert values == list(range(200))
+    assert reader.metadata['message_count'] == 200 == reader.summaries[0].statistics.message_count
+    assert reader.topics['/chatter'].offered_qos_profiles[0]['reliability'] == 'reliable'
