@@ -1,0 +1,100 @@
+"""The controller node's bag (parameters `log.enabled`, `log.path`): what it saw, sent and computed.
+
+Topics (names as the node uses them; `<node>` is the node's fully qualified name):
+    <state_topic>          sensor_msgs/msg/JointState        each state as received
+    <command_topic>        std_msgs/msg/Float64MultiArray    each command as sent (Nm)
+    <node>/telemetry       std_msgs/msg/Float64MultiArray    per tick, layout sit_controller.telemetry
+                           (t_s, t_since_arming_s, q, dq, e, e_dot, eps, eps_dot, zeta, x_ref, tau, u,
+                           |zeta|, omega - |zeta|, a(t), |xi|, flags; self-describing layout.dim)
+    <node>/parameters      std_msgs/msg/String               all core parameters (ROS params-file
+                           YAML), at start and after every accepted change
+The bag's custom_data names these roles (ROLE_KEYS), so tools find them without guessing.
+
+On the control path each call serializes the message and appends it to the writer's queue (no
+disk, no lock shared with the writer thread's I/O); log time is the caller's clock (the node
+clock: sim time under use_sim_time), so the bag's timeline is the controller's.
+"""
+from __future__ import annotations
+
+from collections.abc import Callable, Mapping
+from pathlib import Path
+from typing import Any
+
+import numpy as np
+from rclpy.qos import QoSProfile
+from rclpy.serialization import serialize_message
+from std_msgs.msg import String
+
+from sit_controller.bag.qos import dump_yaml, qos_to_dict
+from sit_controller.bag.writer import BagWriter, TopicSpec
+
+ROLE_KEYS = {'state': 'sit_controller.state_topic', 'command': 'sit_controller.command_topic',
+             'telemetry': 'sit_controller.telemetry_topic', 'parameters': 'sit_controller.parameters_topic'}
+
+
+def parameters_yaml(node_name: str, flat: Mapping[str, Any]) -> str:
+    """Flat dotted parameters -> ROS params-file YAML (`node: {ros__parameters: {nested}}`)."""
+    nested: dict[str, Any] = {}
+    for name, value in sorted(flat.items()):
+        if isinstance(value, np.ndarray):
+            value = value.tolist()
+        elif isinstance(value, tuple):
+            value = list(value)
+        branch = nested
+        *parents, leaf = name.split('.')
+        for part in parents:
+            branch = branch.setdefault(part, {})
+        branch[leaf] = value
+    return dump_yaml({node_name: {'ros__parameters': nested}})
+
+
+class ControllerLog:
+    """Serialize-and-enqueue logging of one controller run into a bag directory."""
+
+    def __init__(self, path: str | Path, *, node_name: str, fully_qualified_name: str, state_topic: str,
+                 command_topic: str, qos: Mapping[str, QoSProfile], clock_ns: Callable[[], int],
+                 arm_prefix: str = '', queue_capacity: int = 50_000):
+        base = fully_qualified_name.rstrip('/')
+        self.topics = {'state': state_topic, 'command': command_topic,
+                       'telemetry': f'{base}/telemetry', 'parameters': f'{base}/parameters'}
+        types = {'state': 'sensor_msgs/msg/JointState', 'command': 'std_msgs/msg/Float64MultiArray',
+                 'telemetry': 'std_msgs/msg/Float64MultiArray', 'parameters': 'std_msgs/msg/String'}
+        specs = [TopicSpec(self.topics[role], types[role], (qos_to_dict(qos.get(role, QoSProfile(depth=10))),))
+                 for role in types]
+        custom = {ROLE_KEYS[role]: topic for role, topic in self.topics.items()}
+        custom['sit_controller.node'] = fully_qualified_name
+        custom['sit_controller.arm_prefix'] = arm_prefix
+        self.node_name = node_name
+        self.writer = BagWriter(path, specs, queue_capacity=queue_capacity, custom_data=custom)
+        self._clock_ns = clock_ns
+        self._state_topic, self._command_topic = self.topics['state'], self.topics['command']
+        self._telemetry_topic = self.topics['telemetry']
+        self._parameters_msg = String()
+
+    def state(self, msg, log_time_ns: int | None = None) -> bool:
+        """A JointState as received (message or its serialized bytes)."""
+        data = msg if isinstance(msg, bytes) else serialize_message(msg)
+        return self.writer.write(self._state_topic, data, self._clock_ns() if log_time_ns is None else log_time_ns)
+
+    def command(self, msg) -> bool:
+        """The command message as sent."""
+        return self.writer.write(self._command_topic, serialize_message(msg), self._clock_ns())
+
+    def telemetry(self, msg) -> bool:
+        """The tick's telemetry message."""
+        return self.writer.write(self._telemetry_topic, serialize_message(msg), self._clock_ns())
+
+    def parameters(self, flat: Mapping[str, Any]) -> bool:
+        """All core parameters now in force (at start and after each accepted change)."""
+        self._parameters_msg.data = parameters_yaml(self.node_name, flat)
+        return self.writer.write(self.topics['parameters'], serialize_message(self._parameters_msg),
+                                 self._clock_ns())
+
+    @property
+    def dropped(self) -> int:
+        """Messages lost because the writer fell behind (also in metadata.yaml custom_data)."""
+        return self.writer.dropped
+
+    def close(self) -> dict:
+        """Finalize the bag (idempotent); returns its rosbag2 metadata."""
+        return self.writer.close()
