@@ -32,6 +32,7 @@ setup(
     entry_points={
         'console_scripts': [
             'sit-experiment = sit_controller.experiment.cli:main',
+            'sit-compare = sit_controller.experiment.compare:main',
             'sit-record = sit_controller.bag.record:main',
             'sit-replay = sit_controller.bag.replay:main',
             'sit-bag-repair = sit_controller.bag.repair:main',

@@ -37,7 +37,8 @@ class ParamSpec:
     """One parameter: dotted name, kind, default, inclusive element range, description."""
 
     name: str
-    kind: str                      # 'double', 'double_array', 'integer', 'string', 'string_array', 'bool'
+    kind: str                      # 'double', 'double_array', 'integer', 'integer_array', 'string',
+                                   # 'string_array', 'bool'
     default: Any
     description: str
     low: float | None = None
@@ -84,9 +85,15 @@ class ParamSpec:
         if self.length is not None and len(value) not in self.length:
             raise bad
         if self.kind == 'string_array':
-            if not all(isinstance(v, str) and v for v in value):
+            if not all(isinstance(v, str) and v and (self.choices is None or v in self.choices) for v in value):
                 raise bad
             return tuple(value)
+        if self.kind == 'integer_array':
+            if not all(isinstance(v, (int, np.integer)) and not isinstance(v, bool) for v in value):
+                raise bad
+            for v in value:
+                self._check_range(v, bad)
+            return tuple(int(v) for v in value)
         return np.array([self._number(v, bad) for v in value], dtype=float)
 
     def _number(self, value: Any, bad: ConfigError) -> float:
@@ -104,6 +111,7 @@ class ParamSpec:
 
 
 _N = (N_JOINTS,)
+TASK_SIZES = {'position': 3, 'posture': 2, 'joints': None}   # None: len(task.joint_subset)
 _LIMITS_FIXED = 'safety limits are fixed for the node lifetime; edit the parameter file and restart'
 _ARMING_FIXED = 'the reference and horizons are built at start-up; edit the parameter file and restart'
 
@@ -167,6 +175,74 @@ PARAMETERS: tuple[ParamSpec, ...] = (
               length=(0, N_JOINTS), read_only_reason=_ARMING_FIXED),
     ParamSpec('reference.duration_s', 'double', 4.0, 'duration of the quintic from start to goal (s)',
               0.01, 3600.0, read_only_reason=_ARMING_FIXED),
+    # --- task space (task.space = task): x = [f_1(q); ...; f_k(q)] with sum of task sizes = 7
+    ParamSpec('task.space', 'string', 'joint',
+              'control space: joint (x = q, the reference.* joint quintic) or task (the stack task.stack '
+              'with the reference.position/posture/joints.* references)',
+              choices=('joint', 'task'), read_only_reason=_ARMING_FIXED),
+    ParamSpec('task.frame', 'string', 'flange', 'frame of the position and posture tasks (a frame of the model file)',
+              read_only_reason=_ARMING_FIXED),
+    ParamSpec('task.stack', 'string_array', list(TASK_SIZES),
+              'task types in stack order, sizes summing to 7: position (3, m), posture (2, [r31, r32] '
+              'of the frame rotation), joints (the joints of task.joint_subset, rad)',
+              choices=tuple(TASK_SIZES), read_only_reason=_ARMING_FIXED),
+    ParamSpec('task.joint_subset', 'integer_array', [3, 7], 'joints of the joints task (1-based joint numbers)',
+              1, N_JOINTS, read_only_reason=_ARMING_FIXED),
+    ParamSpec('task.damping_max', 'double', 0.05,
+              'lambda_max (1): W = J^T (J J^T + lambda^2 I)^-1 with lambda^2 = lambda_max^2 (1 - (sigma_min / '
+              'sigma_0)^2) while sigma_min < sigma_0, else W = J^-1', 0.0, 1.0, read_only_reason=_ARMING_FIXED),
+    ParamSpec('task.sigma_threshold', 'double', 0.05,
+              'sigma_0 (1): smallest singular value of J below which W is damped', 1e-6, 10.0,
+              read_only_reason=_ARMING_FIXED),
+    ParamSpec('reference.check_horizon_s', 'double', 10.0,
+              'task space: before arming, the stacked reference is followed by inverse kinematics over '
+              '[0, this] s and refused unless reachable inside the joint position and speed limits (Assumption 2)',
+              0.01, 3600.0, read_only_reason=_ARMING_FIXED),
+    ParamSpec('reference.position.type', 'string', 'hold',
+              'position task reference: hypotrochoid, quintic (start_m -> goal_m in duration_s) or hold',
+              choices=('hypotrochoid', 'quintic', 'hold'), read_only_reason=_ARMING_FIXED),
+    ParamSpec('reference.position.start_m', 'double_array', [],
+              'quintic start (m, world); empty = the measured frame position at arming', -2.0, 2.0,
+              length=(0, 3), read_only_reason=_ARMING_FIXED),
+    ParamSpec('reference.position.goal_m', 'double_array', [],
+              'quintic goal (m, world); empty = the start', -2.0, 2.0, length=(0, 3), read_only_reason=_ARMING_FIXED),
+    ParamSpec('reference.position.duration_s', 'double', 4.0, 'duration of the Cartesian quintic (s)',
+              0.01, 3600.0, read_only_reason=_ARMING_FIXED),
+    ParamSpec('reference.position.centre_m', 'double_array', [],
+              'hypotrochoid centre (m, world); empty = placed so that the curve starts at the measured position',
+              -2.0, 2.0, length=(0, 3), read_only_reason=_ARMING_FIXED),
+    ParamSpec('reference.position.plane', 'string', 'xy', 'hypotrochoid plane (world axes)',
+              choices=('xy', 'yz', 'xz'), read_only_reason=_ARMING_FIXED),
+    ParamSpec('reference.position.R_m', 'double', 0.1, 'hypotrochoid fixed-circle radius R (m)', 1e-4, 1.0,
+              read_only_reason=_ARMING_FIXED),
+    ParamSpec('reference.position.r_m', 'double', 0.06, 'hypotrochoid rolling-circle radius r (m)', 1e-4, 1.0,
+              read_only_reason=_ARMING_FIXED),
+    ParamSpec('reference.position.d_m', 'double', 0.04, 'hypotrochoid pen distance d from the rolling centre (m)',
+              0.0, 1.0, read_only_reason=_ARMING_FIXED),
+    ParamSpec('reference.position.period_s', 'double', 8.0, 'hypotrochoid period P of theta = 2 pi t / P (s)',
+              0.1, 3600.0, read_only_reason=_ARMING_FIXED),
+    ParamSpec('reference.posture.goal', 'double_array', [0.0, 0.0],
+              'posture goal [r31, r32] (1), reached by a quintic in reference.posture.duration_s; '
+              '[0, 0] = z axis vertical; empty = hold the measured posture', -1.0, 1.0, length=(0, 2),
+              read_only_reason=_ARMING_FIXED),
+    ParamSpec('reference.posture.duration_s', 'double', 1.0, 'duration of the posture quintic (s)',
+              0.01, 3600.0, read_only_reason=_ARMING_FIXED),
+    ParamSpec('reference.joints.type', 'string', 'sine',
+              'joints task reference: sine (q_i0 + A sin(2 pi t / P)), quintic (start_rad -> goal_rad) or hold',
+              choices=('sine', 'quintic', 'hold'), read_only_reason=_ARMING_FIXED),
+    ParamSpec('reference.joints.start_rad', 'double_array', [],
+              'q_i0 / quintic start per joint of task.joint_subset (rad); empty = measured at arming',
+              -2 * math.pi, 2 * math.pi, read_only_reason=_ARMING_FIXED),
+    ParamSpec('reference.joints.goal_rad', 'double_array', [],
+              'quintic goal per joint of task.joint_subset (rad); empty = the start', -2 * math.pi, 2 * math.pi,
+              read_only_reason=_ARMING_FIXED),
+    ParamSpec('reference.joints.amplitude_rad', 'double_array', [0.01],
+              'sine amplitude A (rad): one value, or one per joint of task.joint_subset', -1.0, 1.0,
+              read_only_reason=_ARMING_FIXED),
+    ParamSpec('reference.joints.period_s', 'double', 10.0, 'sine period P (s)', 0.01, 3600.0,
+              read_only_reason=_ARMING_FIXED),
+    ParamSpec('reference.joints.duration_s', 'double', 4.0, 'duration of the joints quintic (s)', 0.01, 3600.0,
+              read_only_reason=_ARMING_FIXED),
 )
 SPECS: dict[str, ParamSpec] = {spec.name: spec for spec in PARAMETERS}
 LIVE_PARAMETERS = tuple(spec.name for spec in PARAMETERS if not spec.read_only)
@@ -250,12 +326,32 @@ def _check_consistency(p: Mapping[str, Any]) -> None:
                           f'a value below limits.q_max_rad[{i}] = {q_max[i]}')
     if len(set(p['joint_names'])) != len(p['joint_names']):
         raise ConfigError('joint_names', list(p['joint_names']), 'distinct names')
+    if p['task.space'] == 'task':
+        _check_task_stack(p)
     for name in ('reference.start_rad', 'reference.goal_rad'):
         ref = p[name]
         if ref.size and (np.any(ref < q_min) or np.any(ref > q_max)):
             i = int(np.flatnonzero((ref < q_min) | (ref > q_max))[0])
             raise ConfigError(f'{name}[{i}]', float(ref[i]),
                               f'a value inside [limits.q_min_rad, limits.q_max_rad] = [{q_min[i]}, {q_max[i]}]')
+
+
+def _check_task_stack(p: Mapping[str, Any]) -> None:
+    stack, subset = p['task.stack'], p['task.joint_subset']
+    if len(set(stack)) != len(stack):
+        raise ConfigError('task.stack', list(stack), 'distinct task types')
+    if len(set(subset)) != len(subset):
+        raise ConfigError('task.joint_subset', list(subset), 'distinct joint numbers')
+    sizes = [len(subset) if TASK_SIZES[name] is None else TASK_SIZES[name] for name in stack]
+    if sum(sizes) != N_JOINTS:
+        raise ConfigError('task.stack', list(stack), f'task sizes summing to {N_JOINTS} (now {sizes}; '
+                          'position 3, posture 2, joints len(task.joint_subset))')
+    if 'joints' in stack:
+        for name in ('reference.joints.start_rad', 'reference.joints.goal_rad', 'reference.joints.amplitude_rad'):
+            allowed = (0, 1, len(subset)) if name.endswith('amplitude_rad') else (0, len(subset))
+            if p[name].size not in allowed:
+                raise ConfigError(name, p[name].tolist(), f'an array of length {" or ".join(map(str, allowed))} '
+                                  f'(task.joint_subset = {list(subset)})')
 
 
 def flatten_parameters(nested: Mapping[str, Any], prefix: str = '') -> dict[str, Any]:

@@ -15,11 +15,12 @@ from typing import Any
 
 import numpy as np
 
-from sit_controller.core.config import SPECS, ConfigError, ControllerConfig
+from sit_controller.core.config import SPECS, ConfigError, ControllerConfig, Limits
 from sit_controller.core.constraints import ConstraintLaw
 from sit_controller.core.generators import TimeBasedGenerator
 from sit_controller.core.references import QuinticJointReference
 from sit_controller.core.saturation import InputLimiter
+from sit_controller.core.task_space import build_task_and_reference, check_task_reference
 from sit_controller.core.tasks import JointSpaceTask
 
 
@@ -42,12 +43,31 @@ def horizons_per_component(config: ControllerConfig, task) -> np.ndarray:
     return np.repeat(horizons, sizes)
 
 
+def check_joint_reference(reference: QuinticJointReference, lim: Limits) -> None:
+    """Assumption 2 for an armed joint quintic: positions inside the limits, peak speeds below dq_max."""
+    lo, hi = reference.extremes()
+    bad = np.flatnonzero((lo < lim.q_min_rad) | (hi > lim.q_max_rad))
+    if bad.size:
+        i = int(bad[0])
+        raise ConfigError(f'reference (joint {i + 1})', [float(lo[i]), float(hi[i])],
+                          f'positions inside [{lim.q_min_rad[i]}, {lim.q_max_rad[i]}] rad (Assumption 2)')
+    speed = reference.peak_speed()
+    bad = np.flatnonzero(speed > lim.dq_max_rad_s)
+    if bad.size:
+        i = int(bad[0])
+        raise ConfigError('reference.duration_s', reference.duration_s,
+                          f'a duration giving joint {i + 1} a peak speed below {lim.dq_max_rad_s[i]} rad/s '
+                          f'(now {speed[i]:.3f}; Assumption 2)')
+
+
 class SitController:
     """One `step(t, q, dq) -> u` per tick, preallocated; telemetry stays readable after each step."""
 
     def __init__(self, config: ControllerConfig, task=None, reference=None):
         n = len(config.joint_names)
         self.config = config
+        if task is None and config.parameters['task.space'] == 'task':
+            task, reference = build_task_and_reference(config)
         self.task = task if task is not None else JointSpaceTask(n)
         self.reference = reference if reference is not None else build_joint_reference(config)
         if self.task.dim != n:
@@ -100,7 +120,10 @@ class SitController:
         self.task.evaluate(q, dq)
         self.reference.arm(self.task.x)
         if self.task.is_identity:
-            self._check_joint_reference()
+            check_joint_reference(self.reference, self.config.limits)
+        else:
+            check_task_reference(self.task, self.reference, q, self.config.limits,
+                                 self.config.parameters['reference.check_horizon_s'])
         self.reference.evaluate(0.0)
         np.subtract(self.task.x, self.reference.x, out=self.e)
         np.subtract(self.task.x_dot, self.reference.x_dot, out=self.e_dot)
@@ -115,22 +138,6 @@ class SitController:
         """Stop commanding; the limiter forgets its history (the next command starts from zero)."""
         self.armed = False
         self.limiter.reset()
-
-    def _check_joint_reference(self) -> None:
-        lim = self.config.limits
-        lo, hi = self.reference.extremes()
-        bad = np.flatnonzero((lo < lim.q_min_rad) | (hi > lim.q_max_rad))
-        if bad.size:
-            i = int(bad[0])
-            raise ConfigError(f'reference (joint {i + 1})', [float(lo[i]), float(hi[i])],
-                              f'positions inside [{lim.q_min_rad[i]}, {lim.q_max_rad[i]}] rad (Assumption 2)')
-        speed = self.reference.peak_speed()
-        bad = np.flatnonzero(speed > lim.dq_max_rad_s)
-        if bad.size:
-            i = int(bad[0])
-            raise ConfigError('reference.duration_s', self.reference.duration_s,
-                              f'a duration giving joint {i + 1} a peak speed below {lim.dq_max_rad_s[i]} rad/s '
-                              f'(now {speed[i]:.3f}; Assumption 2)')
 
     def step(self, t_s: float, q: np.ndarray, dq: np.ndarray) -> np.ndarray:
         """One control tick at time t_s (s) from measured q (rad), dq (rad/s): returns u (Nm)."""

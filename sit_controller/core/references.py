@@ -1,5 +1,13 @@
-"""Reference trajectories x_r(t), x_r_dot(t), x_r_ddot(t), preallocated and evaluated in place."""
+"""Reference trajectories x_r(t), x_r_dot(t), x_r_ddot(t), preallocated and evaluated in place.
+
+Every reference has `arm(x_measured)` (binds what the configuration left unspecified to the measured
+task coordinates at the arming instant), `evaluate(t)` (fills `x`, `x_dot`, `x_ddot`) and `dim`.
+QuinticJointReference is coordinate-agnostic: the same quintic serves joint space and the Cartesian
+point-to-point (QuinticReference). StackedReference stacks one reference per task of a TaskStack.
+"""
 from __future__ import annotations
+
+import math
 
 import numpy as np
 
@@ -51,3 +59,119 @@ class QuinticJointReference:
     def peak_speed(self) -> np.ndarray:
         """max_t |x_r_dot|: the quintic peaks at s = 1/2 with 15/8 |delta| / D."""
         return 1.875 * np.abs(self.delta) / self.duration_s
+
+
+QuinticReference = QuinticJointReference   # the same rest-to-rest quintic, in any coordinates
+
+
+class SineReference:
+    """x_r(t) = x0 + A sin(2 pi t / P): x_dot = A w cos(w t), x_ddot = -A w^2 sin(w t), w = 2 pi / P.
+
+    `start` (x0) None: the measured x at arming. `amplitude` is one value or one per component.
+    """
+
+    def __init__(self, start, amplitude, period_s: float, dim: int):
+        self._start_given = None if start is None else np.array(start, dtype=float)
+        self.amplitude = np.broadcast_to(np.array(amplitude, dtype=float), (dim,)).copy()
+        self.period_s = float(period_s)
+        self.rate_rad_s = 2.0 * math.pi / self.period_s
+        self.dim = dim
+        self.start = np.zeros(dim)
+        self.x = np.zeros(dim)
+        self.x_dot = np.zeros(dim)
+        self.x_ddot = np.zeros(dim)
+
+    def arm(self, x_measured: np.ndarray) -> None:
+        self.start[:] = x_measured if self._start_given is None else self._start_given
+
+    def evaluate(self, t_s: float) -> None:
+        w = self.rate_rad_s
+        s, c = math.sin(w * t_s), math.cos(w * t_s)
+        np.multiply(self.amplitude, s, out=self.x)
+        self.x += self.start
+        np.multiply(self.amplitude, w * c, out=self.x_dot)
+        np.multiply(self.amplitude, -w * w * s, out=self.x_ddot)
+
+    def extremes(self) -> tuple[np.ndarray, np.ndarray]:
+        spread = np.abs(self.amplitude)
+        return self.start - spread, self.start + spread
+
+    def peak_speed(self) -> np.ndarray:
+        return np.abs(self.amplitude) * self.rate_rad_s
+
+
+PLANE_AXES = {'xy': (0, 1, 2), 'yz': (1, 2, 0), 'xz': (0, 2, 1)}   # (a, b, normal) world axes
+
+
+class HypotrochoidReference:
+    """A hypotrochoid in a coordinate plane (a, b) of the world, theta = 2 pi t / P, k = (R - r) / r:
+        a = c_a + (R - r) cos(theta) + d cos(k theta)
+        b = c_b + (R - r) sin(theta) - d sin(k theta),      normal coordinate = c_n
+    It starts at c + (R - r + d) e_a. `centre` None: the centre is placed so that the curve starts
+    at the measured position at arming. Lengths in m, period in s.
+    """
+
+    dim = 3
+
+    def __init__(self, big_radius_m: float, small_radius_m: float, pen_distance_m: float, period_s: float,
+                 plane: str = 'xy', centre=None):
+        self.big_radius_m, self.small_radius_m = float(big_radius_m), float(small_radius_m)
+        self.pen_distance_m, self.period_s = float(pen_distance_m), float(period_s)
+        self.axes = PLANE_AXES[plane]
+        self._centre_given = None if centre is None else np.array(centre, dtype=float)
+        self.centre = np.zeros(3)
+        self.x = np.zeros(3)
+        self.x_dot = np.zeros(3)
+        self.x_ddot = np.zeros(3)
+
+    @property
+    def start_offset_m(self) -> float:
+        """Distance of the start point from the centre along e_a: R - r + d."""
+        return self.big_radius_m - self.small_radius_m + self.pen_distance_m
+
+    def arm(self, x_measured: np.ndarray) -> None:
+        if self._centre_given is None:
+            self.centre[:] = x_measured
+            self.centre[self.axes[0]] -= self.start_offset_m
+        else:
+            self.centre[:] = self._centre_given
+
+    def evaluate(self, t_s: float) -> None:
+        rr, d = self.big_radius_m - self.small_radius_m, self.pen_distance_m
+        k = rr / self.small_radius_m
+        w = 2.0 * math.pi / self.period_s
+        th = w * t_s
+        c1, s1, ck, sk = math.cos(th), math.sin(th), math.cos(k * th), math.sin(k * th)
+        a, b, _ = self.axes
+        self.x[:] = self.centre
+        self.x[a] += rr * c1 + d * ck
+        self.x[b] += rr * s1 - d * sk
+        self.x_dot[a] = w * (-rr * s1 - d * k * sk)
+        self.x_dot[b] = w * (rr * c1 - d * k * ck)
+        self.x_ddot[a] = w * w * (-rr * c1 - d * k * k * ck)
+        self.x_ddot[b] = w * w * (-rr * s1 + d * k * k * sk)
+
+
+class StackedReference:
+    """x_r = [x_r1; ...; x_rk]: one reference per task, in the order and sizes of the task stack."""
+
+    def __init__(self, parts, sizes):
+        self.parts = tuple(parts)
+        self.sizes = tuple(sizes)
+        self.dim = sum(self.sizes)
+        bounds = np.cumsum((0,) + self.sizes)
+        self._slices = [slice(int(a), int(b)) for a, b in zip(bounds, bounds[1:])]
+        self.x = np.zeros(self.dim)
+        self.x_dot = np.zeros(self.dim)
+        self.x_ddot = np.zeros(self.dim)
+
+    def arm(self, x_measured: np.ndarray) -> None:
+        for part, s in zip(self.parts, self._slices):
+            part.arm(x_measured[s])
+
+    def evaluate(self, t_s: float) -> None:
+        for part, s in zip(self.parts, self._slices):
+            part.evaluate(t_s)
+            self.x[s] = part.x
+            self.x_dot[s] = part.x_dot
+            self.x_ddot[s] = part.x_ddot

@@ -1,7 +1,9 @@
 """Task maps x = f(q) with Jacobian J = df/dq, and the torque direction W = J^-1.
 
-A task object exposes `dim`, and `evaluate(q, dq)` filling `x`, `x_dot` (= J dq) and `W`
-(n x n, the (damped) inverse of the stacked square Jacobian) in place.
+A task object exposes `dim`, `task_sizes`, `is_identity`, and `evaluate(q, dq)` filling `x`,
+`x_dot` (= J dq) and `W` (n x n, the (damped) inverse of the stacked square Jacobian) in place.
+JointSpaceTask is f = q; TaskStack stacks the task types of TASK_TYPES (joint subset, frame
+position, z-axis-up posture) with Pinocchio kinematics of the one model file.
 """
 from __future__ import annotations
 
@@ -23,3 +25,178 @@ class JointSpaceTask:
         """x = q, x_dot = dq (W stays I)."""
         self.x[:] = q
         self.x_dot[:] = dq
+
+
+class JointSubsetTask:
+    """f(q) = q_S for 0-based joint indices S: J has the unit rows e_i^T, drift J_dot dq = 0."""
+
+    def __init__(self, joints: tuple[int, ...]):
+        self.joints = np.array(joints, dtype=int)
+        self.size = self.joints.size
+        self.name = 'joints'
+        self._rows = np.arange(self.size)
+
+    def fill(self, kin: FrameKinematics, q: np.ndarray, x: np.ndarray, jac: np.ndarray) -> None:
+        """x = q_S; J = rows of the identity."""
+        x[:] = q[self.joints]
+        jac[:] = 0.0
+        jac[self._rows, self.joints] = 1.0
+
+    def fill_drift(self, kin: FrameKinematics, dq: np.ndarray, out: np.ndarray) -> None:
+        out[:] = 0.0
+
+
+class FramePositionTask:
+    """f(q) = p (m), the frame origin in the world; J = the linear rows of the LOCAL_WORLD_ALIGNED
+    frame Jacobian; J_dot dq = the frame's classical linear acceleration at ddq = 0."""
+
+    size = 3
+    name = 'position'
+
+    def fill(self, kin: FrameKinematics, q: np.ndarray, x: np.ndarray, jac: np.ndarray) -> None:
+        x[:] = kin.position
+        jac[:] = kin.jacobian[:3]
+
+    def fill_drift(self, kin: FrameKinematics, dq: np.ndarray, out: np.ndarray) -> None:
+        out[:] = kin.bias_linear
+
+
+class ZAxisUpPostureTask:
+    """x = [r31, r32] (1): the world-z components of the frame's x and y axes, zero when the frame's
+    z axis is vertical. With c_j = R e_j x e_z and omega = J_w dq (world frame):
+        d/dt r3j = omega . c_j,  so J_j = c_j^T J_w,  and
+        J_dot_j dq = alpha0 . c_j + omega . ((omega x R e_j) x e_z),  alpha0 = J_w_dot dq.
+    """
+
+    size = 2
+    name = 'posture'
+
+    def fill(self, kin: FrameKinematics, q: np.ndarray, x: np.ndarray, jac: np.ndarray) -> None:
+        rot, j_w = kin.rotation, kin.jacobian[3:]
+        x[:] = rot[2, :2]
+        for j in range(2):            # R e_j x e_z = (R[1, j], -R[0, j], 0)
+            np.multiply(rot[1, j], j_w[0], out=jac[j])
+            jac[j] -= rot[0, j] * j_w[1]
+
+    def fill_drift(self, kin: FrameKinematics, dq: np.ndarray, out: np.ndarray) -> None:
+        rot, omega, alpha0 = kin.rotation, kin.omega, kin.bias_angular
+        for j in range(2):
+            axis = rot[:, j]
+            w_cross = np.cross(omega, axis)                 # d/dt (R e_j)
+            out[j] = (alpha0[0] * axis[1] - alpha0[1] * axis[0]
+                      + omega[0] * w_cross[1] - omega[1] * w_cross[0])
+
+
+class FrameKinematics:
+    """Pinocchio forward kinematics of one frame of the one model file (FR3_MJCF_PATH).
+
+    `update(q)` fills `position` (m), `rotation` (world from frame) and the 6 x n
+    LOCAL_WORLD_ALIGNED `jacobian` (linear rows first); `update_bias(q, dq)` fills the frame's
+    angular velocity `omega` and the classical acceleration at ddq = 0 (`bias_linear`, `bias_angular`).
+    """
+
+    def __init__(self, frame: str, model=None):
+        import pinocchio
+
+        from sit_controller.models import FR3_MJCF_PATH
+        self._pin = pinocchio
+        self.model = model if model is not None else pinocchio.buildModelFromMJCF(str(FR3_MJCF_PATH))
+        self.data = self.model.createData()
+        if not self.model.existFrame(frame):
+            raise KeyError(frame)
+        self.frame = frame
+        self.frame_id = self.model.getFrameId(frame)
+        n = self.model.nv
+        self.position = np.zeros(3)
+        self.rotation = np.eye(3)
+        self.jacobian = np.zeros((6, n))
+        self.omega = np.zeros(3)
+        self.bias_linear = np.zeros(3)
+        self.bias_angular = np.zeros(3)
+        self._zero = np.zeros(n)
+
+    def replica(self) -> FrameKinematics:
+        """The same model and frame with its own Pinocchio data (for a second evaluation point)."""
+        return FrameKinematics(self.frame, self.model)
+
+    def update(self, q: np.ndarray) -> None:
+        pin, model, data = self._pin, self.model, self.data
+        pin.computeJointJacobians(model, data, q)
+        placement = pin.updateFramePlacement(model, data, self.frame_id)
+        self.position[:] = placement.translation
+        self.rotation[:] = placement.rotation
+        self.jacobian[:] = pin.getFrameJacobian(model, data, self.frame_id, pin.LOCAL_WORLD_ALIGNED)
+
+    def update_bias(self, q: np.ndarray, dq: np.ndarray) -> None:
+        pin, model, data = self._pin, self.model, self.data
+        pin.forwardKinematics(model, data, q, dq, self._zero)
+        frame = pin.LOCAL_WORLD_ALIGNED
+        self.omega[:] = pin.getFrameVelocity(model, data, self.frame_id, frame).angular
+        bias = pin.getFrameClassicalAcceleration(model, data, self.frame_id, frame)
+        self.bias_linear[:] = bias.linear
+        self.bias_angular[:] = bias.angular
+
+
+TASK_TYPES = {'position': FramePositionTask, 'posture': ZAxisUpPostureTask, 'joints': JointSubsetTask}
+
+
+class TaskStack:
+    """x = [f_1(q); ...; f_k(q)], J = [J_1; ...; J_k] square (sum m_i = n), W = damped J^-1.
+
+    Damped least squares, W = J^T (J J^T + lambda^2 I)^-1, with the damping switched on only near a
+    singularity: lambda^2 = lambda_max^2 (1 - (sigma_min / sigma_0)^2) when the smallest singular
+    value sigma_min < sigma_0, else 0 (W = J^-1 exactly). `damping` (lambda) and `sigma_min` report it.
+    `evaluate(q, dq)` fills x, x_dot = J dq, J and W in place; `evaluate_drift(q, dq)` fills
+    `drift` = J_dot dq (for inverse-dynamics baselines and second-order IK).
+    """
+
+    is_identity = False
+
+    def __init__(self, tasks, kinematics: FrameKinematics, damping_max: float = 0.05,
+                 sigma_threshold: float = 0.05):
+        self.tasks = tuple(tasks)
+        self.kinematics = kinematics
+        self.task_sizes = tuple(task.size for task in self.tasks)
+        self.dim = sum(self.task_sizes)
+        n = kinematics.model.nv
+        if self.dim != n:
+            raise ValueError(f'task dimensions {self.task_sizes} sum to {self.dim}, not {n}')
+        bounds = np.cumsum((0,) + self.task_sizes)
+        self.slices = {task.name: slice(int(a), int(b)) for task, a, b in zip(self.tasks, bounds, bounds[1:])}
+        self.damping_max, self.sigma_threshold = float(damping_max), float(sigma_threshold)
+        self.x = np.zeros(n)
+        self.x_dot = np.zeros(n)
+        self.J = np.zeros((n, n))
+        self.W = np.zeros((n, n))
+        self.drift = np.zeros(n)
+        self.damping = 0.0
+        self.sigma_min = 0.0
+        self._jjt = np.zeros((n, n))
+        self._views = [(task, self.x[s], self.J[s], self.drift[s])
+                       for task, s in zip(self.tasks, self.slices.values())]
+
+    def replica(self) -> TaskStack:
+        """The same tasks and damping on their own kinematics data (evaluations do not interfere)."""
+        return TaskStack(self.tasks, self.kinematics.replica(), self.damping_max, self.sigma_threshold)
+
+    def evaluate(self, q: np.ndarray, dq: np.ndarray) -> None:
+        """Fill x, J, x_dot = J dq and W (the damped inverse)."""
+        kin = self.kinematics
+        kin.update(q)
+        for task, x, jac, _ in self._views:
+            task.fill(kin, q, x, jac)
+        np.matmul(self.J, dq, out=self.x_dot)
+        self.sigma_min = float(np.linalg.svd(self.J, compute_uv=False)[-1])
+        ratio = self.sigma_min / self.sigma_threshold
+        damping_sq = self.damping_max**2 * (1.0 - ratio**2) if ratio < 1.0 else 0.0
+        self.damping = damping_sq**0.5
+        np.matmul(self.J, self.J.T, out=self._jjt)
+        self._jjt.flat[::self.dim + 1] += damping_sq
+        self.W[:] = np.linalg.solve(self._jjt, self.J).T
+
+    def evaluate_drift(self, q: np.ndarray, dq: np.ndarray) -> None:
+        """Fill drift = J_dot(q, dq) dq (call after evaluate(q, dq))."""
+        kin = self.kinematics
+        kin.update_bias(q, dq)
+        for task, _, _, drift in self._views:
+            task.fill_drift(kin, dq, drift)

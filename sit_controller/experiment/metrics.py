@@ -59,5 +59,17 @@ def summarize(rec: Recording, *, scenario: str, controller: str, tolerance: floa
         'min_pos_margin_rad': float(np.min(np.minimum(q - rec.q_min_rad, rec.q_max_rad - q))),
         'ticks': int(t.size),
     }
+    summary.update(task_space_summary(rec))
     summary.update(rec.extras)
     return summary
+
+
+def task_space_summary(rec: Recording) -> dict:
+    """Task-space runs: the largest position error (m) and posture error (1) after T, by norm."""
+    after = rec.t_s >= rec.horizon_s
+    out = {}
+    for name, key in (('position', 'max_pos_err_after_T_m'), ('posture', 'max_posture_err_after_T')):
+        e = rec.task_columns(name)
+        if e is not None:
+            out[key] = _max_or_zero(np.linalg.norm(e[after], axis=1))
+    return out

@@ -110,3 +110,76 @@ def plot_recording(rec: Recording, out_dir: Path, title: str) -> list[Path]:
     if np.isfinite(rec['zeta_norm']).any():
         paths.append(plot_barrier(rec, out_dir / 'barrier.png', title))
     return paths
+
+
+def _flange_path_m(rec: Recording) -> tuple[np.ndarray, np.ndarray]:
+    """Measured and reference positions of the position task (x = e + x_r), each (ticks, 3)."""
+    reference = rec.task_columns('position', 'x_ref')
+    return rec.task_columns('position') + reference, reference
+
+
+def plot_compare_errors(recs: dict[str, Recording], path: Path, title: str) -> Path:
+    """Task errors of every controller on one scenario (the paper's Figs. 3 d, 4 a, 5 a): |e| against
+    the Theorem-1 bound and, in task space, |e_position| (m) and |e_posture| (1); the cable tension
+    when the run has a suspended load."""
+    first = next(iter(recs.values()))
+    rows = [('|e|', None)]
+    if first.task_slices:
+        rows += [('|e position| [m]', 'position'), ('|e posture| [1]', 'posture')]
+        rows = [row for row in rows if row[1] is None or row[1] in first.task_slices]
+    with_cable = 'cable_tension_n' in first.series
+    fig, axes = plt.subplots(len(rows) + with_cable, 1, figsize=(8, 2.6 * (len(rows) + with_cable)), sharex=True)
+    axes = np.atleast_1d(axes)
+    for ax, (label, task) in zip(axes, rows):
+        for name, rec in recs.items():
+            e = rec['e'] if task is None else rec.task_columns(task)
+            ax.semilogy(rec.t_s, np.maximum(np.linalg.norm(e, axis=1), 1e-9), label=name, linewidth=1)
+        if task is None:
+            ax.axhline(first.eps_bound, color='r', linestyle='--', label=f'Theorem 1 bound {first.eps_bound:.3g}')
+        ax.set_ylabel(label)
+        _mark_horizon(ax, first)
+    axes[0].set_title(title)
+    axes[0].legend(fontsize=7, ncol=3)
+    if with_cable:
+        for name, rec in recs.items():
+            axes[-1].plot(rec.t_s, rec['cable_tension_n'], label=name, linewidth=1)
+        axes[-1].set_ylabel('cable tension [N]')
+        _mark_horizon(axes[-1], first)
+    axes[-1].set_xlabel('t since arming [s]')
+    fig.tight_layout()
+    fig.savefig(path, dpi=90)
+    plt.close(fig)
+    return path
+
+
+def plot_path_3d(recs: dict[str, Recording], path: Path, title: str) -> Path:
+    """The flange path of every controller against the reference, in 3-D (the paper's Figs. 4 b, 5 b)."""
+    fig = plt.figure(figsize=(7, 6))
+    ax = fig.add_subplot(projection='3d')
+    reference = None
+    for name, rec in recs.items():
+        measured, reference = _flange_path_m(rec)
+        ax.plot(*measured.T, label=name, linewidth=1)
+    ax.plot(*reference.T, 'k--', label='reference', linewidth=1)
+    ax.set_xlabel('x [m]')
+    ax.set_ylabel('y [m]')
+    ax.set_zlabel('z [m]')
+    ax.set_title(title)
+    ax.legend(fontsize=7)
+    fig.tight_layout()
+    fig.savefig(path, dpi=90)
+    plt.close(fig)
+    return path
+
+
+def plot_comparison(recs: dict[str, Recording], out_dir: Path, scenario: str) -> list[Path]:
+    """The figures of one scenario in sit-compare: errors of all controllers, the 3-D path (task
+    space), and joints and torques against their limits for each controller."""
+    out_dir.mkdir(parents=True, exist_ok=True)
+    paths = [plot_compare_errors(recs, out_dir / f'{scenario}_errors.png', f'{scenario}: task errors')]
+    if 'position' in next(iter(recs.values())).task_slices:
+        paths.append(plot_path_3d(recs, out_dir / f'{scenario}_path.png', f'{scenario}: flange path'))
+    for name, rec in recs.items():
+        paths.append(plot_joints(rec, out_dir / f'{scenario}_{name}_joints.png', f'{scenario} ({name})'))
+        paths.append(plot_torques(rec, out_dir / f'{scenario}_{name}_torques.png', f'{scenario} ({name})'))
+    return paths

@@ -31,6 +31,15 @@ class Recording:
     eps_bound: float
     error_unit: str = 'rad'
     extras: dict[str, Any] = dataclasses.field(default_factory=dict)
+    # task-space runs: task name -> (start, stop) columns of e / x_ref (empty in joint space)
+    task_slices: dict[str, tuple[int, int]] = dataclasses.field(default_factory=dict)
+
+    def task_columns(self, name: str, field: str = 'e') -> np.ndarray | None:
+        """The columns of one task (e.g. 'position') of a vector series, or None if not a task-space run."""
+        if name not in self.task_slices:
+            return None
+        start, stop = self.task_slices[name]
+        return self.series[field][:, start:stop]
 
     def __getitem__(self, name: str) -> np.ndarray:
         return self.series[name]
@@ -69,3 +78,18 @@ class RecordingBuffer:
 
     def trimmed(self) -> tuple[np.ndarray, dict[str, np.ndarray]]:
         return self.t_s[:self.size], {name: v[:self.size] for name, v in self.series.items()}
+
+
+CABLE_TIGHT_THRESHOLD_N = 0.1   # a cable pulling harder than this is tight
+
+
+def cable_summary(t_s: np.ndarray, tension_n: np.ndarray) -> dict[str, Any]:
+    """Slack/tight facts of a suspended-load run from its per-tick cable tension (N)."""
+    tight = tension_n > CABLE_TIGHT_THRESHOLD_N
+    first = np.flatnonzero(tight)
+    return {
+        'cable_initially_slack': bool(not tight[0]) if tight.size else None,
+        'cable_tight_time_s': float(t_s[first[0]]) if first.size else None,
+        'cable_slack_to_tight_transitions': int(np.count_nonzero(tight[1:] & ~tight[:-1])),
+        'cable_max_tension_n': float(tension_n.max()) if tension_n.size else 0.0,
+    }

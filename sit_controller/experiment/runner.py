@@ -5,12 +5,20 @@ import time
 
 import numpy as np
 
+from sit_controller.core.baselines import BASELINES
 from sit_controller.core.law import SitController
-from sit_controller.experiment.recording import Recording, RecordingBuffer
+from sit_controller.experiment.recording import Recording, RecordingBuffer, cable_summary
 from sit_controller.experiment.scenario import Scenario
 from sim_bridge.plant import Fr3Plant, WrenchPulse, build_model
 
-CONTROLLER_FACTORIES = {'sit': SitController}
+CONTROLLER_FACTORIES = {'sit': SitController, **BASELINES}
+TASK_SPACE_ONLY = ('osc',)   # baselines that need a task stack (task.space = task)
+
+
+def applicable_controllers(scenario: Scenario) -> list[str]:
+    """The controllers that can run the scenario: all in task space, all but TASK_SPACE_ONLY in joint space."""
+    task_space = scenario.controller_parameters.get('task.space', 'joint') == 'task'
+    return [name for name in CONTROLLER_FACTORIES if task_space or name not in TASK_SPACE_ONLY]
 
 
 def build_plant(scenario: Scenario) -> Fr3Plant:
@@ -26,10 +34,12 @@ def build_plant(scenario: Scenario) -> Fr3Plant:
 def recording_from_buffer(buffer: RecordingBuffer, controller, scenario: Scenario) -> Recording:
     config = scenario.controller_config()
     t_s, series = buffer.trimmed()
+    task_slices = {name: (s.start, s.stop) for name, s in getattr(controller.task, 'slices', {}).items()}
     return Recording(t_s=t_s, series=series, q_min_rad=config.limits.q_min_rad,
                      q_max_rad=config.limits.q_max_rad, dq_max_rad_s=config.limits.dq_max_rad_s,
                      tau_max_nm=config.limits.tau_max_nm, omega=config.gains.omega,
-                     horizon_s=float(config.horizons_s.max()), eps_bound=config.theorem_error_bound())
+                     horizon_s=float(config.horizons_s.max()), eps_bound=config.theorem_error_bound(),
+                     error_unit='task' if task_slices else 'rad', task_slices=task_slices)
 
 
 def run_in_process(scenario: Scenario, controller_name: str = 'sit') -> tuple[Recording, float]:
@@ -39,6 +49,7 @@ def run_in_process(scenario: Scenario, controller_name: str = 'sit') -> tuple[Re
     plant = build_plant(scenario)
     ticks = int(round(scenario.duration_s / plant.dt_s))
     buffer = RecordingBuffer(ticks, len(config.joint_names))
+    tension_n = np.zeros(ticks) if 'suspended_load_mass_kg' in scenario.plant else None
     started = time.perf_counter()
     for k in range(ticks):
         t_s, q, dq, _ = plant.observe()
@@ -46,6 +57,12 @@ def run_in_process(scenario: Scenario, controller_name: str = 'sit') -> tuple[Re
             controller.arm(t_s, q, dq)
         u = controller.step(t_s, q, dq)
         buffer.record(t_s - controller.t_armed_s, q, dq, controller)
+        if tension_n is not None:
+            tension_n[k] = plant.cable_tension_n()
         plant.step(u)
     wall_time_s = time.perf_counter() - started
-    return recording_from_buffer(buffer, controller, scenario), wall_time_s
+    recording = recording_from_buffer(buffer, controller, scenario)
+    if tension_n is not None:
+        recording.series['cable_tension_n'] = tension_n
+        recording.extras.update(cable_summary(recording.t_s, tension_n))
+    return recording, wall_time_s

@@ -1,6 +1,8 @@
 """Experiment scenarios: one YAML file names the controller parameters, the plant and the run.
 
-    scenario:   {name, duration_s, tolerance, initial_offset_deg, seed}
+    scenario:   {name, duration_s, tolerance, initial_offset_deg, seed, initial_q_rad,
+                 initial_position_offset_m (task space: start with the frame this far (m, world) from
+                 the position reference's start, by inverse kinematics from initial_q_rad or HOME_Q)}
     controller: {params_file: <ROS parameter file, relative to this file>, node_name, parameters: {...}}
     plant:      {gravity_compensation, payload_mass_kg, payload_attach_time_s, q_noise_std_rad,
                  dq_noise_std_rad_s, wrench_pulses: [{start_s, duration_s, force_n, torque_nm}]}
@@ -19,10 +21,12 @@ import numpy as np
 
 from sit_controller.core.config import (
     ConfigError, ControllerConfig, flatten_parameters, read_yaml, ros_parameters_from_yaml)
+from sit_controller.core.task_space import task_offset_start
 from sit_controller.models import HOME_Q
 
 CONTROLLER_NODE_NAME = 'sit_controller'
-_SCENARIO_KEYS = {'name', 'duration_s', 'tolerance', 'initial_offset_deg', 'seed', 'initial_q_rad'}
+_SCENARIO_KEYS = {'name', 'duration_s', 'tolerance', 'initial_offset_deg', 'seed', 'initial_q_rad',
+                  'initial_position_offset_m'}
 _PLANT_KEYS = {'gravity_compensation', 'payload_mass_kg', 'payload_attach_time_s', 'q_noise_std_rad',
                'dq_noise_std_rad_s', 'wrench_pulses', 'suspended_load_mass_kg', 'cable_length_m'}
 
@@ -106,11 +110,25 @@ def load_scenario(path: str | Path) -> Scenario:
         initial_q = np.array(run['initial_q_rad'], dtype=float)
         if initial_q.shape != (len(config.joint_names),):
             raise ConfigError(f'{where}.initial_q_rad', run['initial_q_rad'], '7 joint angles (rad)')
+    elif config.parameters['task.space'] == 'task':
+        initial_q = HOME_Q.copy()
     else:
         start = config.parameters['reference.start_rad']
         start = start if start.size else HOME_Q
         offset_rad = math.radians(_number(run, 'initial_offset_deg', 0.0, -90.0, 90.0, where))
         initial_q = initial_offset_state(start, offset_rad, config.limits.q_min_rad, config.limits.q_max_rad)
+    if 'initial_position_offset_m' in run:
+        offset_m = run['initial_position_offset_m']
+        if not (isinstance(offset_m, list) and len(offset_m) == 3
+                and all(isinstance(v, (int, float)) and not isinstance(v, bool) for v in offset_m)):
+            raise ConfigError(f'{where}.initial_position_offset_m', offset_m, '3 numbers (m, world frame)')
+        initial_q = task_offset_start(config, initial_q, offset_m)
+        lim = config.limits
+        outside = np.flatnonzero((initial_q < lim.q_min_rad) | (initial_q > lim.q_max_rad))
+        if outside.size:
+            raise ConfigError(f'{where}.initial_position_offset_m', offset_m,
+                              f'an offset reachable inside the joint limits (joint {outside[0] + 1} would be '
+                              f'at {initial_q[outside[0]]:.3f} rad)')
     return Scenario(name=str(run.get('name', path.stem)), duration_s=duration_s, tolerance=tolerance,
                     initial_q_rad=initial_q, seed=seed, controller_parameters=flat, plant=plant,
                     source=source)

@@ -1,0 +1,45 @@
+# Controller node parameters, task space (paper case b; standard ROS 2 form: --params-file).
+# Stack x = [p (3, m); [r31, r32] (2); q3, q7 (2, rad)] of the flange: 7 components, W = J^-1 (damped
+# near singularities). Tuning: docs/theory-task-space.md.
+sit_controller:
+  ros__parameters:
+    joint_names: [fr3_joint1, fr3_joint2, fr3_joint3, fr3_joint4, fr3_joint5, fr3_joint6, fr3_joint7]
+    control_period_s: 0.001
+    gains:
+      K: [25.0, 25.0, 25.0, 25.0, 25.0, 25.0, 25.0]
+      rho: 6.0
+      omega: 0.5
+      alpha: 0.01
+      beta: 50.0
+      joint_scale: [1.0, 1.0, 1.0, 1.0, 0.4, 0.3, 0.15]
+    barrier:
+      min_margin_fraction: 0.02
+    constraints:
+      kappa: [5.0, 5.0, 5.0, 5.0, 5.0, 5.0, 5.0]
+      margin_c: 0.05
+    tbg:
+      T_s: [1.5, 1.5, 1.5]          # one horizon per task: position, posture, joints
+    task:
+      space: task
+      frame: flange
+      stack: [position, posture, joints]
+      joint_subset: [3, 7]
+      damping_max: 0.05
+      sigma_threshold: 0.05
+    reference:
+      check_horizon_s: 8.0
+      position:
+        type: hypotrochoid
+        centre_m: [0.37, 0.0, 0.40]
+        plane: xy
+        R_m: 0.1
+        r_m: 0.06
+        d_m: 0.04
+        period_s: 4.0
+      posture:
+        goal: [0.0, 0.0]              # z axis vertical: r31 = r32 = 0
+        duration_s: 1.0
+      joints:
+        type: sine                    # q_i0 + 0.01 sin(2 pi t / 10), q_i0 measured at arming
+        amplitude_rad: [0.01]
+        period_s: 10.0

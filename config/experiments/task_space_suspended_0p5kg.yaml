@@ -1,0 +1,25 @@
+# Paper case c: task-space point-to-point (Cartesian quintic over 3 s) with a 0.5 kg load hanging from
+# the flange on a 0.3 m cable that starts slack (load at rest 0.27 m below the flange) and goes tight
+# when the load has fallen the rest; z axis vertical, joints 3 and 7 as in case b; T = 4 s, the
+# flange starting 0.1 m from the quintic's start. The controller does not know the load.
+scenario:
+  name: task_space_suspended_0p5kg
+  duration_s: 8.0
+  tolerance: 0.005
+  initial_position_offset_m: [-0.06, 0.0, 0.08]
+  seed: 0
+controller:
+  params_file: ../controller_task_space.yaml
+  parameters:
+    tbg:
+      T_s: [4.0]
+    reference:
+      position:
+        type: quintic
+        start_m: [0.40, -0.20, 0.45]
+        goal_m: [0.45, 0.25, 0.55]
+        duration_s: 3.0
+plant:
+  gravity_compensation: true
+  suspended_load_mass_kg: 0.5
+  cable_length_m: 0.3

@@ -1,0 +1,87 @@
+"""Paper cases b and c in process, and sit-compare on case a (1 kg payload) and case b, from the same runs."""
+import json
+
+import numpy as np
+import pytest
+
+from sit_controller.experiment import compare
+from sit_controller.experiment.metrics import summarize
+from sit_controller.experiment.runner import run_in_process
+from sit_controller.experiment.scenario import load_scenario
+
+from test_experiment_joint_space import ROOT, SCENARIOS  # noqa: F401  (same layout)
+
+RATE_LIMIT_NM_S = 1000.0 + 1e-6    # the limiter's 1 Nm per 1 ms tick, up to float rounding
+
+
+@pytest.fixture(scope='module')
+def comparison(tmp_path_factory):
+    out = tmp_path_factory.mktemp('compare')
+    assert compare.main([str(SCENARIOS / 'joint_space_payload.yaml'), str(SCENARIOS / 'task_space.yaml'),
+                         '--out', str(out)]) == 0
+    return out, json.loads((out / 'comparison.json').read_text())
+
+
+def assert_within_limits(summary):
+    assert summary['max_pos_violation_rad'] == 0.0
+    assert summary['max_vel_violation_rad_s'] == 0.0
+    assert summary['max_torque_ratio'] <= 1.0
+    assert summary['max_torque_rate_nm_s'] <= RATE_LIMIT_NM_S
+    assert summary['barrier_breaches'] == 0
+
+
+def test_case_b_sit_meets_the_bounds(comparison):
+    summary = comparison[1]['results']['task_space']['sit']
+    assert summary['initial_err_norm'] == pytest.approx(0.26, abs=1e-6)      # the 0.26 m offset
+    assert summary['T_s'] == 1.5
+    assert summary['max_pos_err_after_T_m'] <= 0.002
+    assert summary['max_posture_err_after_T'] <= 0.01
+    assert_within_limits(summary)
+
+
+def test_compare_writes_json_table_and_figures(comparison):
+    out, document = comparison
+    assert set(document['results']) == {'joint_space_payload', 'task_space'}
+    assert set(document['results']['joint_space_payload']) == {'sit', 'pd', 'ctc'}
+    assert set(document['results']['task_space']) == {'sit', 'pd', 'ctc', 'osc'}
+    assert document['provenance']['commit'] and document['provenance']['command'].startswith('sit-compare')
+    for summary in document['results']['task_space'].values():
+        assert {'max_pos_err_after_T_m', 'max_posture_err_after_T', 'settle_time_s',
+                'max_err_after_T', 'max_torque_rate_nm_s', 'barrier_breaches'} <= set(summary)
+    for name in ('joint_space_payload_errors.png', 'joint_space_payload_sit_joints.png',
+                 'joint_space_payload_sit_torques.png', 'task_space_errors.png', 'task_space_path.png',
+                 'task_space_osc_torques.png'):
+        assert (out / name).stat().st_size > 10_000
+
+
+def test_case_a_payload_table_shows_where_the_baselines_settle(comparison):
+    out, document = comparison
+    runs = document['results']['joint_space_payload']
+    sit = runs['sit']
+    assert sit['settle_time_s'] is not None and sit['settle_time_s'] <= sit['T_s']
+    assert_within_limits(sit)
+    table = (out / 'comparison.md').read_text()
+    for name in ('pd', 'ctc'):
+        summary = runs[name]
+        row = next(line for line in table.splitlines() if line.startswith(f'| joint_space_payload | {name} |'))
+        cells = [c.strip() for c in row.strip('|').split('|')]
+        settle = 'never' if summary['settle_time_s'] is None else f'{summary["settle_time_s"]:.3f}'
+        assert cells[2] == settle
+        assert cells[3] == f'{summary["max_err_after_T"]:.3g}'
+        assert cells[6] == f'{summary["max_pos_violation_rad"]:.3g}'
+        assert cells[7] == f'{summary["max_vel_violation_rad_s"]:.3g}'
+
+
+@pytest.mark.parametrize('load', ['0p5', '1'])
+def test_case_c_holds_the_flange_through_the_slack_to_tight_transition(load):
+    scenario = load_scenario(SCENARIOS / f'task_space_suspended_{load}kg.yaml')
+    recording, wall_time_s = run_in_process(scenario)
+    summary = summarize(recording, scenario=scenario.name, controller='sit', tolerance=scenario.tolerance,
+                        wall_time_s=wall_time_s)
+    tension = recording['cable_tension_n']
+    assert summary['cable_initially_slack'] and tension[0] == 0.0
+    assert summary['cable_tight_time_s'] is not None and 0.0 < summary['cable_tight_time_s'] < summary['T_s']
+    weight_n = {'0p5': 0.5, '1': 1.0}[load] * 9.81
+    assert np.median(tension[recording.t_s >= summary['T_s']]) == pytest.approx(weight_n, rel=0.2)
+    assert summary['max_pos_err_after_T_m'] < 0.005
+    assert_within_limits(summary)
