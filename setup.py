@@ -32,6 +32,10 @@ setup(
     entry_points={
         'console_scripts': [
             'sit-experiment = sit_controller.experiment.cli:main',
+            'controller_node = sit_controller.controller_node:main',
+            'sit-controller = sit_controller.controller_node:main',
+            'sim_bridge = sim_bridge.bridge_node:main',
+            'sit-sim-bridge = sim_bridge.bridge_node:main',
             'sit-compare = sit_controller.experiment.compare:main',
             'sit-record = sit_controller.bag.record:main',
             'sit-replay = sit_controller.bag.replay:main',

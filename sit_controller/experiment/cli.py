@@ -23,6 +23,9 @@ def main(argv: list[str] | None = None) -> int:
     parser.add_argument('--initial-offset-deg', type=float, default=None,
                         help='override the scenario initial offset of every joint (deg)')
     parser.add_argument('--no-plots', action='store_true', help='write summary.json only')
+    parser.add_argument('--transport', default='inprocess', choices=('inprocess', 'ros'),
+                        help='inprocess: core and plant in this process; ros: the controller and bridge '
+                             'nodes as two processes in lockstep (node logs and params in OUT/ros/)')
     args = parser.parse_args(argv)
     try:
         scenario = load_scenario(args.scenario)
@@ -31,7 +34,17 @@ def main(argv: list[str] | None = None) -> int:
             start = config.parameters['reference.start_rad']
             scenario = dataclasses.replace(scenario, initial_q_rad=initial_offset_state(
                 start, math.radians(args.initial_offset_deg), config.limits.q_min_rad, config.limits.q_max_rad))
-        recording, wall_time_s = run_in_process(scenario, args.controller)
+        if args.transport == 'ros':
+            if args.controller != 'sit':
+                parser.error('--transport ros runs the sit_controller node (--controller sit)')
+            from sit_controller.experiment.ros_transport import RosTransportError, run_over_ros
+            try:
+                recording, wall_time_s, _ = run_over_ros(scenario, args.out / 'ros')
+            except RosTransportError as err:
+                print(f'sit-experiment: ROS transport failed: {err}', file=sys.stderr)
+                return 3
+        else:
+            recording, wall_time_s = run_in_process(scenario, args.controller)
     except ConfigError as err:
         print(f'sit-experiment: {err}', file=sys.stderr)
         return 2

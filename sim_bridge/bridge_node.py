@@ -1,0 +1,289 @@
+"""ROS 2 node `sim_bridge`: the MuJoCo FR3 (sim_bridge.plant.Fr3Plant) behind franka_ros2's topics.
+
+    pub  state_topic    sensor_msgs/JointState (default /franka/joint_states): position, velocity,
+                        effort = measured joint torque (applied + gravity compensation); stamp = sim time
+    pub  /clock         rosgraph_msgs/Clock = sim time (run the controller with use_sim_time:=true)
+    sub  command_topic  std_msgs/Float64MultiArray (default /effort_controller/commands), fr3_joint1..7
+    pub  /diagnostics   diagnostic_msgs/DiagnosticArray every diagnostics_period_s
+    srv  ~/error_recovery  std_srvs/Trigger: leave communication_constraints_violation
+
+Forwarder + robot behaviour (JointGroupEffortController, libfranka): a command with NaN/Inf is
+dropped (logged, counted); a command of the wrong size is rejected with an error log; the last
+accepted command is held forever; before the first one the robot gets zero; the plant adds gravity
+compensation, clips to tau_max and rate-limits (1000 Nm/s). No physics here: all of it is Fr3Plant.
+
+Modes: `lockstep` publishes state k, waits (lockstep_timeout_s, wall clock) for the command that
+answers it, then steps: deterministic. Until the first command arrives the initial state is
+re-published at ~100 Hz without stepping; after that a timeout steps with the held command and
+counts a miss. `realtime` steps at 1 kHz of wall clock with zero-order hold; once commands have
+started, comms_loss_ticks consecutive ticks without a new one stop the robot like
+communication_constraints_violation (zero torque, commands refused) until ~/error_recovery.
+"""
+from __future__ import annotations
+
+import math
+import signal
+import sys
+import time
+from collections import Counter
+
+import numpy as np
+import rclpy
+from builtin_interfaces.msg import Time
+from diagnostic_msgs.msg import DiagnosticArray, DiagnosticStatus, KeyValue
+from rclpy.clock import Clock, ClockType
+from rclpy.executors import SingleThreadedExecutor
+from rclpy.node import Node
+from rclpy.qos import QoSProfile, ReliabilityPolicy
+from rclpy.signals import SignalHandlerOptions
+from rosgraph_msgs.msg import Clock as ClockMsg
+from sensor_msgs.msg import JointState
+from std_msgs.msg import Float64MultiArray
+from std_srvs.srv import Trigger
+
+from sim_bridge.plant import Fr3Plant, WrenchPulse, build_model
+from sit_controller import ros_params
+from sit_controller.core.config import ConfigError
+from sit_controller.models import JOINT_NAMES
+
+NODE_NAME = 'sim_bridge'
+QOS = QoSProfile(depth=10, reliability=ReliabilityPolicy.RELIABLE)
+FIRST_COMMAND_REPUBLISH_S = 0.01   # lockstep: re-publish the initial state at ~100 Hz until commanded
+
+
+def wrench_pulses(p: dict) -> list[WrenchPulse]:
+    """WrenchPulse list from the flat wrench_pulses.* arrays (force/torque: 3 values per pulse or empty)."""
+    starts, durations = p['wrench_pulses.start_s'], p['wrench_pulses.duration_s']
+    if len(durations) != len(starts):
+        raise ConfigError('wrench_pulses.duration_s', durations.tolist(), f'{len(starts)} values (one per start_s)')
+    pulses = []
+    vectors = {}
+    for key in ('force_n', 'torque_nm'):
+        values = p[f'wrench_pulses.{key}']
+        if values.size not in (0, 3 * len(starts)):
+            raise ConfigError(f'wrench_pulses.{key}', values.tolist(), f'0 or {3 * len(starts)} values (3 per pulse)')
+        vectors[key] = values.reshape(-1, 3) if values.size else np.zeros((len(starts), 3))
+    for i, (start, duration) in enumerate(zip(starts, durations)):
+        pulses.append(WrenchPulse(float(start), float(duration), tuple(vectors['force_n'][i]),
+                                  tuple(vectors['torque_nm'][i])))
+    return pulses
+
+
+def plant_from_parameters(p: dict) -> Fr3Plant:
+    """The plant the bridge parameters describe, reset to initial_q_rad."""
+    load_kg = p['suspended_load_mass_kg']
+    model = build_model(load_kg if load_kg > 0.0 else None, p['cable_length_m'])
+    plant = Fr3Plant(model=model, gravity_compensation=p['gravity_compensation'], seed=p['seed'],
+                     q_noise_std_rad=p['q_noise_std_rad'], dq_noise_std_rad_s=p['dq_noise_std_rad_s'],
+                     payload_mass_kg=p['payload_mass_kg'], payload_attach_time_s=p['payload_attach_time_s'],
+                     wrench_pulses=wrench_pulses(p))
+    plant.reset(p['initial_q_rad'])
+    return plant
+
+
+def to_time_msg(t_s: float, dt_s: float) -> Time:
+    """Sim time as builtin_interfaces/Time, rounded to the tick (t = k dt_s, no float drift)."""
+    ns = round(round(t_s / dt_s) * dt_s * 1e9)
+    return Time(sec=ns // 1_000_000_000, nanosec=ns % 1_000_000_000)
+
+
+class BridgeNode(Node):
+    """The bridge; `run()` is its loop (lockstep or realtime), services and timers spin inside it."""
+
+    def __init__(self, **node_kwargs):
+        super().__init__(NODE_NAME, **node_kwargs)
+        ros_params.declare(self, ros_params.BRIDGE_PARAMETERS)
+        p = ros_params.read(self, ros_params.BRIDGE_PARAMETERS)
+        self.p = p
+        self.plant = plant_from_parameters(p)
+        self.mode = p['mode']
+        self.lockstep_timeout_s = p['lockstep_timeout_s']
+        n = len(JOINT_NAMES)
+        self.dt_s = self.plant.dt_s
+        self.max_ticks = int(round(p['duration_s'] / self.dt_s)) if p['duration_s'] > 0 else None
+
+        self.held_nm = np.zeros(n)
+        self.new_command = False
+        self.commanded = False            # the first command has arrived
+        self.comms_violation = False
+        self.consecutive_missed = 0
+        self.counts = Counter()           # commands_accepted, dropped_non_finite, rejected_wrong_size,
+        self.stop_requested = False       # rejected_while_stopped, lockstep_misses, comms_violations, overruns
+
+        self._state = JointState(name=[p['arm_prefix'] + name for name in JOINT_NAMES])
+        self._clock = ClockMsg()
+        self.state_pub = self.create_publisher(JointState, p['state_topic'], QOS)
+        self.clock_pub = self.create_publisher(ClockMsg, '/clock', 10)
+        self.diagnostics_pub = self.create_publisher(DiagnosticArray, '/diagnostics', 10)
+        self.create_subscription(Float64MultiArray, p['command_topic'], self._on_command, QOS)
+        self.create_service(Trigger, '~/error_recovery', self._on_error_recovery)
+        self.create_timer(p['diagnostics_period_s'], self._publish_diagnostics,
+                          clock=Clock(clock_type=ClockType.STEADY_TIME))
+        self._started_wall = time.monotonic()
+        self.get_logger().info(f"{self.mode} FR3 simulation: state on '{p['state_topic']}', commands on "
+                               f"'{p['command_topic']}', duration_s={p['duration_s']}")
+
+    # ---------------------------------------------------------------- forwarder
+    def _on_command(self, msg: Float64MultiArray) -> None:
+        values = msg.data
+        if len(values) != self.held_nm.size:
+            self.counts['rejected_wrong_size'] += 1
+            self.get_logger().error(f'command of size {len(values)} rejected: expected {self.held_nm.size} '
+                                    f'efforts ({JOINT_NAMES[0]}..{JOINT_NAMES[-1]})', throttle_duration_sec=1.0)
+            return
+        if not all(map(math.isfinite, values)):
+            self.counts['dropped_non_finite'] += 1
+            self.get_logger().warn('non-finite command dropped (the last command is held)',
+                                   throttle_duration_sec=1.0)
+            return
+        if self.comms_violation:
+            self.counts['rejected_while_stopped'] += 1
+            return
+        self.held_nm[:] = values
+        self.counts['commands_accepted'] += 1
+        self.commanded = self.new_command = True
+
+    def _on_error_recovery(self, request, response):
+        if self.comms_violation:
+            self.comms_violation = False
+            self.commanded = self.new_command = False
+            self.consecutive_missed = 0
+            self.held_nm[:] = 0.0
+            self.get_logger().info('error recovery: accepting commands again')
+            response.message = 'recovered from communication_constraints_violation'
+        else:
+            response.message = 'no error to recover from'
+        response.success = True
+        return response
+
+    # ---------------------------------------------------------------- stepping
+    def publish_state(self) -> None:
+        t_s, q, dq, tau = self.plant.observe()
+        stamp = to_time_msg(t_s, self.dt_s)
+        self._clock.clock = stamp
+        self.clock_pub.publish(self._clock)
+        state = self._state
+        state.header.stamp = stamp
+        state.position, state.velocity, state.effort = q.tolist(), dq.tolist(), tau.tolist()
+        self.state_pub.publish(state)
+
+    def _step(self) -> None:
+        self.plant.step(self.held_nm)
+        self.counts['steps'] += 1
+
+    @property
+    def finished(self) -> bool:
+        return self.max_ticks is not None and self.counts['steps'] >= self.max_ticks
+
+    def run(self) -> None:
+        """Step until stop_requested (SIGINT/SIGTERM) or the context ends; after duration_s keep
+        serving services and diagnostics without stepping."""
+        executor = SingleThreadedExecutor(context=self.context)
+        executor.add_node(self)
+        try:
+            if self.mode == 'lockstep':
+                self._run_lockstep(executor)
+            else:
+                self._run_realtime(executor)
+            while not self.stop_requested and self.context.ok():
+                executor.spin_once(timeout_sec=0.05)
+        finally:
+            executor.remove_node(self)
+
+    def _running(self) -> bool:
+        return not self.stop_requested and self.context.ok() and not self.finished
+
+    def _run_lockstep(self, executor) -> None:
+        self.publish_state()
+        last_publish = time.monotonic()
+        while self._running() and not self.commanded:      # deterministic start: no step before command 1
+            executor.spin_once(timeout_sec=FIRST_COMMAND_REPUBLISH_S / 2)
+            if not self.commanded and time.monotonic() - last_publish >= FIRST_COMMAND_REPUBLISH_S:
+                self.publish_state()
+                last_publish = time.monotonic()
+        while self._running():
+            deadline = time.monotonic() + self.lockstep_timeout_s
+            while not self.new_command and self._running():
+                remaining = deadline - time.monotonic()
+                if remaining <= 0.0:
+                    self.counts['lockstep_misses'] += 1
+                    break
+                executor.spin_once(timeout_sec=remaining)
+            self.new_command = False
+            self._step()
+            if not self.finished:
+                self.publish_state()
+
+    def _run_realtime(self, executor) -> None:
+        next_tick = time.monotonic()
+        self.publish_state()
+        while self._running():
+            next_tick += self.dt_s
+            while (remaining := next_tick - time.monotonic()) > 0.0:
+                executor.spin_once(timeout_sec=remaining)
+            if time.monotonic() - next_tick > 10 * self.dt_s:   # fell behind: resynchronise, count it
+                self.counts['overruns'] += 1
+                next_tick = time.monotonic()
+            if self.commanded and not self.comms_violation:
+                self.consecutive_missed = 0 if self.new_command else self.consecutive_missed + 1
+                if self.consecutive_missed >= self.p['comms_loss_ticks']:
+                    self._enter_comms_violation()
+            self.new_command = False
+            self._step()
+            self.publish_state()
+
+    def _enter_comms_violation(self) -> None:
+        self.comms_violation = True
+        self.counts['comms_violations'] += 1
+        self.held_nm[:] = 0.0
+        self.get_logger().error(f'communication_constraints_violation: {self.consecutive_missed} consecutive '
+                                'ticks without a command; zero torque, call ~/error_recovery')
+
+    # ---------------------------------------------------------------- diagnostics
+    def _publish_diagnostics(self) -> None:
+        wall_s = time.monotonic() - self._started_wall
+        status = DiagnosticStatus(name=f'{self.get_name()}: simulated FR3', hardware_id='mujoco_fr3')
+        values = {'mode': self.mode, 'sim_time_s': self.plant.time_s, 'wall_time_s': wall_s,
+                  'real_time_factor': self.plant.time_s / max(wall_s, 1e-9), 'commanded': self.commanded,
+                  'comms_violation': self.comms_violation, 'consecutive_missed_ticks': self.consecutive_missed,
+                  'held_command_nm': [round(v, 6) for v in self.held_nm.tolist()],
+                  'clipped_ticks': self.plant.clipped_ticks, 'rate_limited_ticks': self.plant.rate_limited_ticks,
+                  'finished': self.finished}
+        for key in ('steps', 'commands_accepted', 'dropped_non_finite', 'rejected_wrong_size',
+                    'rejected_while_stopped', 'lockstep_misses', 'comms_violations', 'overruns'):
+            values[key] = self.counts[key]
+        status.values = [KeyValue(key=k, value=str(v)) for k, v in values.items()]
+        if self.comms_violation:
+            status.level, status.message = DiagnosticStatus.ERROR, 'communication_constraints_violation'
+        elif self.counts['dropped_non_finite'] or self.counts['rejected_wrong_size']:
+            status.level, status.message = DiagnosticStatus.WARN, 'bad commands were dropped or rejected'
+        else:
+            status.level, status.message = DiagnosticStatus.OK, 'running' if not self.finished else 'finished'
+        array = DiagnosticArray(status=[status])
+        array.header.stamp = to_time_msg(self.plant.time_s, self.dt_s)
+        self.diagnostics_pub.publish(array)
+
+
+def main(args: list[str] | None = None) -> int:
+    rclpy.init(args=args, signal_handler_options=SignalHandlerOptions.NO)
+    try:
+        try:
+            node = BridgeNode()
+        except ConfigError as err:
+            rclpy.logging.get_logger(NODE_NAME).fatal(f'refusing to start: {err}')
+            return 2
+
+        def request_stop(signum, frame):
+            node.stop_requested = True
+        signal.signal(signal.SIGINT, request_stop)
+        signal.signal(signal.SIGTERM, request_stop)
+        node.run()
+        node.destroy_node()
+        return 0
+    finally:
+        if rclpy.ok():
+            rclpy.shutdown()
+
+
+if __name__ == '__main__':
+    sys.exit(main())

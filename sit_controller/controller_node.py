@@ -1,0 +1,325 @@
+"""ROS 2 controller node `sit_controller`: a thin rclpy adapter over core.law.SitController.
+
+    sub  state_topic    sensor_msgs/JointState (default /franka/joint_states), matched by name
+    pub  command_topic  std_msgs/Float64MultiArray efforts (Nm) in joint_names order, reliable
+                        (default /effort_controller/commands: the ros2_control forwarder)
+    pub  ~/telemetry    std_msgs/Float64MultiArray, one per tick (layout: sit_controller.telemetry)
+    pub  /diagnostics   diagnostic_msgs/DiagnosticArray every diagnostics_period_s
+    srv  ~/rearm        std_srvs/Trigger: restart the generators from the current state
+
+Arming: the first valid state arms the law (t = 0 of the generators = that state's header stamp).
+Zero torque is published in answer to states while not armed, on a stale state (no valid state
+for state_timeout_s on the node clock: zero, disarm, error in diagnostics; the next fresh valid
+state re-arms with fresh generators and is counted), and on shutdown (SIGINT / SIGTERM).
+A state whose stamp is not newer than the last one used is not answered (a repeated state).
+Parameters: every core.config.PARAMETERS entry plus ros_params.CONTROLLER_NODE_PARAMETERS; a set
+is validated as a whole by SitController.apply_parameters and takes effect at the next tick.
+"""
+from __future__ import annotations
+
+import math
+import signal
+import sys
+import time
+from collections import Counter
+
+import numpy as np
+import rclpy
+from diagnostic_msgs.msg import DiagnosticArray, DiagnosticStatus, KeyValue
+from rcl_interfaces.msg import SetParametersResult
+from rclpy.clock import Clock, ClockType
+from rclpy.duration import Duration
+from rclpy.executors import SingleThreadedExecutor
+from rclpy.node import Node
+from rclpy.qos import QoSProfile, ReliabilityPolicy
+from rclpy.signals import SignalHandlerOptions
+from sensor_msgs.msg import JointState
+from std_msgs.msg import Float64MultiArray, MultiArrayDimension
+from std_srvs.srv import Trigger
+
+from sit_controller import ros_params, telemetry
+from sit_controller.core.config import PARAMETERS, SPECS, ConfigError, ControllerConfig
+from sit_controller.core.law import SitController
+
+NODE_NAME = 'sit_controller'
+NODE_SPECS = {spec.name: spec for spec in ros_params.CONTROLLER_NODE_PARAMETERS}
+COMMAND_QOS = QoSProfile(depth=10, reliability=ReliabilityPolicy.RELIABLE)   # SystemDefaults-compatible
+STATE_QOS = QoSProfile(depth=10, reliability=ReliabilityPolicy.RELIABLE)
+TELEMETRY_QOS = QoSProfile(depth=100, reliability=ReliabilityPolicy.RELIABLE)
+
+
+def stamp_s(stamp) -> float:
+    """builtin_interfaces/Time -> seconds."""
+    return stamp.sec + stamp.nanosec * 1e-9
+
+
+class StateReader:
+    """Validates a JointState and extracts q, dq in the configured joint order (matched by name).
+
+    The one place where a state message is judged; `read` returns None for a valid message or
+    the reason it is not (then q, dq are untouched).
+    """
+
+    def __init__(self, joint_names: tuple[str, ...]):
+        self.joint_names = tuple(joint_names)
+        self.q = np.zeros(len(joint_names))
+        self.dq = np.zeros(len(joint_names))
+        self._names: list[str] | None = None
+        self._index: list[int] = []
+
+    def read(self, msg: JointState) -> str | None:
+        if msg.name != self._names:
+            lookup = {name: i for i, name in enumerate(msg.name)}
+            missing = [name for name in self.joint_names if name not in lookup]
+            if missing:
+                return 'missing_joints'
+            self._names, self._index = list(msg.name), [lookup[name] for name in self.joint_names]
+        n_names = len(msg.name)
+        if len(msg.position) != n_names or len(msg.velocity) != n_names:
+            return 'wrong_lengths'
+        position, velocity = msg.position, msg.velocity
+        q = [position[i] for i in self._index]
+        dq = [velocity[i] for i in self._index]
+        if not all(map(math.isfinite, q)) or not all(map(math.isfinite, dq)):
+            return 'non_finite'
+        self.q[:] = q
+        self.dq[:] = dq
+        return None
+
+
+class ControllerNode(Node):
+    """The node; `spin_until_stopped` runs it, `publish_zero` is the safe output."""
+
+    def __init__(self, **node_kwargs):
+        super().__init__(NODE_NAME, **node_kwargs)
+        ros_params.declare(self, PARAMETERS)
+        ros_params.declare(self, ros_params.CONTROLLER_NODE_PARAMETERS)
+        # validate the full set once: ConfigError -> the node refuses to start
+        config = ControllerConfig.from_parameters(ros_params.read(self, PARAMETERS))
+        wiring = ros_params.read(self, ros_params.CONTROLLER_NODE_PARAMETERS)
+        self.controller = SitController(config)
+        self.state_timeout_s = wiring['state_timeout_s']
+        self.loop_mode = wiring['loop_mode']
+        prefixed = tuple(wiring['arm_prefix'] + name for name in config.joint_names)
+        self.reader = StateReader(prefixed)
+        n = len(config.joint_names)
+
+        self._command = Float64MultiArray()
+        self._zero = [0.0] * n
+        self._telemetry_msg = Float64MultiArray()
+        self._telemetry_msg.layout.dim = [MultiArrayDimension(label=label, size=size, stride=stride)
+                                          for label, size, stride in telemetry.layout_dims()]
+        self._telemetry = np.zeros(telemetry.SIZE)
+        self.command_pub = self.create_publisher(Float64MultiArray, wiring['command_topic'], COMMAND_QOS)
+        self.telemetry_pub = self.create_publisher(Float64MultiArray, '~/telemetry', TELEMETRY_QOS)
+        self.diagnostics_pub = self.create_publisher(DiagnosticArray, '/diagnostics', 10)
+        self.create_subscription(JointState, wiring['state_topic'], self._on_state, STATE_QOS)
+        self.create_service(Trigger, '~/rearm', self._on_rearm)
+        self.add_on_set_parameters_callback(self._on_set_parameters)
+
+        # state and counters
+        self.stop_requested = False
+        self._have_state = False          # a valid state is held in reader.q/dq, stamped _t_state_s
+        self._t_state_s = -math.inf
+        self._rx_time_ns = 0
+        self._arm_pending = True          # the next valid state arms the law
+        self.counts = Counter()           # invalid_<reason>, not_newer, stale_events, rearms_after_stale,
+        self._was_stale = False           # rearms_service, arm_failures, ticks, saturated_ticks, rate_limited_ticks
+        self._diag_ticks = 0
+        self._diag_wall = time.monotonic()
+
+        period = config.control_period_s
+        if self.loop_mode == 'timer':
+            self.create_timer(period, self._tick)
+        self.create_timer(max(self.state_timeout_s / 2.0, 0.005), self._check_stale)
+        self.create_timer(wiring['diagnostics_period_s'], self._publish_diagnostics,
+                          clock=Clock(clock_type=ClockType.STEADY_TIME))
+        self.get_logger().info(
+            f"armed on the first valid state on '{wiring['state_topic']}' (joints {prefixed[0]}..), commanding "
+            f"'{wiring['command_topic']}', loop_mode={self.loop_mode}, state_timeout_s={self.state_timeout_s}")
+
+    # ---------------------------------------------------------------- loop
+    def _on_state(self, msg: JointState) -> None:
+        reason = self.reader.read(msg)
+        if reason is not None:
+            self.counts['invalid_' + reason] += 1
+            if not self.controller.armed:
+                self.publish_zero()
+            return
+        t_s = stamp_s(msg.header.stamp)
+        if t_s <= self._t_state_s:
+            self.counts['not_newer'] += 1
+            return
+        self._t_state_s = t_s
+        self._rx_time_ns = self.get_clock().now().nanoseconds
+        self._have_state = True
+        if self.loop_mode == 'on_state':
+            self._tick()
+
+    def _tick(self) -> None:
+        if not self._have_state:
+            if self.loop_mode == 'timer':
+                self.publish_zero()
+            return
+        controller, q, dq, t_s = self.controller, self.reader.q, self.reader.dq, self._t_state_s
+        if self._arm_pending:
+            if not self._arm(t_s):
+                return
+        u = controller.step(t_s, q, dq)
+        self._command.data = u.tolist()
+        self.command_pub.publish(self._command)
+        self.counts['ticks'] += 1
+        self.counts['saturated_ticks'] += bool(controller.limiter.saturated.any())
+        self.counts['rate_limited_ticks'] += bool(controller.limiter.rate_limited.any())
+        telemetry.pack(controller, t_s, q, dq, self._telemetry)
+        self._telemetry_msg.data = self._telemetry.tolist()
+        self.telemetry_pub.publish(self._telemetry_msg)
+
+    def _arm(self, t_s: float) -> bool:
+        try:
+            self.controller.arm(t_s, self.reader.q, self.reader.dq)
+        except ConfigError as err:
+            self.counts['arm_failures'] += 1
+            self.get_logger().error(f'cannot arm: {err}', throttle_duration_sec=1.0)
+            self._have_state = False
+            self.publish_zero()
+            return False
+        self._arm_pending = False
+        if self._was_stale:
+            self.counts['rearms_after_stale'] += 1
+            self._was_stale = False
+            self.get_logger().warn(f'fresh states again: re-armed at t = {t_s:.3f} s')
+        return True
+
+    def _check_stale(self) -> None:
+        if not self._have_state:
+            return
+        age_s = (self.get_clock().now().nanoseconds - self._rx_time_ns) * 1e-9
+        if age_s > self.state_timeout_s:
+            self.counts['stale_events'] += 1
+            self.get_logger().error(f'state stale ({age_s * 1e3:.1f} ms > {self.state_timeout_s * 1e3:.1f} ms): '
+                                    'zero torque, disarmed; re-arming on the next fresh state')
+            self.disarm()
+            self._was_stale = True
+
+    def disarm(self) -> None:
+        """Zero torque now; the next fresh valid state re-arms with fresh generators."""
+        self.controller.disarm()
+        self._have_state = False
+        self._arm_pending = True
+        self._t_state_s = -math.inf
+        self.publish_zero()
+
+    def publish_zero(self) -> None:
+        self._command.data = self._zero
+        self.command_pub.publish(self._command)
+
+    # ---------------------------------------------------------------- services and parameters
+    def _on_rearm(self, request, response):
+        if not self._have_state:
+            response.success, response.message = False, 'no fresh valid state to re-arm from'
+            return response
+        self._arm_pending = True   # re-arm without resetting the limiter: u stays continuous (zeta(0) = 0)
+        response.success = self._arm(self._t_state_s)
+        if response.success:
+            self.counts['rearms_service'] += 1
+            # the arming state is answered again at t = 0 (its command is 0 + rate limit)
+            response.message = f're-armed at t = {self._t_state_s:.6f} s'
+        else:
+            response.message = 'arming refused (see the log)'
+        return response
+
+    def _on_set_parameters(self, parameters) -> SetParametersResult:
+        core, node = {}, {}
+        try:
+            for parameter in parameters:
+                name = parameter.name
+                if name in SPECS:
+                    core[name] = ros_params.from_ros(SPECS[name], parameter.value)
+                elif name in NODE_SPECS:
+                    spec = NODE_SPECS[name]
+                    if spec.read_only:
+                        raise ConfigError(name, parameter.value, f'no live change ({spec.read_only_reason})')
+                    node[name] = spec.coerce(ros_params.from_ros(spec, parameter.value))
+            if core:
+                self.controller.apply_parameters(core)   # all or nothing
+        except ConfigError as err:
+            return SetParametersResult(successful=False, reason=str(err))
+        if 'state_timeout_s' in node:
+            self.state_timeout_s = node['state_timeout_s']
+        if core or node:
+            self.get_logger().info(f'parameters set: {sorted(core) + sorted(node)}')
+        return SetParametersResult(successful=True)
+
+    # ---------------------------------------------------------------- diagnostics
+    def _publish_diagnostics(self) -> None:
+        c, now_wall = self.controller, time.monotonic()
+        rate_hz = (self.counts['ticks'] - self._diag_ticks) / max(now_wall - self._diag_wall, 1e-9)
+        self._diag_ticks, self._diag_wall = self.counts['ticks'], now_wall
+        age_s = ((self.get_clock().now().nanoseconds - self._rx_time_ns) * 1e-9 if self._rx_time_ns else math.inf)
+        lim = c.config.limits
+        q, dq = self.reader.q, self.reader.dq
+        status = DiagnosticStatus(name=f'{self.get_name()}: control loop', hardware_id='sit_controller')
+        values = {
+            'armed': c.armed, 'loop_rate_hz': rate_hz, 'state_age_s': age_s,
+            't_since_arming_s': (self._t_state_s - c.t_armed_s) if c.armed else 0.0,
+            'barrier_margin': c.barrier_margin, 'zeta_over_omega': c.zeta_norm / c.omega,
+            'breach_ticks': c.breach_ticks, 'breach_events': c.breach_events, 'xi_norm': c.constraints.xi_norm,
+            'min_position_margin_rad': float(np.min(np.minimum(q - lim.q_min_rad, lim.q_max_rad - q))),
+            'min_velocity_margin_rad_s': float(np.min(lim.dq_max_rad_s - np.abs(dq))),
+        }
+        values.update(sorted(self.counts.items()))
+        status.values = [KeyValue(key=k, value=str(v)) for k, v in values.items()]
+        if self._was_stale:
+            status.level, status.message = DiagnosticStatus.ERROR, 'state stale: zero torque, disarmed'
+        elif not c.armed:
+            status.level, status.message = DiagnosticStatus.WARN, 'not armed: zero torque (waiting for a valid state)'
+        elif c.in_breach:
+            status.level, status.message = DiagnosticStatus.WARN, 'barrier breach: |zeta| at the margin floor'
+        else:
+            status.level, status.message = DiagnosticStatus.OK, 'armed'
+        array = DiagnosticArray(status=[status])
+        array.header.stamp = self.get_clock().now().to_msg()
+        self.diagnostics_pub.publish(array)
+
+    def spin_until_stopped(self) -> None:
+        """Spin until SIGINT/SIGTERM (stop_requested) or the context is shut down."""
+        executor = SingleThreadedExecutor(context=self.context)
+        executor.add_node(self)
+        try:
+            while not self.stop_requested and self.context.ok():
+                executor.spin_once(timeout_sec=0.05)
+        finally:
+            executor.remove_node(self)
+
+
+def install_stop_handlers(node) -> None:
+    """SIGINT and SIGTERM set node.stop_requested (the loop then commands zero and exits)."""
+    def request_stop(signum, frame):
+        node.stop_requested = True
+    signal.signal(signal.SIGINT, request_stop)
+    signal.signal(signal.SIGTERM, request_stop)
+
+
+def main(args: list[str] | None = None) -> int:
+    rclpy.init(args=args, signal_handler_options=SignalHandlerOptions.NO)
+    try:
+        try:
+            node = ControllerNode()
+        except ConfigError as err:
+            rclpy.logging.get_logger(NODE_NAME).fatal(f'refusing to start: {err}')
+            return 2
+        install_stop_handlers(node)
+        node.spin_until_stopped()
+        node.publish_zero()
+        node.command_pub.wait_for_all_acked(Duration(seconds=1.0))
+        node.get_logger().info('stopped: zero torque commanded')
+        node.destroy_node()
+        return 0
+    finally:
+        if rclpy.ok():
+            rclpy.shutdown()
+
+
+if __name__ == '__main__':
+    sys.exit(main())

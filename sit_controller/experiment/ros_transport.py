@@ -1,0 +1,205 @@
+"""sit-experiment --transport ros: the scenario through the two ROS nodes, in lockstep.
+
+The bridge (sim_bridge) and the controller (sit_controller) run as two separate processes, each
+with a parameter file generated from the scenario, in their own ROS_DOMAIN_ID with localhost-only
+discovery. This process subscribes to the controller's `~/telemetry` (reliable, deep queue) and
+builds the same Recording as the in-process runner. Lockstep with the arming state = the first
+state at t = 0 and the order observe -> step -> plant.step makes it the same computation as the
+in-process run (noise off: same numbers up to float rounding of the stamps).
+"""
+from __future__ import annotations
+
+import os
+import signal
+import subprocess
+import sys
+import time
+from pathlib import Path
+
+import numpy as np
+import yaml
+
+from sit_controller import telemetry
+from sit_controller.experiment.recording import Recording
+from sit_controller.experiment.scenario import CONTROLLER_NODE_NAME, Scenario
+from sit_controller.ros_params import ros_parameters_document
+
+BRIDGE_NODE_NAME = 'sim_bridge'
+TELEMETRY_TOPIC = f'/{CONTROLLER_NODE_NAME}/telemetry'
+PLANT_DT_S = 0.001
+DOMAIN_ENV = 'SIT_ROS_DOMAIN_ID'
+
+
+class RosTransportError(RuntimeError):
+    """The ROS run could not start or did not deliver a complete, contiguous run."""
+
+
+def ros_environment(domain_id: int) -> dict[str, str]:
+    """The environment of a node process: its domain, localhost-only discovery."""
+    env = dict(os.environ)
+    env['ROS_DOMAIN_ID'] = str(domain_id)
+    env['ROS_AUTOMATIC_DISCOVERY_RANGE'] = 'LOCALHOST'
+    env.pop('ROS_LOCALHOST_ONLY', None)       # deprecated in Jazzy; the range above replaces it
+    env['PYTHONUNBUFFERED'] = '1'
+    return env
+
+
+def default_domain_id() -> int:
+    """$SIT_ROS_DOMAIN_ID, else one of 50..99 from the pid (tests use 1..49)."""
+    return int(os.environ.get(DOMAIN_ENV, 50 + os.getpid() % 50))
+
+
+def controller_parameters(scenario: Scenario) -> dict:
+    """The controller's parameter file: the scenario's full validated set + use_sim_time."""
+    flat = dict(scenario.controller_config().parameters)
+    flat['use_sim_time'] = True
+    return ros_parameters_document(CONTROLLER_NODE_NAME, flat)
+
+
+def bridge_parameters(scenario: Scenario) -> dict:
+    """The bridge's parameter file: scenario.plant + initial state + seed, lockstep, duration."""
+    plant = dict(scenario.plant)
+    flat = {'mode': 'lockstep', 'duration_s': float(scenario.duration_s),
+            'initial_q_rad': [float(v) for v in scenario.initial_q_rad], 'seed': int(scenario.seed)}
+    for key, value in plant.items():
+        if key == 'wrench_pulses':
+            pulses = value or []
+            flat['wrench_pulses.start_s'] = [float(p['start_s']) for p in pulses]
+            flat['wrench_pulses.duration_s'] = [float(p['duration_s']) for p in pulses]
+            for field in ('force_n', 'torque_nm'):
+                flat[f'wrench_pulses.{field}'] = [float(v) for p in pulses for v in p.get(field, (0.0,) * 3)]
+        elif key == 'suspended_load_mass_kg':
+            flat[key] = float(value or 0.0)
+        elif isinstance(value, bool):
+            flat[key] = value
+        else:
+            flat[key] = float(value)
+    return ros_parameters_document(BRIDGE_NODE_NAME, flat)
+
+
+class _Process:
+    """A node subprocess in its own process group, logging to a file; stop() always cleans up."""
+
+    def __init__(self, name: str, argv: list[str], env: dict, log_dir: Path):
+        self.name = name
+        self.log_path = log_dir / f'{name}.log'
+        self._log = self.log_path.open('w')
+        self.proc = subprocess.Popen(argv, env=env, stdout=self._log, stderr=subprocess.STDOUT,
+                                     start_new_session=True)
+
+    def alive(self) -> bool:
+        return self.proc.poll() is None
+
+    def stop(self, timeout_s: float = 10.0) -> int | None:
+        """SIGINT, then SIGKILL of the process group after timeout_s; returns the exit code."""
+        if self.alive():
+            self.proc.send_signal(signal.SIGINT)
+            try:
+                self.proc.wait(timeout_s)
+            except subprocess.TimeoutExpired:
+                os.killpg(self.proc.pid, signal.SIGKILL)
+                self.proc.wait()
+        self._log.close()
+        return self.proc.returncode
+
+    def tail(self, lines: int = 15) -> str:
+        self._log.flush()
+        return '\n'.join(self.log_path.read_text(errors='replace').splitlines()[-lines:])
+
+
+def _node_argv(module: str, params_file: Path) -> list[str]:
+    return [sys.executable, '-m', module, '--ros-args', '--params-file', str(params_file)]
+
+
+def run_over_ros(scenario: Scenario, work_dir: Path, *, domain_id: int | None = None,
+                 timeout_s: float | None = None) -> tuple[Recording, float, dict]:
+    """Run the scenario over ROS; returns (recording, wall time of the loop (s), extras).
+
+    work_dir receives the two parameter files and the two node logs. Raises RosTransportError.
+    """
+    import rclpy
+    from rclpy.context import Context
+    from rclpy.executors import SingleThreadedExecutor
+    from rclpy.qos import HistoryPolicy, QoSProfile, ReliabilityPolicy
+    from diagnostic_msgs.msg import DiagnosticArray
+    from std_msgs.msg import Float64MultiArray
+
+    domain_id = default_domain_id() if domain_id is None else domain_id
+    ticks = int(round(scenario.duration_s / PLANT_DT_S))
+    timeout_s = 120.0 + 20.0 * scenario.duration_s if timeout_s is None else timeout_s
+    work_dir = Path(work_dir)
+    work_dir.mkdir(parents=True, exist_ok=True)
+    files = {}
+    for name, document in (('controller', controller_parameters(scenario)), ('bridge', bridge_parameters(scenario))):
+        files[name] = work_dir / f'{name}_params.yaml'
+        files[name].write_text(yaml.safe_dump(document, sort_keys=False))
+    env = ros_environment(domain_id)
+    os.environ['ROS_AUTOMATIC_DISCOVERY_RANGE'] = 'LOCALHOST'    # this process's participant too
+    os.environ.pop('ROS_LOCALHOST_ONLY', None)
+
+    context = Context()
+    rclpy.init(context=context, domain_id=domain_id)
+    rows: list[np.ndarray] = []
+    node = rclpy.create_node('sit_experiment', context=context)
+    qos = QoSProfile(history=HistoryPolicy.KEEP_ALL, reliability=ReliabilityPolicy.RELIABLE)
+    subscription = node.create_subscription(
+        Float64MultiArray, TELEMETRY_TOPIC, lambda msg: rows.append(np.array(msg.data)), qos)
+    bridge_status: dict[str, str] = {}
+
+    def on_diagnostics(msg) -> None:
+        for status in msg.status:
+            if status.name.startswith(BRIDGE_NODE_NAME):
+                bridge_status.update({kv.key: kv.value for kv in status.values})
+    node.create_subscription(DiagnosticArray, '/diagnostics', on_diagnostics, 10)
+    executor = SingleThreadedExecutor(context=context)
+    executor.add_node(node)
+    processes: list[_Process] = []
+
+    def spin_until(condition, limit_s: float, what: str) -> None:
+        deadline = time.monotonic() + limit_s
+        while not condition():
+            for p in processes:
+                if not p.alive():
+                    raise RosTransportError(f'{p.name} exited with {p.proc.returncode} while {what}:\n{p.tail()}')
+            if time.monotonic() > deadline:
+                raise RosTransportError(f'timed out after {limit_s:.0f} s {what}')
+            executor.spin_once(timeout_sec=0.05)
+
+    try:
+        processes.append(_Process('controller', _node_argv('sit_controller.controller_node', files['controller']),
+                                  env, work_dir))
+        # the telemetry must be matched before the first state exists: start the bridge after
+        spin_until(lambda: subscription.get_publisher_count() >= 1, 60.0, 'waiting for the controller')
+        settle = time.monotonic() + 0.3
+        spin_until(lambda: time.monotonic() > settle, 5.0, 'letting discovery settle')
+        started = time.monotonic()
+        processes.append(_Process('bridge', _node_argv('sim_bridge.bridge_node', files['bridge']), env, work_dir))
+        spin_until(lambda: len(rows) >= ticks, timeout_s, f'receiving {ticks} telemetry ticks')
+        wall_time_s = time.monotonic() - started
+        diagnostics_seen = time.monotonic() + 1.5      # the bridge's last diagnostics (lockstep misses)
+        spin_until(lambda: time.monotonic() > diagnostics_seen, 5.0, 'reading the bridge diagnostics')
+    finally:
+        codes = {p.name: p.stop() for p in reversed(processes)}
+        executor.shutdown()
+        node.destroy_node()
+        rclpy.shutdown(context=context)
+
+    data = np.vstack(rows[:ticks])
+    expected_t_s = np.arange(ticks) * PLANT_DT_S
+    t_state = telemetry.unpack_rows(data)['t_s']
+    if not np.allclose(t_state, expected_t_s, atol=PLANT_DT_S / 4):
+        first_bad = int(np.flatnonzero(~np.isclose(t_state, expected_t_s, atol=PLANT_DT_S / 4))[0])
+        raise RosTransportError(f'telemetry is not one tick per 1 ms state from t = 0 (tick {first_bad}: '
+                                f't = {t_state[first_bad]:.6f} s); a state or its telemetry was lost')
+    t_s, series = telemetry.recording_series(data)
+    config = scenario.controller_config()
+    recording = Recording(t_s=t_s, series=series, q_min_rad=config.limits.q_min_rad,
+                          q_max_rad=config.limits.q_max_rad, dq_max_rad_s=config.limits.dq_max_rad_s,
+                          tau_max_nm=config.limits.tau_max_nm, omega=config.gains.omega,
+                          horizon_s=float(config.horizons_s.max()), eps_bound=config.theorem_error_bound())
+    extras = {'transport': 'ros', 'ros_domain_id': domain_id,
+              'real_time_factor': scenario.duration_s / wall_time_s if wall_time_s > 0 else None,
+              'lockstep_misses': int(bridge_status['lockstep_misses']) if 'lockstep_misses' in bridge_status else None,
+              'node_exit_codes': codes}
+    recording.extras.update(extras)
+    return recording, wall_time_s, extras

@@ -1,0 +1,104 @@
+"""The controller's per-tick telemetry as one flat float64 vector: the block layout, defined once.
+
+Published by the controller node on `~/telemetry` (std_msgs/Float64MultiArray) every tick, read
+back by the ROS experiment (to build a Recording) and by bag readers. The message's layout is
+self-describing: `layout.dim[i]` describes block i with label = block name, size = block width and
+stride = the block's start offset in `data` (not the multi-dimensional-array meaning of stride).
+n = 7 (joints = task components). Flags are 0.0 / 1.0.
+
+    t_s               stamp of the state the tick used (s, node clock / sim time)
+    t_since_arming_s  t_s - arming instant (s): the generators' time
+    q, dq             the state used (rad, rad/s)
+    e, e_dot          task error and its rate
+    eps, eps_dot      TBG-filtered error, eps = e - r(t)
+    zeta              zeta = eps_dot + K eps
+    x_ref             reference
+    tau, u            unsaturated torque, command after clip + rate limit (Nm)
+    zeta_norm, barrier_margin (omega - |zeta|), a_gain, xi_norm
+    saturated_any, rate_limited_any, breach   this tick's flags
+    breach_ticks      breach ticks since start (count)
+"""
+from __future__ import annotations
+
+import math
+
+import numpy as np
+
+from sit_controller.core.config import N_JOINTS
+
+N = N_JOINTS
+BLOCKS: tuple[tuple[str, int], ...] = (
+    ('t_s', 1), ('t_since_arming_s', 1), ('q', N), ('dq', N), ('e', N), ('e_dot', N), ('eps', N),
+    ('eps_dot', N), ('zeta', N), ('x_ref', N), ('tau', N), ('u', N), ('zeta_norm', 1),
+    ('barrier_margin', 1), ('a_gain', 1), ('xi_norm', 1), ('saturated_any', 1), ('rate_limited_any', 1),
+    ('breach', 1), ('breach_ticks', 1),
+)
+SLICES: dict[str, slice] = {}
+_offset = 0
+for _name, _width in BLOCKS:
+    SLICES[_name] = slice(_offset, _offset + _width)
+    _offset += _width
+SIZE = _offset
+del _offset, _name, _width
+
+# Recording series (sit_controller.experiment.recording) -> telemetry block
+RECORDING_FIELDS = {'q': 'q', 'dq': 'dq', 'u': 'u', 'tau': 'tau', 'e': 'e', 'e_dot': 'e_dot',
+                    'x_ref': 'x_ref', 'zeta_norm': 'zeta_norm', 'barrier_margin': 'barrier_margin',
+                    'a_gain': 'a_gain', 'xi_norm': 'xi_norm', 'saturated': 'saturated_any',
+                    'rate_limited': 'rate_limited_any', 'breach': 'breach'}
+_FLAGS = ('saturated', 'rate_limited', 'breach')
+
+
+def layout_dims() -> list[tuple[str, int, int]]:
+    """(label, size, stride = start offset) per block, for std_msgs/MultiArrayLayout.dim."""
+    return [(name, width, SLICES[name].start) for name, width in BLOCKS]
+
+
+def pack(controller, t_s: float, q: np.ndarray, dq: np.ndarray, out: np.ndarray) -> np.ndarray:
+    """Write one tick of the controller's telemetry attributes into out (SIZE,), in place.
+
+    Works for any controller with the runner's interface; missing SIT internals become NaN.
+    """
+    s = SLICES
+    out[s['t_s']] = t_s
+    out[s['t_since_arming_s']] = t_s - controller.t_armed_s
+    out[s['q']] = q
+    out[s['dq']] = dq
+    for name in ('e', 'e_dot', 'eps', 'eps_dot', 'zeta', 'tau', 'u'):
+        value = getattr(controller, name, None)
+        out[s[name]] = math.nan if value is None else value
+    out[s['x_ref']] = controller.reference.x
+    for name in ('zeta_norm', 'barrier_margin', 'a_gain'):
+        out[s[name]] = getattr(controller, name, math.nan)
+    constraints = getattr(controller, 'constraints', None)
+    out[s['xi_norm']] = constraints.xi_norm if constraints is not None else math.nan
+    out[s['saturated_any']] = float(controller.limiter.saturated.any())
+    out[s['rate_limited_any']] = float(controller.limiter.rate_limited.any())
+    out[s['breach']] = float(getattr(controller, 'in_breach', False))
+    out[s['breach_ticks']] = getattr(controller, 'breach_ticks', 0)
+    return out
+
+
+def unpack(data) -> dict[str, np.ndarray | float]:
+    """One telemetry vector -> {block: array (width > 1) or float}."""
+    data = np.asarray(data, dtype=float)
+    if data.shape != (SIZE,):
+        raise ValueError(f'telemetry has {data.size} values, the layout has {SIZE}')
+    return {name: (data[SLICES[name]] if width > 1 else float(data[SLICES[name].start]))
+            for name, width in BLOCKS}
+
+
+def unpack_rows(rows) -> dict[str, np.ndarray]:
+    """A (ticks, SIZE) stack of telemetry vectors -> {block: (ticks, width) or (ticks,) array}."""
+    rows = np.asarray(rows, dtype=float).reshape(-1, SIZE)
+    return {name: (rows[:, SLICES[name]] if width > 1 else rows[:, SLICES[name].start])
+            for name, width in BLOCKS}
+
+
+def recording_series(rows) -> tuple[np.ndarray, dict[str, np.ndarray]]:
+    """(t_s since arming, series) in the layout of experiment.recording.Recording."""
+    blocks = unpack_rows(rows)
+    series = {field: blocks[block].copy() for field, block in RECORDING_FIELDS.items()}
+    for flag in _FLAGS:
+        series[flag] = series[flag] > 0.5
+    return blocks['t_since_arming_s'].copy(), series

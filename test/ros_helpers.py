@@ -1,0 +1,203 @@
+"""Launch-free ROS test helpers: a domain per test, node subprocesses, a probe node in a thread.
+
+Every test gets its own ROS_DOMAIN_ID (1..49, from the pid and a counter) with localhost-only
+discovery; node processes run in their own process group and are always killed by the fixture's
+finalizer. The probe is an rclpy node in its own Context, spun in a background thread.
+"""
+from __future__ import annotations
+
+import itertools
+import math
+import os
+import signal
+import subprocess
+import sys
+import threading
+import time
+from pathlib import Path
+
+import pytest
+
+ROOT = Path(__file__).resolve().parents[1]
+CONTROLLER_PARAMS = ROOT / 'config' / 'controller_joint_space.yaml'
+HOME_Q = [0.0, -math.pi / 4, 0.0, -3 * math.pi / 4, 0.0, math.pi / 2, math.pi / 4]
+JOINTS = [f'fr3_joint{i}' for i in range(1, 8)]
+
+rclpy = pytest.importorskip('rclpy')
+from rclpy.context import Context  # noqa: E402
+from rclpy.executors import SingleThreadedExecutor  # noqa: E402
+from rclpy.parameter import Parameter, parameter_value_to_python  # noqa: E402
+from rclpy.qos import QoSProfile, ReliabilityPolicy  # noqa: E402
+
+os.environ['ROS_AUTOMATIC_DISCOVERY_RANGE'] = 'LOCALHOST'
+os.environ.pop('ROS_LOCALHOST_ONLY', None)
+_domains = itertools.count()
+RELIABLE = QoSProfile(depth=1000, reliability=ReliabilityPolicy.RELIABLE)
+
+
+def next_domain_id() -> int:
+    return 1 + (os.getpid() * 7 + next(_domains)) % 49
+
+
+def wait_for(condition, timeout_s: float = 20.0, period_s: float = 0.02) -> bool:
+    """Poll condition() until true or timeout (the tests never assert on how long it took)."""
+    deadline = time.monotonic() + timeout_s
+    while time.monotonic() < deadline:
+        if condition():
+            return True
+        time.sleep(period_s)
+    return bool(condition())
+
+
+class NodeProcess:
+    """`python -m module --ros-args ...` in its own process group, output to a log file."""
+
+    def __init__(self, module: str, ros_args: list[str], domain_id: int, log_path: Path):
+        env = dict(os.environ, ROS_DOMAIN_ID=str(domain_id), PYTHONUNBUFFERED='1')
+        self.log_path = log_path
+        self._log = log_path.open('w')
+        self.proc = subprocess.Popen([sys.executable, '-m', module, '--ros-args', *ros_args], env=env,
+                                     stdout=self._log, stderr=subprocess.STDOUT, start_new_session=True)
+
+    def log(self) -> str:
+        self._log.flush()
+        return self.log_path.read_text(errors='replace')
+
+    def signal(self, signum) -> None:
+        self.proc.send_signal(signum)
+
+    def wait(self, timeout_s: float = 20.0) -> int:
+        return self.proc.wait(timeout_s)
+
+    def kill(self) -> None:
+        if self.proc.poll() is None:
+            try:
+                os.killpg(self.proc.pid, signal.SIGKILL)
+            except ProcessLookupError:
+                pass
+            self.proc.wait()
+        self._log.close()
+
+
+class Probe:
+    """A test-side node on the test's domain, spun in a background thread."""
+
+    def __init__(self, domain_id: int):
+        self.context = Context()
+        rclpy.init(context=self.context, domain_id=domain_id)
+        self.node = rclpy.create_node('probe', context=self.context)
+        self.executor = SingleThreadedExecutor(context=self.context)
+        self.executor.add_node(self.node)
+        self._stop = threading.Event()
+        self._thread = threading.Thread(target=self._spin, daemon=True)
+        self._thread.start()
+
+    def _spin(self) -> None:
+        while not self._stop.is_set() and self.context.ok():
+            self.executor.spin_once(timeout_sec=0.02)
+
+    def collect(self, msg_type, topic: str, qos=RELIABLE) -> list:
+        messages: list = []
+        self.node.create_subscription(msg_type, topic, messages.append, qos)
+        return messages
+
+    def publisher(self, msg_type, topic: str, qos=RELIABLE):
+        return self.node.create_publisher(msg_type, topic, qos)
+
+    def call(self, srv_type, name: str, request, timeout_s: float = 20.0):
+        client = self.node.create_client(srv_type, name)
+        assert client.wait_for_service(timeout_sec=timeout_s), f'service {name} not available'
+        future = client.call_async(request)
+        assert wait_for(future.done, timeout_s), f'service {name} did not answer'
+        return future.result()
+
+    def set_parameters(self, node_name: str, values: dict):
+        """SetParameters service (what `ros2 param set` calls); returns the results."""
+        from rcl_interfaces.srv import SetParameters
+        request = SetParameters.Request(parameters=[Parameter(k, value=v).to_parameter_msg()
+                                                    for k, v in values.items()])
+        return self.call(SetParameters, f'/{node_name}/set_parameters', request).results
+
+    def set_parameters_atomically(self, node_name: str, values: dict):
+        """SetParametersAtomically: all of them or none; returns the one result."""
+        from rcl_interfaces.srv import SetParametersAtomically
+        request = SetParametersAtomically.Request(parameters=[Parameter(k, value=v).to_parameter_msg()
+                                                              for k, v in values.items()])
+        return self.call(SetParametersAtomically, f'/{node_name}/set_parameters_atomically', request).result
+
+    def get_parameters(self, node_name: str, names: list[str]) -> dict:
+        from rcl_interfaces.srv import GetParameters
+        response = self.call(GetParameters, f'/{node_name}/get_parameters', GetParameters.Request(names=names))
+        return {name: parameter_value_to_python(value) for name, value in zip(names, response.values)}
+
+    def close(self) -> None:
+        self._stop.set()
+        self._thread.join(5.0)
+        self.executor.shutdown()
+        self.node.destroy_node()
+        rclpy.shutdown(context=self.context)
+
+
+class StateFeeder:
+    """Publishes a constant JointState at ~rate_hz with stamps t0 + k / rate_hz, in a thread."""
+
+    def __init__(self, probe: Probe, q, *, names=JOINTS, prefix: str = '', order=None, rate_hz: float = 200.0,
+                 topic: str = '/franka/joint_states'):
+        from sensor_msgs.msg import JointState
+        self._pub = probe.publisher(JointState, topic)
+        order = list(order) if order is not None else list(range(len(names)))
+        self._msg_type = JointState
+        self.names = [prefix + names[i] for i in order]
+        self.q = [float(q[i]) for i in order]
+        self.period_s = 1.0 / rate_hz
+        self.sent = 0
+        self._stop = threading.Event()
+        self._thread = threading.Thread(target=self._run, daemon=True)
+        self._thread.start()
+
+    def _run(self) -> None:
+        msg = self._msg_type(name=self.names, position=self.q, velocity=[0.0] * len(self.q))
+        t0_ns = 1_000_000_000
+        while not self._stop.is_set():
+            ns = t0_ns + int(self.sent * self.period_s * 1e9)
+            msg.header.stamp.sec, msg.header.stamp.nanosec = divmod(ns, 1_000_000_000)
+            self._pub.publish(msg)
+            self.sent += 1
+            time.sleep(self.period_s)
+
+    def stop(self) -> None:
+        self._stop.set()
+        self._thread.join(5.0)
+
+
+def diagnostics_values(messages: list, prefix: str) -> dict:
+    """key -> value of the latest DiagnosticStatus whose name starts with prefix ({} if none)."""
+    for array in reversed(messages):
+        for status in array.status:
+            if status.name.startswith(prefix):
+                values = {kv.key: kv.value for kv in status.values}
+                values['_level'] = int.from_bytes(status.level, 'little') if isinstance(status.level, bytes) \
+                    else int(status.level)
+                values['_message'] = status.message
+                return values
+    return {}
+
+
+@pytest.fixture
+def ros_domain(tmp_path):
+    """(domain_id, start(module, ros_args, name) -> NodeProcess, probe); everything cleaned up."""
+    domain_id = next_domain_id()
+    processes: list[NodeProcess] = []
+    probe = Probe(domain_id)
+
+    def start(module: str, ros_args: list[str], name: str) -> NodeProcess:
+        process = NodeProcess(module, ros_args, domain_id, tmp_path / f'{name}.log')
+        processes.append(process)
+        return process
+
+    try:
+        yield domain_id, start, probe
+    finally:
+        for process in processes:
+            process.kill()
+        probe.close()

@@ -1,0 +1,90 @@
+"""The bridge node behaves like franka_ros2's effort forwarder + the robot: starts from zero, drops
+NaN commands, rejects wrong sizes, holds the last command; in real-time mode stops after 20 missed
+ticks until ~/error_recovery. Joint 1's axis is vertical, so its measured effort is the applied
+torque (gravity compensation adds nothing there)."""
+import math
+
+import pytest
+from ros_helpers import diagnostics_values, ros_domain, wait_for  # noqa: F401
+
+from diagnostic_msgs.msg import DiagnosticArray  # noqa: E402
+from rosgraph_msgs.msg import Clock  # noqa: E402
+from sensor_msgs.msg import JointState  # noqa: E402
+from std_msgs.msg import Float64MultiArray  # noqa: E402
+from std_srvs.srv import Trigger  # noqa: E402
+
+MODULE = 'sim_bridge.bridge_node'
+
+
+def start_bridge(start, mode, *extra):
+    return start(MODULE, ['-p', f'mode:={mode}', '-p', 'diagnostics_period_s:=0.1', *extra], 'bridge')
+
+
+def command(values):
+    return Float64MultiArray(data=[float(v) for v in values])
+
+
+def stamp_s(msg) -> float:
+    return msg.header.stamp.sec + msg.header.stamp.nanosec * 1e-9
+
+
+def status(diagnostics):
+    return diagnostics_values(diagnostics, 'sim_bridge')
+
+
+def test_lockstep_forwarder_zero_start_nan_dropped_wrong_size_rejected_last_held(ros_domain):
+    _, start, probe = ros_domain
+    states = probe.collect(JointState, '/franka/joint_states')
+    clocks = probe.collect(Clock, '/clock')
+    diagnostics = probe.collect(DiagnosticArray, '/diagnostics')
+    pub = probe.publisher(Float64MultiArray, '/effort_controller/commands')
+    bridge = start_bridge(start, 'lockstep', '-p', 'lockstep_timeout_s:=0.005', '-p', 'arm_prefix:=left_')
+    # before the first command: the initial state, re-published, never stepped, zero torque
+    assert wait_for(lambda: len(states) >= 3)
+    assert {stamp_s(s) for s in states} == {0.0}
+    assert states[0].name[0] == 'left_fr3_joint1' and states[0].effort[0] == pytest.approx(0.0, abs=1e-9)
+    assert wait_for(lambda: pub.get_subscription_count() >= 1)
+
+    pub.publish(command([3.0] + [0.0] * 6))
+    assert wait_for(lambda: stamp_s(states[-1]) > 0.05), bridge.log()
+    assert states[-1].effort[0] == pytest.approx(3.0, abs=1e-9)          # held after the timeouts
+    assert wait_for(lambda: int(status(diagnostics).get('lockstep_misses', 0)) > 10)
+    assert clocks[-1].clock.sec * 1e9 + clocks[-1].clock.nanosec > 0      # /clock runs with the stamps
+
+    pub.publish(command([math.nan] + [0.0] * 6))
+    pub.publish(command([1.0] * 3))
+    assert wait_for(lambda: int(status(diagnostics).get('dropped_non_finite', 0)) == 1
+                    and int(status(diagnostics).get('rejected_wrong_size', 0)) == 1)
+    t_now = stamp_s(states[-1])
+    assert wait_for(lambda: stamp_s(states[-1]) > t_now + 0.02)
+    assert states[-1].effort[0] == pytest.approx(3.0, abs=1e-9)
+    assert all(math.isfinite(v) for v in states[-1].effort)
+    assert status(diagnostics)['commands_accepted'] == '1'
+    assert 'command of size 3 rejected' in bridge.log()
+
+
+def test_realtime_comms_loss_stops_after_20_missed_ticks_until_error_recovery(ros_domain):
+    _, start, probe = ros_domain
+    states = probe.collect(JointState, '/franka/joint_states')
+    diagnostics = probe.collect(DiagnosticArray, '/diagnostics')
+    pub = probe.publisher(Float64MultiArray, '/effort_controller/commands')
+    bridge = start_bridge(start, 'realtime')
+    assert wait_for(lambda: pub.get_subscription_count() >= 1 and len(states) > 5)
+    assert not status(diagnostics).get('comms_violation') == 'True'     # no command yet: nothing to miss
+
+    pub.publish(command([2.0] + [0.0] * 6))    # then silence: 20 ticks later the robot stops
+    assert wait_for(lambda: status(diagnostics).get('comms_violation') == 'True'), bridge.log()
+    assert status(diagnostics)['_level'] == 2
+    assert status(diagnostics)['_message'] == 'communication_constraints_violation'
+    pub.publish(command([4.0] + [0.0] * 6))
+    assert wait_for(lambda: int(status(diagnostics).get('rejected_while_stopped', 0)) >= 1)
+    assert wait_for(lambda: states[-1].effort[0] == pytest.approx(0.0, abs=1e-9))
+
+    response = probe.call(Trigger, '/sim_bridge/error_recovery', Trigger.Request())
+    assert response.success
+    assert wait_for(lambda: status(diagnostics).get('comms_violation') == 'False')
+    n = len(states)
+    pub.publish(command([5.0] + [0.0] * 6))
+    assert wait_for(lambda: any(s.effort[0] == pytest.approx(5.0, abs=1e-9) for s in states[n:])), bridge.log()
+    assert wait_for(lambda: int(status(diagnostics).get('comms_violations', 0)) == 2)
+    assert 'communication_constraints_violation' in bridge.log()

@@ -1,0 +1,151 @@
+"""The controller node over ROS: zero torque until armed, joints by name, live retuning, stale
+state, shutdown on SIGINT/SIGTERM, a bad parameter file refused. Nodes are subprocesses."""
+import signal
+
+import pytest
+from ros_helpers import CONTROLLER_PARAMS, HOME_Q, JOINTS, StateFeeder, diagnostics_values, ros_domain, wait_for  # noqa: F401
+
+from diagnostic_msgs.msg import DiagnosticArray  # noqa: E402
+from std_msgs.msg import Float64MultiArray  # noqa: E402
+from std_srvs.srv import Trigger  # noqa: E402
+
+from sit_controller import telemetry  # noqa: E402
+
+MODULE = 'sit_controller.controller_node'
+OFFSET_RAD = 0.005      # on joint 2 only: zeta_2 = K e = 0.125 < omega, every other zeta is exactly 0
+Q_OFF = list(HOME_Q)
+Q_OFF[1] += OFFSET_RAD
+# hold the home posture, generators done after 50 ms: then zeta is constant for a constant state
+HOLD = ['-p', 'reference.type:=hold', '-p', 'tbg.T_s:=[0.05]']
+
+
+def start_controller(start, *extra):
+    return start(MODULE, ['--params-file', str(CONTROLLER_PARAMS), *HOLD, *extra], 'controller')
+
+
+def rho_seen(row) -> float:
+    """rho recovered from telemetry: a_gain = rho |zeta| / (omega - |zeta|) (no breach)."""
+    t = telemetry.unpack(row)
+    return t['a_gain'] * t['barrier_margin'] / t['zeta_norm']
+
+
+def test_zero_until_armed_then_commands_in_joint_order_matched_by_name(ros_domain):
+    _, start, probe = ros_domain
+    commands = probe.collect(Float64MultiArray, '/effort_controller/commands')
+    diagnostics = probe.collect(DiagnosticArray, '/diagnostics')
+    start_controller(start, '-p', 'arm_prefix:=left_', '-p', 'diagnostics_period_s:=0.1')
+    # states missing fr3_joint7: invalid, answered with zero torque while not armed
+    bad = StateFeeder(probe, HOME_Q[:6], names=JOINTS[:6], prefix='left_')
+    assert wait_for(lambda: len(commands) >= 5), 'no answer to invalid states'
+    bad.stop()
+    assert all(list(c.data) == [0.0] * 7 for c in commands)
+    # valid states with the prefix, in reversed order: armed, command in fr3_joint1..7 order
+    n_before = len(commands)
+    good = StateFeeder(probe, Q_OFF, prefix='left_', order=reversed(range(7)))
+    try:
+        assert wait_for(lambda: len(commands) > n_before + 20 and abs(commands[-1].data[1]) > 0.5)
+    finally:
+        good.stop()
+    u = list(commands[-1].data)
+    assert u[1] < 0.0                                      # pushes joint 2 back to the reference
+    assert [v for i, v in enumerate(u) if i != 1] == [0.0] * 6
+    assert wait_for(lambda: int(diagnostics_values(diagnostics, 'sit_controller').get('invalid_missing_joints', 0))
+                    >= 5)
+
+
+def test_set_parameters_live_refused_out_of_range_and_read_only(ros_domain):
+    _, start, probe = ros_domain
+    rows = probe.collect(Float64MultiArray, '/sit_controller/telemetry')
+    commands = probe.collect(Float64MultiArray, '/effort_controller/commands')
+    start_controller(start, '-p', 'state_timeout_s:=2.0')
+    feeder = StateFeeder(probe, Q_OFF)
+    try:
+        assert wait_for(lambda: len(rows) > 30)            # past the 50 ms horizon
+        assert rho_seen(rows[-1].data) == pytest.approx(6.0)
+        u_before = commands[-1].data[1]
+
+        result, = probe.set_parameters('sit_controller', {'gains.rho': 12.0})
+        assert result.successful, result.reason
+        n = len(rows)
+        assert wait_for(lambda: len(rows) > n + 30)
+        assert rho_seen(rows[n].data) == pytest.approx(12.0)     # the very next tick
+        assert abs(commands[-1].data[1]) > 1.5 * abs(u_before)
+
+        # out of range, scalar (rclpy checks the FloatingPointRange) and array (our ConfigError)
+        result, = probe.set_parameters('sit_controller', {'gains.rho': 1e9})
+        assert not result.successful and '10000' in result.reason
+        result, = probe.set_parameters('sit_controller', {'gains.K': [600.0] * 7})
+        assert not result.successful
+        assert 'gains.K' in result.reason and '[0.1, 500.0]' in result.reason
+        # a batch with one bad value changes nothing
+        # an atomic batch with one bad value (omega below the current |zeta|) changes nothing
+        result = probe.set_parameters_atomically('sit_controller', {'gains.rho': 3.0, 'gains.omega': 0.01})
+        assert not result.successful and 'gains.omega' in result.reason and 'zeta' in result.reason
+        # read-only
+        result, = probe.set_parameters('sit_controller', {'limits.tau_max_nm': [10.0] * 7})
+        assert not result.successful and 'read-only' in result.reason
+        values = probe.get_parameters('sit_controller', ['gains.rho', 'gains.K', 'limits.tau_max_nm'])
+        assert values['gains.rho'] == 12.0 and list(values['gains.K']) == [25.0] * 7
+        assert list(values['limits.tau_max_nm'])[0] == 87.0
+        n = len(rows)
+        assert wait_for(lambda: len(rows) > n + 5)
+        assert rho_seen(rows[-1].data) == pytest.approx(12.0)
+    finally:
+        feeder.stop()
+
+
+def test_stale_state_commands_zero_then_rearms(ros_domain):
+    _, start, probe = ros_domain
+    commands = probe.collect(Float64MultiArray, '/effort_controller/commands')
+    rows = probe.collect(Float64MultiArray, '/sit_controller/telemetry')
+    diagnostics = probe.collect(DiagnosticArray, '/diagnostics')
+    start_controller(start, '-p', 'diagnostics_period_s:=0.1')      # default state_timeout_s: 20 ms
+    feeder = StateFeeder(probe, Q_OFF)
+    assert wait_for(lambda: len(commands) > 20 and abs(commands[-1].data[1]) > 0.5)
+    feeder.stop()
+    assert wait_for(lambda: list(commands[-1].data) == [0.0] * 7), 'no zero after the state went stale'
+    assert wait_for(lambda: diagnostics_values(diagnostics, 'sit_controller').get('_level') == 2)
+    status = diagnostics_values(diagnostics, 'sit_controller')
+    assert status['armed'] == 'False' and int(status['stale_events']) >= 1
+    # fresh states: re-armed automatically with fresh generators (t since arming restarts at 0)
+    n = len(rows)
+    feeder = StateFeeder(probe, Q_OFF)
+    try:
+        assert wait_for(lambda: len(rows) > n + 5)
+        assert telemetry.unpack(rows[n].data)['t_since_arming_s'] == 0.0
+        assert wait_for(lambda: int(diagnostics_values(diagnostics, 'sit_controller')
+                                    .get('rearms_after_stale', 0)) >= 1)
+        response = probe.call(Trigger, '/sit_controller/rearm', Trigger.Request())
+        assert response.success, response.message
+    finally:
+        feeder.stop()
+
+
+@pytest.mark.parametrize('signum', [signal.SIGINT, signal.SIGTERM], ids=['SIGINT', 'SIGTERM'])
+def test_shutdown_publishes_zero(ros_domain, signum):
+    _, start, probe = ros_domain
+    commands = probe.collect(Float64MultiArray, '/effort_controller/commands')
+    controller = start_controller(start, '-p', 'state_timeout_s:=5.0')
+    feeder = StateFeeder(probe, Q_OFF)
+    try:
+        assert wait_for(lambda: len(commands) > 20 and abs(commands[-1].data[1]) > 0.5)
+        controller.signal(signum)
+        assert controller.wait() == 0, controller.log()
+    finally:
+        feeder.stop()
+    assert wait_for(lambda: list(commands[-1].data) == [0.0] * 7, 5.0), commands[-1].data
+    assert 'zero torque commanded' in controller.log()
+
+
+def test_invalid_parameter_file_refuses_to_start(ros_domain, tmp_path):
+    _, start, _ = ros_domain
+    bad = tmp_path / 'bad.yaml'
+    bad.write_text('sit_controller:\n  ros__parameters:\n    gains:\n      K: [25.0, 25.0, 600.0, 25.0, 25.0, 25.0, 25.0]\n')
+    controller = start(MODULE, ['--params-file', str(bad)], 'bad_controller')
+    assert controller.wait() == 2
+    assert "parameter 'gains.K'" in controller.log() and '[0.1, 500.0]' in controller.log()
+    scalar = tmp_path / 'scalar.yaml'
+    scalar.write_text('sit_controller:\n  ros__parameters:\n    gains:\n      rho: -1.0\n')
+    controller = start(MODULE, ['--params-file', str(scalar)], 'bad_scalar')
+    assert controller.wait() == 2
+    assert "parameter 'gains.rho' = -1.0" in controller.log()

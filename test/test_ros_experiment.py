@@ -1,0 +1,49 @@
+"""Paper case a through the two ROS nodes in lockstep (sit-experiment --transport ros): the same
+bounds as in process, and the same computation (max_err_after_T agrees to 1e-6 rad)."""
+import json
+import os
+import subprocess
+import sys
+
+import pytest
+from ros_helpers import ROOT, next_domain_id
+
+from sit_controller.experiment.metrics import summarize
+from sit_controller.experiment.runner import run_in_process
+from sit_controller.experiment.scenario import load_scenario
+
+SCENARIO = ROOT / 'config' / 'experiments' / 'joint_space.yaml'
+
+
+@pytest.fixture(scope='module')
+def ros_run(tmp_path_factory):
+    out = tmp_path_factory.mktemp('ros_case_a')
+    env = dict(os.environ, SIT_ROS_DOMAIN_ID=str(next_domain_id()))
+    done = subprocess.run([sys.executable, '-m', 'sit_controller.experiment.cli', str(SCENARIO),
+                           '--transport', 'ros', '--out', str(out)],
+                          capture_output=True, text=True, cwd=ROOT, env=env, timeout=400)
+    assert done.returncode == 0, done.stderr[-3000:]
+    return out, json.loads((out / 'summary.json').read_text())
+
+
+def test_sit_experiment_transport_ros_writes_summary_and_figures(ros_run):
+    out, summary = ros_run
+    assert summary['transport'] == 'ros' and summary['ticks'] == 8000
+    assert summary['node_exit_codes'] == {'bridge': 0, 'controller': 0}
+    assert (out / 'errors.png').exists()
+    assert (out / 'ros' / 'controller_params.yaml').exists() and (out / 'ros' / 'bridge.log').exists()
+
+
+def test_case_a_over_ros_meets_the_bounds_and_matches_in_process(ros_run):
+    _, summary = ros_run
+    assert summary['lockstep_misses'] == 0
+    assert summary['settle_time_s'] is not None and summary['settle_time_s'] <= summary['T_s'] == 4.0
+    assert summary['max_err_after_T'] <= 0.01
+    assert summary['max_pos_violation_rad'] == 0.0 and summary['max_vel_violation_rad_s'] == 0.0
+    assert summary['max_torque_ratio'] <= 1.0 and summary['max_torque_rate_nm_s'] <= 1000.0
+    assert summary['barrier_breaches'] == 0
+    recording, wall_time_s = run_in_process(load_scenario(SCENARIO))
+    in_process = summarize(recording, scenario='joint_space', controller='sit', tolerance=0.01,
+                           wall_time_s=wall_time_s)
+    assert summary['max_err_after_T'] == pytest.approx(in_process['max_err_after_T'], abs=1e-6)
+    assert summary['settle_time_s'] == in_process['settle_time_s']

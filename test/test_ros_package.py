@@ -1,0 +1,62 @@
+"""sit_controller is a valid ament_python package: what `colcon build` + `ros2 run` rely on."""
+import os
+import shutil
+import subprocess
+import sys
+import xml.etree.ElementTree as ET
+from configparser import ConfigParser
+
+import pytest
+from ros_helpers import ROOT
+
+EXECUTABLES = ('controller_node', 'sim_bridge', 'sit-controller', 'sit-sim-bridge', 'sit-experiment')
+
+
+def test_package_xml_setup_cfg_and_resource_marker():
+    root = ET.parse(ROOT / 'package.xml').getroot()
+    assert root.get('format') == '3'
+    assert root.findtext('name') == 'sit_controller'
+    assert root.find('export').findtext('build_type') == 'ament_python'
+    cfg = ConfigParser()
+    cfg.read(ROOT / 'setup.cfg')
+    assert cfg['develop']['script_dir'] == '$base/lib/sit_controller'
+    assert cfg['install']['install_scripts'] == '$base/lib/sit_controller'
+    assert (ROOT / 'resource' / 'sit_controller').is_file()
+    name = subprocess.run([sys.executable, 'setup.py', '--name'], cwd=ROOT, capture_output=True, text=True,
+                          check=True).stdout.split()
+    assert name[-1] == 'sit_controller'
+
+
+def _copy_package(tmp_path):
+    src = tmp_path / 'src' / 'sit_controller'
+    shutil.copytree(ROOT, src, ignore=shutil.ignore_patterns(
+        '.venv', '.git', 'build', 'install', 'log', 'results', '*.egg-info', '__pycache__', '.pytest_cache'))
+    return src
+
+
+def _assert_ros2_run_layout(prefix):
+    for exe in ('controller_node', 'sim_bridge'):
+        path = prefix / 'lib' / 'sit_controller' / exe
+        assert path.is_file() and os.access(path, os.X_OK), path
+    assert (prefix / 'share' / 'ament_index' / 'resource_index' / 'packages' / 'sit_controller').is_file()
+    assert (prefix / 'share' / 'sit_controller' / 'package.xml').is_file()
+    assert (prefix / 'share' / 'sit_controller' / 'config' / 'franka_ros2_controllers.yaml').is_file()
+
+
+def test_setup_py_install_puts_executables_where_ros2_run_looks(tmp_path):
+    """What colcon's ament_python build does: `setup.py install` honouring setup.cfg's script dir."""
+    src = _copy_package(tmp_path)
+    prefix = tmp_path / 'install'
+    subprocess.run([sys.executable, 'setup.py', '-q', 'install', '--prefix', str(prefix),
+                    '--single-version-externally-managed', '--record', str(tmp_path / 'files.txt')],
+                   cwd=src, check=True, capture_output=True)
+    _assert_ros2_run_layout(prefix)
+    assert "'console_scripts', 'controller_node'" in (prefix / 'lib' / 'sit_controller' / 'controller_node').read_text()
+
+
+@pytest.mark.skipif(shutil.which('colcon') is None, reason='colcon is not installed (pip install colcon-common-extensions)')
+def test_colcon_build(tmp_path):
+    src = _copy_package(tmp_path)
+    subprocess.run(['colcon', 'build', '--base-paths', str(src.parent)], cwd=tmp_path, check=True,
+                   capture_output=True, timeout=300)
+    _assert_ros2_run_layout(tmp_path / 'install' / 'sit_controller')
