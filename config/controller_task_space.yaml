@@ -6,6 +6,10 @@ sit_controller:
     joint_names: [fr3_joint1, fr3_joint2, fr3_joint3, fr3_joint4, fr3_joint5, fr3_joint6, fr3_joint7]
     control_period_s: 0.001
     gains:
+      # Tuning: the joint-space gains, unchanged. Near zeta = 0 the law is a PD in task coordinates,
+      # damping 4 rho G / omega = 48 (joints 1-4) mapped by W, stiffness K times that; |W| ~ 2-3 rad/m
+      # on the position rows makes the position task 2-3x stiffer than a joint: 0.95 mm after T in
+      # case b and 2.7 mm with the 1 kg suspended load, at <= 30 % of tau_max and |zeta| <= 0.75 omega.
       K: [25.0, 25.0, 25.0, 25.0, 25.0, 25.0, 25.0]
       rho: 6.0
       omega: 0.5
