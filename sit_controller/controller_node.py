@@ -38,6 +38,7 @@ from std_msgs.msg import Float64MultiArray, MultiArrayDimension
 from std_srvs.srv import Trigger
 
 from sit_controller import ros_params, telemetry
+from sit_controller.bag.controller_log import ControllerLog
 from sit_controller.core.config import PARAMETERS, SPECS, ConfigError, ControllerConfig
 from sit_controller.core.law import SitController
 
@@ -127,6 +128,7 @@ class ControllerNode(Node):
         self._was_stale = False           # rearms_service, arm_failures, ticks, saturated_ticks, rate_limited_ticks
         self._diag_ticks = 0
         self._diag_wall = time.monotonic()
+        self.log = self._open_log(wiring) if wiring['log.enabled'] else None
 
         period = config.control_period_s
         if self.loop_mode == 'timer':
@@ -138,8 +140,27 @@ class ControllerNode(Node):
             f"armed on the first valid state on '{wiring['state_topic']}' (joints {prefixed[0]}..), commanding "
             f"'{wiring['command_topic']}', loop_mode={self.loop_mode}, state_timeout_s={self.state_timeout_s}")
 
+    def _open_log(self, wiring) -> ControllerLog | None:
+        """The node's bag; a log that cannot be opened is reported and control goes on without it."""
+        path = wiring['log.path'] or time.strftime('sit_controller_%Y%m%d_%H%M%S', time.gmtime())
+        try:
+            log = ControllerLog(path, node_name=NODE_NAME, fully_qualified_name=self.get_fully_qualified_name(),
+                                state_topic=wiring['state_topic'], command_topic=wiring['command_topic'],
+                                arm_prefix=wiring['arm_prefix'],
+                                qos={'state': STATE_QOS, 'command': COMMAND_QOS, 'telemetry': TELEMETRY_QOS},
+                                clock_ns=lambda: self.get_clock().now().nanoseconds)
+        except OSError as err:
+            self.counts['log_open_failures'] += 1
+            self.get_logger().error(f"logging disabled: cannot open the bag at '{path}': {err}")
+            return None
+        log.parameters(self.controller.config.parameters)
+        self.get_logger().info(f"logging to bag '{path}'")
+        return log
+
     # ---------------------------------------------------------------- loop
     def _on_state(self, msg: JointState) -> None:
+        if self.log:
+            self.log.state(msg)
         reason = self.reader.read(msg)
         if reason is not None:
             self.counts['invalid_' + reason] += 1
@@ -174,6 +195,9 @@ class ControllerNode(Node):
         telemetry.pack(controller, t_s, q, dq, self._telemetry)
         self._telemetry_msg.data = self._telemetry.tolist()
         self.telemetry_pub.publish(self._telemetry_msg)
+        if self.log:
+            self.log.command(self._command)
+            self.log.telemetry(self._telemetry_msg)
 
     def _arm(self, t_s: float) -> bool:
         try:
@@ -247,6 +271,8 @@ class ControllerNode(Node):
             return SetParametersResult(successful=False, reason=str(err))
         if 'state_timeout_s' in node:
             self.state_timeout_s = node['state_timeout_s']
+        if core and self.log:
+            self.log.parameters(self.controller.config.parameters)
         if core or node:
             self.get_logger().info(f'parameters set: {sorted(core) + sorted(node)}')
         return SetParametersResult(successful=True)
@@ -268,6 +294,9 @@ class ControllerNode(Node):
             'min_position_margin_rad': float(np.min(np.minimum(q - lim.q_min_rad, lim.q_max_rad - q))),
             'min_velocity_margin_rad_s': float(np.min(lim.dq_max_rad_s - np.abs(dq))),
         }
+        values['log_enabled'] = self.log is not None
+        if self.log:
+            values['log_dropped_messages'] = self.log.dropped
         values.update(sorted(self.counts.items()))
         status.values = [KeyValue(key=k, value=str(v)) for k, v in values.items()]
         if self._was_stale:
@@ -314,6 +343,9 @@ def main(args: list[str] | None = None) -> int:
         node.publish_zero()
         node.command_pub.wait_for_all_acked(Duration(seconds=1.0))
         node.get_logger().info('stopped: zero torque commanded')
+        if node.log:
+            node.log.close()
+            node.get_logger().info(f'bag finalized ({node.log.dropped} messages dropped)')
         node.destroy_node()
         return 0
     finally:

@@ -52,6 +52,12 @@ CONTROLLER_NODE_PARAMETERS: tuple[ParamSpec, ...] = (
               'commands zero and disarms; it re-arms on the next fresh valid state', 1e-3, 10.0),
     ParamSpec('diagnostics_period_s', 'double', 0.5, 'period of /diagnostics (s, wall clock)', 0.05, 60.0,
               read_only_reason=_WIRING),
+    ParamSpec('log.enabled', 'bool', False,
+              'write a rosbag2 (MCAP) bag of states, commands, telemetry and parameters (docs/logging.md)',
+              read_only_reason=_WIRING),
+    ParamSpec('log.path', 'string', '',
+              "bag directory (must not exist or be empty); '' = ./sit_controller_<UTC date-time>",
+              read_only_reason=_WIRING),
 )
 
 # --- bridge node: the simulated FR3 behind franka_ros2's topics

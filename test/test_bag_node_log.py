@@ -1,0 +1,75 @@
+"""The controller node's own bag (log.enabled): complete after SIGINT / SIGTERM, replayable exactly
+with the parameters it recorded, and repairable after SIGKILL."""
+from __future__ import annotations
+
+import signal
+import time
+
+import pytest
+import yaml
+from mcap.reader import make_reader
+from mcap_ros2.decoder import DecoderFactory
+
+from ros_helpers import CONTROLLER_PARAMS, ros_domain, wait_for  # noqa: F401  (fixture)
+
+from std_msgs.msg import Float64MultiArray  # noqa: E402
+
+from sit_controller.bag.reader import BagReader  # noqa: E402
+from sit_controller.bag.repair import repair  # noqa: E402
+from sit_controller.bag.replay import offline_replay  # noqa: E402
+
+TELEMETRY = '/sit_controller/telemetry'
+
+
+def run_logged_loop(ros_domain, bag, sim_time_s: float):
+    """Bridge (lockstep, sim_time_s) + controller logging to `bag`; returns the controller process
+    once the run is over (no new telemetry for a second). The bridge steps sim_time_s / 1 ms times,
+    so the controller answers exactly that many states."""
+    _, start, probe = ros_domain
+    telemetry = probe.collect(Float64MultiArray, TELEMETRY)
+    start('sim_bridge.bridge_node', ['-p', 'mode:=lockstep', '-p', f'duration_s:={sim_time_s}'], 'bridge')
+    controller = start('sit_controller.controller_node',
+                       ['--params-file', str(CONTROLLER_PARAMS), '-p', 'use_sim_time:=true',
+                        '-p', 'log.enabled:=true', '-p', f'log.path:={bag}'], 'controller')
+    assert wait_for(lambda: len(telemetry) > 0, 60.0), controller.log()
+    count = -1
+    while count != len(telemetry):
+        count = len(telemetry)
+        time.sleep(1.0)
+    return controller
+
+
+def mcap_counts(bag) -> dict:
+    info = yaml.safe_load((bag / 'metadata.yaml').read_text())['rosbag2_bagfile_information']
+    counts = {}
+    with open(bag / info['relative_file_paths'][0], 'rb') as f:
+        for _, channel, _, _ in make_reader(f, decoder_factories=[DecoderFactory()]).iter_decoded_messages():
+            counts[channel.topic] = counts.get(channel.topic, 0) + 1
+    assert counts == {t['topic_metadata']['name']: t['message_count'] for t in info['topics_with_message_count']
+                      if t['message_count']}
+    return counts
+
+
+@pytest.mark.parametrize('signum', [signal.SIGINT, signal.SIGTERM])
+def test_signal_finalizes_the_node_bag_and_replay_is_exact(ros_domain, tmp_path, signum):
+    bag = tmp_path / 'run'
+    controller = run_logged_loop(ros_domain, bag, 2.0)
+    controller.signal(signum)
+    assert controller.wait(30) == 0, controller.log()
+    counts = mcap_counts(bag)
+    assert counts[TELEMETRY] == counts['/effort_controller/commands'] == 2000    # every tick is in the bag
+    assert counts['/sit_controller/parameters'] >= 1
+    result = offline_replay(bag, tmp_path / 'replay')       # recorded parameters, no params file
+    assert result['ticks_compared'] == 2000 and result['max_abs_diff_nm'] == 0.0
+
+
+def test_sigkill_leaves_a_repairable_bag(ros_domain, tmp_path):
+    bag = tmp_path / 'killed'
+    controller = run_logged_loop(ros_domain, bag, 3.0)
+    time.sleep(1.5)                    # everything older than 1 s before the kill must survive
+    controller.proc.send_signal(signal.SIGKILL)
+    controller.wait(10)
+    report = repair(bag)
+    assert report['repaired'], report
+    reader = BagReader(bag)
+    assert sum(1 for m in reader.messages() if m.topic == TELEMETRY) == 3000
