@@ -117,21 +117,26 @@ def test_wrench_pulse_moves_the_arm_only_from_its_start():
     assert np.all(plant.data.xfrc_applied == 0)
 
 
-def test_suspended_load_cable_slack_at_start_then_taut():
+def test_suspended_load_rests_slack_then_is_lifted_taut():
     mass_kg, length_m = 1.0, 0.3
     model = build_model(suspended_load_mass_kg=mass_kg, cable_length_m=length_m)
     assert (model.nq, model.nv) == (14, 13)  # the free joint adds 7 qpos / 6 dofs
     plant = Fr3Plant(model=model)
     np.testing.assert_array_equal(plant.observe()[1], HOME_Q)
-    gains_nm_rad, damping_nm_s_rad = 300.0, 30.0  # hold the arm at home with a PD law
+    gains_nm_rad, damping_nm_s_rad = 300.0, 30.0  # a PD law holds the arm, then lifts the flange
+    lifted_q = HOME_Q + np.array([0.0, 0.0, 0.0, 0.4, 0.0, 0.0, 0.0])   # flange 0.19 m higher
     tensions_n = []
-    for _ in range(1000):
+    for k in range(3000):
+        target = HOME_Q if k < 1000 else HOME_Q + min((k - 1000) / 1000, 1.0) * (lifted_q - HOME_Q)
         _, q, dq, _ = plant.observe()
-        plant.step(gains_nm_rad * (HOME_Q - q) - damping_nm_s_rad * dq)
+        plant.step(gains_nm_rad * (target - q) - damping_nm_s_rad * dq)
         tensions_n.append(plant.cable_tension_n())
-    # falling free over the 3 cm of slack takes sqrt(2 * 0.03 / g) = 78 ms
-    assert max(tensions_n[:60]) == 0.0
-    assert min(tensions_n[-500:]) > 0.0
-    assert np.mean(tensions_n[-500:]) == pytest.approx(mass_kg * GRAVITY_M_S2, rel=0.02)
+    load_z_m = plant.data.xpos[plant.model.body("load").id][2]
+    # resting on its support 0.27 m below the flange: slack for the whole first second
+    assert max(tensions_n[:1000]) == 0.0
+    # lifted by more than the 3 cm of slack: the load hangs on the cable, off its support
+    assert min(tensions_n[-300:]) > 0.0
+    assert np.mean(tensions_n[-300:]) == pytest.approx(mass_kg * GRAVITY_M_S2, rel=0.05)
+    assert plant.flange_position_m()[2] - load_z_m == pytest.approx(length_m, abs=2e-3)
     with pytest.raises(RuntimeError):
         Fr3Plant().cable_tension_n()

@@ -1,6 +1,7 @@
-# Paper case c: task-space point-to-point (Cartesian quintic over 3 s) with a 0.5 kg load hanging from
-# the flange on a 0.3 m cable that starts slack (load at rest 0.27 m below the flange) and goes tight
-# when the load has fallen the rest; z axis vertical, joints 3 and 7 as in case b; T = 4 s, the
+# Paper case c: task-space point-to-point (Cartesian quintic over 3 s) lifting a 0.5 kg load on a
+# 0.3 m cable. The load starts resting on a support plate 0.27 m below the flange (cable slack); the
+# cable goes tight during the motion (about t = 0.8 s, the paper reports about 1.2 s) and the load
+# hangs, swinging, for the rest of the run. z axis vertical, joints 3 and 7 as in case b; T = 4 s, the
 # flange starting 0.1 m from the quintic's start. The controller does not know the load.
 scenario:
   name: task_space_suspended_0p5kg
@@ -17,7 +18,7 @@ controller:
       position:
         type: quintic
         start_m: [0.40, -0.20, 0.45]
-        goal_m: [0.45, 0.25, 0.55]
+        goal_m: [0.45, 0.25, 0.70]
         duration_s: 3.0
 plant:
   gravity_compensation: true
