@@ -6,7 +6,6 @@ import sys
 import xml.etree.ElementTree as ET
 from configparser import ConfigParser
 
-import pytest
 from ros_helpers import ROOT
 
 EXECUTABLES = ('controller_node', 'sim_bridge', 'sit-controller', 'sit-sim-bridge', 'sit-experiment')
@@ -54,9 +53,11 @@ def test_setup_py_install_puts_executables_where_ros2_run_looks(tmp_path):
     assert "'console_scripts', 'controller_node'" in (prefix / 'lib' / 'sit_controller' / 'controller_node').read_text()
 
 
-@pytest.mark.skipif(shutil.which('colcon') is None, reason='colcon is not installed (pip install colcon-common-extensions)')
 def test_colcon_build(tmp_path):
+    """colcon (from requirements.txt, beside this Python) builds the package as a Jazzy workspace would."""
+    colcon = shutil.which('colcon', path=os.path.dirname(sys.executable))
+    assert colcon, 'colcon missing: requirements.txt installs colcon-common-extensions'
     src = _copy_package(tmp_path)
-    subprocess.run(['colcon', 'build', '--base-paths', str(src.parent)], cwd=tmp_path, check=True,
+    subprocess.run([colcon, 'build', '--base-paths', str(src.parent)], cwd=tmp_path, check=True,
                    capture_output=True, timeout=300)
     _assert_ros2_run_layout(tmp_path / 'install' / 'sit_controller')
