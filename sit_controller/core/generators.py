@@ -53,8 +53,9 @@ class TimeBasedGenerator:
         n = self.horizon_s.size
         self._runs = _runs(self.horizon_s)
         self._last_horizon_s = float(self.horizon_s.max())
-        self.e0 = np.zeros(n)
-        self.e_dot0 = np.zeros(n)
+        self._e0_stacked = np.zeros((2, n))        # rows e(0), e_dot(0)
+        self.e0, self.e_dot0 = self._e0_stacked
+        self._h_matrix = np.zeros((2, 2))          # [[h1, h2], [h1', h2']] when there is one horizon
         self.r_stacked = np.zeros((2, n))
         self.r, self.r_dot = self.r_stacked
         self._h1 = np.zeros((2, n))        # rows h1, h1'
@@ -69,8 +70,20 @@ class TimeBasedGenerator:
         self._finished = False
 
     def evaluate(self, t_since_start_s: float) -> None:
-        """Fill r, r_dot at time t (s) since start."""
+        """Fill r, r_dot at time t (s) since start.
+
+        One horizon (joint space, a single T): [r; r_dot] = [[h1, h2], [h1', h2']] @ [e0; e_dot0],
+        one small product; several horizons: per-component h rows, then two products and a sum.
+        """
         if self._finished:
+            return
+        if len(self._runs) == 1:
+            horizon_s = self._runs[0][1]
+            s = min(max(t_since_start_s / horizon_s, 0.0), 1.0)
+            h = self._h_matrix
+            h[0, 0], h[1, 0], h[0, 1], h[1, 1] = _h_polynomials(s, horizon_s)
+            np.dot(h, self._e0_stacked, out=self.r_stacked)
+            self._finished = t_since_start_s >= self._last_horizon_s
             return
         h1, h2 = self._h1, self._h2
         for run, horizon_s in self._runs:

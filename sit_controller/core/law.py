@@ -82,12 +82,19 @@ class SitController:
         self.armed = False
         self.t_armed_s = 0.0
         self._t_prev_s = 0.0
-        # telemetry, overwritten every tick
-        self.e = np.zeros(n)
-        self.e_dot = np.zeros(n)
-        self.eps = np.zeros(n)
-        self.eps_dot = np.zeros(n)
-        self.zeta = np.zeros(n)
+        # telemetry, overwritten every tick; rows of one buffer so that the error chain is
+        # two vector operations ([e; e_dot] = [x; x_dot] - [x_r; x_r_dot], [eps; eps_dot] = that - [r; r_dot])
+        # and |eps|^2, |eps_dot|^2, |zeta|^2 are the diagonal of one 3 x 3 Gram product
+        self._rows = np.zeros((5, n))
+        self.e, self.e_dot, self.eps, self.eps_dot, self.zeta = self._rows
+        self._errors, self._filtered = self._rows[0:2], self._rows[2:4]
+        self._norm_rows = self._rows[2:5]
+        self._norm_rows_t = self._norm_rows.T
+        self._gram = np.zeros((3, 3))
+        self._gram_diagonal = self._gram.reshape(-1)[::4]
+        self._x_stacked = getattr(self.task, 'stacked', None)            # [x; x_dot] if the task has it
+        ref_stacked = getattr(self.reference, 'stacked', None)
+        self._xr_stacked = None if ref_stacked is None else ref_stacked[:2]
         self.tau = np.zeros(n)
         self.zeta_norm = 0.0
         self.barrier_margin = config.gains.omega
@@ -148,15 +155,19 @@ class SitController:
         task.evaluate(q, dq)
         ref.evaluate(t_rel)
         self.tbg.evaluate(t_rel)
-        np.subtract(task.x, ref.x, out=self.e)
-        np.subtract(task.x_dot, ref.x_dot, out=self.e_dot)
-        np.subtract(self.e, self.tbg.r, out=self.eps)
-        np.subtract(self.e_dot, self.tbg.r_dot, out=self.eps_dot)
+        if self._x_stacked is not None and self._xr_stacked is not None:
+            np.subtract(self._x_stacked, self._xr_stacked, out=self._errors)
+        else:
+            np.subtract(task.x, ref.x, out=self.e)
+            np.subtract(task.x_dot, ref.x_dot, out=self.e_dot)
+        np.subtract(self._errors, self.tbg.r_stacked, out=self._filtered)
         np.multiply(self.K, self.eps, out=self.zeta)
         self.zeta += self.eps_dot
         self.constraints.update(q, dq, self.zeta, dt_s)
 
-        zeta_norm = math.sqrt(self.zeta @ self.zeta)
+        np.dot(self._norm_rows, self._norm_rows_t, out=self._gram)
+        eps_sq, eps_dot_sq, zeta_sq = self._gram_diagonal.tolist()
+        zeta_norm = math.sqrt(zeta_sq)
         margin = self.omega - zeta_norm
         breach = margin < self.min_margin
         if breach:
@@ -164,8 +175,8 @@ class SitController:
             self.breach_events += not self.in_breach
             margin = self.min_margin
         self.in_breach = breach
-        eps_norm = math.sqrt(self.eps @ self.eps)
-        eps_dot_norm = math.sqrt(self.eps_dot @ self.eps_dot)
+        eps_norm = math.sqrt(eps_sq)
+        eps_dot_norm = math.sqrt(eps_dot_sq)
         self.gamma = 4.0 * max(1.0, eps_norm, eps_dot_norm, eps_norm * eps_dot_norm)
         coefficient = self.rho * (self.gamma + ConstraintLaw.D_NORM * self.constraints.xi_norm) / margin
         self.zeta_norm, self.barrier_margin = zeta_norm, self.omega - zeta_norm

@@ -25,31 +25,37 @@ class QuinticJointReference:
     """x_r(t) = x0 + (x1 - x0) p(t / D): rest-to-rest quintic, holding x1 after D.
 
     `start` or `goal` may be None: the start is then the measured x at arming, the goal the start.
+    `stacked` is the (3, dim) buffer whose rows are x, x_dot, x_ddot.
     """
 
     def __init__(self, start, goal, duration_s: float, dim: int):
         self._start_given = None if start is None else np.array(start, dtype=float)
         self._goal_given = None if goal is None else np.array(goal, dtype=float)
         self.duration_s = float(duration_s)
-        self.start = np.zeros(dim)
-        self.delta = np.zeros(dim)
-        self.x = np.zeros(dim)
-        self.x_dot = np.zeros(dim)
-        self.x_ddot = np.zeros(dim)
+        self.stacked = np.zeros((3, dim))
+        self.x, self.x_dot, self.x_ddot = self.stacked
+        self._basis = np.zeros((2, dim))     # rows x0, x1 - x0
+        self.start, self.delta = self._basis
+        self._blend = np.array([[1.0, 0.0], [0.0, 0.0], [0.0, 0.0]])   # [[1, p], [0, p'], [0, p'']]
+        self._holding = False                # evaluated at t >= D: x = goal, rates 0, until re-armed
 
     def arm(self, x_measured: np.ndarray) -> None:
         """Bind the trajectory at the arming instant (fills an unspecified start from x_measured)."""
         self.start[:] = x_measured if self._start_given is None else self._start_given
         goal = self.start if self._goal_given is None else self._goal_given
         np.subtract(goal, self.start, out=self.delta)
+        self._holding = False
 
     def evaluate(self, t_s: float) -> None:
-        """Fill x, x_dot, x_ddot at t_s seconds after arming."""
-        p, dp, ddp = quintic_blend(t_s, self.duration_s)
-        np.multiply(self.delta, p, out=self.x)
-        self.x += self.start
-        np.multiply(self.delta, dp, out=self.x_dot)
-        np.multiply(self.delta, ddp, out=self.x_ddot)
+        """Fill x, x_dot, x_ddot at t_s seconds after arming:
+        [x; x_dot; x_ddot] = [[1, p], [0, p'], [0, p'']] @ [x0; x1 - x0], one small product;
+        constant (no work) once t_s >= D has been evaluated."""
+        if self._holding and t_s >= self.duration_s:
+            return
+        blend = self._blend
+        blend[0, 1], blend[1, 1], blend[2, 1] = quintic_blend(t_s, self.duration_s)
+        np.dot(blend, self._basis, out=self.stacked)
+        self._holding = t_s >= self.duration_s
 
     def extremes(self) -> tuple[np.ndarray, np.ndarray]:
         """Componentwise min and max of x_r over the whole trajectory (a monotone blend: the ends)."""

@@ -29,19 +29,21 @@ class InputLimiter:
         self.du_max_nm = np.array(dtau_max_nm_s, dtype=float) * period_s
         n = self.tau_max_nm.size
         self._tau_min_nm = -self.tau_max_nm
-        self._du_window = np.stack([-self.du_max_nm, self.du_max_nm])   # rows: lower, upper step
         self._window = np.zeros((2, n))
         self._lo, self._hi = self._window
         self.u = np.zeros(n)
-        self.u_prev = np.zeros(n)
         self.saturated = np.zeros(n, dtype=bool)
         self.rate_limited = np.zeros(n, dtype=bool)
         self._clipped = np.zeros(n)
 
+    @property
+    def u_prev(self) -> np.ndarray:
+        """The command the next one is rate-limited against: the last u (the same buffer)."""
+        return self.u
+
     def reset(self, u_prev: np.ndarray | None = None) -> None:
         """Forget history; the next command is rate-limited against u_prev (default zero)."""
-        self.u_prev[:] = 0.0 if u_prev is None else u_prev
-        self.u[:] = self.u_prev
+        self.u[:] = 0.0 if u_prev is None else u_prev
 
     def apply(self, tau: np.ndarray) -> np.ndarray:
         """Limit tau and return u (an internal buffer, overwritten on the next call)."""
@@ -49,12 +51,12 @@ class InputLimiter:
         np.minimum(tau, self.tau_max_nm, out=clipped)
         np.maximum(clipped, self._tau_min_nm, out=clipped)       # NaN propagates through both
         np.not_equal(clipped, tau, out=self.saturated)
-        total = np.add.reduce(clipped)
+        total = sum(clipped.tolist())                             # NaN anywhere -> NaN (clipped: no inf)
         if total != total:                                        # a NaN somewhere: rare path
             np.nan_to_num(clipped, copy=False, nan=0.0)
-        np.add(self._du_window, self.u_prev, out=self._window)
+        np.subtract(self.u, self.du_max_nm, out=self._lo)        # window around the previous u
+        np.add(self.u, self.du_max_nm, out=self._hi)
         np.maximum(clipped, self._lo, out=self.u)
         np.minimum(self.u, self._hi, out=self.u)
         np.not_equal(self.u, clipped, out=self.rate_limited)
-        np.copyto(self.u_prev, self.u)
         return self.u

@@ -15,8 +15,8 @@ class JointSpaceTask:
 
     def __init__(self, n_joints: int):
         self.dim = n_joints
-        self.x = np.zeros(n_joints)
-        self.x_dot = np.zeros(n_joints)
+        self.stacked = np.zeros((2, n_joints))     # rows x, x_dot
+        self.x, self.x_dot = self.stacked
         self.W = np.eye(n_joints)
         self.is_identity = True
         self.damping = 0.0

@@ -1,0 +1,195 @@
+"""Hand-written CDR (XCDR1, little endian) for the three messages of the 1 kHz loop.
+
+rclpy turns every message into Python objects and lists (serialize/deserialize cost tens of us
+per message in Python); the fast path of both nodes instead takes and publishes the serialized
+bytes (`Subscription(raw=True)`, `Publisher.publish(bytes)`) and reads or writes the numbers
+straight from/into preallocated numpy arrays with these codecs.
+
+Wire format, after the 4-byte encapsulation header (00 01 00 00 = CDR little endian): every
+primitive is aligned to its size *relative to the end of that header*; a string is
+uint32 length (including the NUL) + bytes + NUL; a sequence is uint32 count + elements.
+
+    sensor_msgs/JointState      int32 sec, uint32 nanosec, string frame_id, string[] name,
+                                float64[] position, float64[] velocity, float64[] effort
+    std_msgs/Float64MultiArray  MultiArrayDimension[] dim (string label, uint32 size, uint32 stride),
+                                uint32 data_offset, float64[] data
+    rosgraph_msgs/Clock         int32 sec, uint32 nanosec
+
+Templates (constant prefixes) are produced once by rclpy's own serializer, so the byte layout is
+the middleware's, not a guess; the tests compare every codec with serialize/deserialize_message.
+Padding bytes written by other serializers may be arbitrary: decoders never rely on them.
+"""
+from __future__ import annotations
+
+import struct
+
+import numpy as np
+
+HEADER = 4                      # encapsulation header length; alignment is relative to its end
+_U32 = struct.Struct('<I')
+_STAMP = struct.Struct('<iI')
+
+
+def _align(offset: int, size: int) -> int:
+    """Offset (absolute) rounded up so that offset - HEADER is a multiple of size."""
+    return offset + (-(offset - HEADER)) % size
+
+
+class CdrError(ValueError):
+    """The bytes are not a well-formed message of the expected type."""
+
+
+def _string(raw: bytes, offset: int) -> tuple[str, int]:
+    offset = _align(offset, 4)
+    (length,) = _U32.unpack_from(raw, offset)
+    start = offset + 4
+    end = start + length
+    if length == 0 or end > len(raw):
+        raise CdrError(f'bad string length {length} at {offset}')
+    return raw[start:end - 1].decode('utf-8', 'replace'), end
+
+
+def _float64_sequence(raw: bytes, offset: int) -> tuple[int, int, int]:
+    """(count, offset of the first double, offset after the sequence)."""
+    offset = _align(offset, 4)
+    (count,) = _U32.unpack_from(raw, offset)
+    data = _align(offset + 4, 8) if count else offset + 4
+    end = data + 8 * count
+    if end > len(raw):
+        raise CdrError(f'float64 sequence of {count} overruns the message')
+    return count, data, end
+
+
+class JointStateDecoder:
+    """Decodes serialized sensor_msgs/JointState without building a message object.
+
+    After `decode(raw)`: `sec`, `nanosec` (header stamp), `names` (list of str, parsed only when
+    the bytes of the frame_id + name section differ from the last message's), `position`,
+    `velocity`, `effort` (read-only float64 views into `raw`, no copy). Raises CdrError.
+    """
+
+    def __init__(self):
+        self.sec = 0
+        self.nanosec = 0
+        self.names: list[str] = []
+        self.names_parsed = 0            # how many times the name section was parsed (diagnostics)
+        self._names_bytes = b''          # bytes 12 .. start of the position sequence of the last parse
+        self._position_at = 0            # absolute offset of the position sequence count
+        self.position = self.velocity = self.effort = np.zeros(0)
+        self.data_offsets = (0, 0, 0)    # absolute offsets of the position, velocity, effort doubles
+
+    def decode(self, raw: bytes) -> None:
+        if len(raw) < 24 or raw[1] != 1:
+            raise CdrError('not a little-endian CDR JointState')
+        self.sec, self.nanosec = _STAMP.unpack_from(raw, HEADER)
+        cached = self._names_bytes
+        if cached and raw.startswith(cached, 12):
+            offset = self._position_at
+        else:
+            offset = self._parse_names(raw)
+        count_p, data_p, offset = _float64_sequence(raw, offset)
+        count_v, data_v, offset = _float64_sequence(raw, offset)
+        count_e, data_e, _ = _float64_sequence(raw, offset)
+        self.data_offsets = (data_p, data_v, data_e)
+        f8 = np.float64
+        self.position = np.frombuffer(raw, f8, count_p, data_p)
+        self.velocity = np.frombuffer(raw, f8, count_v, data_v)
+        self.effort = np.frombuffer(raw, f8, count_e, data_e)
+
+    def _parse_names(self, raw: bytes) -> int:
+        _, offset = _string(raw, 12)                    # frame_id
+        offset = _align(offset, 4)
+        (count,) = _U32.unpack_from(raw, offset)
+        offset += 4
+        names = []
+        for _ in range(count):
+            name, offset = _string(raw, offset)
+            names.append(name)
+        offset = _align(offset, 4)
+        if names != self.names:
+            self.names = names                          # a new list object: consumers re-index
+        self._names_bytes = raw[12:offset]
+        self._position_at = offset
+        self.names_parsed += 1
+        return offset
+
+
+def _template(msg_type, **fields) -> bytes:
+    from rclpy.serialization import serialize_message
+    return bytes(serialize_message(msg_type(**fields)))
+
+
+class Float64ArrayEncoder:
+    """A serialized std_msgs/Float64MultiArray of fixed layout and size, written in place.
+
+    `data` is a writable (size,) float64 view into the message bytes: fill it (np.copyto, out=...)
+    and publish `to_bytes()`. The layout (dims) is serialized once, at construction.
+    """
+
+    def __init__(self, size: int, dims=()):
+        from std_msgs.msg import Float64MultiArray, MultiArrayDimension, MultiArrayLayout
+        layout = MultiArrayLayout(dim=[MultiArrayDimension(label=label, size=width, stride=stride)
+                                       for label, width, stride in dims])
+        template = _template(Float64MultiArray, layout=layout, data=[0.0] * size)
+        self.size = size
+        self.data_offset = len(template) - 8 * size
+        if float64_array_data(template).size != size:
+            raise CdrError('unexpected Float64MultiArray layout')
+        self._buffer = bytearray(template)
+        self.data = np.frombuffer(self._buffer, np.float64, size, self.data_offset)
+
+    def to_bytes(self) -> bytes:
+        return bytes(self._buffer)
+
+
+def float64_array_data(raw: bytes) -> np.ndarray:
+    """The `data` of a serialized std_msgs/Float64MultiArray as a read-only float64 view."""
+    if len(raw) < 16 or raw[1] != 1:
+        raise CdrError('not a little-endian CDR Float64MultiArray')
+    (n_dims,) = _U32.unpack_from(raw, HEADER)
+    offset = HEADER + 4
+    for _ in range(n_dims):
+        _, offset = _string(raw, offset)
+        offset = _align(offset, 4) + 8                   # size, stride
+    offset = _align(offset, 4) + 4                       # data_offset
+    count, data, _ = _float64_sequence(raw, offset)
+    return np.frombuffer(raw, np.float64, count, data)
+
+
+class JointStateEncoder:
+    """A serialized sensor_msgs/JointState with fixed names (empty frame_id), written in place.
+
+    `position`, `velocity`, `effort` are writable (n,) float64 views into the message bytes;
+    `set_stamp(sec, nanosec)`; publish `to_bytes()`.
+    """
+
+    def __init__(self, names):
+        from sensor_msgs.msg import JointState
+        n = len(names)
+        template = _template(JointState, name=list(names), position=[0.0] * n, velocity=[0.0] * n,
+                             effort=[0.0] * n)
+        decoder = JointStateDecoder()
+        decoder.decode(template)
+        self._buffer = bytearray(template)
+        offsets = decoder.data_offsets             # the double runs, located in rclpy's own serialization
+        f8 = np.float64
+        self.position = np.frombuffer(self._buffer, f8, n, offsets[0])
+        self.velocity = np.frombuffer(self._buffer, f8, n, offsets[1])
+        self.effort = np.frombuffer(self._buffer, f8, n, offsets[2])
+
+    def set_stamp(self, sec: int, nanosec: int) -> None:
+        _STAMP.pack_into(self._buffer, HEADER, sec, nanosec)
+
+    def to_bytes(self) -> bytes:
+        return bytes(self._buffer)
+
+
+class ClockEncoder:
+    """A serialized rosgraph_msgs/Clock (12 bytes)."""
+
+    def __init__(self):
+        self._buffer = bytearray(b'\x00\x01\x00\x00' + bytes(8))
+
+    def encode(self, sec: int, nanosec: int) -> bytes:
+        _STAMP.pack_into(self._buffer, HEADER, sec, nanosec)
+        return bytes(self._buffer)
