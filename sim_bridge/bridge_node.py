@@ -21,18 +21,20 @@ communication_constraints_violation (zero torque, commands refused) until ~/erro
 """
 from __future__ import annotations
 
+import json
 import math
 import signal
 import sys
+import threading
 import time
 from collections import Counter
+from pathlib import Path
 
 import numpy as np
 import rclpy
 from builtin_interfaces.msg import Time
 from diagnostic_msgs.msg import DiagnosticArray, DiagnosticStatus, KeyValue
 from rclpy.clock import Clock, ClockType
-from rclpy.executors import SingleThreadedExecutor
 from rclpy.node import Node
 from rclpy.qos import QoSProfile, ReliabilityPolicy
 from rclpy.signals import SignalHandlerOptions
@@ -42,13 +44,16 @@ from std_msgs.msg import Float64MultiArray
 from std_srvs.srv import Trigger
 
 from sim_bridge.plant import Fr3Plant, WrenchPulse, build_model
-from sit_controller import ros_params
+from sit_controller import cdr, ros_params, rt
+from sit_controller.bench.stats import percentile_summary
 from sit_controller.core.config import ConfigError
 from sit_controller.models import JOINT_NAMES
 
 NODE_NAME = 'sim_bridge'
 QOS = QoSProfile(depth=10, reliability=ReliabilityPolicy.RELIABLE)
 FIRST_COMMAND_REPUBLISH_S = 0.01   # lockstep: re-publish the initial state at ~100 Hz until commanded
+SPIN_NS = 30_000                   # realtime: sleep (in rcl_wait) until 30 us before the tick, then spin
+STATS_WARMUP_S = 1.0               # loop statistics start this long after the first command
 
 
 def wrench_pulses(p: dict) -> list[WrenchPulse]:
@@ -110,28 +115,52 @@ class BridgeNode(Node):
         self.counts = Counter()           # commands_accepted, dropped_non_finite, rejected_wrong_size,
         self.stop_requested = False       # rejected_while_stopped, lockstep_misses, comms_violations, overruns
 
-        self._state = JointState(name=[p['arm_prefix'] + name for name in JOINT_NAMES])
-        self._clock = ClockMsg()
+        # the 1 kHz path: states and /clock published as CDR bytes, commands taken raw by run()'s loop
+        self._state = cdr.JointStateEncoder([p['arm_prefix'] + name for name in JOINT_NAMES])
+        self._clock = cdr.ClockEncoder()
+        self._clock_every = p['clock_every_ticks']
         self.state_pub = self.create_publisher(JointState, p['state_topic'], QOS)
         self.clock_pub = self.create_publisher(ClockMsg, '/clock', 10)
         self.diagnostics_pub = self.create_publisher(DiagnosticArray, '/diagnostics', 10)
-        self.create_subscription(Float64MultiArray, p['command_topic'], self._on_command, QOS)
+        self.command_sub = self.create_subscription(Float64MultiArray, p['command_topic'], lambda msg: None, QOS,
+                                                    raw=True, callback_group=rt.DedicatedGroup())
+        self._waiter = rt.RawSubscriptionWaiter(self.command_sub, self.context)
+        self._lock = threading.Lock()     # commands / error recovery / stepping vs. the executor thread
         self.create_service(Trigger, '~/error_recovery', self._on_error_recovery)
         self.create_timer(p['diagnostics_period_s'], self._publish_diagnostics,
                           clock=Clock(clock_type=ClockType.STEADY_TIME))
+        # loop statistics (the bridge knows when it published state k and when a command came)
+        self.latency = rt.SampleRing()    # publish of state k -> first command after it (ns)
+        self.command_period = rt.SampleRing()   # between accepted commands (ns)
+        self.tick_period = rt.SampleRing()      # between state publishes (ns)
+        self._pending_ns: list[int] = []  # publish times of states no command has followed yet
+        self._last_publish_ns = 0
+        self._last_command_ns = 0
+        self._stats_from_ns = None        # set at the first command (+ STATS_WARMUP_S)
+        self.stats = Counter()            # ticks, deadline_misses, commands (inside the statistics window)
+        self._stats_window_ns = [0, 0]
+        self.tuning = {}
         self._started_wall = time.monotonic()
         self.get_logger().info(f"{self.mode} FR3 simulation: state on '{p['state_topic']}', commands on "
                                f"'{p['command_topic']}', duration_s={p['duration_s']}")
 
     # ---------------------------------------------------------------- forwarder
-    def _on_command(self, msg: Float64MultiArray) -> None:
-        values = msg.data
-        if len(values) != self.held_nm.size:
+    def _on_command_raw(self, raw: bytes, now_ns: int) -> None:
+        try:
+            values = cdr.float64_array_data(raw)
+        except cdr.CdrError:
+            values = None
+        with self._lock:
+            self._on_command(values, now_ns)
+
+    def _on_command(self, values, now_ns: int) -> None:
+        if values is None or len(values) != self.held_nm.size:
             self.counts['rejected_wrong_size'] += 1
-            self.get_logger().error(f'command of size {len(values)} rejected: expected {self.held_nm.size} '
+            size = 'unreadable' if values is None else len(values)
+            self.get_logger().error(f'command of size {size} rejected: expected {self.held_nm.size} '
                                     f'efforts ({JOINT_NAMES[0]}..{JOINT_NAMES[-1]})', throttle_duration_sec=1.0)
             return
-        if not all(map(math.isfinite, values)):
+        if not np.isfinite(values).all():
             self.counts['dropped_non_finite'] += 1
             self.get_logger().warn('non-finite command dropped (the last command is held)',
                                    throttle_duration_sec=1.0)
@@ -142,30 +171,59 @@ class BridgeNode(Node):
         self.held_nm[:] = values
         self.counts['commands_accepted'] += 1
         self.commanded = self.new_command = True
+        self._record_command(now_ns)
+
+    def _record_command(self, now_ns: int) -> None:
+        if self._stats_from_ns is None:
+            self._stats_from_ns = now_ns + int(STATS_WARMUP_S * 1e9)
+        if now_ns >= self._stats_from_ns:
+            if self._last_command_ns >= self._stats_from_ns:
+                self.command_period.add(now_ns - self._last_command_ns)
+            for published_ns in self._pending_ns:
+                if published_ns >= self._stats_from_ns:
+                    self.latency.add(now_ns - published_ns)
+            self.stats['commands'] += 1
+            self._stats_window_ns[1] = now_ns
+        self._pending_ns.clear()
+        self._last_command_ns = now_ns
 
     def _on_error_recovery(self, request, response):
-        if self.comms_violation:
-            self.comms_violation = False
-            self.commanded = self.new_command = False
-            self.consecutive_missed = 0
-            self.held_nm[:] = 0.0
-            self.get_logger().info('error recovery: accepting commands again')
-            response.message = 'recovered from communication_constraints_violation'
-        else:
-            response.message = 'no error to recover from'
+        with self._lock:
+            if self.comms_violation:
+                self.comms_violation = False
+                self.commanded = self.new_command = False
+                self.consecutive_missed = 0
+                self.held_nm[:] = 0.0
+                self.get_logger().info('error recovery: accepting commands again')
+                response.message = 'recovered from communication_constraints_violation'
+            else:
+                response.message = 'no error to recover from'
         response.success = True
         return response
 
     # ---------------------------------------------------------------- stepping
     def publish_state(self) -> None:
         t_s, q, dq, tau = self.plant.observe()
-        stamp = to_time_msg(t_s, self.dt_s)
-        self._clock.clock = stamp
-        self.clock_pub.publish(self._clock)
+        ns = round(round(t_s / self.dt_s) * self.dt_s * 1e9)      # t = k dt_s, no float drift
+        sec, nanosec = divmod(ns, 1_000_000_000)
         state = self._state
-        state.header.stamp = stamp
-        state.position, state.velocity, state.effort = q.tolist(), dq.tolist(), tau.tolist()
-        self.state_pub.publish(state)
+        state.set_stamp(sec, nanosec)
+        np.copyto(state.position, q)
+        np.copyto(state.velocity, dq)
+        np.copyto(state.effort, tau)
+        now_ns = time.monotonic_ns()
+        self.state_pub.publish(state.to_bytes())
+        if self._stats_from_ns is not None and now_ns >= self._stats_from_ns:
+            if self._last_publish_ns >= self._stats_from_ns:
+                self.tick_period.add(now_ns - self._last_publish_ns)
+            if not self._stats_window_ns[0]:
+                self._stats_window_ns[0] = now_ns
+            self.stats['ticks'] += 1
+        self._last_publish_ns = now_ns
+        if len(self._pending_ns) < 1000:
+            self._pending_ns.append(now_ns)
+        if self.counts['steps'] % self._clock_every == 0:
+            self.clock_pub.publish(self._clock.encode(sec, nanosec))    # after the state: it is not awaited
 
     def _step(self) -> None:
         self.plant.step(self.held_nm)
@@ -175,61 +233,98 @@ class BridgeNode(Node):
     def finished(self) -> bool:
         return self.max_ticks is not None and self.counts['steps'] >= self.max_ticks
 
+    def _take_commands(self) -> None:
+        while (raw := self._waiter.take()) is not None:
+            self._on_command_raw(raw, time.monotonic_ns())
+
     def run(self) -> None:
         """Step until stop_requested (SIGINT/SIGTERM) or the context ends; after duration_s keep
-        serving services and diagnostics without stepping."""
-        executor = SingleThreadedExecutor(context=self.context)
-        executor.add_node(self)
+        serving services and diagnostics without stepping. The loop runs in this thread on its
+        own wait set (commands); services and diagnostics spin in an executor thread."""
+        spinner = rt.ExecutorThread(self).start()
+        self.tuning = rt.tune_process()
         try:
             if self.mode == 'lockstep':
-                self._run_lockstep(executor)
+                self._run_lockstep()
             else:
-                self._run_realtime(executor)
+                self._run_realtime()
+            self.write_results()
             while not self.stop_requested and self.context.ok():
-                executor.spin_once(timeout_sec=0.05)
+                self._waiter.wait(50_000_000)
+                self._take_commands()
         finally:
-            executor.remove_node(self)
+            spinner.stop()
+
+    def request_stop(self) -> None:
+        self.stop_requested = True
+        self._waiter.wake()
 
     def _running(self) -> bool:
         return not self.stop_requested and self.context.ok() and not self.finished
 
-    def _run_lockstep(self, executor) -> None:
+    def _wait_for_peers(self, settle_s: float = 0.2) -> None:
+        """Lockstep start: publish state 0 only once a state subscriber and a command publisher are
+        matched here, plus settle_s for the peer's side of discovery to match too; otherwise the
+        answer to state 0 can be published before the peer's writer knows this reader, be lost, and
+        the re-published state 0 (same stamp, not newer) is never answered again."""
+        while self._running() and (self.state_pub.get_subscription_count() < 1
+                                   or self.command_sub.get_publisher_count() < 1):
+            self._waiter.wait(10_000_000)
+            self._take_commands()
+        time.sleep(settle_s)
+
+    def _run_lockstep(self) -> None:
+        self._wait_for_peers()
         self.publish_state()
         last_publish = time.monotonic()
         while self._running() and not self.commanded:      # deterministic start: no step before command 1
-            executor.spin_once(timeout_sec=FIRST_COMMAND_REPUBLISH_S / 2)
+            self._waiter.wait(int(FIRST_COMMAND_REPUBLISH_S / 2 * 1e9))
+            self._take_commands()
             if not self.commanded and time.monotonic() - last_publish >= FIRST_COMMAND_REPUBLISH_S:
                 self.publish_state()
                 last_publish = time.monotonic()
+        timeout_ns = int(self.lockstep_timeout_s * 1e9)
         while self._running():
-            deadline = time.monotonic() + self.lockstep_timeout_s
+            deadline = time.monotonic_ns() + timeout_ns
             while not self.new_command and self._running():
-                remaining = deadline - time.monotonic()
-                if remaining <= 0.0:
+                remaining = deadline - time.monotonic_ns()
+                if remaining <= 0:
                     self.counts['lockstep_misses'] += 1
                     break
-                executor.spin_once(timeout_sec=remaining)
-            self.new_command = False
-            self._step()
+                self._waiter.wait(remaining)
+                self._take_commands()
+            with self._lock:
+                self.new_command = False
+                self._step()
             if not self.finished:
                 self.publish_state()
 
-    def _run_realtime(self, executor) -> None:
-        next_tick = time.monotonic()
+    def _run_realtime(self) -> None:
+        dt_ns = round(self.dt_s * 1e9)
+        next_tick = time.monotonic_ns()
         self.publish_state()
+        waiter, take = self._waiter, self._take_commands
         while self._running():
-            next_tick += self.dt_s
-            while (remaining := next_tick - time.monotonic()) > 0.0:
-                executor.spin_once(timeout_sec=remaining)
-            if time.monotonic() - next_tick > 10 * self.dt_s:   # fell behind: resynchronise, count it
+            next_tick += dt_ns
+            while (remaining := next_tick - time.monotonic_ns()) > SPIN_NS:
+                waiter.wait(remaining - SPIN_NS)             # sleeps in rcl_wait; a command wakes it
+                take()
+            while time.monotonic_ns() < next_tick:          # the last few us: poll
+                take()
+            take()
+            if time.monotonic_ns() - next_tick > 10 * dt_ns:   # fell behind: resynchronise, count it
                 self.counts['overruns'] += 1
-                next_tick = time.monotonic()
-            if self.commanded and not self.comms_violation:
-                self.consecutive_missed = 0 if self.new_command else self.consecutive_missed + 1
-                if self.consecutive_missed >= self.p['comms_loss_ticks']:
-                    self._enter_comms_violation()
-            self.new_command = False
-            self._step()
+                next_tick = time.monotonic_ns()
+            with self._lock:
+                if self.commanded and not self.comms_violation:
+                    if not self.new_command and self._stats_from_ns is not None \
+                            and self._last_publish_ns >= self._stats_from_ns:
+                        self.stats['deadline_misses'] += 1
+                    self.consecutive_missed = 0 if self.new_command else self.consecutive_missed + 1
+                    if self.consecutive_missed >= self.p['comms_loss_ticks']:
+                        self._enter_comms_violation()
+                self.new_command = False
+                self._step()
             self.publish_state()
 
     def _enter_comms_violation(self) -> None:
@@ -238,6 +333,32 @@ class BridgeNode(Node):
         self.held_nm[:] = 0.0
         self.get_logger().error(f'communication_constraints_violation: {self.consecutive_missed} consecutive '
                                 'ticks without a command; zero torque, call ~/error_recovery')
+
+    # ---------------------------------------------------------------- loop statistics
+    def loop_statistics(self) -> dict:
+        """Latency (state publish -> first command after it), command rate and period, deadline
+        misses (ticks whose state no command followed before the next tick), CPU use of this process."""
+        window_s = max(self._stats_window_ns[1] - self._stats_window_ns[0], 1) * 1e-9
+        ticks = self.stats['ticks']
+        result = {'mode': self.mode, 'ticks': ticks, 'commands': self.stats['commands'],
+                  'window_s': window_s if self.stats['commands'] else 0.0,
+                  'command_rate_hz': self.stats['commands'] / window_s if self.stats['commands'] > 1 else 0.0,
+                  'deadline_misses': self.stats['deadline_misses'],
+                  'deadline_miss_fraction': self.stats['deadline_misses'] / ticks if ticks else math.nan,
+                  'overruns': self.counts['overruns'], 'lockstep_misses': self.counts['lockstep_misses'],
+                  'sim_time_s': self.plant.time_s, 'wall_time_s': time.monotonic() - self._started_wall,
+                  'cpu_time_s': time.process_time(), 'tuning': self.tuning}
+        for key, ring in (('latency_us', self.latency), ('command_period_us', self.command_period),
+                          ('tick_period_us', self.tick_period)):
+            values = ring.values()
+            result[key] = percentile_summary(values / 1e3) if values.size else None
+        return result
+
+    def write_results(self) -> None:
+        """The loop statistics as JSON at results_path (if set)."""
+        path = self.p['results_path']
+        if path:
+            Path(path).write_text(json.dumps(self.loop_statistics(), indent=1))
 
     # ---------------------------------------------------------------- diagnostics
     def _publish_diagnostics(self) -> None:
@@ -249,6 +370,11 @@ class BridgeNode(Node):
                   'held_command_nm': [round(v, 6) for v in self.held_nm.tolist()],
                   'clipped_ticks': self.plant.clipped_ticks, 'rate_limited_ticks': self.plant.rate_limited_ticks,
                   'finished': self.finished}
+        latency = self.latency.values()
+        if latency.size:
+            values['latency_us_p50'] = round(float(np.percentile(latency, 50)) / 1e3, 1)
+            values['latency_us_p99'] = round(float(np.percentile(latency, 99)) / 1e3, 1)
+        values['deadline_misses'] = self.stats['deadline_misses']
         for key in ('steps', 'commands_accepted', 'dropped_non_finite', 'rejected_wrong_size',
                     'rejected_while_stopped', 'lockstep_misses', 'comms_violations', 'overruns'):
             values[key] = self.counts[key]
@@ -274,10 +400,11 @@ def main(args: list[str] | None = None) -> int:
             return 2
 
         def request_stop(signum, frame):
-            node.stop_requested = True
+            node.request_stop()
         signal.signal(signal.SIGINT, request_stop)
         signal.signal(signal.SIGTERM, request_stop)
         node.run()
+        node.write_results()
         node.destroy_node()
         return 0
     finally:

@@ -58,6 +58,13 @@ CONTROLLER_NODE_PARAMETERS: tuple[ParamSpec, ...] = (
     ParamSpec('log.path', 'string', '',
               "bag directory (must not exist or be empty); '' = ./sit_controller_<UTC date-time>",
               read_only_reason=_WIRING),
+    ParamSpec('executor', 'string', 'fast',
+              'fast: a dedicated loop takes serialized states and publishes serialized commands (parameters, '
+              'services and diagnostics on an executor thread); stock: rclpy SingleThreadedExecutor callbacks '
+              '(the reference path; docs/realtime.md)', choices=('fast', 'stock'), read_only_reason=_WIRING),
+    ParamSpec('results_path', 'string', '',
+              "JSON file written at exit with the node path timing (state taken -> command published); '' = none",
+              read_only_reason=_WIRING),
 )
 
 # --- bridge node: the simulated FR3 behind franka_ros2's topics
@@ -111,6 +118,14 @@ BRIDGE_PARAMETERS: tuple[ParamSpec, ...] = (
               0.0, 50.0, read_only_reason=_BUILT_AT_START),
     ParamSpec('cable_length_m', 'double', 0.3, 'length of the suspended load\'s cable (m)', 0.01, 5.0,
               read_only_reason=_BUILT_AT_START),
+    ParamSpec('clock_every_ticks', 'integer', 1,
+              '/clock is published every this many ticks (1 = every step); a controller on use_sim_time '
+              'needs it only for its stale-state check, and each /clock message wakes its executor',
+              1, 1000, read_only_reason=_WIRING),
+    ParamSpec('results_path', 'string', '',
+              "JSON file written when stepping ends and at exit with the loop statistics (latency state -> "
+              "command, command rate and period, deadline misses, CPU time); '' = none",
+              read_only_reason=_WIRING),
 )
 
 

@@ -10,9 +10,12 @@ Topics (names as the node uses them; `<node>` is the node's fully qualified name
                            YAML), at start and after every accepted change
 The bag's custom_data names these roles (ROLE_KEYS), so tools find them without guessing.
 
-On the control path each call serializes the message and appends it to the writer's queue (no
-disk, no lock shared with the writer thread's I/O); log time is the caller's clock (the node
-clock: sim time under use_sim_time), so the bag's timeline is the controller's.
+On the control path each call appends serialized bytes to the writer's queue (no disk, no lock
+shared with the writer thread's I/O); log time is the caller's clock (the node clock: sim time
+under use_sim_time), so the bag's timeline is the controller's. The per-tick calls take what the
+node has at hand, cheapest first: the serialized bytes it received or published (the fast path:
+enqueue only), a numpy array (command, telemetry: written into a preallocated CDR buffer,
+sit_controller.cdr, ~1 us), or a message object (rclpy serialize_message, ~20 us).
 """
 from __future__ import annotations
 
@@ -25,6 +28,7 @@ from rclpy.qos import QoSProfile
 from rclpy.serialization import serialize_message
 from std_msgs.msg import String
 
+from sit_controller import cdr, telemetry
 from sit_controller.bag.qos import dump_yaml, qos_to_dict
 from sit_controller.bag.writer import BagWriter, TopicSpec
 
@@ -70,6 +74,8 @@ class ControllerLog:
         self._state_topic, self._command_topic = self.topics['state'], self.topics['command']
         self._telemetry_topic = self.topics['telemetry']
         self._parameters_msg = String()
+        self._command_cdr: cdr.Float64ArrayEncoder | None = None      # made at the first array command
+        self._telemetry_cdr = cdr.Float64ArrayEncoder(telemetry.SIZE, telemetry.layout_dims())
 
     def state(self, msg, log_time_ns: int | None = None) -> bool:
         """A JointState as received (message or its serialized bytes)."""
@@ -77,12 +83,24 @@ class ControllerLog:
         return self.writer.write(self._state_topic, data, self._clock_ns() if log_time_ns is None else log_time_ns)
 
     def command(self, msg) -> bool:
-        """The command message as sent."""
-        return self.writer.write(self._command_topic, serialize_message(msg), self._clock_ns())
+        """The command as sent: its serialized bytes, the (n,) array of efforts, or the message."""
+        if isinstance(msg, np.ndarray):
+            if self._command_cdr is None or self._command_cdr.size != msg.size:
+                self._command_cdr = cdr.Float64ArrayEncoder(msg.size)
+            np.copyto(self._command_cdr.data, msg)
+            data = self._command_cdr.to_bytes()
+        else:
+            data = msg if isinstance(msg, bytes) else serialize_message(msg)
+        return self.writer.write(self._command_topic, data, self._clock_ns())
 
     def telemetry(self, msg) -> bool:
-        """The tick's telemetry message."""
-        return self.writer.write(self._telemetry_topic, serialize_message(msg), self._clock_ns())
+        """The tick's telemetry: serialized bytes, the (telemetry.SIZE,) vector, or the message."""
+        if isinstance(msg, np.ndarray):
+            np.copyto(self._telemetry_cdr.data, msg)
+            data = self._telemetry_cdr.to_bytes()
+        else:
+            data = msg if isinstance(msg, bytes) else serialize_message(msg)
+        return self.writer.write(self._telemetry_topic, data, self._clock_ns())
 
     def parameters(self, flat: Mapping[str, Any]) -> bool:
         """All core parameters now in force (at start and after each accepted change)."""

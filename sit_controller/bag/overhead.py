@@ -1,41 +1,55 @@
 """Logging overhead on the controller's path, for the benchmark suite (sit-bench): per tick the node
-hands ControllerLog the state, the command and the telemetry (serialize + enqueue each)."""
+hands ControllerLog the state, the command and the telemetry. On the fast path all three are the
+serialized bytes the node received or published anyway (enqueue only); on the stock path the
+command and telemetry are numpy arrays written into preallocated CDR buffers (sit_controller.cdr)."""
 from __future__ import annotations
 
 import tempfile
 import time
 
 import numpy as np
-from rclpy.qos import QoSProfile
+from rclpy.serialization import serialize_message
 from sensor_msgs.msg import JointState
-from std_msgs.msg import Float64MultiArray
 
+from sit_controller import cdr, telemetry
 from sit_controller.bag.controller_log import ControllerLog
 
 
 def measure_logging_overhead(n_ticks: int = 5000, period_s: float = 0.001) -> dict:
     """Time the three log calls of n_ticks ticks paced at period_s (the writer thread runs as in the
-    node); returns median, p99 and max in microseconds and the messages dropped."""
+    node); returns median, p99 and max in microseconds (fast path: bytes), the median of the
+    stock path's calls (arrays), and the messages dropped."""
     state = JointState(name=[f'fr3_joint{i}' for i in range(1, 8)], position=[0.1] * 7, velocity=[0.0] * 7,
                        effort=[0.0] * 7)
-    command = Float64MultiArray(data=[0.5] * 7)
-    telemetry = Float64MultiArray(data=[0.25] * 88)
+    command = cdr.Float64ArrayEncoder(7)
+    tele = cdr.Float64ArrayEncoder(telemetry.SIZE, telemetry.layout_dims())
+    u, vector = np.full(7, 0.5), np.full(telemetry.SIZE, 0.25)
     costs_s = np.empty(n_ticks)
+    stock_s = np.empty(n_ticks)
     with tempfile.TemporaryDirectory() as tmp:
-        log = ControllerLog(f'{tmp}/overhead', node_name='sit_controller', fully_qualified_name='/sit_controller',
-                            state_topic='/franka/joint_states', command_topic='/effort_controller/commands',
-                            qos={}, clock_ns=time.time_ns)
+        log, stock_log = (ControllerLog(f'{tmp}/{name}', node_name='sit_controller',
+                                        fully_qualified_name='/sit_controller', state_topic='/franka/joint_states',
+                                        command_topic='/effort_controller/commands', qos={}, clock_ns=time.time_ns)
+                          for name in ('overhead', 'overhead_stock'))
         next_tick = time.perf_counter()
         for k in range(n_ticks):
             state.header.stamp.sec, state.header.stamp.nanosec = divmod(k * 1_000_000, 1_000_000_000)
+            raw_state = bytes(serialize_message(state))                 # as taken from the subscription
+            raw_command, raw_tele = command.to_bytes(), tele.to_bytes()  # as published
             started = time.perf_counter()
-            log.state(state)
-            log.command(command)
-            log.telemetry(telemetry)
-            costs_s[k] = time.perf_counter() - started
+            log.state(raw_state)
+            log.command(raw_command)
+            log.telemetry(raw_tele)
+            middle = time.perf_counter()
+            stock_log.command(u)
+            stock_log.telemetry(vector)
+            stock_s[k] = time.perf_counter() - middle
+            costs_s[k] = middle - started
             next_tick += period_s
             time.sleep(max(next_tick - time.perf_counter(), 0.0))
         metadata = log.close()
+        stock_log.close()
     us = costs_s * 1e6
     return {'ticks': n_ticks, 'median_us': float(np.median(us)), 'p99_us': float(np.percentile(us, 99)),
-            'max_us': float(us.max()), 'dropped': log.dropped, 'messages_written': metadata['message_count']}
+            'max_us': float(us.max()), 'stock_arrays_median_us': float(np.median(stock_s * 1e6)),
+            'dropped': log.dropped, 'messages_written': metadata['message_count']}

@@ -19,7 +19,7 @@ from pathlib import Path
 import numpy as np
 import yaml
 
-from sit_controller import telemetry
+from sit_controller import cdr, telemetry
 from sit_controller.experiment.recording import Recording
 from sit_controller.experiment.scenario import CONTROLLER_NODE_NAME, Scenario
 from sit_controller.ros_params import ros_parameters_document
@@ -60,7 +60,8 @@ def bridge_parameters(scenario: Scenario) -> dict:
     """The bridge's parameter file: scenario.plant + initial state + seed, lockstep, duration."""
     plant = dict(scenario.plant)
     flat = {'mode': 'lockstep', 'duration_s': float(scenario.duration_s),
-            'initial_q_rad': [float(v) for v in scenario.initial_q_rad], 'seed': int(scenario.seed)}
+            'initial_q_rad': [float(v) for v in scenario.initial_q_rad], 'seed': int(scenario.seed),
+            'clock_every_ticks': 10}    # the controller's stale check needs no 1 kHz /clock (docs/realtime.md)
     for key, value in plant.items():
         if key == 'wrench_pulses':
             pulses = value or []
@@ -142,8 +143,9 @@ def run_over_ros(scenario: Scenario, work_dir: Path, *, domain_id: int | None = 
     rows: list[np.ndarray] = []
     node = rclpy.create_node('sit_experiment', context=context)
     qos = QoSProfile(history=HistoryPolicy.KEEP_ALL, reliability=ReliabilityPolicy.RELIABLE)
-    subscription = node.create_subscription(
-        Float64MultiArray, TELEMETRY_TOPIC, lambda msg: rows.append(np.array(msg.data)), qos)
+    subscription = node.create_subscription(      # serialized: decoding 1000 messages/s costs a core otherwise
+        Float64MultiArray, TELEMETRY_TOPIC, lambda raw: rows.append(cdr.float64_array_data(raw).copy()), qos,
+        raw=True)
     bridge_status: dict[str, str] = {}
 
     def on_diagnostics(msg) -> None:

@@ -1,0 +1,161 @@
+"""Building blocks of the dedicated 1 kHz loops (controller fast path, bridge), on rclpy's API.
+
+Why not the executor: rclpy's SingleThreadedExecutor rebuilds a wait set over every entity of the
+node (parameter services, timers, ...) and deserializes into Python message objects on each
+wake-up; measured here, that is most of the ~2.4 ms round trip of a stock ping-pong. A dedicated
+loop waits on ONE subscription (plus a guard condition to stop it), takes the serialized bytes and
+decodes them itself (sit_controller.cdr). Everything else of the node (parameter services,
+~/rearm, diagnostics, /clock of use_sim_time) stays on a regular SingleThreadedExecutor spun in
+a second thread: it sleeps in rcl_wait (GIL released) and wakes only for that slow traffic.
+
+    DedicatedGroup   callback group that no executor may execute: its subscription belongs to the loop
+    RawSubscriptionWaiter   wait set (1 subscription + 1 guard condition) -> take serialized bytes
+    ExecutorThread   the node's other entities, spun in a daemon thread
+    tune_process     gc.freeze + higher thresholds, timer slack, CPU affinity, SCHED_FIFO if allowed
+    SampleRing       preallocated int64 samples (latencies, periods) for the benchmark
+
+The wait set is rclpy's own `_rclpy.WaitSet`, used the way rclpy's public `wait_for_message` uses it.
+"""
+from __future__ import annotations
+
+import ctypes
+import gc
+import os
+import threading
+
+import numpy as np
+from rclpy.callback_groups import CallbackGroup
+from rclpy.guard_condition import GuardCondition
+from rclpy.impl.implementation_singleton import rclpy_implementation as _rclpy
+
+
+class DedicatedGroup(CallbackGroup):
+    """A callback group no executor executes: executors leave its entities out of their wait sets,
+    so a subscription in it is taken only by its own dedicated loop."""
+
+    def can_execute(self, entity) -> bool:
+        return False
+
+    def beginning_execution(self, entity) -> bool:
+        return False
+
+    def ending_execution(self, entity) -> None:
+        pass
+
+
+class RawSubscriptionWaiter:
+    """Waits on one raw subscription and a stop guard condition; `wait(timeout_ns)` then `take()`."""
+
+    def __init__(self, subscription, context):
+        if not subscription.raw:
+            raise ValueError('RawSubscriptionWaiter needs a subscription created with raw=True')
+        self.subscription = subscription
+        self._handle = subscription.handle
+        self._msg_type = subscription.msg_type
+        self.guard = GuardCondition(None, None, context=context)
+        self._wait_set = _rclpy.WaitSet(1, 1, 0, 0, 0, 0, context.handle)
+        self._guard_handle = self.guard.handle
+
+    def wait(self, timeout_ns: int) -> None:
+        """Block (GIL released) until a message or the guard is ready, or timeout_ns (-1: forever)."""
+        ws = self._wait_set
+        ws.clear_entities()
+        ws.add_subscription(self._handle)
+        ws.add_guard_condition(self._guard_handle)
+        ws.wait(timeout_ns)
+
+    def take(self) -> bytes | None:
+        """The next serialized message, or None."""
+        taken = self._handle.take_message(self._msg_type, True)
+        return None if taken is None else taken[0]
+
+    def wake(self) -> None:
+        """Make a blocked wait() return (thread-safe; e.g. on stop)."""
+        self.guard.trigger()
+
+
+class ExecutorThread:
+    """A SingleThreadedExecutor spinning `node` in a daemon thread until `stop()`."""
+
+    def __init__(self, node, period_s: float = 0.1):
+        from rclpy.executors import SingleThreadedExecutor
+        self.executor = SingleThreadedExecutor(context=node.context)
+        self.executor.add_node(node)
+        self._node = node
+        self._stop = threading.Event()
+        self._period_s = period_s
+        self.thread = threading.Thread(target=self._spin, name=f'{node.get_name()}-executor', daemon=True)
+
+    def start(self) -> ExecutorThread:
+        self.thread.start()
+        return self
+
+    def _spin(self) -> None:
+        while not self._stop.is_set() and self._node.context.ok():
+            self.executor.spin_once(timeout_sec=self._period_s)
+
+    def stop(self) -> None:
+        self._stop.set()
+        self.executor.wake()
+        self.thread.join(2.0)
+        self.executor.remove_node(self._node)
+
+
+_PR_SET_TIMERSLACK = 29
+
+
+def tune_process(cpu: int | None = None, fifo_priority: int = 0) -> dict:
+    """Unprivileged real-time hints, after start-up; returns what was applied (for diagnostics).
+
+    - gc: collect, freeze the start-up objects (never scanned again), raise the gen-0 threshold
+      so that the (allocation-poor) loop triggers a collection rarely; the loop allocates only
+      short-lived, acyclic objects that reference counting frees at once.
+    - timer slack 1 us (prctl PR_SET_TIMERSLACK; default 50 us): sleeps wake on time.
+    - CPU affinity to `cpu` if given (os.sched_setaffinity).
+    - SCHED_FIFO at fifo_priority if > 0: needs CAP_SYS_NICE / an rtprio limit; refused -> reported.
+    """
+    report = {}
+    gc.collect()
+    gc.freeze()
+    gc.set_threshold(100_000, 50, 100)
+    report['gc'] = 'frozen, threshold 100000'
+    try:
+        libc = ctypes.CDLL(None, use_errno=True)
+        report['timer_slack_ns'] = 1000 if libc.prctl(_PR_SET_TIMERSLACK, 1000, 0, 0, 0) == 0 else 'refused'
+    except OSError as err:      # not Linux
+        report['timer_slack_ns'] = f'unavailable ({err})'
+    if cpu is not None:
+        try:
+            os.sched_setaffinity(0, {cpu})
+            report['cpu_affinity'] = [cpu]
+        except OSError as err:
+            report['cpu_affinity'] = f'refused ({err.strerror})'
+    if fifo_priority > 0:
+        try:
+            os.sched_setscheduler(0, os.SCHED_FIFO, os.sched_param(fifo_priority))
+            report['scheduler'] = f'SCHED_FIFO {fifo_priority}'
+        except (OSError, AttributeError) as err:
+            report['scheduler'] = f'SCHED_OTHER (SCHED_FIFO refused: {getattr(err, "strerror", err)})'
+    return report
+
+
+class SampleRing:
+    """Preallocated ring of int64 samples (ns); `values()` gives the kept ones in order."""
+
+    def __init__(self, capacity: int = 200_000):
+        self.samples = np.zeros(capacity, dtype=np.int64)
+        self.count = 0
+
+    def add(self, value: int) -> None:
+        self.samples[self.count % self.samples.size] = value
+        self.count += 1
+
+    def values(self) -> np.ndarray:
+        n, cap = self.count, self.samples.size
+        if n <= cap:
+            return self.samples[:n].copy()
+        start = n % cap
+        return np.concatenate([self.samples[start:], self.samples[:start]])
+
+    def clear(self) -> None:
+        self.count = 0
