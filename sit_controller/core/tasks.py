@@ -7,7 +7,23 @@ position, z-axis-up posture) with Pinocchio kinematics of the one model file.
 """
 from __future__ import annotations
 
+import math
+
 import numpy as np
+
+
+try:     # LAPACK getri/gesv gufunc behind np.linalg.inv, without its ~40 us of Python-level checks
+    from numpy.linalg import _umath_linalg
+
+    def _inverse(matrix: np.ndarray) -> np.ndarray:
+        """J^-1 (float64, square); a singular J gives inf/nan entries instead of LinAlgError."""
+        return _umath_linalg.inv(matrix, signature='d->d')
+except (ImportError, AttributeError):       # another numpy layout: the public function
+    def _inverse(matrix: np.ndarray) -> np.ndarray:
+        try:
+            return np.linalg.inv(matrix)
+        except np.linalg.LinAlgError:
+            return np.full_like(matrix, np.nan)
 
 
 class JointSpaceTask:
@@ -170,7 +186,7 @@ class TaskStack:
         self.W = np.zeros((n, n))
         self.drift = np.zeros(n)
         self.damping = 0.0
-        self.sigma_min = 0.0
+        self._sigma_min: float | None = 0.0
         self._jjt = np.zeros((n, n))
         self._views = [(task, self.x[s], self.J[s], self.drift[s])
                        for task, s in zip(self.tasks, self.slices.values())]
@@ -186,13 +202,30 @@ class TaskStack:
         for task, x, jac, _ in self._views:
             task.fill(kin, q, x, jac)
         np.matmul(self.J, dq, out=self.x_dot)
-        self.sigma_min = float(np.linalg.svd(self.J, compute_uv=False)[-1])
-        ratio = self.sigma_min / self.sigma_threshold
+        # sigma_min = 1 / |J^-1|_2 >= 1 / |J^-1|_F: when that cheap bound clears sigma_0 there is
+        # no damping and W = J^-1 exactly, without the SVD (almost every tick away from singularities)
+        with np.errstate(all='ignore'):
+            inverse = _inverse(self.J)              # singular J: inf/nan entries, bound not >= sigma_0
+            bound = 1.0 / math.sqrt(float(np.vdot(inverse, inverse)))
+        if bound >= self.sigma_threshold:
+            self._sigma_min = None                  # computed on demand (property sigma_min)
+            self.damping = 0.0
+            self.W[:] = inverse
+            return
+        self._sigma_min = float(np.linalg.svd(self.J, compute_uv=False)[-1])
+        ratio = self._sigma_min / self.sigma_threshold
         damping_sq = self.damping_max**2 * (1.0 - ratio**2) if ratio < 1.0 else 0.0
         self.damping = damping_sq**0.5
         np.matmul(self.J, self.J.T, out=self._jjt)
         self._jjt.flat[::self.dim + 1] += damping_sq
         self.W[:] = np.linalg.solve(self._jjt, self.J).T
+
+    @property
+    def sigma_min(self) -> float:
+        """Smallest singular value of J at the last evaluate (an SVD only when asked, if it was skipped)."""
+        if self._sigma_min is None:
+            self._sigma_min = float(np.linalg.svd(self.J, compute_uv=False)[-1])
+        return self._sigma_min
 
     def evaluate_drift(self, q: np.ndarray, dq: np.ndarray) -> None:
         """Fill drift = J_dot(q, dq) dq (call after evaluate(q, dq))."""
