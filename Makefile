@@ -22,5 +22,10 @@ demo: $(STAMP)
 test: $(STAMP)
 	$(BIN)/python -m pytest -q || { rc=$$?; [ $$rc -ne 5 ] || echo "pytest collected no tests: failing" >&2; exit $$rc; }
 
+# 10-minute real-time soak (bridge realtime + controller logging): memory, rate, deadline misses,
+# log completeness -> $(RESULTS)/soak.json (docs/safety.md has the last run's figures). Not in `make test`.
+soak: $(STAMP)
+	$(BIN)/python -m sit_controller.soak --minutes 10 --out $(RESULTS)/soak.json
+
 clean:
 	rm -rf $(VENV) $(RESULTS) build *.egg-info

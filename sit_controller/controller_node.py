@@ -17,6 +17,7 @@ is validated as a whole by SitController.apply_parameters and takes effect at th
 """
 from __future__ import annotations
 
+import difflib
 import math
 import signal
 import sys
@@ -41,51 +42,14 @@ from sit_controller import ros_params, telemetry
 from sit_controller.bag.controller_log import ControllerLog
 from sit_controller.core.config import PARAMETERS, SPECS, ConfigError, ControllerConfig
 from sit_controller.core.law import SitController
+from sit_controller.state_input import (  # noqa: F401  (StateReader, stamp_s: used by bag.replay)
+    COUNTERS as STATE_COUNTERS, FAULT, IGNORE, RESTART, ZERO, Reporter, StateInput, StateReader, stamp_s)
 
 NODE_NAME = 'sit_controller'
 NODE_SPECS = {spec.name: spec for spec in ros_params.CONTROLLER_NODE_PARAMETERS}
 COMMAND_QOS = QoSProfile(depth=10, reliability=ReliabilityPolicy.RELIABLE)   # SystemDefaults-compatible
 STATE_QOS = QoSProfile(depth=10, reliability=ReliabilityPolicy.RELIABLE)
 TELEMETRY_QOS = QoSProfile(depth=100, reliability=ReliabilityPolicy.RELIABLE)
-
-
-def stamp_s(stamp) -> float:
-    """builtin_interfaces/Time -> seconds."""
-    return stamp.sec + stamp.nanosec * 1e-9
-
-
-class StateReader:
-    """Validates a JointState and extracts q, dq in the configured joint order (matched by name).
-
-    The one place where a state message is judged; `read` returns None for a valid message or
-    the reason it is not (then q, dq are untouched).
-    """
-
-    def __init__(self, joint_names: tuple[str, ...]):
-        self.joint_names = tuple(joint_names)
-        self.q = np.zeros(len(joint_names))
-        self.dq = np.zeros(len(joint_names))
-        self._names: list[str] | None = None
-        self._index: list[int] = []
-
-    def read(self, msg: JointState) -> str | None:
-        if msg.name != self._names:
-            lookup = {name: i for i, name in enumerate(msg.name)}
-            missing = [name for name in self.joint_names if name not in lookup]
-            if missing:
-                return 'missing_joints'
-            self._names, self._index = list(msg.name), [lookup[name] for name in self.joint_names]
-        n_names = len(msg.name)
-        if len(msg.position) != n_names or len(msg.velocity) != n_names:
-            return 'wrong_lengths'
-        position, velocity = msg.position, msg.velocity
-        q = [position[i] for i in self._index]
-        dq = [velocity[i] for i in self._index]
-        if not all(map(math.isfinite, q)) or not all(map(math.isfinite, dq)):
-            return 'non_finite'
-        self.q[:] = q
-        self.dq[:] = dq
-        return None
 
 
 class ControllerNode(Node):
@@ -95,6 +59,7 @@ class ControllerNode(Node):
         super().__init__(NODE_NAME, **node_kwargs)
         ros_params.declare(self, PARAMETERS)
         ros_params.declare(self, ros_params.CONTROLLER_NODE_PARAMETERS)
+        check_no_unknown_parameters(self)      # a typo in a parameter file is refused, not ignored
         # validate the full set once: ConfigError -> the node refuses to start
         config = ControllerConfig.from_parameters(ros_params.read(self, PARAMETERS))
         wiring = ros_params.read(self, ros_params.CONTROLLER_NODE_PARAMETERS)
@@ -102,7 +67,10 @@ class ControllerNode(Node):
         self.state_timeout_s = wiring['state_timeout_s']
         self.loop_mode = wiring['loop_mode']
         prefixed = tuple(wiring['arm_prefix'] + name for name in config.joint_names)
-        self.reader = StateReader(prefixed)
+        lim = config.limits
+        self.reader = StateInput(prefixed, lim.q_min_rad, lim.q_max_rad, lim.dq_max_rad_s,
+                                 max_gap_s=self.state_timeout_s)   # all state judgement: state_input.py
+        self._reporter = Reporter(period_s=1.0)                      # one log line per reason per second
         n = len(config.joint_names)
 
         self._command = Float64MultiArray()
@@ -128,6 +96,7 @@ class ControllerNode(Node):
         self._was_stale = False           # rearms_service, arm_failures, ticks, saturated_ticks, rate_limited_ticks
         self._diag_ticks = 0
         self._diag_wall = time.monotonic()
+        self._log_open_error, self._log_error_reported = '', False
         self.log = self._open_log(wiring) if wiring['log.enabled'] else None
 
         period = config.control_period_s
@@ -151,7 +120,8 @@ class ControllerNode(Node):
                                 clock_ns=lambda: self.get_clock().now().nanoseconds)
         except OSError as err:
             self.counts['log_open_failures'] += 1
-            self.get_logger().error(f"logging disabled: cannot open the bag at '{path}': {err}")
+            self._log_open_error = f"cannot open the bag at '{path}': {type(err).__name__}: {err}"
+            self.get_logger().error(f'logging disabled: {self._log_open_error}; control goes on without a log')
             return None
         log.parameters(self.controller.config.parameters)
         self.get_logger().info(f"logging to bag '{path}'")
@@ -161,21 +131,36 @@ class ControllerNode(Node):
     def _on_state(self, msg: JointState) -> None:
         if self.log:
             self.log.state(msg)
-        reason = self.reader.read(msg)
-        if reason is not None:
-            self.counts['invalid_' + reason] += 1
-            if not self.controller.armed:
-                self.publish_zero()
+        verdict = self.reader.check(msg.name, stamp_s(msg.header.stamp), msg.position, msg.velocity)
+        if verdict.reason is not None and not self._react(verdict):
             return
-        t_s = stamp_s(msg.header.stamp)
-        if t_s <= self._t_state_s:
-            self.counts['not_newer'] += 1
-            return
-        self._t_state_s = t_s
+        self._t_state_s = self.reader.t_s
         self._rx_time_ns = self.get_clock().now().nanoseconds
         self._have_state = True
         if self.loop_mode == 'on_state':
             self._tick()
+
+    def _react(self, verdict) -> bool:
+        """The reaction to a verdict other than accepted (table in state_input.py and docs/safety.md):
+        count it, log it (throttled per reason), act; True: the state is used (re-armed from)."""
+        self.counts[verdict.counter] += 1
+        line = self._reporter.line(verdict, self.reader.detail, time.monotonic())
+        action = verdict.action
+        if action == IGNORE:
+            if line:
+                self.get_logger().warn(line)
+            if not self.controller.armed:
+                self.publish_zero()
+            return False
+        if line:
+            self.get_logger().error(line)
+        if action == RESTART:          # a stamp gap: like a stale state, zero then re-arm from this one
+            self.disarm()
+            return True
+        # FAULT (outside the safe set) or ZERO (a fault is latched): zero torque until ~/rearm
+        self.disarm()
+        self._rx_time_ns = self.get_clock().now().nanoseconds   # the state is fresh: ~/rearm may use it
+        return False
 
     def _tick(self) -> None:
         if not self._have_state:
@@ -224,6 +209,7 @@ class ControllerNode(Node):
             self.get_logger().error(f'state stale ({age_s * 1e3:.1f} ms > {self.state_timeout_s * 1e3:.1f} ms): '
                                     'zero torque, disarmed; re-arming on the next fresh state')
             self.disarm()
+            self.reader.forget_time()
             self._was_stale = True
 
     def disarm(self) -> None:
@@ -240,6 +226,17 @@ class ControllerNode(Node):
 
     # ---------------------------------------------------------------- services and parameters
     def _on_rearm(self, request, response):
+        if self.reader.fault is not None:
+            fault = self.reader.fault
+            age_s = (self.get_clock().now().nanoseconds - self._rx_time_ns) * 1e-9
+            why = 'no fresh state' if age_s > self.state_timeout_s else self.reader.clear_fault()
+            if why is not None:
+                response.success, response.message = False, f'fault {fault} not cleared: {why}'
+                self.get_logger().warn(f'~/rearm refused: {response.message}')
+                return response
+            self.counts['faults_cleared'] += 1
+            self.get_logger().warn(f'fault {fault} cleared by ~/rearm: re-arming from the current state')
+            self._have_state, self._t_state_s = True, self.reader.t_s
         if not self._have_state:
             response.success, response.message = False, 'no fresh valid state to re-arm from'
             return response
@@ -270,7 +267,7 @@ class ControllerNode(Node):
         except ConfigError as err:
             return SetParametersResult(successful=False, reason=str(err))
         if 'state_timeout_s' in node:
-            self.state_timeout_s = node['state_timeout_s']
+            self.state_timeout_s = self.reader.max_gap_s = node['state_timeout_s']
         if core and self.log:
             self.log.parameters(self.controller.config.parameters)
         if core or node:
@@ -297,9 +294,19 @@ class ControllerNode(Node):
         values['log_enabled'] = self.log is not None
         if self.log:
             values['log_dropped_messages'] = self.log.dropped
+        log_error = self._log_error()
+        values['log_error'] = log_error
+        values['fault'] = self.reader.fault or ''
+        values['unknown_joint_names_ignored'] = self.reader.messages_with_unknown_names
+        values['unknown_joint_names'] = ','.join(self.reader.unknown_names)
         values.update(sorted(self.counts.items()))
+        for key in STATE_COUNTERS:                 # every state-judgement counter, 0 if it never fired
+            values.setdefault(key, self.counts[key])
         status.values = [KeyValue(key=k, value=str(v)) for k, v in values.items()]
-        if self._was_stale:
+        if self.reader.fault is not None:
+            status.level = DiagnosticStatus.ERROR
+            status.message = f'safety fault {self.reader.fault}: zero torque until ~/rearm ({self.reader.fault_detail})'
+        elif self._was_stale:
             status.level, status.message = DiagnosticStatus.ERROR, 'state stale: zero torque, disarmed'
         elif not c.armed:
             status.level, status.message = DiagnosticStatus.WARN, 'not armed: zero torque (waiting for a valid state)'
@@ -307,9 +314,25 @@ class ControllerNode(Node):
             status.level, status.message = DiagnosticStatus.WARN, 'barrier breach: |zeta| at the margin floor'
         else:
             status.level, status.message = DiagnosticStatus.OK, 'armed'
+        if log_error and status.level == DiagnosticStatus.OK:
+            status.level, status.message = DiagnosticStatus.WARN, f'armed; logging failed: {log_error}'
         array = DiagnosticArray(status=[status])
         array.header.stamp = self.get_clock().now().to_msg()
         self.diagnostics_pub.publish(array)
+
+    def _log_error(self) -> str:
+        """'' or why the bag is not being written (cannot open it; the writer thread failed, e.g. ENOSPC)."""
+        if self._log_open_error:
+            return self._log_open_error
+        error = self.log.writer.error if self.log else None
+        if error is None:
+            return ''
+        text = f'bag writer failed: {type(error).__name__}: {error}; control goes on, messages since are dropped'
+        if not self._log_error_reported:
+            self._log_error_reported = True
+            self.counts['log_write_failures'] += 1
+            self.get_logger().error(f'logging failed: {text}')
+        return text
 
     def spin_until_stopped(self) -> None:
         """Spin until SIGINT/SIGTERM (stop_requested) or the context is shut down."""
@@ -322,6 +345,32 @@ class ControllerNode(Node):
             executor.remove_node(self)
 
 
+def check_no_unknown_parameters(node) -> None:
+    """Refuse parameter overrides (--params-file, -p) naming no declared parameter: rclpy ignores
+    them silently, so a typo ('gains.rhoo') would run with the default. ConfigError names the
+    closest declared name."""
+    declared = set(node._parameters)
+    for name, parameter in sorted(getattr(node, '_parameter_overrides', {}).items()):
+        if name in declared or name.startswith('qos_overrides.'):
+            continue
+        close = difflib.get_close_matches(name, sorted(declared), n=1)
+        hint = f"did you mean '{close[0]}'?" if close else "see 'ros2 param list /sit_controller'"
+        raise ConfigError(name, parameter.value, f'a declared parameter name ({hint})')
+
+
+def params_file_problem(argv: list[str]) -> str:
+    """Why rclpy.init could not take the --params-file arguments: the first file that is missing or
+    is not valid YAML, named with line and column (rcl's own error says neither clearly)."""
+    from sit_controller.core.config import read_yaml
+    for flag, path in zip(argv, argv[1:]):
+        if flag == '--params-file':
+            try:
+                read_yaml(path)
+            except ConfigError as err:
+                return f'cannot read the parameter file {err.field}: expected {err.allowed}'
+    return ''
+
+
 def install_stop_handlers(node) -> None:
     """SIGINT and SIGTERM set node.stop_requested (the loop then commands zero and exits)."""
     def request_stop(signum, frame):
@@ -331,7 +380,12 @@ def install_stop_handlers(node) -> None:
 
 
 def main(args: list[str] | None = None) -> int:
-    rclpy.init(args=args, signal_handler_options=SignalHandlerOptions.NO)
+    try:
+        rclpy.init(args=args, signal_handler_options=SignalHandlerOptions.NO)
+    except Exception as err:    # rclpy's RCLError: e.g. a --params-file that is not valid YAML
+        problem = params_file_problem(list(sys.argv if args is None else args))
+        print(f'[FATAL] [{NODE_NAME}]: refusing to start: {problem or err}', file=sys.stderr, flush=True)
+        return 2
     try:
         try:
             node = ControllerNode()
@@ -344,8 +398,12 @@ def main(args: list[str] | None = None) -> int:
         node.command_pub.wait_for_all_acked(Duration(seconds=1.0))
         node.get_logger().info('stopped: zero torque commanded')
         if node.log:
-            node.log.close()
-            node.get_logger().info(f'bag finalized ({node.log.dropped} messages dropped)')
+            try:
+                node.log.close()
+                node.get_logger().info(f'bag finalized ({node.log.dropped} messages dropped)')
+            except Exception as err:    # the writer failed during the run (disk full, ...): already reported
+                node.get_logger().error(f'bag not finalized: {err} ({node.log.dropped} messages dropped); '
+                                        'sit-bag-repair recovers the complete chunks')
         node.destroy_node()
         return 0
     finally:

@@ -187,6 +187,14 @@ class BagWriter:
         return len(self._queue)
 
     @property
+    def error(self) -> BaseException | None:
+        """The writer thread's failure (e.g. OSError ENOSPC: disk full), None while it is healthy.
+
+        Once set, nothing more reaches the disk and every later write() counts as dropped.
+        """
+        return self._error
+
+    @property
     def written(self) -> int:
         """Messages handed to the MCAP writer so far."""
         return sum(self.counts.values())

@@ -1,0 +1,284 @@
+"""Soak test (`make soak`, not part of `make test`): the bridge in realtime mode and the controller
+with logging on, for N minutes of wall clock, then a report.
+
+    python -m sit_controller.soak --minutes 10 --out results/soak.json
+
+Reported (JSON, also printed):
+  memory      VmRSS (from /proc/<pid>/status) of each process after the warm-up and at the end,
+              the growth, and the peak over samples taken every --sample-s seconds
+  rate        commands the controller sent per second (its `ticks` counter between the first and
+              the last diagnostics), and the bridge's accepted commands / steps per second
+  deadlines   the bridge's diagnostics at the end: deadline_misses (ticks whose state no command
+              followed before the next tick, if the bridge reports it), overruns, comms_violations
+  log         after a clean stop (bridge SIGINT, then controller SIGINT): messages per topic in the
+              bag's metadata.yaml vs the controller's ticks, and the writer's dropped counter
+  pass        memory growth < 20 MB per process, rate >= 995 Hz, no lost log message
+
+Both nodes run in their own ROS_DOMAIN_ID (default 90 + pid % 9) with localhost discovery; their
+logs go next to the JSON. Nothing here changes how the nodes run: they are started as a user would.
+"""
+from __future__ import annotations
+
+import argparse
+import json
+import os
+import platform
+import shutil
+import signal
+import subprocess
+import sys
+import tempfile
+import threading
+import time
+from pathlib import Path
+
+import yaml
+
+ROOT = Path(__file__).resolve().parents[1]
+CONTROLLER_PARAMS = ROOT / 'config' / 'controller_joint_space.yaml'
+MEMORY_LIMIT_MB = 20.0
+RATE_MIN_HZ = 995.0
+
+
+def rss_kb(pid: int) -> int | None:
+    """VmRSS of a process in kB (None if it is gone)."""
+    try:
+        for line in Path(f'/proc/{pid}/status').read_text().splitlines():
+            if line.startswith('VmRSS:'):
+                return int(line.split()[1])
+    except (OSError, ValueError):
+        return None
+    return None
+
+
+class DiagnosticsWatcher:
+    """Latest /diagnostics values per status-name prefix, with wall times, in a background thread."""
+
+    def __init__(self, domain_id: int):
+        import rclpy
+        from diagnostic_msgs.msg import DiagnosticArray
+        from rclpy.context import Context
+        from rclpy.executors import SingleThreadedExecutor
+        self._rclpy = rclpy
+        self.context = Context()
+        rclpy.init(context=self.context, domain_id=domain_id)
+        self.node = rclpy.create_node('sit_soak', context=self.context)
+        self.latest: dict[str, tuple[float, dict]] = {}
+        self.first: dict[str, tuple[float, dict]] = {}
+        self.node.create_subscription(DiagnosticArray, '/diagnostics', self._on_diagnostics, 10)
+        self.executor = SingleThreadedExecutor(context=self.context)
+        self.executor.add_node(self.node)
+        self._stop = threading.Event()
+        self._thread = threading.Thread(target=self._spin, daemon=True)
+        self._thread.start()
+
+    def _spin(self) -> None:
+        while not self._stop.is_set() and self.context.ok():
+            self.executor.spin_once(timeout_sec=0.1)
+
+    def _on_diagnostics(self, array) -> None:
+        now = time.monotonic()
+        for status in array.status:
+            key = status.name.split(':')[0]
+            values = {kv.key: kv.value for kv in status.values}
+            values['_message'] = status.message
+            values['_level'] = int.from_bytes(status.level, 'little') if isinstance(status.level, bytes) \
+                else int(status.level)
+            self.latest[key] = (now, values)
+
+    def error_recovery(self, timeout_s: float = 10.0) -> bool:
+        """Call /sim_bridge/error_recovery (what an operator does after a start-up violation)."""
+        from std_srvs.srv import Trigger
+        client = self.node.create_client(Trigger, '/sim_bridge/error_recovery')
+        if not client.wait_for_service(timeout_sec=timeout_s):
+            return False
+        future = client.call_async(Trigger.Request())
+        deadline = time.monotonic() + timeout_s
+        while not future.done() and time.monotonic() < deadline:
+            time.sleep(0.05)
+        return future.done() and future.result().success
+
+    def mark_start(self) -> None:
+        self.first = dict(self.latest)
+
+    def close(self) -> None:
+        self._stop.set()
+        self._thread.join(5.0)
+        self.executor.shutdown()
+        self.node.destroy_node()
+        self._rclpy.shutdown(context=self.context)
+
+
+def _start(module: str, ros_args: list[str], env: dict, log_path: Path) -> tuple[subprocess.Popen, object]:
+    log = log_path.open('w')
+    proc = subprocess.Popen([sys.executable, '-m', module, '--ros-args', *ros_args], env=env, stdout=log,
+                            stderr=subprocess.STDOUT, start_new_session=True)
+    return proc, log
+
+
+def _stop(proc: subprocess.Popen, timeout_s: float = 30.0) -> int:
+    if proc.poll() is None:
+        proc.send_signal(signal.SIGINT)
+        try:
+            return proc.wait(timeout_s)
+        except subprocess.TimeoutExpired:
+            os.killpg(proc.pid, signal.SIGKILL)
+            return proc.wait()
+    return proc.returncode
+
+
+def _num(values: dict, key: str, default=0.0) -> float:
+    try:
+        return float(values.get(key, default))
+    except (TypeError, ValueError):
+        return default
+
+
+def run(minutes: float, out: Path, *, warmup_s: float = 10.0, sample_s: float = 10.0,
+        domain_id: int | None = None, keep_bag: bool = False) -> dict:
+    out.parent.mkdir(parents=True, exist_ok=True)
+    domain_id = domain_id if domain_id is not None else 90 + os.getpid() % 9
+    env = dict(os.environ, ROS_DOMAIN_ID=str(domain_id), ROS_AUTOMATIC_DISCOVERY_RANGE='LOCALHOST',
+               PYTHONUNBUFFERED='1')
+    env.pop('ROS_LOCALHOST_ONLY', None)
+    os.environ.update(ROS_AUTOMATIC_DISCOVERY_RANGE='LOCALHOST')
+    work = Path(tempfile.mkdtemp(prefix='sit_soak_'))
+    bag = work / 'soak_bag'
+    logs = out.parent
+    stem = out.stem
+    watcher = DiagnosticsWatcher(domain_id)
+    # the controller first (it waits for states), then the bridge (its loop starts with commands coming)
+    controller, controller_log = _start(
+        'sit_controller.controller_node',
+        ['--params-file', str(CONTROLLER_PARAMS), '-p', 'log.enabled:=true', '-p', f'log.path:={bag}',
+         '-p', 'diagnostics_period_s:=1.0'], env, logs / f'{stem}_controller.log')
+    time.sleep(3.0)
+    bridge, bridge_log = _start('sim_bridge.bridge_node', ['-p', 'mode:=realtime', '-p', 'diagnostics_period_s:=1.0'],
+                                env, logs / f'{stem}_bridge.log')
+    pids = {'bridge': bridge.pid, 'controller': controller.pid}
+    samples: dict[str, list[int]] = {name: [] for name in pids}
+    report: dict = {'date_utc': time.strftime('%Y-%m-%dT%H:%M:%SZ', time.gmtime()),
+                    'command': ' '.join([os.path.basename(sys.executable), '-m', 'sit_controller.soak', *sys.argv[1:]]),
+                    'machine': {'cpus': os.cpu_count(), 'platform': platform.platform(),
+                                'python': platform.python_version(), 'processor': platform.processor() or
+                                platform.machine(), 'load_average_at_start': os.getloadavg()},
+                    'minutes': minutes, 'domain_id': domain_id}
+    try:
+        time.sleep(warmup_s)
+        for name, proc in (('bridge', bridge), ('controller', controller)):
+            if proc.poll() is not None:
+                raise RuntimeError(f'{name} exited during the warm-up (code {proc.returncode}); see its log')
+        # a communication_constraints_violation during start-up (first ticks slow): recover once, as
+        # an operator would, and count it; violations during the measured window are reported below
+        bridge_now = watcher.latest.get('sim_bridge', (0, {}))[1]
+        report['start_up_violation_recovered'] = False
+        if bridge_now.get('comms_violation') == 'True':
+            report['start_up_violation_recovered'] = watcher.error_recovery()
+            time.sleep(3.0)
+        watcher.mark_start()
+        rss_start = {name: rss_kb(pid) for name, pid in pids.items()}
+        t_start = time.monotonic()
+        deadline = t_start + minutes * 60.0
+        while time.monotonic() < deadline:
+            time.sleep(min(sample_s, max(deadline - time.monotonic(), 0.0)))
+            for name, pid in pids.items():
+                value = rss_kb(pid)
+                if value is not None:
+                    samples[name].append(value)
+            if bridge.poll() is not None or controller.poll() is not None:
+                report['aborted'] = 'a node exited during the run'
+                break
+        rss_end = {name: rss_kb(pid) for name, pid in pids.items()}
+        time.sleep(1.5)                               # one more diagnostics round
+        report['load_average_at_end'] = os.getloadavg()
+        first, last = watcher.first, dict(watcher.latest)
+        report['memory'] = {name: {
+            'rss_start_mb': rss_start[name] / 1024 if rss_start[name] else None,
+            'rss_end_mb': rss_end[name] / 1024 if rss_end[name] else None,
+            'growth_mb': (rss_end[name] - rss_start[name]) / 1024 if rss_start[name] and rss_end[name] else None,
+            'peak_mb': max(samples[name]) / 1024 if samples[name] else None,
+        } for name in pids}
+        rates = {}
+        for key, counter in (('sit_controller', 'ticks'), ('sim_bridge', 'commands_accepted'),
+                             ('sim_bridge', 'steps')):
+            if key in first and key in last:
+                (t0, v0), (t1, v1) = first[key], last[key]
+                rates[f'{key}.{counter}_per_s'] = (_num(v1, counter) - _num(v0, counter)) / max(t1 - t0, 1e-9)
+        report['rate'] = rates
+        bridge_end = last.get('sim_bridge', (0, {}))[1]
+        controller_end = last.get('sit_controller', (0, {}))[1]
+        report['bridge_diagnostics_end'] = bridge_end
+        report['controller_diagnostics_end'] = controller_end
+        bridge_start = first.get('sim_bridge', (0, {}))[1]
+        report['deadlines_during_window'] = {key: _num(bridge_end, key) - _num(bridge_start, key) for key in
+                                             ('deadline_misses', 'overruns', 'comms_violations', 'steps')}
+        report['deadlines'] = {key: bridge_end.get(key) for key in
+                               ('deadline_misses', 'overruns', 'comms_violations', 'consecutive_missed_ticks',
+                                'real_time_factor', 'latency_us_p50', 'latency_us_p99') if key in bridge_end}
+        # clean stop: bridge first (no more states), one diagnostics round, then the controller
+        report['bridge_exit_code'] = _stop(bridge)
+        time.sleep(2.5)
+        final = watcher.latest.get('sit_controller', (0, {}))[1]
+        ticks = int(_num(final, 'ticks'))
+        report['controller_exit_code'] = _stop(controller)
+        report['log'] = log_completeness(bag, ticks, final)
+    finally:
+        for proc in (bridge, controller):
+            if proc.poll() is None:
+                os.killpg(proc.pid, signal.SIGKILL)
+                proc.wait()
+        bridge_log.close()
+        controller_log.close()
+        watcher.close()
+        if not keep_bag:
+            shutil.rmtree(work, ignore_errors=True)
+        else:
+            report['bag'] = str(bag)
+    mem_ok = all(m['growth_mb'] is not None and m['growth_mb'] < MEMORY_LIMIT_MB for m in report['memory'].values())
+    rate = report['rate'].get('sit_controller.ticks_per_s', 0.0)
+    log = report['log']
+    report['pass'] = {'memory_growth_under_20_mb': mem_ok, 'rate_at_least_995_hz': rate >= RATE_MIN_HZ,
+                      'no_lost_log_messages': bool(log.get('complete'))}
+    out.write_text(json.dumps(report, indent=2, default=str) + '\n')
+    return report
+
+
+def log_completeness(bag: Path, ticks: int, final_diagnostics: dict) -> dict:
+    """Bag message counts (metadata.yaml) against the controller's ticks; dropped must be 0."""
+    result: dict = {'ticks': ticks, 'dropped_reported': final_diagnostics.get('log_dropped_messages'),
+                    'log_error': final_diagnostics.get('log_error', '')}
+    try:
+        info = yaml.safe_load((bag / 'metadata.yaml').read_text())['rosbag2_bagfile_information']
+    except (OSError, KeyError, TypeError, yaml.YAMLError) as err:
+        result.update(complete=False, error=f'no finalized bag: {err}')
+        return result
+    counts = {t['topic_metadata']['name']: t['message_count'] for t in info['topics_with_message_count']}
+    custom = info.get('custom_data') or {}
+    dropped = int(custom.get('sit_controller.dropped_messages', 0))
+    telemetry = counts.get('/sit_controller/telemetry', 0)
+    commands = counts.get('/effort_controller/commands', 0)
+    result.update(counts=counts, dropped_in_bag=dropped, size_mb=sum(
+        f.stat().st_size for f in bag.iterdir()) / 2**20,
+        complete=dropped == 0 and telemetry == ticks == commands and not result['log_error'])
+    return result
+
+
+def main(argv: list[str] | None = None) -> int:
+    parser = argparse.ArgumentParser(prog='sit-soak', description=__doc__.split('\n\n')[0])
+    parser.add_argument('--minutes', type=float, default=10.0)
+    parser.add_argument('--out', type=Path, default=Path('results/soak.json'))
+    parser.add_argument('--warmup-s', type=float, default=10.0)
+    parser.add_argument('--sample-s', type=float, default=10.0)
+    parser.add_argument('--domain-id', type=int)
+    parser.add_argument('--keep-bag', action='store_true')
+    args = parser.parse_args(argv)
+    report = run(args.minutes, args.out, warmup_s=args.warmup_s, sample_s=args.sample_s,
+                 domain_id=args.domain_id, keep_bag=args.keep_bag)
+    print(json.dumps({k: report[k] for k in ('memory', 'rate', 'deadlines', 'deadlines_during_window', 'log', 'pass')
+                      if k in report},
+                     indent=2, default=str))
+    return 0 if all(report['pass'].values()) else 1
+
+
+if __name__ == '__main__':
+    sys.exit(main())

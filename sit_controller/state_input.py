@@ -1,0 +1,346 @@
+"""The one place where a joint-state message is judged (pure: no rclpy import).
+
+`StateInput.check(names, stamp_s, position, velocity)` takes a JointState's contents (names: a
+sequence of str; stamp in seconds; position / velocity: sequences or numpy arrays, as rclpy or a
+raw CDR decoder gives them), matches the configured joints by name (any order; extra names are
+ignored and counted), and returns a `Verdict` saying what the controller must do:
+
+    action   what the node does                                              reasons
+    STEP     use the state: q, dq, t_s updated                               None (accepted)
+    IGNORE   drop the message; the last command is held (the forwarder holds missing_joints,
+             it); if no valid state follows within state_timeout_s the node's duplicate_joints,
+             stale check commands zero. q, dq, t_s untouched                  position_length,
+                                                                             velocity_missing,
+                                                                             velocity_length,
+                                                                             non_finite,
+                                                                             stamp_invalid,
+                                                                             not_newer,
+                                                                             stamp_backwards
+    RESTART  like a stale gap: zero torque, disarm, re-arm from this state    stamp_jump
+             (fresh generators, t = 0 at its stamp); q, dq, t_s updated
+    FAULT    the robot is outside the safe set: zero torque and an error     position_outside_limits,
+             state, latched until `clear_fault()` (the node's ~/rearm)        velocity_absurd
+             succeeds; q, dq, t_s updated (they are real, reported)
+    ZERO     a well-formed, safe state while a fault is latched: answer      fault_latched
+             zero; q, dq, t_s updated (~/rearm re-arms from it)
+
+Checks, in this order (the first failing one names the verdict): stamp finite; names distinct
+(`duplicate_joints`) and containing every configured joint (`missing_joints`); position length =
+names length; velocity present and of that length; the configured joints' values finite; stamp
+newer than the last used one (equal: `not_newer`, older: `stamp_backwards`); positions inside
+[q_min - tol, q_max + tol] and |dq| <= velocity_factor * dq_max (when limits are given); a forward
+stamp gap > max_gap_s since the last used state (`stamp_jump`).
+
+On the good path nothing is allocated: the name -> index map is cached (recomputed only when the
+names change) and the verdict is a shared constant. `detail` holds a human-readable description
+of the last non-accepted verdict (for the log); `Reporter` throttles those log lines per reason.
+"""
+from __future__ import annotations
+
+import dataclasses
+import math
+from collections.abc import Sequence
+
+import numpy as np
+
+STEP, IGNORE, RESTART, FAULT, ZERO = 'step', 'ignore', 'restart', 'fault', 'zero'
+VELOCITY_FACTOR = 2.0          # |dq| above this multiple of dq_max is not a speed the robot can have
+POSITION_TOLERANCE_RAD = 0.0   # the configured limits are already the tighter table (FR3.md)
+
+
+@dataclasses.dataclass(frozen=True)
+class Verdict:
+    """What to do with one state message; `reason` None means accepted."""
+
+    reason: str | None
+    action: str
+    counter: str        # the /diagnostics key that counts it
+
+    @property
+    def accepted(self) -> bool:
+        return self.reason is None
+
+
+def _verdict(reason: str, action: str) -> Verdict:
+    counter = reason if reason == 'not_newer' else f'invalid_{reason}'
+    return Verdict(reason, action, counter)
+
+
+ACCEPTED = Verdict(None, STEP, 'accepted')
+VERDICTS: dict[str, Verdict] = {v.reason: v for v in (
+    _verdict('stamp_invalid', IGNORE),
+    _verdict('duplicate_joints', IGNORE),
+    _verdict('missing_joints', IGNORE),
+    _verdict('position_length', IGNORE),
+    _verdict('velocity_missing', IGNORE),
+    _verdict('velocity_length', IGNORE),
+    _verdict('non_finite', IGNORE),
+    _verdict('not_newer', IGNORE),
+    _verdict('stamp_backwards', IGNORE),
+    _verdict('stamp_jump', RESTART),
+    _verdict('position_outside_limits', FAULT),
+    _verdict('velocity_absurd', FAULT),
+    Verdict('fault_latched', ZERO, 'states_while_faulted'),
+)}
+COUNTERS: tuple[str, ...] = tuple(v.counter for v in VERDICTS.values())
+_MAX_DETAIL = 240
+_NO_LIMIT = 1e200
+
+
+def _short(value) -> str:
+    text = repr(list(value)) if not isinstance(value, str) else value
+    return text if len(text) <= _MAX_DETAIL else text[:_MAX_DETAIL] + '...'
+
+
+class StateInput:
+    """Judges JointState contents and extracts q, dq (configured joint order) into fixed arrays.
+
+    joint_names: the names as they appear in the message (arm prefix included).
+    q_min, q_max, dq_max: the controller's limits; None disables the safe-set checks (FAULT).
+    max_gap_s: a forward stamp gap above it is `stamp_jump` (set it to the state timeout).
+    """
+
+    def __init__(self, joint_names: Sequence[str], q_min=None, q_max=None, dq_max=None, *,
+                 max_gap_s: float = math.inf, velocity_factor: float = VELOCITY_FACTOR,
+                 position_tolerance_rad: float = POSITION_TOLERANCE_RAD):
+        self.joint_names = tuple(joint_names)
+        n = len(self.joint_names)
+        self._state = np.zeros((2, n))        # rows q, dq: one copy on use
+        self.q, self.dq = self._state         # views, updated in place
+        self.t_s = -math.inf                  # stamp of the last used state
+        self.max_gap_s = float(max_gap_s)
+        self.velocity_factor = float(velocity_factor)
+        self.fault: str | None = None         # latched FAULT reason
+        self.fault_detail = ''
+        self.detail = ''                      # description of the last non-accepted verdict
+        self.unknown_names: tuple[str, ...] = ()   # names in the message that are not configured
+        self.messages_with_unknown_names = 0         # accepted messages that carried such names
+        # the safe set as stacked bounds lo <= [q; dq] <= hi. Without limits: finiteness only, with
+        # bounds +-1e200 (finite: inf - inf and overflow warnings cannot happen on any float input)
+        self._limits = q_min is not None
+        self._lo = np.full((2, n), -_NO_LIMIT)
+        self._hi = np.full((2, n), _NO_LIMIT)
+        if self._limits:
+            self._lo[0] = np.asarray(q_min, dtype=float) - position_tolerance_rad
+            self._hi[0] = np.asarray(q_max, dtype=float) + position_tolerance_rad
+            self._hi[1] = self.velocity_factor * np.asarray(dq_max, dtype=float)
+            self._lo[1] = -self._hi[1]
+        self._last_unsafe = False             # the last well-formed state was outside the safe set
+        self._names_list: list[str] | None = None
+        self._index: list[int] = []
+        self._index_arr = np.zeros(n, dtype=np.intp)
+        self._identity = False
+        self._name_problem: tuple[str, str] | None = None
+        self._new = np.zeros((2, n))          # the message's q, dq before judgement
+        self._q_new, self._dq_new = self._new
+        self._below = np.zeros((2, n))
+        self._below_flat = self._below.reshape(-1)     # a view
+        self._above = np.zeros((2, n))
+
+    # ------------------------------------------------------------------ names
+    def _map_names(self, names) -> None:
+        names_list = [str(name) for name in names]
+        self._names_list = names_list
+        self._name_problem = None
+        lookup: dict[str, int] = {}
+        duplicates = []
+        for i, name in enumerate(names_list):
+            if name in lookup:
+                duplicates.append(name)
+            lookup[name] = i
+        if duplicates:
+            self._name_problem = ('duplicate_joints', f'joint names repeated in the message: {_short(duplicates)}')
+            return
+        missing = [name for name in self.joint_names if name not in lookup]
+        if missing:
+            self._name_problem = ('missing_joints', f'configured joints {_short(missing)} not in the message '
+                                  f'(names {_short(names_list)})')
+            return
+        self._index = [lookup[name] for name in self.joint_names]
+        self._index_arr[:] = self._index
+        self._identity = self._index == list(range(len(self.joint_names)))
+        known = set(self.joint_names)
+        self.unknown_names = tuple(name for name in names_list if name not in known)
+
+    def _names_changed(self, names) -> bool:
+        if self._names_list is None:
+            return True
+        try:
+            return not bool(names == self._names_list)    # a copy is kept: in-place edits are seen
+        except (TypeError, ValueError):                   # e.g. an array of names: compare as a list
+            return True
+
+    # ------------------------------------------------------------------ judgement
+    def _reject(self, reason: str, detail: str) -> Verdict:
+        self.detail = detail
+        return VERDICTS[reason]
+
+    def _extract(self, values, out: np.ndarray) -> None:
+        if self._identity and len(values) == out.size:
+            out[:] = values
+        elif isinstance(values, np.ndarray):
+            np.take(values, self._index_arr, out=out)
+        else:
+            out[:] = [values[i] for i in self._index]
+
+    def decode(self, names, position, velocity) -> Verdict | None:
+        """Content checks (names, lengths, finiteness) into the scratch state; None if well-formed.
+
+        Sets `_inside`: the values are finite and inside the safe set (the one fast check).
+        """
+        if self._names_changed(names):
+            self._map_names(names)
+        if self._name_problem is not None:
+            return self._reject(*self._name_problem)
+        n_names = len(self._names_list)
+        if len(position) != n_names:
+            return self._reject('position_length', f'{len(position)} positions for {n_names} names')
+        if len(velocity) == 0:
+            return self._reject('velocity_missing', f'no velocities ({n_names} names)')
+        if len(velocity) != n_names:
+            return self._reject('velocity_length', f'{len(velocity)} velocities for {n_names} names')
+        q_new, dq_new = self._q_new, self._dq_new
+        try:
+            self._extract(position, q_new)
+            self._extract(velocity, dq_new)
+        except (TypeError, ValueError, OverflowError) as err:    # not numbers at all
+            return self._reject('non_finite', f'values are not numbers ({type(err).__name__}: {err})')
+        # one fast test for finite and inside: every min(x - lo, hi - x, 0) is 0 iff their sum is 0
+        # (each term <= 0; NaN propagates; +-inf gives -inf; a Python sum of 14 floats is cheap)
+        below, above = self._below, self._above
+        np.subtract(self._new, self._lo, out=below)
+        np.subtract(self._hi, self._new, out=above)
+        np.minimum(below, above, out=below)
+        np.minimum(below, 0.0, out=below)
+        self._inside = sum(self._below_flat.tolist()) == 0.0
+        if self._inside:
+            return None
+        bad = [f'{self.joint_names[i]} q={float(q_new[i])!r} dq={float(dq_new[i])!r}'
+               for i in range(q_new.size) if not (math.isfinite(q_new[i]) and math.isfinite(dq_new[i]))]
+        if bad:
+            return self._reject('non_finite', 'non-finite values: ' + ', '.join(bad))
+        return None
+
+    def _unsafe(self) -> Verdict | None:
+        """After decode: the FAULT verdict if the (finite) state is outside the safe set."""
+        if self._inside or not self._limits:
+            return None
+        q, dq = self._q_new, self._dq_new
+        for i in range(q.size):
+            if not self._lo[0, i] <= q[i] <= self._hi[0, i]:
+                return self._reject('position_outside_limits',
+                                    f'{self.joint_names[i]} at {q[i]:.6g} rad, outside the limits '
+                                    f'[{self._lo[0, i]:.6g}, {self._hi[0, i]:.6g}] rad')
+        for i in range(dq.size):
+            if not abs(dq[i]) <= self._hi[1, i]:
+                return self._reject('velocity_absurd',
+                                    f'{self.joint_names[i]} at {dq[i]:.6g} rad/s, |dq| above '
+                                    f'{self._hi[1, i]:.6g} rad/s ({self.velocity_factor:g} x dq_max)')
+        return None
+
+    def _use(self, stamp_s: float) -> None:
+        np.copyto(self._state, self._new)
+        self.t_s = stamp_s
+
+    def check(self, names, stamp_s: float, position, velocity) -> Verdict:
+        """Judge one message; see the module docstring for the verdicts. Never raises."""
+        try:
+            stamp_s = float(stamp_s)
+        except (TypeError, ValueError):
+            stamp_s = math.nan
+        if not math.isfinite(stamp_s):
+            return self._reject('stamp_invalid', f'header stamp {stamp_s!r} is not a finite time')
+        problem = self.decode(names, position, velocity)
+        if problem is not None:
+            return problem
+        t_last = self.t_s
+        if stamp_s <= t_last:
+            if stamp_s == t_last:
+                return self._reject('not_newer', f'stamp {stamp_s:.9f} s repeats the last used state')
+            return self._reject('stamp_backwards', f'stamp {stamp_s:.9f} s is {t_last - stamp_s:.6g} s older '
+                                f'than the last used state ({t_last:.9f} s)')
+        unsafe = self._unsafe()
+        if unsafe is not None:
+            self._last_unsafe = True
+            if self.fault is None:
+                self.fault, self.fault_detail = unsafe.reason, self.detail
+            self._use(stamp_s)
+            return unsafe
+        self._last_unsafe = False
+        if self.fault is not None:
+            self._use(stamp_s)
+            self.detail = f'fault {self.fault} latched ({self.fault_detail}): zero torque until re-armed'
+            return VERDICTS['fault_latched']
+        jump = t_last != -math.inf and stamp_s - t_last > self.max_gap_s   # -inf: nothing used yet
+        if jump:
+            self.detail = (f'stamp jumped {stamp_s - t_last:.6g} s forward (> {self.max_gap_s:.6g} s): '
+                           'treated as a stale gap, re-arming from this state')
+        self._use(stamp_s)
+        if jump:
+            return VERDICTS['stamp_jump']
+        if self.unknown_names:
+            self.messages_with_unknown_names += 1
+        return ACCEPTED
+
+    # ------------------------------------------------------------------ node-side controls
+    def clear_fault(self) -> str | None:
+        """Leave the latched fault (the node's ~/rearm); returns why not, or None if cleared or none."""
+        if self.fault is None:
+            return None
+        if self._last_unsafe:
+            return f'still outside the safe set: {self.detail}'
+        self.fault, self.fault_detail = None, ''
+        return None
+
+    def forget_time(self) -> None:
+        """After a stale gap (the node disarmed): the next valid state arms, whatever its stamp."""
+        self.t_s = -math.inf
+
+    # ------------------------------------------------------------------ compatibility
+    def read(self, msg) -> str | None:
+        """Content check of a sensor_msgs/JointState (no stamp ordering, no latch): None or the reason.
+
+        The bag replay uses this with the node's decoding; q, dq are updated only when None.
+        """
+        problem = self.decode(msg.name, msg.position, msg.velocity)
+        if problem is not None:
+            return problem.reason
+        unsafe = self._unsafe()
+        if unsafe is not None:
+            return unsafe.reason
+        np.copyto(self._state, self._new)
+        return None
+
+
+StateReader = StateInput     # the name used by controller_node and bag.replay
+
+
+def stamp_s(stamp) -> float:
+    """builtin_interfaces/Time -> seconds."""
+    return stamp.sec + stamp.nanosec * 1e-9
+
+
+class Reporter:
+    """At most one log line per reason per `period_s`, with the count of those left out."""
+
+    def __init__(self, period_s: float = 1.0):
+        self.period_s = float(period_s)
+        self._last: dict[str, float] = {}
+        self._suppressed: dict[str, int] = {}
+
+    def line(self, verdict: Verdict, detail: str, now_s: float) -> str | None:
+        """The log line for this verdict now, or None when throttled."""
+        reason = verdict.reason or 'accepted'
+        last = self._last.get(reason)
+        if last is not None and now_s - last < self.period_s:
+            self._suppressed[reason] = self._suppressed.get(reason, 0) + 1
+            return None
+        self._last[reason] = now_s
+        more = self._suppressed.pop(reason, 0)
+        what = {IGNORE: 'state ignored', RESTART: 'state gap', FAULT: 'SAFETY FAULT',
+                ZERO: 'fault latched', STEP: 'state'}[verdict.action]
+        reaction = {IGNORE: 'the last command is held', RESTART: 'zero torque, re-armed from this state',
+                    FAULT: 'zero torque until re-armed (~/rearm)', ZERO: 'answered with zero torque',
+                    STEP: 'used'}[verdict.action]
+        suffix = f' (+{more} more in the last {self.period_s:g} s)' if more else ''
+        return f'{what} ({reason}): {detail}; {reaction}{suffix}'

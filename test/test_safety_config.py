@@ -1,0 +1,80 @@
+"""Bad configuration: the controller node started with each bad parameter file refuses to start
+(exit code 2) with a line naming the key, the value and what is allowed, and commands nothing.
+All the nodes are started at once (each exits during start-up), while valid states are offered:
+a node that wrongly started would arm and command."""
+import re
+
+import pytest
+from ros_helpers import HOME_Q, StateFeeder, ros_domain, wait_for  # noqa: F401
+
+from std_msgs.msg import Float64MultiArray  # noqa: E402
+
+MODULE = 'sit_controller.controller_node'
+Q_MAX = [2.7437, 1.7837, 2.9007, -0.1518, 2.8065, 4.5169, 3.0159]
+
+
+def params(body: str) -> str:
+    return 'sit_controller:\n  ros__parameters:\n' + body
+
+
+CASES = {   # name -> (parameter file text, fragments the refusal line must contain)
+    'malformed_yaml': (params('    gains: {rho: [1.0, 2.0\n    omega: 0.5\n'),
+                       ['malformed_yaml.yaml', 'valid YAML']),
+    'typo_core_key': (params('    gains:\n      rhoo: 2.0\n'),
+                      ["parameter 'gains.rhoo' = 2.0", "did you mean 'gains.rho'"]),
+    'typo_node_key': (params('    state_timout_s: 0.1\n'),
+                      ["parameter 'state_timout_s' = 0.1", "did you mean 'state_timeout_s'"]),
+    'wrong_type_string': (params("    gains:\n      rho: 'big'\n"), ["parameter 'gains.rho' = 'big'", 'double']),
+    'wrong_type_integer': (params('    gains:\n      rho: 6\n'), ["parameter 'gains.rho' = 6", 'double']),
+    'wrong_length': (params('    gains:\n      K: [25.0, 25.0, 25.0]\n'),
+                     ["parameter 'gains.K'", 'of length 7']),
+    'omega_zero': (params('    gains:\n      omega: 0.0\n'),
+                   ["parameter 'gains.omega' = 0.0", '[0.0001, 1000.0]']),
+    'omega_negative': (params('    gains:\n      omega: -0.5\n'), ["parameter 'gains.omega' = -0.5", '[0.0001']),
+    'T_zero': (params('    tbg:\n      T_s: [0.0]\n'), ["parameter 'tbg.T_s'", '[0.01, 3600.0]']),
+    'T_negative': (params('    tbg:\n      T_s: [-4.0]\n'), ["parameter 'tbg.T_s'", '-4.0', '[0.01, 3600.0]']),
+    'q_min_not_below_q_max': (params(f'    limits:\n      q_min_rad: {Q_MAX}\n'),
+                              ["parameter 'limits.q_min_rad[0]' = 2.7437", 'below limits.q_max_rad[0]']),
+    'reference_outside_limits': (params('    reference:\n      goal_rad: [0.0, -0.8, 0.0, 0.5, 0.0, 1.6, 0.8]\n'),
+                                 ["parameter 'reference.goal_rad[3]' = 0.5", '[-3.0421, -0.1518]']),
+    'state_timeout_out_of_range': (params('    state_timeout_s: 0.0\n'),
+                                   ["parameter 'state_timeout_s' = 0.0", '[0.001, 10.0]']),
+}
+
+
+def test_each_bad_parameter_file_is_refused_naming_key_value_and_allowed(ros_domain, tmp_path):
+    _, start, probe = ros_domain
+    commands = probe.collect(Float64MultiArray, '/effort_controller/commands')
+    feeder = StateFeeder(probe, HOME_Q, rate_hz=100.0)
+    try:
+        nodes = {}
+        for name, (text, _) in CASES.items():
+            path = tmp_path / f'{name}.yaml'
+            path.write_text(text)
+            nodes[name] = start(MODULE, ['--params-file', str(path)], name)
+        codes = {name: node.wait(60.0) for name, node in nodes.items()}
+    finally:
+        feeder.stop()
+    failures = []
+    for name, (_, fragments) in CASES.items():
+        log = nodes[name].log()
+        refusal = [line for line in log.splitlines() if 'refusing to start' in line]
+        if codes[name] != 2 or not refusal or not all(f in refusal[0] for f in fragments):
+            failures.append((name, codes[name], log[-600:]))
+        if 'Traceback' in log:
+            failures.append((name, 'traceback', log[-600:]))
+    assert not failures, failures
+    assert commands == []                       # nothing was commanded, not even a zero
+    assert re.search(r'parameter file \S*malformed_yaml.yaml:\d+:\d+: expected valid YAML',
+                     nodes['malformed_yaml'].log())          # the file, line and column
+
+
+@pytest.mark.parametrize('args, fragment', [
+    (['--params-file', '/nonexistent/controller.yaml'], 'parameter file /nonexistent/controller.yaml'),
+    (['-p', 'gains.rho:=-1.0'], "parameter 'gains.rho' = -1.0"),
+], ids=['missing_file', 'bad_override'])
+def test_missing_file_and_bad_command_line_override_are_refused(ros_domain, args, fragment):
+    _, start, _ = ros_domain
+    node = start(MODULE, args, 'controller')
+    assert node.wait(60.0) == 2
+    assert fragment in node.log() and 'refusing to start' in node.log()

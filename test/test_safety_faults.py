@@ -1,0 +1,100 @@
+"""Faults with the real-time bridge: the bridge killed (the controller goes stale, commands zero,
+reports it); the controller killed (the bridge stops like the robot, recovers through
+~/error_recovery); the controller restarted while the bridge runs (re-arms cleanly from the current
+state: first command 0, then rate-limited, no torque jump). The controller runs on the wall clock,
+like on the real robot (stamps are the robot's, staleness is judged on the node clock)."""
+from ros_helpers import CONTROLLER_PARAMS, diagnostics_values, ros_domain, wait_for  # noqa: F401
+
+from diagnostic_msgs.msg import DiagnosticArray  # noqa: E402
+from std_msgs.msg import Float64MultiArray  # noqa: E402
+from std_srvs.srv import Trigger  # noqa: E402
+
+from sit_controller import telemetry  # noqa: E402
+
+ZERO = [0.0] * 7
+DU_MAX_NM = 10.0 * 0.001            # the torque-rate limit per 1 ms tick (limits.dtau_max_nm_s below)
+# tolerant thresholds on a shared 2-core machine: a hiccup must not look like the fault under test
+BRIDGE = ['-p', 'mode:=realtime', '-p', 'diagnostics_period_s:=0.1', '-p', 'comms_loss_ticks:=500']
+# These tests are about the protocol between the nodes, not the closed loop's dynamics. The real-time
+# closed loop on the stock executor path has been seen to drive the arm into its limits on this
+# machine (docs/safety.md, "Not done"). So the torque is kept below every joint's friction
+# (0.2 Nm < 0.248 Nm): the arm does not move. The rate limit is 10 Nm/s, so that "rate-limited" is
+# visible within 0.2 Nm. The controller holds a posture 0.1 rad away on joint 2, so its command is
+# non-zero (saturated).
+HOLD = [0.0, -0.6853981633974483, 0.0, -2.356194490192345, 0.0, 1.5707963267948966, 0.7853981633974483]
+CONTROLLER = ['--params-file', str(CONTROLLER_PARAMS), '-p', 'state_timeout_s:=0.2', '-p', 'diagnostics_period_s:=0.1',
+              '-p', 'reference.type:=hold', '-p', f'reference.start_rad:={HOLD}', '-p', 'tbg.T_s:=[0.5]',
+              '-p', f'limits.tau_max_nm:={[0.2] * 7}', '-p', f'limits.dtau_max_nm_s:={[10.0] * 7}']
+
+
+def bridge_status(diagnostics):
+    return diagnostics_values(diagnostics, 'sim_bridge')
+
+
+def controller_status(diagnostics):
+    return diagnostics_values(diagnostics, 'sit_controller')
+
+
+def recover_if_stopped(probe, diagnostics):
+    """A start-up hiccup may already have stopped the robot: recover, as an operator would."""
+    if bridge_status(diagnostics).get('comms_violation') == 'True':
+        assert probe.call(Trigger, '/sim_bridge/error_recovery', Trigger.Request()).success
+
+
+def test_bridge_killed_controller_goes_stale_commands_zero_and_reports(ros_domain):
+    _, start, probe = ros_domain
+    commands = probe.collect(Float64MultiArray, '/effort_controller/commands')
+    diagnostics = probe.collect(DiagnosticArray, '/diagnostics')
+    bridge = start('sim_bridge.bridge_node', BRIDGE, 'bridge')
+    controller = start('sit_controller.controller_node', CONTROLLER, 'controller')
+    assert wait_for(lambda: len(commands) > 200 and any(abs(v) > 0.05 for v in commands[-1].data)), controller.log()
+    assert 'SAFETY FAULT' not in controller.log()
+    assert wait_for(lambda: controller_status(diagnostics).get('armed') == 'True')
+    bridge.kill()                                                       # SIGKILL, mid-run
+    assert wait_for(lambda: list(commands[-1].data) == ZERO), controller.log()
+    assert wait_for(lambda: controller_status(diagnostics).get('_level') == 2)
+    status = controller_status(diagnostics)
+    assert status['armed'] == 'False' and int(status['stale_events']) >= 1
+    assert 'stale' in status['_message'] and float(status['state_age_s']) > 0.2
+    assert 'state stale' in controller.log()
+    assert controller.proc.poll() is None                               # still up, waiting for states
+
+
+def test_controller_killed_bridge_stops_recovers_and_a_restarted_controller_rearms_without_jump(ros_domain):
+    _, start, probe = ros_domain
+    commands = probe.collect(Float64MultiArray, '/effort_controller/commands')
+    rows = probe.collect(Float64MultiArray, '/sit_controller/telemetry')
+    diagnostics = probe.collect(DiagnosticArray, '/diagnostics')
+    bridge = start('sim_bridge.bridge_node', BRIDGE, 'bridge')
+    first = start('sit_controller.controller_node', CONTROLLER, 'controller_1')
+    assert wait_for(lambda: len(rows) > 300), first.log()
+    recover_if_stopped(probe, diagnostics)
+    accepted = int(bridge_status(diagnostics).get('commands_accepted', 0))
+    assert wait_for(lambda: int(bridge_status(diagnostics).get('commands_accepted', 0)) > accepted + 100)
+
+    # --- the controller killed: the bridge detects missing commands and stops like the robot
+    first.kill()
+    assert wait_for(lambda: bridge_status(diagnostics).get('comms_violation') == 'True'), bridge.log()
+    status = bridge_status(diagnostics)
+    assert status['_level'] == 2 and status['_message'] == 'communication_constraints_violation'
+    assert status['held_command_nm'] == str(ZERO)                      # zero torque while stopped
+    assert 'communication_constraints_violation' in bridge.log()
+    response = probe.call(Trigger, '/sim_bridge/error_recovery', Trigger.Request())
+    assert response.success and 'recovered' in response.message
+    assert wait_for(lambda: bridge_status(diagnostics).get('comms_violation') == 'False')
+
+    # --- a new controller while the bridge runs: arms from the current state, no torque jump
+    n_commands, n_rows = len(commands), len(rows)
+    accepted = int(bridge_status(diagnostics)['commands_accepted'])
+    second = start('sit_controller.controller_node', CONTROLLER, 'controller_2')
+    assert wait_for(lambda: len(rows) > n_rows + 300), second.log()
+    arming = telemetry.unpack(rows[n_rows].data)
+    assert arming['t_since_arming_s'] == 0.0                           # generators restarted (t = 0)
+    assert all(v == 0.0 for v in arming['eps']) and arming['zeta_norm'] == 0.0   # from the current state
+    new = [list(c.data) for c in commands[n_commands:]]
+    assert all(v == 0.0 for v in new[0])                               # the first command is 0
+    assert max(abs(v) for v in new[-1]) > 0.05 and 'SAFETY FAULT' not in second.log()   # controlling
+    for previous, current in zip(new, new[1:]):                        # then rate-limited
+        assert all(abs(a - b) <= DU_MAX_NM + 1e-9 for a, b in zip(previous, current)), (previous, current)
+    assert wait_for(lambda: int(bridge_status(diagnostics).get('commands_accepted', 0)) > accepted + 100)
+    assert bridge_status(diagnostics).get('comms_violation') == 'False'

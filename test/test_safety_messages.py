@@ -1,0 +1,136 @@
+"""Bad JointState messages against the running controller node: each gets its reaction (ignored and
+the last command held / zero and re-armed / zero and latched until ~/rearm), a counter in
+/diagnostics and a log line naming the problem. One node; messages are published one at a time,
+each after the previous one was seen (the state subscription may keep only the latest message)."""
+import math
+
+from ros_helpers import CONTROLLER_PARAMS, HOME_Q, JOINTS, diagnostics_values, ros_domain, wait_for  # noqa: F401
+
+from diagnostic_msgs.msg import DiagnosticArray  # noqa: E402
+from sensor_msgs.msg import JointState  # noqa: E402
+from std_msgs.msg import Float64MultiArray  # noqa: E402
+from std_srvs.srv import Trigger  # noqa: E402
+
+from sit_controller import telemetry  # noqa: E402
+
+MODULE = 'sit_controller.controller_node'
+Q_OFF = list(HOME_Q)
+Q_OFF[1] += 0.005
+DQ = [0.0] * 7
+ZERO = [0.0] * 7
+
+
+def joint_state(stamp_s, names=JOINTS, position=Q_OFF, velocity=DQ):
+    msg = JointState(name=list(names), position=[float(v) for v in position], velocity=[float(v) for v in velocity])
+    ns = round(stamp_s * 1e9)
+    msg.header.stamp.sec, msg.header.stamp.nanosec = divmod(ns, 1_000_000_000)
+    return msg
+
+
+def replace(values, i, value):
+    values = list(values)
+    values[i] = value
+    return values
+
+
+IGNORED = {   # reason -> message builder(last good stamp)
+    'missing_joints': lambda t: joint_state(t + 0.0005, JOINTS[:6], Q_OFF[:6], DQ[:6]),
+    'duplicate_joints': lambda t: joint_state(t + 0.0005, JOINTS + ['fr3_joint2'], Q_OFF + [0.0], DQ + [0.0]),
+    'position_length': lambda t: joint_state(t + 0.0005, position=Q_OFF[:4]),
+    'velocity_missing': lambda t: joint_state(t + 0.0005, velocity=[]),
+    'velocity_length': lambda t: joint_state(t + 0.0005, velocity=DQ[:5]),
+    'non_finite': lambda t: joint_state(t + 0.0005, position=replace(Q_OFF, 2, math.nan)),
+    'not_newer': lambda t: joint_state(t, position=replace(Q_OFF, 0, 0.3)),
+    'stamp_backwards': lambda t: joint_state(t - 0.004, position=replace(Q_OFF, 0, 0.3)),
+}
+IGNORED_INF = lambda t: joint_state(t + 0.0005, velocity=replace(DQ, 5, -math.inf))  # noqa: E731
+
+
+def test_bad_messages_reactions_counters_and_log_lines(ros_domain):
+    _, start, probe = ros_domain
+    commands = probe.collect(Float64MultiArray, '/effort_controller/commands')
+    rows = probe.collect(Float64MultiArray, '/sit_controller/telemetry')
+    diagnostics = probe.collect(DiagnosticArray, '/diagnostics')
+    pub = probe.publisher(JointState, '/franka/joint_states')
+    node = start(MODULE, ['--params-file', str(CONTROLLER_PARAMS), '-p', 'reference.type:=hold',
+                          '-p', 'tbg.T_s:=[0.05]', '-p', 'state_timeout_s:=5.0', '-p', 'diagnostics_period_s:=0.1'],
+                 'controller')
+    assert wait_for(lambda: pub.get_subscription_count() >= 1), node.log()
+    answered = lambda t: any(abs(telemetry.unpack(r.data)['t_s'] - t) < 1e-7 for r in rows)  # noqa: E731
+    status = lambda: diagnostics_values(diagnostics, 'sit_controller')                          # noqa: E731
+    t = 1.0
+    good = []
+
+    def send_good(position=Q_OFF, velocity=DQ):
+        nonlocal t
+        t += 0.001
+        good.append(t)
+        pub.publish(joint_state(t, position=position, velocity=velocity))
+        assert wait_for(lambda: answered(t)), node.log()
+
+    for _ in range(20):
+        send_good()
+    assert abs(commands[-1].data[1]) > 0.0
+
+    # --- ignored: not answered (the forwarder holds the last command), counted, logged
+    expected = {}
+    for reason, build in list(IGNORED.items()) + [('non_finite', IGNORED_INF)]:
+        key = f'invalid_{reason}' if reason != 'not_newer' else 'not_newer'
+        expected[key] = expected.get(key, 0) + 1
+        pub.publish(build(t))
+        assert wait_for(lambda: int(status().get(key, -1)) == expected[key]), (reason, status())
+        send_good()
+    stamps = [telemetry.unpack(r.data)['t_s'] for r in rows]
+    assert len(stamps) == len(good) and all(abs(a - b) < 1e-7 for a, b in zip(stamps, good))
+    assert len(commands) == len(good)            # no extra command, no zero: the last one is held
+    assert all(int(status().get(k, -1)) == v for k, v in expected.items())
+    for reason in IGNORED:
+        assert f'state ignored ({reason})' in node.log(), reason
+    assert 'fr3_joint7' in node.log()            # missing_joints names the missing joint
+
+    # --- a forward stamp jump (> state_timeout_s): zero, then re-armed from that state
+    n_commands = len(commands)
+    t += 10.0
+    pub.publish(joint_state(t))
+    assert wait_for(lambda: answered(t))
+    assert list(commands[n_commands].data) == ZERO                       # zero first
+    row = telemetry.unpack(rows[-1].data)
+    assert row['t_since_arming_s'] == 0.0 and all(u == 0.0 for u in row['u'])   # fresh generators, no jump
+    assert wait_for(lambda: int(status().get('invalid_stamp_jump', 0)) == 1)
+    assert 'state gap (stamp_jump)' in node.log()
+
+    # --- outside the safe set: zero torque and an error state, latched until ~/rearm
+    for reason, bad in (('position_outside_limits', dict(position=replace(Q_OFF, 3, -0.05))),
+                        ('velocity_absurd', dict(velocity=replace(DQ, 0, 5.5)))):
+        for _ in range(5):
+            send_good()
+        n_rows = len(rows)
+        t += 0.001
+        pub.publish(joint_state(t, **bad))
+        assert wait_for(lambda: list(commands[-1].data) == ZERO), reason
+        assert wait_for(lambda: status().get('fault') == reason and status()['_level'] == 2), status()
+        assert 'zero torque until ~/rearm' in status()['_message']
+        # safe states while latched: answered with zero, no control tick
+        n_commands = len(commands)
+        for k in range(1, 4):
+            t += 0.001
+            pub.publish(joint_state(t))
+            assert wait_for(lambda: len(commands) >= n_commands + k)
+        assert all(list(c.data) == ZERO for c in commands[n_commands:]) and len(rows) == n_rows
+        # ~/rearm refused while the latest state is outside, accepted from a safe one
+        t += 0.001
+        pub.publish(joint_state(t, **bad))
+        assert wait_for(lambda: len(commands) >= n_commands + 4)
+        response = probe.call(Trigger, '/sit_controller/rearm', Trigger.Request())
+        assert not response.success and 'still outside' in response.message
+        t += 0.001
+        pub.publish(joint_state(t))
+        assert wait_for(lambda: len(commands) >= n_commands + 5)
+        response = probe.call(Trigger, '/sit_controller/rearm', Trigger.Request())
+        assert response.success, response.message
+        send_good()
+        assert telemetry.unpack(rows[-1].data)['t_since_arming_s'] > 0.0       # armed again, controlling
+        assert f'SAFETY FAULT ({reason})' in node.log()
+        assert wait_for(lambda: status().get('fault') == '' and int(status().get(f'invalid_{reason}', 0)) >= 2)
+    assert wait_for(lambda: int(status().get('faults_cleared', 0)) == 2)
+    assert int(status()['states_while_faulted']) >= 6
