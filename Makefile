@@ -27,5 +27,10 @@ test: $(STAMP)
 soak: $(STAMP)
 	$(BIN)/python -m sit_controller.soak --minutes 10 --out $(RESULTS)/soak.json
 
+# sit-bench: law step, node path, the 60 s real-time loop (fast and stock), lockstep RTF, logging cost
+# (docs/realtime.md has the figures measured on the development machine)
+bench: $(STAMP)
+	$(BIN)/sit-bench --out $(RESULTS)/bench.json
+
 clean:
 	rm -rf $(VENV) $(RESULTS) build *.egg-info

@@ -41,6 +41,7 @@ setup(
             'sit-replay = sit_controller.bag.replay:main',
             'sit-bag-repair = sit_controller.bag.repair:main',
             'sit-plot = sit_controller.bag.plot:main',
+            'sit-bench = sit_controller.bench.cli:main',
         ],
     },
 )

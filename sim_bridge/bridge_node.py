@@ -262,11 +262,12 @@ class BridgeNode(Node):
     def _running(self) -> bool:
         return not self.stop_requested and self.context.ok() and not self.finished
 
-    def _wait_for_peers(self, settle_s: float = 0.2) -> None:
+    def _wait_for_peers(self, settle_s: float = 1.0) -> None:
         """Lockstep start: publish state 0 only once a state subscriber and a command publisher are
         matched here, plus settle_s for the peer's side of discovery to match too; otherwise the
         answer to state 0 can be published before the peer's writer knows this reader, be lost, and
-        the re-published state 0 (same stamp, not newer) is never answered again."""
+        the re-published state 0 (same stamp, not newer) is never answered again. The settle also
+        lets recorders that subscribe when they see the controller's publishers catch the start."""
         while self._running() and (self.state_pub.get_subscription_count() < 1
                                    or self.command_sub.get_publisher_count() < 1):
             self._waiter.wait(10_000_000)

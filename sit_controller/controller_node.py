@@ -18,11 +18,14 @@ is validated as a whole by SitController.apply_parameters and takes effect at th
 from __future__ import annotations
 
 import difflib
+import json
 import math
 import signal
 import sys
+import threading
 import time
 from collections import Counter
+from pathlib import Path
 
 import numpy as np
 import rclpy
@@ -38,8 +41,9 @@ from sensor_msgs.msg import JointState
 from std_msgs.msg import Float64MultiArray, MultiArrayDimension
 from std_srvs.srv import Trigger
 
-from sit_controller import ros_params, telemetry
+from sit_controller import cdr, ros_params, rt, telemetry
 from sit_controller.bag.controller_log import ControllerLog
+from sit_controller.bench.stats import percentile_summary
 from sit_controller.core.config import PARAMETERS, SPECS, ConfigError, ControllerConfig
 from sit_controller.core.law import SitController
 from sit_controller.state_input import (  # noqa: F401  (StateReader, stamp_s: used by bag.replay)
@@ -48,7 +52,7 @@ from sit_controller.state_input import (  # noqa: F401  (StateReader, stamp_s: u
 NODE_NAME = 'sit_controller'
 NODE_SPECS = {spec.name: spec for spec in ros_params.CONTROLLER_NODE_PARAMETERS}
 COMMAND_QOS = QoSProfile(depth=10, reliability=ReliabilityPolicy.RELIABLE)   # SystemDefaults-compatible
-STATE_QOS = QoSProfile(depth=10, reliability=ReliabilityPolicy.RELIABLE)
+STATE_QOS = QoSProfile(depth=1, reliability=ReliabilityPolicy.RELIABLE)    # keep last 1: no stale queue
 TELEMETRY_QOS = QoSProfile(depth=100, reliability=ReliabilityPolicy.RELIABLE)
 
 
@@ -82,9 +86,25 @@ class ControllerNode(Node):
         self.command_pub = self.create_publisher(Float64MultiArray, wiring['command_topic'], COMMAND_QOS)
         self.telemetry_pub = self.create_publisher(Float64MultiArray, '~/telemetry', TELEMETRY_QOS)
         self.diagnostics_pub = self.create_publisher(DiagnosticArray, '/diagnostics', 10)
-        self.create_subscription(JointState, wiring['state_topic'], self._on_state, STATE_QOS)
-        self.create_service(Trigger, '~/rearm', self._on_rearm)
-        self.add_on_set_parameters_callback(self._on_set_parameters)
+        # executor fast: the dedicated loop of spin_until_stopped takes the serialized states and
+        # publishes serialized commands; stock: rclpy executor callbacks (docs/realtime.md)
+        self.fast = wiring['executor'] == 'fast'
+        self._lock = threading.RLock()    # the loop vs. the executor thread's callbacks (fast path)
+        self.node_path = rt.SampleRing()  # state taken (fast) / callback entered (stock) -> command published
+        self._results_path = wiring['results_path']
+        self.tuning: dict = {}
+        if self.fast:
+            self._state_cdr = cdr.JointStateDecoder()
+            self._command_cdr = cdr.Float64ArrayEncoder(n)
+            self._zero_cdr = self._command_cdr.to_bytes()
+            self._telemetry_cdr = cdr.Float64ArrayEncoder(telemetry.SIZE, telemetry.layout_dims())
+            self.state_sub = self.create_subscription(JointState, wiring['state_topic'], lambda msg: None, STATE_QOS,
+                                                      raw=True, callback_group=rt.DedicatedGroup())
+            self._waiter = rt.RawSubscriptionWaiter(self.state_sub, self.context)
+        else:
+            self.state_sub = self.create_subscription(JointState, wiring['state_topic'], self._on_state, STATE_QOS)
+        self.create_service(Trigger, '~/rearm', self._locked(self._on_rearm))
+        self.add_on_set_parameters_callback(self._locked(self._on_set_parameters))
 
         # state and counters
         self.stop_requested = False
@@ -101,9 +121,10 @@ class ControllerNode(Node):
 
         period = config.control_period_s
         if self.loop_mode == 'timer':
-            self.create_timer(period, self._tick)
-        self.create_timer(max(self.state_timeout_s / 2.0, 0.005), self._check_stale)
-        self.create_timer(wiring['diagnostics_period_s'], self._publish_diagnostics,
+            self.create_timer(period, self._locked(self._tick))
+        if not self.fast:                 # the fast loop checks staleness itself
+            self.create_timer(max(self.state_timeout_s / 2.0, 0.005), self._check_stale)
+        self.create_timer(wiring['diagnostics_period_s'], self._locked(self._publish_diagnostics),
                           clock=Clock(clock_type=ClockType.STEADY_TIME))
         self.get_logger().info(
             f"armed on the first valid state on '{wiring['state_topic']}' (joints {prefixed[0]}..), commanding "
@@ -127,15 +148,55 @@ class ControllerNode(Node):
         self.get_logger().info(f"logging to bag '{path}'")
         return log
 
+    def _locked(self, callback):
+        """callback run under the node lock (parameters, ~/rearm, timers vs. the fast loop)."""
+        def run(*args):
+            with self._lock:
+                return callback(*args)
+        return run
+
+    def _rx_now_ns(self, t_s: float) -> int:
+        """Reception time of a state on the node clock. Under sim time the /clock that goes with a
+        state is handled by the executor (on the fast path: another thread) and can lag it; the state's
+        own stamp is sim time too, so the later of the two is when it was received."""
+        clock = self.get_clock()
+        if clock.ros_time_is_active:
+            return max(clock.now().nanoseconds, int(t_s * 1e9))
+        return time.time_ns()
+
     # ---------------------------------------------------------------- loop
     def _on_state(self, msg: JointState) -> None:
+        """Stock path: the executor's callback with the deserialized message."""
+        started = time.perf_counter_ns()
+        ticks = self.counts['ticks']
         if self.log:
             self.log.state(msg)
-        verdict = self.reader.check(msg.name, stamp_s(msg.header.stamp), msg.position, msg.velocity)
+        self._on_state_values(msg.name, stamp_s(msg.header.stamp), msg.position, msg.velocity)
+        if self.counts['ticks'] != ticks:
+            self.node_path.add(time.perf_counter_ns() - started)
+
+    def _on_raw_state(self, raw: bytes) -> None:
+        """Fast path: the serialized JointState, decoded into views (sit_controller.cdr)."""
+        if self.log:
+            self.log.state(raw)
+        decoder = self._state_cdr
+        try:
+            decoder.decode(raw)
+        except cdr.CdrError:
+            self.counts['invalid_malformed'] += 1
+            if not self.controller.armed:
+                self.publish_zero()
+            return
+        self._on_state_values(decoder.names, decoder.sec + decoder.nanosec * 1e-9, decoder.position,
+                              decoder.velocity)
+
+    def _on_state_values(self, names, t_s: float, position, velocity) -> None:
+        """Both paths: the one judgement (state_input.StateInput.check), then the tick."""
+        verdict = self.reader.check(names, t_s, position, velocity)
         if verdict.reason is not None and not self._react(verdict):
             return
         self._t_state_s = self.reader.t_s
-        self._rx_time_ns = self.get_clock().now().nanoseconds
+        self._rx_time_ns = self._rx_now_ns(self._t_state_s)
         self._have_state = True
         if self.loop_mode == 'on_state':
             self._tick()
@@ -172,17 +233,31 @@ class ControllerNode(Node):
             if not self._arm(t_s):
                 return
         u = controller.step(t_s, q, dq)
-        self._command.data = u.tolist()
-        self.command_pub.publish(self._command)
-        self.counts['ticks'] += 1
-        self.counts['saturated_ticks'] += bool(controller.limiter.saturated.any())
-        self.counts['rate_limited_ticks'] += bool(controller.limiter.rate_limited.any())
+        if self.fast:                     # CDR bytes written from the arrays, published as they are
+            np.copyto(self._command_cdr.data, u)
+            command = self._command_cdr.to_bytes()
+            self.command_pub.publish(command)
+        else:
+            self._command.data = u.tolist()
+            self.command_pub.publish(self._command)
+        counts = self.counts
+        counts['ticks'] += 1
+        counts['saturated_ticks'] += bool(controller.limiter.saturated.any())
+        counts['rate_limited_ticks'] += bool(controller.limiter.rate_limited.any())
+        if self.fast:
+            telemetry.pack(controller, t_s, q, dq, self._telemetry_cdr.data)
+            tele = self._telemetry_cdr.to_bytes()
+            self.telemetry_pub.publish(tele)
+            if self.log:
+                self.log.command(command)
+                self.log.telemetry(tele)
+            return
         telemetry.pack(controller, t_s, q, dq, self._telemetry)
         self._telemetry_msg.data = self._telemetry.tolist()
         self.telemetry_pub.publish(self._telemetry_msg)
         if self.log:
-            self.log.command(self._command)
-            self.log.telemetry(self._telemetry_msg)
+            self.log.command(u)
+            self.log.telemetry(self._telemetry)
 
     def _arm(self, t_s: float) -> bool:
         try:
@@ -221,6 +296,9 @@ class ControllerNode(Node):
         self.publish_zero()
 
     def publish_zero(self) -> None:
+        if self.fast:
+            self.command_pub.publish(self._zero_cdr)
+            return
         self._command.data = self._zero
         self.command_pub.publish(self._command)
 
@@ -336,6 +414,9 @@ class ControllerNode(Node):
 
     def spin_until_stopped(self) -> None:
         """Spin until SIGINT/SIGTERM (stop_requested) or the context is shut down."""
+        if self.fast:
+            self._spin_fast()
+            return
         executor = SingleThreadedExecutor(context=self.context)
         executor.add_node(self)
         try:
@@ -343,6 +424,46 @@ class ControllerNode(Node):
                 executor.spin_once(timeout_sec=0.05)
         finally:
             executor.remove_node(self)
+
+
+    def _spin_fast(self) -> None:
+        """The dedicated loop: wait (GIL released) on the state subscription, take the bytes, decode,
+        judge, step, publish; the stale check every state_timeout_s / 2. Parameters, ~/rearm,
+        diagnostics and /clock spin in an executor thread and take the node lock to touch the law."""
+        spinner = rt.ExecutorThread(self).start()
+        self.tuning = rt.tune_process()
+        waiter, lock, ring, counts = self._waiter, self._lock, self.node_path, self.counts
+        clock = time.perf_counter_ns
+        next_check_ns = 0
+        try:
+            while not self.stop_requested and self.context.ok():
+                period_ns = int(max(self.state_timeout_s / 2.0, 0.005) * 1e9)
+                waiter.wait(period_ns)
+                raw = waiter.take()
+                if raw is not None:
+                    started = clock()
+                    ticks = counts['ticks']
+                    with lock:
+                        self._on_raw_state(raw)
+                    if counts['ticks'] != ticks:
+                        ring.add(clock() - started)
+                now_ns = time.monotonic_ns()
+                if now_ns >= next_check_ns:
+                    next_check_ns = now_ns + period_ns
+                    with lock:
+                        self._check_stale()
+        finally:
+            spinner.stop()
+
+    def write_results(self) -> None:
+        """results_path (if set): the node path timing (us) and counters, as JSON."""
+        if not self._results_path:
+            return
+        values = self.node_path.values() / 1e3
+        result = {'executor': 'fast' if self.fast else 'stock', 'tuning': self.tuning,
+                  'node_path_us': percentile_summary(values) if values.size else None,
+                  'counts': dict(self.counts)}
+        Path(self._results_path).write_text(json.dumps(result, indent=1))
 
 
 def check_no_unknown_parameters(node) -> None:
@@ -395,6 +516,7 @@ def main(args: list[str] | None = None) -> int:
         install_stop_handlers(node)
         node.spin_until_stopped()
         node.publish_zero()
+        node.write_results()
         node.command_pub.wait_for_all_acked(Duration(seconds=1.0))
         node.get_logger().info('stopped: zero torque commanded')
         if node.log:

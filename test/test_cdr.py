@@ -62,7 +62,9 @@ def test_encoders_round_trip_through_rclpy():
 
     command = cdr.Float64ArrayEncoder(7)
     command.data[:] = np.linspace(-1, 1, 7)
-    assert command.to_bytes() == bytes(serialize_message(Float64MultiArray(data=np.linspace(-1, 1, 7).tolist())))
+    reference = bytes(serialize_message(Float64MultiArray(data=np.linspace(-1, 1, 7).tolist())))
+    assert len(command.to_bytes()) == len(reference)          # padding bytes are undefined: compare values
+    assert list(deserialize_message(command.to_bytes(), Float64MultiArray).data) == np.linspace(-1, 1, 7).tolist()
     assert cdr.float64_array_data(command.to_bytes()).tolist() == np.linspace(-1, 1, 7).tolist()
 
     tele = cdr.Float64ArrayEncoder(telemetry.SIZE, telemetry.layout_dims())

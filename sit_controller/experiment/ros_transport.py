@@ -56,10 +56,12 @@ def controller_parameters(scenario: Scenario) -> dict:
     return ros_parameters_document(CONTROLLER_NODE_NAME, flat)
 
 
-def bridge_parameters(scenario: Scenario) -> dict:
-    """The bridge's parameter file: scenario.plant + initial state + seed, lockstep, duration."""
+def bridge_parameters(scenario: Scenario, results_path: Path | None = None) -> dict:
+    """The bridge's parameter file: scenario.plant + initial state + seed, lockstep, duration
+    (+ results_path: the bridge's loop statistics as JSON, for sit-bench)."""
     plant = dict(scenario.plant)
     flat = {'mode': 'lockstep', 'duration_s': float(scenario.duration_s),
+            'results_path': str(results_path) if results_path else '',
             'initial_q_rad': [float(v) for v in scenario.initial_q_rad], 'seed': int(scenario.seed),
             'clock_every_ticks': 10}    # the controller's stale check needs no 1 kHz /clock (docs/realtime.md)
     for key, value in plant.items():
@@ -113,7 +115,7 @@ def _node_argv(module: str, params_file: Path) -> list[str]:
 
 
 def run_over_ros(scenario: Scenario, work_dir: Path, *, domain_id: int | None = None,
-                 timeout_s: float | None = None) -> tuple[Recording, float, dict]:
+                 timeout_s: float | None = None, bridge_results: Path | None = None) -> tuple[Recording, float, dict]:
     """Run the scenario over ROS; returns (recording, wall time of the loop (s), extras).
 
     work_dir receives the two parameter files and the two node logs. Raises RosTransportError.
@@ -131,7 +133,8 @@ def run_over_ros(scenario: Scenario, work_dir: Path, *, domain_id: int | None = 
     work_dir = Path(work_dir)
     work_dir.mkdir(parents=True, exist_ok=True)
     files = {}
-    for name, document in (('controller', controller_parameters(scenario)), ('bridge', bridge_parameters(scenario))):
+    for name, document in (('controller', controller_parameters(scenario)),
+                           ('bridge', bridge_parameters(scenario, bridge_results))):
         files[name] = work_dir / f'{name}_params.yaml'
         files[name].write_text(yaml.safe_dump(document, sort_keys=False))
     env = ros_environment(domain_id)

@@ -1,0 +1,27 @@
+"""sit-bench --quick runs end to end and reports every key as a finite number (no timing asserted:
+benchmarks report, tests do not time)."""
+import json
+import math
+import os
+import subprocess
+import sys
+
+import pytest
+from ros_helpers import ROOT, next_domain_id
+
+from sit_controller.bench.cli import KEYS
+
+
+def test_sit_bench_quick_reports_every_key(tmp_path):
+    pytest.importorskip('rclpy')
+    out = tmp_path / 'bench.json'
+    env = dict(os.environ, SIT_ROS_DOMAIN_ID=str(next_domain_id()))
+    done = subprocess.run([sys.executable, '-m', 'sit_controller.bench.cli', '--quick', '--out', str(out)],
+                          capture_output=True, text=True, cwd=ROOT, env=env, timeout=600)
+    assert done.returncode == 0, done.stderr[-3000:]
+    result = json.loads(out.read_text())
+    for key in KEYS:
+        assert isinstance(result[key], (int, float)) and math.isfinite(result[key]), (key, result.get(key))
+    for key in ('logging_us_per_tick_p50', 'logging_us_per_tick_p99', 'bridge_cpu_fraction'):
+        assert math.isfinite(result[key]), key
+    assert result['law_joint_us']['p50_spread'][0] <= result['law_joint_us']['p50_spread'][1]
