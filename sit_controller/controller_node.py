@@ -296,11 +296,16 @@ class ControllerNode(Node):
         self.publish_zero()
 
     def publish_zero(self) -> None:
+        """The safe command (the real arm floats, gravity compensated); logged like every command."""
         if self.fast:
             self.command_pub.publish(self._zero_cdr)
+            if self.log:
+                self.log.command(self._zero_cdr)
             return
         self._command.data = self._zero
         self.command_pub.publish(self._command)
+        if self.log:
+            self.log.command(self._command)
 
     # ---------------------------------------------------------------- services and parameters
     def _on_rearm(self, request, response):

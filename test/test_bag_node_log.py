@@ -57,7 +57,8 @@ def test_signal_finalizes_the_node_bag_and_replay_is_exact(ros_domain, tmp_path,
     controller.signal(signum)
     assert controller.wait(30) == 0, controller.log()
     counts = mcap_counts(bag)
-    assert counts[TELEMETRY] == counts['/effort_controller/commands'] == 2000    # every tick is in the bag
+    assert counts[TELEMETRY] == 2000                                   # every tick is in the bag,
+    assert counts['/effort_controller/commands'] == 2000 + 1          # and every command: + the shutdown zero
     assert counts['/sit_controller/parameters'] >= 1
     result = offline_replay(bag, tmp_path / 'replay')       # recorded parameters, no params file
     assert result['ticks_compared'] == 2000 and result['max_abs_diff_nm'] == 0.0

@@ -59,12 +59,13 @@ def _recording(probe, topic: str) -> bool:
 
 @pytest.fixture
 def closed_loop_bag(ros_domain, cli, tmp_path):
-    """A recorded lockstep closed loop (3 s sim time), re-armed once the recorder records all topics."""
+    """A recorded lockstep closed loop (8 s sim time: long enough for the recorder to discover every
+    publisher while it runs), re-armed once the recorder records all topics."""
     domain_id, start, probe = ros_domain
     bag = tmp_path / 'closed_loop'
     telemetry = probe.collect(Float64MultiArray, TELEMETRY)
     recorder = cli('sit_controller.bag.record', [str(bag), '--topics', STATE, COMMAND, TELEMETRY], domain_id)
-    start('sim_bridge.bridge_node', ['-p', 'mode:=lockstep', '-p', 'duration_s:=3.0'], 'bridge')
+    start('sim_bridge.bridge_node', ['-p', 'mode:=lockstep', '-p', 'duration_s:=8.0'], 'bridge')
     assert wait_for(lambda: _recording(probe, STATE), 60.0), 'recorder never subscribed to the state'
     start('sit_controller.controller_node', ['--params-file', str(CONTROLLER_PARAMS), '-p', 'use_sim_time:=true'],
           'controller')

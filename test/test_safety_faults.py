@@ -3,6 +3,8 @@ reports it); the controller killed (the bridge stops like the robot, recovers th
 ~/error_recovery); the controller restarted while the bridge runs (re-arms cleanly from the current
 state: first command 0, then rate-limited, no torque jump). The controller runs on the wall clock,
 like on the real robot (stamps are the robot's, staleness is judged on the node clock)."""
+import signal
+
 from ros_helpers import CONTROLLER_PARAMS, diagnostics_values, ros_domain, wait_for  # noqa: F401
 
 from diagnostic_msgs.msg import DiagnosticArray  # noqa: E402
@@ -10,6 +12,7 @@ from std_msgs.msg import Float64MultiArray  # noqa: E402
 from std_srvs.srv import Trigger  # noqa: E402
 
 from sit_controller import telemetry  # noqa: E402
+from sit_controller.bag.reader import BagReader  # noqa: E402
 
 ZERO = [0.0] * 7
 DU_MAX_NM = 10.0 * 0.001            # the torque-rate limit per 1 ms tick (limits.dtau_max_nm_s below)
@@ -60,7 +63,7 @@ def test_bridge_killed_controller_goes_stale_commands_zero_and_reports(ros_domai
     assert controller.proc.poll() is None                               # still up, waiting for states
 
 
-def test_controller_killed_bridge_stops_recovers_and_a_restarted_controller_rearms_without_jump(ros_domain):
+def test_controller_killed_bridge_stops_recovers_and_a_restarted_controller_rearms_without_jump(ros_domain, tmp_path):
     _, start, probe = ros_domain
     commands = probe.collect(Float64MultiArray, '/effort_controller/commands')
     rows = probe.collect(Float64MultiArray, '/sit_controller/telemetry')
@@ -83,18 +86,27 @@ def test_controller_killed_bridge_stops_recovers_and_a_restarted_controller_rear
     assert response.success and 'recovered' in response.message
     assert wait_for(lambda: bridge_status(diagnostics).get('comms_violation') == 'False')
 
-    # --- a new controller while the bridge runs: arms from the current state, no torque jump
-    n_commands, n_rows = len(commands), len(rows)
+    # --- a new controller while the bridge runs: arms from the current state, no torque jump. Its own
+    # bag holds every tick from the first (a probe may discover the new publishers late).
+    n_rows = len(rows)
     accepted = int(bridge_status(diagnostics)['commands_accepted'])
-    second = start('sit_controller.controller_node', CONTROLLER, 'controller_2')
+    bag = tmp_path / 'second'
+    second = start('sit_controller.controller_node',
+                   CONTROLLER + ['-p', 'log.enabled:=true', '-p', f'log.path:={bag}'], 'controller_2')
     assert wait_for(lambda: len(rows) > n_rows + 300), second.log()
-    arming = telemetry.unpack(rows[n_rows].data)
-    assert arming['t_since_arming_s'] == 0.0                           # generators restarted (t = 0)
-    assert all(v == 0.0 for v in arming['eps']) and arming['zeta_norm'] == 0.0   # from the current state
-    new = [list(c.data) for c in commands[n_commands:]]
-    assert all(v == 0.0 for v in new[0])                               # the first command is 0
-    assert max(abs(v) for v in new[-1]) > 0.05 and 'SAFETY FAULT' not in second.log()   # controlling
-    for previous, current in zip(new, new[1:]):                        # then rate-limited
-        assert all(abs(a - b) <= DU_MAX_NM + 1e-9 for a, b in zip(previous, current)), (previous, current)
     assert wait_for(lambda: int(bridge_status(diagnostics).get('commands_accepted', 0)) > accepted + 100)
     assert bridge_status(diagnostics).get('comms_violation') == 'False'
+    second.signal(signal.SIGINT)
+    assert second.wait(30) == 0, second.log()
+    reader = BagReader(bag)
+    ticks = [telemetry.unpack(msg.data) for _, msg in reader.decoded(['/sit_controller/telemetry'])]
+    new = [list(msg.data) for _, msg in reader.decoded(['/effort_controller/commands'])]
+    arming = ticks[0]
+    assert arming['t_since_arming_s'] == 0.0                           # generators restarted (t = 0)
+    assert all(v == 0.0 for v in arming['eps']) and arming['zeta_norm'] == 0.0   # from the current state
+    assert all(v == 0.0 for v in new[0])                               # the first command is 0
+    assert max(abs(v) for c in new for v in c) > 0.05 and 'SAFETY FAULT' not in second.log()   # controlling
+    assert all(v == 0.0 for v in new[-1])                              # the shutdown zero (SIGINT)
+    new = new[:-1]
+    for previous, current in zip(new, new[1:]):                        # in between, rate-limited
+        assert all(abs(a - b) <= DU_MAX_NM + 1e-9 for a, b in zip(previous, current)), (previous, current)
