@@ -23,7 +23,6 @@ from __future__ import annotations
 
 import json
 import math
-import signal
 import sys
 import threading
 import time
@@ -400,10 +399,7 @@ def main(args: list[str] | None = None) -> int:
             rclpy.logging.get_logger(NODE_NAME).fatal(f'refusing to start: {err}')
             return 2
 
-        def request_stop(signum, frame):
-            node.request_stop()
-        signal.signal(signal.SIGINT, request_stop)
-        signal.signal(signal.SIGTERM, request_stop)
+        rt.install_stop_handlers(node.request_stop)
         node.run()
         node.write_results()
         node.destroy_node()

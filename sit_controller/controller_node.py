@@ -20,7 +20,6 @@ from __future__ import annotations
 import difflib
 import json
 import math
-import signal
 import sys
 import threading
 import time
@@ -296,7 +295,8 @@ class ControllerNode(Node):
         self.publish_zero()
 
     def publish_zero(self) -> None:
-        """The safe command (the real arm floats, gravity compensated); logged like every command."""
+        """The safe command (the real arm floats, gravity compensated); logged and counted."""
+        self.counts['zero_commands'] += 1
         if self.fast:
             self.command_pub.publish(self._zero_cdr)
             if self.log:
@@ -417,6 +417,10 @@ class ControllerNode(Node):
             self.get_logger().error(f'logging failed: {text}')
         return text
 
+    def request_stop(self) -> None:
+        """Ask the loop to stop (from a signal handler); it then commands zero and returns."""
+        self.stop_requested = True
+
     def spin_until_stopped(self) -> None:
         """Spin until SIGINT/SIGTERM (stop_requested) or the context is shut down."""
         if self.fast:
@@ -497,14 +501,6 @@ def params_file_problem(argv: list[str]) -> str:
     return ''
 
 
-def install_stop_handlers(node) -> None:
-    """SIGINT and SIGTERM set node.stop_requested (the loop then commands zero and exits)."""
-    def request_stop(signum, frame):
-        node.stop_requested = True
-    signal.signal(signal.SIGINT, request_stop)
-    signal.signal(signal.SIGTERM, request_stop)
-
-
 def main(args: list[str] | None = None) -> int:
     try:
         rclpy.init(args=args, signal_handler_options=SignalHandlerOptions.NO)
@@ -518,7 +514,7 @@ def main(args: list[str] | None = None) -> int:
         except ConfigError as err:
             rclpy.logging.get_logger(NODE_NAME).fatal(f'refusing to start: {err}')
             return 2
-        install_stop_handlers(node)
+        rt.install_stop_handlers(node.request_stop)
         node.spin_until_stopped()
         node.publish_zero()
         node.write_results()

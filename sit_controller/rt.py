@@ -21,7 +21,9 @@ from __future__ import annotations
 import ctypes
 import gc
 import os
+import signal
 import threading
+from collections.abc import Callable
 
 import numpy as np
 from rclpy.callback_groups import CallbackGroup
@@ -159,3 +161,11 @@ class SampleRing:
 
     def clear(self) -> None:
         self.count = 0
+
+
+def install_stop_handlers(request_stop: Callable[[], None]) -> None:
+    """SIGINT and SIGTERM call request_stop() (the node's loop then commands zero and exits cleanly)."""
+    def on_signal(signum, frame):
+        request_stop()
+    signal.signal(signal.SIGINT, on_signal)
+    signal.signal(signal.SIGTERM, on_signal)

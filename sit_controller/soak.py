@@ -244,7 +244,11 @@ def run(minutes: float, out: Path, *, warmup_s: float = 10.0, sample_s: float = 
 
 
 def log_completeness(bag: Path, ticks: int, final_diagnostics: dict) -> dict:
-    """Bag message counts (metadata.yaml) against the controller's ticks; dropped must be 0."""
+    """Bag message counts (metadata.yaml) against the controller's ticks; dropped must be 0.
+
+    Every state answered is one telemetry row and one command; the node's zero commands (counted in
+    `zero_commands`, e.g. the stale-state zero when the bridge stops) are logged too, plus the
+    shutdown zero sent after the last diagnostics."""
     result: dict = {'ticks': ticks, 'dropped_reported': final_diagnostics.get('log_dropped_messages'),
                     'log_error': final_diagnostics.get('log_error', '')}
     try:
@@ -257,9 +261,11 @@ def log_completeness(bag: Path, ticks: int, final_diagnostics: dict) -> dict:
     dropped = int(custom.get('sit_controller.dropped_messages', 0))
     telemetry = counts.get('/sit_controller/telemetry', 0)
     commands = counts.get('/effort_controller/commands', 0)
+    zeros = int(final_diagnostics.get('zero_commands', 0))
     result.update(counts=counts, dropped_in_bag=dropped, size_mb=sum(
         f.stat().st_size for f in bag.iterdir()) / 2**20,
-        complete=dropped == 0 and telemetry == ticks == commands and not result['log_error'])
+        zero_commands=zeros,
+        complete=dropped == 0 and telemetry == ticks and commands == ticks + zeros + 1 and not result['log_error'])
     return result
 
 

@@ -71,6 +71,7 @@ def closed_loop_bag(ros_domain, cli, tmp_path):
           'controller')
     # the recorder subscribes when it sees each publisher: re-arm once it records all three topics
     assert wait_for(lambda: _recording(probe, COMMAND) and _recording(probe, TELEMETRY), 60.0)
+    assert wait_for(lambda: len(telemetry) > 0, 60.0), 'the loop never started'   # armed, states flowing
     time.sleep(0.3)
     assert probe.call(Trigger, '/sit_controller/rearm', Trigger.Request()).success
     count = -1

@@ -22,9 +22,9 @@ from __future__ import annotations
 import numpy as np
 
 from sit_controller.core.config import ConfigError, ControllerConfig
-from sit_controller.core.law import build_joint_reference, check_joint_reference
+from sit_controller.core.law import bind_reference, build_joint_reference
 from sit_controller.core.saturation import InputLimiter
-from sit_controller.core.task_space import ReferenceIK, build_task_and_reference, check_task_reference
+from sit_controller.core.task_space import ReferenceIK, build_task_and_reference
 from sit_controller.core.tasks import JointSpaceTask
 
 FRANKA_IMPEDANCE_K_NM_RAD = (600.0, 600.0, 600.0, 600.0, 250.0, 150.0, 50.0)
@@ -85,15 +85,9 @@ class _Baseline:
     def arm(self, t_s: float, q: np.ndarray, dq: np.ndarray) -> None:
         """Bind the reference to the measured state (and start the IK joint path); Assumption 2 is
         checked as for the SIT law."""
-        self.task.evaluate(q, dq)
-        self.reference.arm(self.task.x)
-        if self.task.is_identity:
-            check_joint_reference(self.reference, self.config.limits)
-        else:
-            check_task_reference(self.task, self.reference, q, self.config.limits,
-                                 self.config.parameters['reference.check_horizon_s'])
-            if self.joint_reference is not None:
-                self.joint_reference.start(q)
+        bind_reference(self.task, self.reference, self.config, q, dq)
+        if not self.task.is_identity and self.joint_reference is not None:
+            self.joint_reference.start(q)
         self.t_armed_s = float(t_s)
         self.armed = True
 

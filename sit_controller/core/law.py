@@ -60,6 +60,17 @@ def check_joint_reference(reference: QuinticJointReference, lim: Limits) -> None
                           f'(now {speed[i]:.3f}; Assumption 2)')
 
 
+def bind_reference(task, reference, config: ControllerConfig, q: np.ndarray, dq: np.ndarray) -> None:
+    """Evaluate the task at the arming state, bind the reference to it and check that the reference
+    can be followed inside the limits (Assumption 2; raises ConfigError naming what cannot)."""
+    task.evaluate(q, dq)
+    reference.arm(task.x)
+    if task.is_identity:
+        check_joint_reference(reference, config.limits)
+    else:
+        check_task_reference(task, reference, q, config.limits, config.parameters['reference.check_horizon_s'])
+
+
 class SitController:
     """One `step(t, q, dq) -> u` per tick, preallocated; telemetry stays readable after each step."""
 
@@ -124,13 +135,7 @@ class SitController:
 
         Raises ConfigError if the reference cannot be followed inside the limits (Assumption 2).
         """
-        self.task.evaluate(q, dq)
-        self.reference.arm(self.task.x)
-        if self.task.is_identity:
-            check_joint_reference(self.reference, self.config.limits)
-        else:
-            check_task_reference(self.task, self.reference, q, self.config.limits,
-                                 self.config.parameters['reference.check_horizon_s'])
+        bind_reference(self.task, self.reference, self.config, q, dq)
         self.reference.evaluate(0.0)
         np.subtract(self.task.x, self.reference.x, out=self.e)
         np.subtract(self.task.x_dot, self.reference.x_dot, out=self.e_dot)
