@@ -22,6 +22,7 @@ import ctypes
 import gc
 import os
 import signal
+import sys
 import threading
 from collections.abc import Callable
 
@@ -29,6 +30,8 @@ import numpy as np
 from rclpy.callback_groups import CallbackGroup
 from rclpy.guard_condition import GuardCondition
 from rclpy.impl.implementation_singleton import rclpy_implementation as _rclpy
+
+from sit_controller.threads import lower_this_thread_priority
 
 
 class DedicatedGroup(CallbackGroup):
@@ -93,6 +96,7 @@ class ExecutorThread:
         return self
 
     def _spin(self) -> None:
+        lower_this_thread_priority()         # parameters, services, diagnostics: not the 1 kHz path
         while not self._stop.is_set() and self._node.context.ok():
             self.executor.spin_once(timeout_sec=self._period_s)
 
@@ -106,12 +110,18 @@ class ExecutorThread:
 _PR_SET_TIMERSLACK = 29
 
 
+SWITCH_INTERVAL_S = 1e-4
+
+
 def tune_process(cpu: int | None = None, fifo_priority: int = 0) -> dict:
     """Unprivileged real-time hints, after start-up; returns what was applied (for diagnostics).
 
     - gc: collect, freeze the start-up objects (never scanned again), raise the gen-0 threshold
       so that the (allocation-poor) loop triggers a collection rarely; the loop allocates only
       short-lived, acyclic objects that reference counting frees at once.
+    - GIL switch interval SWITCH_INTERVAL_S (default 5 ms): a thread woken in rcl_wait (the 1 kHz
+      loop) waits at most that long for the GIL held by another thread (the executor, the bag
+      writer), instead of up to 5 ms.
     - timer slack 1 us (prctl PR_SET_TIMERSLACK; default 50 us): sleeps wake on time.
     - CPU affinity to `cpu` if given (os.sched_setaffinity).
     - SCHED_FIFO at fifo_priority if > 0: needs CAP_SYS_NICE / an rtprio limit; refused -> reported.
@@ -121,6 +131,8 @@ def tune_process(cpu: int | None = None, fifo_priority: int = 0) -> dict:
     gc.freeze()
     gc.set_threshold(100_000, 50, 100)
     report['gc'] = 'frozen, threshold 100000'
+    sys.setswitchinterval(SWITCH_INTERVAL_S)
+    report['switch_interval_s'] = SWITCH_INTERVAL_S
     try:
         libc = ctypes.CDLL(None, use_errno=True)
         report['timer_slack_ns'] = 1000 if libc.prctl(_PR_SET_TIMERSLACK, 1000, 0, 0, 0) == 0 else 'refused'

@@ -2,7 +2,6 @@
 mcap library, offline replay exactness, sit-plot, sit-replay timing, SIGINT / SIGTERM finalization."""
 from __future__ import annotations
 
-import json
 import os
 import signal
 import subprocess
@@ -82,7 +81,7 @@ def closed_loop_bag(ros_domain, cli, tmp_path):
     return bag
 
 
-def test_closed_loop_bag_reads_back_and_replays_exactly(closed_loop_bag, tmp_path):
+def test_closed_loop_bag_reads_back_with_the_mcap_library_and_plots(closed_loop_bag, tmp_path):
     bag = closed_loop_bag
     info = yaml.safe_load((bag / 'metadata.yaml').read_text())['rosbag2_bagfile_information']
     expected = {t['topic_metadata']['name']: (t['topic_metadata']['type'], t['message_count'])
@@ -101,18 +100,8 @@ def test_closed_loop_bag_reads_back_and_replays_exactly(closed_loop_bag, tmp_pat
     assert counts == {name: n for name, (_, n) in expected.items()}
     assert sum(counts.values()) == info['message_count'] and counts[TELEMETRY] > 1000
 
-    from sit_controller.bag.replay import offline_replay
-    same = offline_replay(bag, tmp_path / 'same', CONTROLLER_PARAMS)
-    assert same['ticks_compared'] > 1000 and same['arming_ticks'] >= 1
-    assert same['max_abs_diff_nm'] == 0.0
-    assert json.loads((tmp_path / 'same' / 'replay.json').read_text())['max_abs_diff_nm'] == 0.0
-    assert set(np.load(tmp_path / 'same' / 'replay.npz')) == {'t_s', 'u_recorded_nm', 'u_replayed_nm'}
-    changed = yaml.safe_load(CONTROLLER_PARAMS.read_text())
-    changed['sit_controller']['ros__parameters']['gains']['rho'] *= 1.5
-    changed_file = tmp_path / 'changed.yaml'
-    changed_file.write_text(yaml.safe_dump(changed))
-    assert offline_replay(bag, tmp_path / 'changed', changed_file)['max_abs_diff_nm'] > 0.0
-
+    # Exact offline replay is checked on the node's own bag (test_bag_node_log.py): an external
+    # recorder of the depth-1 (no stale states) state topic can miss samples on a loaded machine.
     from sit_controller.bag.plot import main as plot_main
     assert plot_main([str(bag), '--out', str(tmp_path / 'figures'), '--params-file', str(CONTROLLER_PARAMS)]) == 0
     assert {p.name for p in (tmp_path / 'figures').iterdir()} >= {'errors.png', 'joints.png', 'torques.png'}

@@ -27,6 +27,7 @@ from mcap.writer import CompressionType, Writer
 
 from sit_controller.bag.msgdefs import full_message_definition, type_description_hash
 from sit_controller.bag.qos import dump_yaml, profiles_to_yaml
+from sit_controller.threads import lower_this_thread_priority
 
 METADATA_VERSION = 9
 ROS_DISTRO = 'jazzy'
@@ -201,6 +202,7 @@ class BagWriter:
 
     # ------------------------------------------------------------------ writer thread
     def _run(self) -> None:
+        lower_this_thread_priority()
         try:
             while not self._stop.is_set():
                 self._stop.wait(self.drain_period_s)
