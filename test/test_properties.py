@@ -5,6 +5,7 @@ import math
 import numpy as np
 from hypothesis import HealthCheck, given, settings
 from hypothesis import strategies as st
+from strategies import valid_gains
 
 from sit_controller.core.config import ControllerConfig
 from sit_controller.core.law import SitController
@@ -13,22 +14,10 @@ from sit_controller.models import HOME_Q, TAU_MAX_NM
 SETTINGS = settings(max_examples=60, deadline=None, suppress_health_check=[HealthCheck.too_slow])
 ANY_FLOAT = st.floats(allow_nan=True, allow_infinity=True, width=64)
 STATE = st.lists(ANY_FLOAT, min_size=7, max_size=7)
-gains = st.fixed_dictionaries({
-    'gains.K': st.lists(st.floats(0.1, 500.0), min_size=7, max_size=7),
-    'gains.rho': st.floats(1e-6, 1e4),
-    'gains.omega': st.floats(1e-4, 1e3),
-    'gains.alpha': st.floats(0.0, 1e3),
-    'gains.beta': st.floats(0.0, 1e5),
-    'gains.joint_scale': st.lists(st.floats(1e-6, 1e3), min_size=7, max_size=7),
-    'barrier.min_margin_fraction': st.floats(1e-6, 0.5),
-    'constraints.kappa': st.lists(st.floats(1e-3, 1e3), min_size=7, max_size=7),
-    'constraints.margin_c': st.floats(0.0, 10.0),
-    'tbg.T_s': st.lists(st.floats(0.01, 10.0), min_size=1, max_size=1),
-})
 
 
 @SETTINGS
-@given(params=gains, states=st.lists(st.tuples(STATE, STATE), min_size=1, max_size=12))
+@given(params=valid_gains, states=st.lists(st.tuples(STATE, STATE), min_size=1, max_size=12))
 def test_command_is_finite_bounded_and_rate_limited(params, states):
     params = dict(params, **{'reference.type': 'hold'})
     controller = SitController(ControllerConfig.from_parameters(params))
@@ -44,7 +33,7 @@ def test_command_is_finite_bounded_and_rate_limited(params, states):
 
 
 @SETTINGS
-@given(params=gains, dq_scale=st.floats(0.0, 1e6), q_offset=st.floats(-10.0, 10.0))
+@given(params=valid_gains, dq_scale=st.floats(0.0, 1e6), q_offset=st.floats(-10.0, 10.0))
 def test_extreme_finite_states_give_finite_bounded_commands(params, dq_scale, q_offset):
     params = dict(params, **{'reference.type': 'hold'})
     controller = SitController(ControllerConfig.from_parameters(params))

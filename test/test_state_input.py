@@ -7,6 +7,7 @@ import numpy as np
 import pytest
 from hypothesis import HealthCheck, given, settings
 from hypothesis import strategies as st
+from strategies import valid_gains
 
 from sit_controller.core.config import ControllerConfig
 from sit_controller.core.law import SitController
@@ -242,22 +243,10 @@ def test_judgement_never_raises_and_accepts_only_finite_ordered_states(batch, as
                 assert verdict.action == IGNORE and r.t_s == t_before and r.detail
 
 
-gains = st.fixed_dictionaries({
-    'gains.K': st.lists(st.floats(0.1, 500.0), min_size=7, max_size=7),
-    'gains.rho': st.floats(1e-6, 1e4),
-    'gains.omega': st.floats(1e-4, 1e3),
-    'gains.alpha': st.floats(0.0, 1e3),
-    'gains.beta': st.floats(0.0, 1e5),
-    'gains.joint_scale': st.lists(st.floats(1e-6, 1e3), min_size=7, max_size=7),
-    'barrier.min_margin_fraction': st.floats(1e-6, 0.5),
-    'constraints.kappa': st.lists(st.floats(1e-3, 1e3), min_size=7, max_size=7),
-    'constraints.margin_c': st.floats(0.0, 10.0),
-    'tbg.T_s': st.lists(st.floats(0.01, 10.0), min_size=1, max_size=1),
-})
 
 
 @SETTINGS
-@given(params=gains, batch=st.lists(messages(near_home=True), min_size=1, max_size=25))
+@given(params=valid_gains, batch=st.lists(messages(near_home=True), min_size=1, max_size=25))
 def test_node_handling_with_the_core_commands_finite_bounded_rate_limited(params, batch):
     """The node's reactions (controller_node._react) on the core: for any message sequence and valid
     parameters every command the law computes is finite, within the torque limits and within the
