@@ -28,7 +28,6 @@ import signal
 import subprocess
 import sys
 import tempfile
-import threading
 import time
 from pathlib import Path
 
@@ -58,7 +57,7 @@ class DiagnosticsWatcher:
         import rclpy
         from diagnostic_msgs.msg import DiagnosticArray
         from rclpy.context import Context
-        from rclpy.executors import SingleThreadedExecutor
+        from sit_controller.rt import ExecutorThread
         self._rclpy = rclpy
         self.context = Context()
         rclpy.init(context=self.context, domain_id=domain_id)
@@ -66,15 +65,7 @@ class DiagnosticsWatcher:
         self.latest: dict[str, tuple[float, dict]] = {}
         self.first: dict[str, tuple[float, dict]] = {}
         self.node.create_subscription(DiagnosticArray, '/diagnostics', self._on_diagnostics, 10)
-        self.executor = SingleThreadedExecutor(context=self.context)
-        self.executor.add_node(self.node)
-        self._stop = threading.Event()
-        self._thread = threading.Thread(target=self._spin, daemon=True)
-        self._thread.start()
-
-    def _spin(self) -> None:
-        while not self._stop.is_set() and self.context.ok():
-            self.executor.spin_once(timeout_sec=0.1)
+        self._spinner = ExecutorThread(self.node, period_s=0.1).start()
 
     def _on_diagnostics(self, array) -> None:
         now = time.monotonic()
@@ -102,9 +93,8 @@ class DiagnosticsWatcher:
         self.first = dict(self.latest)
 
     def close(self) -> None:
-        self._stop.set()
-        self._thread.join(5.0)
-        self.executor.shutdown()
+        self._spinner.stop()
+        self._spinner.executor.shutdown()
         self.node.destroy_node()
         self._rclpy.shutdown(context=self.context)
 
