@@ -110,6 +110,7 @@ class Fr3Plant:
             raise ValueError("tau_max_nm exceeds the model's actuator ctrlrange")
         # The robot's own clip and franka::limitRate window: the same limiter as the controller's.
         self._limiter = InputLimiter(tau_max_nm, dtau_max_nm_s, dt_s)
+        self._limiter.apply(np.zeros(len(JOINT_NAMES)))   # load the compiled limiter now, not on step 1 (reset below)
         if not gravity_compensation:
             self.model.body_gravcomp[arm_body_ids] = 0.0
         self._seed = seed

@@ -67,6 +67,7 @@ class ControllerNode(Node):
         config = ControllerConfig.from_parameters(ros_params.read(self, PARAMETERS))
         wiring = ros_params.read(self, ros_params.CONTROLLER_NODE_PARAMETERS)
         self.controller = SitController(config)
+        self.controller.warm_up()          # the compiled kernels loaded now, not on the first tick
         self.state_timeout_s = wiring['state_timeout_s']
         self.loop_mode = wiring['loop_mode']
         prefixed = tuple(wiring['arm_prefix'] + name for name in config.joint_names)

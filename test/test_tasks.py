@@ -16,6 +16,7 @@ def fill(task, q):
     """x, J of one task at q."""
     KINEMATICS.update(q)
     x, jac = np.zeros(task.size), np.zeros((task.size, 7))
+    task.prepare(jac)                   # the constant part of J, once (as TaskStack does)
     task.fill(KINEMATICS, q, x, jac)
     return x, jac
 

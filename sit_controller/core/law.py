@@ -16,10 +16,11 @@ from typing import Any
 import numpy as np
 
 from sit_controller.core.config import SPECS, ConfigError, ControllerConfig, Limits
-from sit_controller.core.constraints import ConstraintLaw
-from sit_controller.core.generators import TimeBasedGenerator
+from sit_controller.core.constraints import D_NORM, ConstraintLaw, constraint_tick
+from sit_controller.core.generators import TimeBasedGenerator, tbg_offset
+from sit_controller.core.jit import kernel
 from sit_controller.core.references import QuinticJointReference
-from sit_controller.core.saturation import InputLimiter
+from sit_controller.core.saturation import InputLimiter, limit_input
 from sit_controller.core.task_space import build_task_and_reference, check_task_reference
 from sit_controller.core.tasks import JointSpaceTask
 
@@ -93,20 +94,9 @@ class SitController:
         self.armed = False
         self.t_armed_s = 0.0
         self._t_prev_s = 0.0
-        # telemetry, overwritten every tick; rows of one buffer so that the error chain is
-        # two vector operations ([e; e_dot] = [x; x_dot] - [x_r; x_r_dot], [eps; eps_dot] = that - [r; r_dot])
-        # and |eps|^2, |eps_dot|^2, |zeta|^2 are the diagonal of one 3 x 3 Gram product
-        self._rows = np.zeros((5, n))
-        self.e, self.e_dot, self.eps, self.eps_dot, self.zeta = self._rows
-        self._errors, self._filtered = self._rows[0:2], self._rows[2:4]
-        self._norm_rows = self._rows[2:5]
-        self._norm_rows_t = self._norm_rows.T
-        self._gram = np.zeros((3, 3))
-        self._gram_diagonal = self._gram.reshape(-1)[::4]
-        self._x_stacked = getattr(self.task, 'stacked', None)            # [x; x_dot] if the task has it
-        ref_stacked = getattr(self.reference, 'stacked', None)
-        self._xr_stacked = None if ref_stacked is None else ref_stacked[:2]
-        self.tau = np.zeros(n)
+        # telemetry, overwritten every tick: rows of one buffer the compiled tick writes
+        self._rows = np.zeros((6, n))
+        self.e, self.e_dot, self.eps, self.eps_dot, self.zeta, self.tau = self._rows
         self.zeta_norm = 0.0
         self.barrier_margin = config.gains.omega
         self.a_gain = 0.0
@@ -115,7 +105,14 @@ class SitController:
         self.breach_ticks = 0
         self.breach_events = 0
         self.ticks = 0
-        self._w_zeta = np.zeros(n)
+
+    def warm_up(self) -> None:
+        """One tick of a scratch copy (not armed, this controller untouched), so that the compiled
+        kernels of this configuration are loaded from numba's cache, or compiled, now rather than
+        on the first real tick."""
+        lim = self.config.limits
+        q_mid = 0.5 * (lim.q_min_rad + lim.q_max_rad)
+        SitController(self.config).step(0.0, q_mid, np.zeros_like(q_mid))
 
     def _set_gains(self, config: ControllerConfig) -> None:
         g = config.gains
@@ -156,44 +153,23 @@ class SitController:
         t_rel = t_s - self.t_armed_s
         dt_s = max(t_s - self._t_prev_s, 0.0)
         self._t_prev_s = t_s
-        task, ref = self.task, self.reference
+        task, tbg, con, lim = self.task, self.tbg, self.constraints, self.limiter
         task.evaluate(q, dq)
-        ref.evaluate(t_rel)
-        self.tbg.evaluate(t_rel)
-        if self._x_stacked is not None and self._xr_stacked is not None:
-            np.subtract(self._x_stacked, self._xr_stacked, out=self._errors)
-        else:
-            np.subtract(task.x, ref.x, out=self.e)
-            np.subtract(task.x_dot, ref.x_dot, out=self.e_dot)
-        np.subtract(self._errors, self.tbg.r_stacked, out=self._filtered)
-        np.multiply(self.K, self.eps, out=self.zeta)
-        self.zeta += self.eps_dot
-        self.constraints.update(q, dq, self.zeta, dt_s)
-
-        np.dot(self._norm_rows, self._norm_rows_t, out=self._gram)
-        eps_sq, eps_dot_sq, zeta_sq = self._gram_diagonal.tolist()
-        zeta_norm = math.sqrt(zeta_sq)
-        margin = self.omega - zeta_norm
-        breach = margin < self.min_margin
+        self.reference.evaluate(t_rel)
+        self.zeta_norm, self.gamma, con.xi_norm, margin, breach = sit_tick(
+            t_rel, dt_s, q, dq, task.stacked, self.reference.stacked, task.W, task.is_identity,
+            tbg.horizon_s, tbg.e0_stacked, tbg.r_stacked, self.K, self.joint_scale, self.rho, self.omega,
+            self.min_margin, con.kappa, con.q_min_rad, con.q_max_rad, con.dq_max_rad_s, con.margin_c,
+            con.alpha, con.beta, con.rows, self._rows, lim.tau_max_nm, lim.du_max_nm, lim.u, lim.saturated,
+            lim.rate_limited)
         if breach:
             self.breach_ticks += 1
             self.breach_events += not self.in_breach
-            margin = self.min_margin
         self.in_breach = breach
-        eps_norm = math.sqrt(eps_sq)
-        eps_dot_norm = math.sqrt(eps_dot_sq)
-        self.gamma = 4.0 * max(1.0, eps_norm, eps_dot_norm, eps_norm * eps_dot_norm)
-        coefficient = self.rho * (self.gamma + ConstraintLaw.D_NORM * self.constraints.xi_norm) / margin
-        self.zeta_norm, self.barrier_margin = zeta_norm, self.omega - zeta_norm
-        self.a_gain = self.rho * zeta_norm / margin
-        if task.is_identity:
-            self._w_zeta[:] = self.zeta
-        else:
-            np.matmul(task.W, self.zeta, out=self._w_zeta)
-        np.multiply(self.joint_scale, self._w_zeta, out=self.tau)
-        self.tau *= -coefficient
+        self.barrier_margin = self.omega - self.zeta_norm
+        self.a_gain = self.rho * self.zeta_norm / margin
         self.ticks += 1
-        return self.limiter.apply(self.tau)
+        return lim.u
 
     def apply_parameters(self, changes: Mapping[str, Any]) -> None:
         """Retune live: all changes are validated together and applied at once, or none is.
@@ -212,3 +188,45 @@ class SitController:
                               f'a value above {omega_floor:.6g} (the current |zeta| with the breach margin)')
         self.config = new_config
         self._set_gains(new_config)
+
+
+@kernel
+def sit_tick(t_rel_s, dt_s, q, dq, x_stacked, xr_stacked, W, w_is_identity, horizon_s, e0_stacked, r_stacked,
+             K, joint_scale, rho, omega, min_margin, kappa, q_min, q_max, dq_max, margin_c, alpha, beta,
+             constraint_rows, rows, tau_max_nm, du_max_nm, u, saturated, rate_limited):
+    """One tick of the law (module docstring), in place; rows = [e; e_dot; eps; eps_dot; zeta; tau].
+    Returns (|zeta|, gamma, |xi|, the barrier denominator used, whether it was floored (a breach))."""
+    tbg_offset(t_rel_s, horizon_s, e0_stacked, r_stacked)
+    n = q.size
+    eps_sq = eps_dot_sq = zeta_sq = 0.0
+    for i in range(n):
+        e = x_stacked[0, i] - xr_stacked[0, i]
+        e_dot = x_stacked[1, i] - xr_stacked[1, i]
+        eps = e - r_stacked[0, i]
+        eps_dot = e_dot - r_stacked[1, i]
+        zeta = K[i] * eps + eps_dot
+        rows[0, i], rows[1, i], rows[2, i], rows[3, i], rows[4, i] = e, e_dot, eps, eps_dot, zeta
+        eps_sq += eps * eps
+        eps_dot_sq += eps_dot * eps_dot
+        zeta_sq += zeta * zeta
+    zeta_row = rows[4]
+    xi_norm, _ = constraint_tick(q, dq, zeta_row, dt_s, False, kappa, q_min, q_max, dq_max, margin_c,
+                                 alpha, beta, constraint_rows)
+    zeta_norm = math.sqrt(zeta_sq)
+    margin = omega - zeta_norm
+    breach = margin < min_margin
+    if breach:
+        margin = min_margin
+    eps_norm, eps_dot_norm = math.sqrt(eps_sq), math.sqrt(eps_dot_sq)
+    gamma = 4.0 * max(1.0, eps_norm, eps_dot_norm, eps_norm * eps_dot_norm)
+    coefficient = rho * (gamma + D_NORM * xi_norm) / margin
+    for i in range(n):
+        if w_is_identity:
+            w_zeta = zeta_row[i]
+        else:
+            w_zeta = 0.0
+            for j in range(n):
+                w_zeta += W[i, j] * zeta_row[j]
+        rows[5, i] = -coefficient * (joint_scale[i] * w_zeta)
+    limit_input(rows[5], tau_max_nm, du_max_nm, u, saturated, rate_limited)
+    return zeta_norm, gamma, xi_norm, margin, breach

@@ -1,7 +1,8 @@
 """Reference trajectories x_r(t), x_r_dot(t), x_r_ddot(t), preallocated and evaluated in place.
 
 Every reference has `arm(x_measured)` (binds what the configuration left unspecified to the measured
-task coordinates at the arming instant), `evaluate(t)` (fills `x`, `x_dot`, `x_ddot`) and `dim`.
+task coordinates at the arming instant), `evaluate(t)` (fills `x`, `x_dot`, `x_ddot`, the rows of
+`stacked` (3, dim)) and `dim`.
 QuinticJointReference is coordinate-agnostic: the same quintic serves joint space and the Cartesian
 point-to-point (QuinticReference). StackedReference stacks one reference per task of a TaskStack.
 """
@@ -10,6 +11,8 @@ from __future__ import annotations
 import math
 
 import numpy as np
+
+from sit_controller.core.jit import kernel
 
 
 def quintic_blend(t_s: float, duration_s: float) -> tuple[float, float, float]:
@@ -21,7 +24,23 @@ def quintic_blend(t_s: float, duration_s: float) -> tuple[float, float, float]:
     return p, dp, ddp
 
 
-class QuinticJointReference:
+_quintic_blend_compiled = kernel(quintic_blend)
+
+
+class _Reference:
+    """Common buffer: `stacked` (3, dim) with rows x, x_dot, x_ddot; `use_buffer` moves them into a
+    view of a larger buffer (StackedReference), so that a part writes its rows in place."""
+
+    def _allocate(self, dim: int) -> None:
+        self.use_buffer(np.zeros((3, dim)))
+
+    def use_buffer(self, stacked: np.ndarray) -> None:
+        stacked[:] = getattr(self, 'stacked', 0.0)
+        self.stacked = stacked
+        self.x, self.x_dot, self.x_ddot = stacked
+
+
+class QuinticJointReference(_Reference):
     """x_r(t) = x0 + (x1 - x0) p(t / D): rest-to-rest quintic, holding x1 after D.
 
     `start` or `goal` may be None: the start is then the measured x at arming, the goal the start.
@@ -32,11 +51,9 @@ class QuinticJointReference:
         self._start_given = None if start is None else np.array(start, dtype=float)
         self._goal_given = None if goal is None else np.array(goal, dtype=float)
         self.duration_s = float(duration_s)
-        self.stacked = np.zeros((3, dim))
-        self.x, self.x_dot, self.x_ddot = self.stacked
+        self._allocate(dim)
         self._basis = np.zeros((2, dim))     # rows x0, x1 - x0
         self.start, self.delta = self._basis
-        self._blend = np.array([[1.0, 0.0], [0.0, 0.0], [0.0, 0.0]])   # [[1, p], [0, p'], [0, p'']]
         self._holding = False                # evaluated at t >= D: x = goal, rates 0, until re-armed
 
     def arm(self, x_measured: np.ndarray) -> None:
@@ -47,14 +64,11 @@ class QuinticJointReference:
         self._holding = False
 
     def evaluate(self, t_s: float) -> None:
-        """Fill x, x_dot, x_ddot at t_s seconds after arming:
-        [x; x_dot; x_ddot] = [[1, p], [0, p'], [0, p'']] @ [x0; x1 - x0], one small product;
-        constant (no work) once t_s >= D has been evaluated."""
+        """Fill x, x_dot, x_ddot at t_s seconds after arming (compiled `quintic_fill`); constant (no
+        work) once t_s >= D has been evaluated."""
         if self._holding and t_s >= self.duration_s:
             return
-        blend = self._blend
-        blend[0, 1], blend[1, 1], blend[2, 1] = quintic_blend(t_s, self.duration_s)
-        np.dot(blend, self._basis, out=self.stacked)
+        quintic_fill(t_s, self.duration_s, self._basis, self.stacked)
         self._holding = t_s >= self.duration_s
 
     def extremes(self) -> tuple[np.ndarray, np.ndarray]:
@@ -70,7 +84,7 @@ class QuinticJointReference:
 QuinticReference = QuinticJointReference   # the same rest-to-rest quintic, in any coordinates
 
 
-class SineReference:
+class SineReference(_Reference):
     """x_r(t) = x0 + A sin(2 pi t / P): x_dot = A w cos(w t), x_ddot = -A w^2 sin(w t), w = 2 pi / P.
 
     `start` (x0) None: the measured x at arming. `amplitude` is one value or one per component.
@@ -83,20 +97,13 @@ class SineReference:
         self.rate_rad_s = 2.0 * math.pi / self.period_s
         self.dim = dim
         self.start = np.zeros(dim)
-        self.x = np.zeros(dim)
-        self.x_dot = np.zeros(dim)
-        self.x_ddot = np.zeros(dim)
+        self._allocate(dim)
 
     def arm(self, x_measured: np.ndarray) -> None:
         self.start[:] = x_measured if self._start_given is None else self._start_given
 
     def evaluate(self, t_s: float) -> None:
-        w = self.rate_rad_s
-        s, c = math.sin(w * t_s), math.cos(w * t_s)
-        np.multiply(self.amplitude, s, out=self.x)
-        self.x += self.start
-        np.multiply(self.amplitude, w * c, out=self.x_dot)
-        np.multiply(self.amplitude, -w * w * s, out=self.x_ddot)
+        sine_fill(t_s, self.rate_rad_s, self.start, self.amplitude, self.stacked)
 
     def extremes(self) -> tuple[np.ndarray, np.ndarray]:
         spread = np.abs(self.amplitude)
@@ -109,7 +116,7 @@ class SineReference:
 PLANE_AXES = {'xy': (0, 1, 2), 'yz': (1, 2, 0), 'xz': (0, 2, 1)}   # (a, b, normal) world axes
 
 
-class HypotrochoidReference:
+class HypotrochoidReference(_Reference):
     """A hypotrochoid in a coordinate plane (a, b) of the world, theta = 2 pi t / P, k = (R - r) / r:
         a = c_a + (R - r) cos(theta) + d cos(k theta)
         b = c_b + (R - r) sin(theta) - d sin(k theta),      normal coordinate = c_n
@@ -126,9 +133,7 @@ class HypotrochoidReference:
         self.axes = PLANE_AXES[plane]
         self._centre_given = None if centre is None else np.array(centre, dtype=float)
         self.centre = np.zeros(3)
-        self.x = np.zeros(3)
-        self.x_dot = np.zeros(3)
-        self.x_ddot = np.zeros(3)
+        self._allocate(3)
 
     @property
     def start_offset_m(self) -> float:
@@ -158,7 +163,7 @@ class HypotrochoidReference:
         self.x_ddot[b] = w * w * (-rr * s1 + d * k * k * sk)
 
 
-class StackedReference:
+class StackedReference(_Reference):
     """x_r = [x_r1; ...; x_rk]: one reference per task, in the order and sizes of the task stack."""
 
     def __init__(self, parts, sizes):
@@ -167,17 +172,36 @@ class StackedReference:
         self.dim = sum(self.sizes)
         bounds = np.cumsum((0,) + self.sizes)
         self._slices = [slice(int(a), int(b)) for a, b in zip(bounds, bounds[1:])]
-        self.x = np.zeros(self.dim)
-        self.x_dot = np.zeros(self.dim)
-        self.x_ddot = np.zeros(self.dim)
+        self._allocate(self.dim)
+        for part, s in zip(self.parts, self._slices):
+            part.use_buffer(self.stacked[:, s])      # each part writes its block of the stack
 
     def arm(self, x_measured: np.ndarray) -> None:
         for part, s in zip(self.parts, self._slices):
             part.arm(x_measured[s])
 
     def evaluate(self, t_s: float) -> None:
-        for part, s in zip(self.parts, self._slices):
+        for part in self.parts:
             part.evaluate(t_s)
-            self.x[s] = part.x
-            self.x_dot[s] = part.x_dot
-            self.x_ddot[s] = part.x_ddot
+
+
+@kernel
+def quintic_fill(t_s, duration_s, basis, stacked):
+    """[x; x_dot; x_ddot] = [x0 + p delta; p' delta; p'' delta], basis = [x0; delta], in place."""
+    p, dp, ddp = _quintic_blend_compiled(t_s, duration_s)
+    for i in range(basis.shape[1]):
+        delta = basis[1, i]
+        stacked[0, i] = basis[0, i] + p * delta
+        stacked[1, i] = dp * delta
+        stacked[2, i] = ddp * delta
+
+
+@kernel
+def sine_fill(t_s, rate_rad_s, start, amplitude, stacked):
+    """[x; x_dot; x_ddot] = [x0 + A sin(w t); A w cos(w t); -A w^2 sin(w t)], in place."""
+    s, c = math.sin(rate_rad_s * t_s), math.cos(rate_rad_s * t_s)
+    for i in range(start.size):
+        a = amplitude[i]
+        stacked[0, i] = start[i] + a * s
+        stacked[1, i] = a * rate_rad_s * c
+        stacked[2, i] = -a * rate_rad_s * rate_rad_s * s

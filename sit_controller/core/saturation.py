@@ -3,6 +3,8 @@ from __future__ import annotations
 
 import numpy as np
 
+from sit_controller.core.jit import kernel
+
 
 def saturation_median_form(tau: np.ndarray, u_min: np.ndarray, u_max: np.ndarray) -> np.ndarray:
     """u_i = S_i tau_i with S_i = med(u_min_i / tau_i, 1, u_max_i / tau_i) (reference form; allocates).
@@ -28,13 +30,9 @@ class InputLimiter:
         self.tau_max_nm = np.array(tau_max_nm, dtype=float)
         self.du_max_nm = np.array(dtau_max_nm_s, dtype=float) * period_s
         n = self.tau_max_nm.size
-        self._tau_min_nm = -self.tau_max_nm
-        self._window = np.zeros((2, n))
-        self._lo, self._hi = self._window
         self.u = np.zeros(n)
         self.saturated = np.zeros(n, dtype=bool)
         self.rate_limited = np.zeros(n, dtype=bool)
-        self._clipped = np.zeros(n)
 
     @property
     def u_prev(self) -> np.ndarray:
@@ -47,16 +45,28 @@ class InputLimiter:
 
     def apply(self, tau: np.ndarray) -> np.ndarray:
         """Limit tau and return u (an internal buffer, overwritten on the next call)."""
-        clipped = self._clipped
-        np.minimum(tau, self.tau_max_nm, out=clipped)
-        np.maximum(clipped, self._tau_min_nm, out=clipped)       # NaN propagates through both
-        np.not_equal(clipped, tau, out=self.saturated)
-        total = sum(clipped.tolist())                             # NaN anywhere -> NaN (clipped: no inf)
-        if total != total:                                        # a NaN somewhere: rare path
-            np.nan_to_num(clipped, copy=False, nan=0.0)
-        np.subtract(self.u, self.du_max_nm, out=self._lo)        # window around the previous u
-        np.add(self.u, self.du_max_nm, out=self._hi)
-        np.maximum(clipped, self._lo, out=self.u)
-        np.minimum(self.u, self._hi, out=self.u)
-        np.not_equal(self.u, clipped, out=self.rate_limited)
+        limit_input(np.asarray(tau, dtype=float), self.tau_max_nm, self.du_max_nm, self.u, self.saturated,
+                    self.rate_limited)
         return self.u
+
+
+@kernel
+def limit_input(tau, tau_max_nm, du_max_nm, u, saturated, rate_limited):
+    """In place, per joint i: c = clip(tau_i, -tau_max_i, tau_max_i) (NaN -> 0, marked saturated),
+    u_i = clip(c, u_i - du_max_i, u_i + du_max_i) against the previous u_i; the masks say which acted."""
+    for i in range(tau.size):
+        value = tau[i]
+        clipped = value
+        if clipped > tau_max_nm[i]:
+            clipped = tau_max_nm[i]
+        elif clipped < -tau_max_nm[i]:
+            clipped = -tau_max_nm[i]
+        if clipped != clipped:               # NaN
+            clipped = 0.0
+            saturated[i] = True
+        else:
+            saturated[i] = clipped != value
+        lo, hi = u[i] - du_max_nm[i], u[i] + du_max_nm[i]
+        limited = lo if clipped < lo else (hi if clipped > hi else clipped)
+        rate_limited[i] = limited != clipped
+        u[i] = limited

@@ -1,29 +1,18 @@
 """Task maps x = f(q) with Jacobian J = df/dq, and the torque direction W = J^-1.
 
 A task object exposes `dim`, `task_sizes`, `is_identity`, and `evaluate(q, dq)` filling `x`,
-`x_dot` (= J dq) and `W` (n x n, the (damped) inverse of the stacked square Jacobian) in place.
+`x_dot` (= J dq; the rows of `stacked` (2, dim)) and `W` (n x n, the (damped) inverse of the
+stacked square Jacobian) in place.
 JointSpaceTask is f = q; TaskStack stacks the task types of TASK_TYPES (joint subset, frame
-position, z-axis-up posture) with Pinocchio kinematics of the one model file.
+position, z-axis-up posture) with Pinocchio kinematics of the one model file. A task type has
+`prepare(jac)` (writes the constant part of its Jacobian rows, once), `fill(kin, q, x, jac)` and
+`fill_drift(kin, dq, out)`.
 """
 from __future__ import annotations
 
-import math
-
 import numpy as np
 
-
-try:     # LAPACK getri/gesv gufunc behind np.linalg.inv, without its ~40 us of Python-level checks
-    from numpy.linalg import _umath_linalg
-
-    def _inverse(matrix: np.ndarray) -> np.ndarray:
-        """J^-1 (float64, square); a singular J gives inf/nan entries instead of LinAlgError."""
-        return _umath_linalg.inv(matrix, signature='d->d')
-except (ImportError, AttributeError):       # another numpy layout: the public function
-    def _inverse(matrix: np.ndarray) -> np.ndarray:
-        try:
-            return np.linalg.inv(matrix)
-        except np.linalg.LinAlgError:
-            return np.full_like(matrix, np.nan)
+from sit_controller.core.jit import kernel
 
 
 class JointSpaceTask:
@@ -43,41 +32,55 @@ class JointSpaceTask:
         self.x_dot[:] = dq
 
 
-class JointSubsetTask:
+# Component kinds of the task rows (one per row of x and J; `task_rows` computes them all)
+JOINT, POSITION, POSTURE = 0, 1, 2
+
+
+class _TaskRows:
+    """A task type as component rows: `kinds` (JOINT, POSITION, POSTURE) and `args` (the joint
+    index, the position axis, the posture column j) per row; `fill` is the compiled `task_rows`."""
+
+    kinds: np.ndarray
+    args: np.ndarray
+
+    def prepare(self, jac: np.ndarray) -> None:
+        """The constant Jacobian rows (e_i^T of a JOINT row), written once, by the stack."""
+        for row, (kind, arg) in enumerate(zip(self.kinds, self.args)):
+            if kind == JOINT:
+                jac[row] = 0.0
+                jac[row, arg] = 1.0
+
+    def fill(self, kin: FrameKinematics, q: np.ndarray, x: np.ndarray, jac: np.ndarray) -> None:
+        """x and the q-dependent rows of J at the kinematics' last update(q)."""
+        task_rows(self.kinds, self.args, q, kin.placement, kin.jacobian, x, jac)
+
+
+class JointSubsetTask(_TaskRows):
     """f(q) = q_S for 0-based joint indices S: J has the unit rows e_i^T, drift J_dot dq = 0."""
 
     def __init__(self, joints: tuple[int, ...]):
-        self.joints = np.array(joints, dtype=int)
+        self.joints = np.array(joints, dtype=np.int64)
         self.size = self.joints.size
         self.name = 'joints'
-        self._rows = np.arange(self.size)
-
-    def fill(self, kin: FrameKinematics, q: np.ndarray, x: np.ndarray, jac: np.ndarray) -> None:
-        """x = q_S; J = rows of the identity."""
-        x[:] = q[self.joints]
-        jac[:] = 0.0
-        jac[self._rows, self.joints] = 1.0
+        self.kinds, self.args = np.full(self.size, JOINT, dtype=np.int64), self.joints.copy()
 
     def fill_drift(self, kin: FrameKinematics, dq: np.ndarray, out: np.ndarray) -> None:
         out[:] = 0.0
 
 
-class FramePositionTask:
+class FramePositionTask(_TaskRows):
     """f(q) = p (m), the frame origin in the world; J = the linear rows of the LOCAL_WORLD_ALIGNED
     frame Jacobian; J_dot dq = the frame's classical linear acceleration at ddq = 0."""
 
     size = 3
     name = 'position'
-
-    def fill(self, kin: FrameKinematics, q: np.ndarray, x: np.ndarray, jac: np.ndarray) -> None:
-        x[:] = kin.position
-        jac[:] = kin.jacobian[:3]
+    kinds, args = np.full(3, POSITION, dtype=np.int64), np.arange(3, dtype=np.int64)
 
     def fill_drift(self, kin: FrameKinematics, dq: np.ndarray, out: np.ndarray) -> None:
         out[:] = kin.bias_linear
 
 
-class ZAxisUpPostureTask:
+class ZAxisUpPostureTask(_TaskRows):
     """x = [r31, r32] (1): the world-z components of the frame's x and y axes, zero when the frame's
     z axis is vertical. With c_j = R e_j x e_z and omega = J_w dq (world frame):
         d/dt r3j = omega . c_j,  so J_j = c_j^T J_w,  and
@@ -86,13 +89,7 @@ class ZAxisUpPostureTask:
 
     size = 2
     name = 'posture'
-
-    def fill(self, kin: FrameKinematics, q: np.ndarray, x: np.ndarray, jac: np.ndarray) -> None:
-        rot, j_w = kin.rotation, kin.jacobian[3:]
-        x[:] = rot[2, :2]
-        for j in range(2):            # R e_j x e_z = (R[1, j], -R[0, j], 0)
-            np.multiply(rot[1, j], j_w[0], out=jac[j])
-            jac[j] -= rot[0, j] * j_w[1]
+    kinds, args = np.full(2, POSTURE, dtype=np.int64), np.arange(2, dtype=np.int64)
 
     def fill_drift(self, kin: FrameKinematics, dq: np.ndarray, out: np.ndarray) -> None:
         rot, omega, alpha0 = kin.rotation, kin.omega, kin.bias_angular
@@ -106,9 +103,10 @@ class ZAxisUpPostureTask:
 class FrameKinematics:
     """Pinocchio forward kinematics of one frame of the one model file (FR3_MJCF_PATH).
 
-    `update(q)` fills `position` (m), `rotation` (world from frame) and the 6 x n
-    LOCAL_WORLD_ALIGNED `jacobian` (linear rows first); `update_bias(q, dq)` fills the frame's
-    angular velocity `omega` and the classical acceleration at ddq = 0 (`bias_linear`, `bias_angular`).
+    `update(q)` sets `placement` (4 x 4 world from frame: `position` (m), `rotation`) and the 6 x n
+    LOCAL_WORLD_ALIGNED `jacobian` (linear rows first), two Pinocchio calls; `update_bias(q, dq)`
+    fills the frame's angular velocity `omega` and the classical acceleration at ddq = 0
+    (`bias_linear`, `bias_angular`).
     """
 
     def __init__(self, frame: str, model=None):
@@ -123,8 +121,7 @@ class FrameKinematics:
         self.frame = frame
         self.frame_id = self.model.getFrameId(frame)
         n = self.model.nv
-        self.position = np.zeros(3)
-        self.rotation = np.eye(3)
+        self.placement = np.eye(4)
         self.jacobian = np.zeros((6, n))
         self.omega = np.zeros(3)
         self.bias_linear = np.zeros(3)
@@ -135,13 +132,18 @@ class FrameKinematics:
         """The same model and frame with its own Pinocchio data (for a second evaluation point)."""
         return FrameKinematics(self.frame, self.model)
 
+    @property
+    def position(self) -> np.ndarray:
+        return self.placement[:3, 3]
+
+    @property
+    def rotation(self) -> np.ndarray:
+        return self.placement[:3, :3]
+
     def update(self, q: np.ndarray) -> None:
-        pin, model, data = self._pin, self.model, self.data
-        pin.computeJointJacobians(model, data, q)
-        placement = pin.updateFramePlacement(model, data, self.frame_id)
-        self.position[:] = placement.translation
-        self.rotation[:] = placement.rotation
-        self.jacobian[:] = pin.getFrameJacobian(model, data, self.frame_id, pin.LOCAL_WORLD_ALIGNED)
+        pin = self._pin
+        self.jacobian = pin.computeFrameJacobian(self.model, self.data, q, self.frame_id, pin.LOCAL_WORLD_ALIGNED)
+        self.placement = pin.updateFramePlacement(self.model, self.data, self.frame_id).homogeneous
 
     def update_bias(self, q: np.ndarray, dq: np.ndarray) -> None:
         pin, model, data = self._pin, self.model, self.data
@@ -180,8 +182,8 @@ class TaskStack:
         bounds = np.cumsum((0,) + self.task_sizes)
         self.slices = {task.name: slice(int(a), int(b)) for task, a, b in zip(self.tasks, bounds, bounds[1:])}
         self.damping_max, self.sigma_threshold = float(damping_max), float(sigma_threshold)
-        self.x = np.zeros(n)
-        self.x_dot = np.zeros(n)
+        self.stacked = np.zeros((2, n))       # rows x, x_dot
+        self.x, self.x_dot = self.stacked
         self.J = np.zeros((n, n))
         self.W = np.zeros((n, n))
         self.drift = np.zeros(n)
@@ -190,6 +192,10 @@ class TaskStack:
         self._jjt = np.zeros((n, n))
         self._views = [(task, self.x[s], self.J[s], self.drift[s])
                        for task, s in zip(self.tasks, self.slices.values())]
+        for task, _, jac, _ in self._views:
+            task.prepare(jac)
+        self._kinds = np.concatenate([task.kinds for task in self.tasks])
+        self._args = np.concatenate([task.args for task in self.tasks])
 
     def replica(self) -> TaskStack:
         """The same tasks and damping on their own kinematics data (evaluations do not interfere)."""
@@ -199,18 +205,11 @@ class TaskStack:
         """Fill x, J, x_dot = J dq and W (the damped inverse)."""
         kin = self.kinematics
         kin.update(q)
-        for task, x, jac, _ in self._views:
-            task.fill(kin, q, x, jac)
-        np.matmul(self.J, dq, out=self.x_dot)
-        # sigma_min = 1 / |J^-1|_2 >= 1 / |J^-1|_F: when that cheap bound clears sigma_0 there is
-        # no damping and W = J^-1 exactly, without the SVD (almost every tick away from singularities)
-        with np.errstate(all='ignore'):
-            inverse = _inverse(self.J)              # singular J: inf/nan entries, bound not >= sigma_0
-            bound = 1.0 / math.sqrt(float(np.vdot(inverse, inverse)))
-        if bound >= self.sigma_threshold:
+        # one compiled call: the rows of every task, x_dot, and W = J^-1 when no damping is due
+        if stack_rows_and_inverse(self._kinds, self._args, q, dq, kin.placement, kin.jacobian,
+                                  self.sigma_threshold, self.x, self.J, self.x_dot, self.W):
             self._sigma_min = None                  # computed on demand (property sigma_min)
             self.damping = 0.0
-            self.W[:] = inverse
             return
         self._sigma_min = float(np.linalg.svd(self.J, compute_uv=False)[-1])
         ratio = self._sigma_min / self.sigma_threshold
@@ -233,3 +232,50 @@ class TaskStack:
         kin.update_bias(q, dq)
         for task, _, _, drift in self._views:
             task.fill_drift(kin, dq, drift)
+
+
+
+@kernel
+def task_rows(kinds, args, q, placement, frame_jacobian, x, jac):
+    """Row k of x and J by its kind (R = placement[:3, :3], J_w = frame_jacobian[3:]):
+        JOINT i:      x_k = q_i                 (J row constant: e_i^T)
+        POSITION a:   x_k = p_a,                J_k = frame_jacobian[a]
+        POSTURE j:    x_k = r3j = R[2, j],      J_k = c_j^T J_w,  c_j = R e_j x e_z = (R[1, j], -R[0, j], 0)
+    """
+    for k in range(kinds.size):
+        kind, a = kinds[k], args[k]
+        if kind == JOINT:
+            x[k] = q[a]
+        elif kind == POSITION:
+            x[k] = placement[a, 3]
+            jac[k, :] = frame_jacobian[a, :]
+        else:
+            x[k] = placement[2, a]
+            for i in range(jac.shape[1]):
+                jac[k, i] = placement[1, a] * frame_jacobian[3, i] - placement[0, a] * frame_jacobian[4, i]
+
+
+@kernel
+def stack_rows_and_inverse(kinds, args, q, dq, placement, frame_jacobian, sigma_threshold, x, J, x_dot, W):
+    """task_rows of the whole stack, x_dot = J dq; then, since sigma_min = 1 / |J^-1|_2 >= 1 / |J^-1|_F:
+    if 1 / |J^-1|_F >= sigma_threshold no damping is due, W = J^-1 and True; else False (W untouched,
+    also for a singular J) and the caller damps."""
+    task_rows(kinds, args, q, placement, frame_jacobian, x, J)
+    n = dq.size
+    for i in range(n):
+        acc = 0.0
+        for k in range(n):
+            acc += J[i, k] * dq[k]
+        x_dot[i] = acc
+    try:
+        inverse = np.linalg.inv(J)
+    except Exception:          # singular to machine precision
+        return False
+    inverse_sq = 0.0
+    for i in range(n):
+        for k in range(n):
+            inverse_sq += inverse[i, k] * inverse[i, k]
+    if not 1.0 / np.sqrt(inverse_sq) >= sigma_threshold:      # NaN: not exact either
+        return False
+    W[:] = inverse
+    return True

@@ -1,0 +1,41 @@
+"""python -m sit_controller.core.warmup [PARAMS_FILE ...]: compile every kernel of the core now.
+
+numba compiles a kernel on its first call (about 10 s for all of them here) and caches the machine
+code (sit_controller.core.jit); `make` runs this once after installing, so that no node and no
+test pays the compilation on its first tick. Default: the joint- and task-space parameter files
+of config/, which between them reach every kernel.
+"""
+from __future__ import annotations
+
+import sys
+import time
+from pathlib import Path
+
+import numpy as np
+
+from sit_controller.core.config import ControllerConfig, read_yaml, ros_parameters_from_yaml
+from sit_controller.core.law import SitController
+from sit_controller.core.saturation import InputLimiter
+
+CONFIG_DIR = Path(__file__).resolve().parents[2] / 'config'
+DEFAULT_FILES = (CONFIG_DIR / 'controller_joint_space.yaml', CONFIG_DIR / 'controller_task_space.yaml')
+
+
+def warm_up(params_files=DEFAULT_FILES) -> float:
+    """Load or compile the kernels that these controller parameter files use; returns seconds taken."""
+    started = time.monotonic()
+    for path in params_files:
+        flat = ros_parameters_from_yaml(read_yaml(path), 'sit_controller', str(path))
+        SitController(ControllerConfig.from_parameters(flat)).warm_up()
+    InputLimiter(np.ones(1), np.ones(1), 1e-3).apply(np.zeros(1))     # the plant's limiter
+    return time.monotonic() - started
+
+
+def main(argv: list[str] | None = None) -> int:
+    files = [Path(a) for a in (sys.argv[1:] if argv is None else argv)] or list(DEFAULT_FILES)
+    print(f'core kernels ready in {warm_up(files):.1f} s')
+    return 0
+
+
+if __name__ == '__main__':
+    sys.exit(main())
