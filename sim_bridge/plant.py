@@ -174,8 +174,8 @@ class Fr3Plant:
         if not np.isfinite(command).all():
             raise ValueError(f"non-finite torque command {command.tolist()}")
         applied_nm = self._limiter.apply(command)
-        self.clipped_ticks += bool(self._limiter.saturated.any())
-        self.rate_limited_ticks += bool(self._limiter.rate_limited.any())
+        self.clipped_ticks += self._limiter.saturated_any
+        self.rate_limited_ticks += self._limiter.rate_limited_any
         self._ctrl[:] = applied_nm
         self._wrench.fill(0.0)
         for start_tick, stop_tick, wrench in self._pulses:

@@ -242,8 +242,8 @@ class ControllerNode(Node):
             self.command_pub.publish(self._command)
         counts = self.counts
         counts['ticks'] += 1
-        counts['saturated_ticks'] += bool(controller.limiter.saturated.any())
-        counts['rate_limited_ticks'] += bool(controller.limiter.rate_limited.any())
+        counts['saturated_ticks'] += controller.limiter.saturated_any
+        counts['rate_limited_ticks'] += controller.limiter.rate_limited_any
         if self.fast:
             telemetry.pack(controller, t_s, q, dq, self._telemetry_cdr.data)
             tele = self._telemetry_cdr.to_bytes()

@@ -43,6 +43,8 @@ from collections.abc import Sequence
 
 import numpy as np
 
+from sit_controller.core.jit import kernel
+
 STEP, IGNORE, RESTART, FAULT, ZERO = 'step', 'ignore', 'restart', 'fault', 'zero'
 VELOCITY_FACTOR = 2.0          # |dq| above this multiple of dq_max is not a speed the robot can have
 POSITION_TOLERANCE_RAD = 0.0   # the configured limits are already the tighter table (FR3.md)
@@ -133,9 +135,7 @@ class StateInput:
         self._name_problem: tuple[str, str] | None = None
         self._new = np.zeros((2, n))          # the message's q, dq before judgement
         self._q_new, self._dq_new = self._new
-        self._below = np.zeros((2, n))
-        self._below_flat = self._below.reshape(-1)     # a view
-        self._above = np.zeros((2, n))
+        self._inside = all_inside(self._new, self._lo, self._hi)   # loads the compiled test now
 
     # ------------------------------------------------------------------ names
     def _map_names(self, names) -> None:
@@ -205,14 +205,7 @@ class StateInput:
             self._extract(velocity, dq_new)
         except (TypeError, ValueError, OverflowError) as err:    # not numbers at all
             return self._reject('non_finite', f'values are not numbers ({type(err).__name__}: {err})')
-        # one fast test for finite and inside: every min(x - lo, hi - x, 0) is 0 iff their sum is 0
-        # (each term <= 0; NaN propagates; +-inf gives -inf; a Python sum of 14 floats is cheap)
-        below, above = self._below, self._above
-        np.subtract(self._new, self._lo, out=below)
-        np.subtract(self._hi, self._new, out=above)
-        np.minimum(below, above, out=below)
-        np.minimum(below, 0.0, out=below)
-        self._inside = sum(self._below_flat.tolist()) == 0.0
+        self._inside = all_inside(self._new, self._lo, self._hi)      # the one fast test (compiled)
         if self._inside:
             return None
         bad = [f'{self.joint_names[i]} q={float(q_new[i])!r} dq={float(dq_new[i])!r}'
@@ -344,3 +337,13 @@ class Reporter:
                     STEP: 'used'}[verdict.action]
         suffix = f' (+{more} more in the last {self.period_s:g} s)' if more else ''
         return f'{what} ({reason}): {detail}; {reaction}{suffix}'
+
+
+@kernel
+def all_inside(values, lo, hi):
+    """True iff every lo <= value <= hi (so also finite: NaN fails both comparisons)."""
+    for i in range(values.shape[0]):
+        for j in range(values.shape[1]):
+            if not lo[i, j] <= values[i, j] <= hi[i, j]:
+                return False
+    return True

@@ -54,28 +54,38 @@ def layout_dims() -> list[tuple[str, int, int]]:
     return [(name, width, SLICES[name].start) for name, width in BLOCKS]
 
 
+_VECTOR_BLOCKS = ('q', 'dq', 'e', 'e_dot', 'eps', 'eps_dot', 'zeta', 'x_ref', 'tau', 'u')   # contiguous, in order
+_VECTORS = slice(SLICES['q'].start, SLICES['u'].stop)
+_TAIL = slice(SLICES['zeta_norm'].start, SIZE)
+_NAN_BLOCK = np.full(N, math.nan)
+assert all(SLICES[a].stop == SLICES[b].start for a, b in zip(_VECTOR_BLOCKS, _VECTOR_BLOCKS[1:]))
+assert [name for name, _ in BLOCKS[BLOCKS.index(('zeta_norm', 1)):]] == [
+    'zeta_norm', 'barrier_margin', 'a_gain', 'xi_norm', 'saturated_any', 'rate_limited_any', 'breach', 'breach_ticks']
+
+
+def _vector(controller, name: str) -> np.ndarray:
+    value = getattr(controller, name, None)
+    return _NAN_BLOCK if value is None else value
+
+
 def pack(controller, t_s: float, q: np.ndarray, dq: np.ndarray, out: np.ndarray) -> np.ndarray:
     """Write one tick of the controller's telemetry attributes into out (SIZE,), in place.
 
     Works for any controller with the runner's interface; missing SIT internals become NaN.
+    Three writes: the two times, the ten vector blocks (one concatenate), the eight scalars.
     """
-    s = SLICES
-    out[s['t_s']] = t_s
-    out[s['t_since_arming_s']] = t_s - controller.t_armed_s
-    out[s['q']] = q
-    out[s['dq']] = dq
-    for name in ('e', 'e_dot', 'eps', 'eps_dot', 'zeta', 'tau', 'u'):
-        value = getattr(controller, name, None)
-        out[s[name]] = math.nan if value is None else value
-    out[s['x_ref']] = controller.reference.x
-    for name in ('zeta_norm', 'barrier_margin', 'a_gain'):
-        out[s[name]] = getattr(controller, name, math.nan)
-    constraints = getattr(controller, 'constraints', None)
-    out[s['xi_norm']] = constraints.xi_norm if constraints is not None else math.nan
-    out[s['saturated_any']] = float(controller.limiter.saturated.any())
-    out[s['rate_limited_any']] = float(controller.limiter.rate_limited.any())
-    out[s['breach']] = float(getattr(controller, 'in_breach', False))
-    out[s['breach_ticks']] = getattr(controller, 'breach_ticks', 0)
+    out[0] = t_s
+    out[1] = t_s - controller.t_armed_s
+    get = getattr
+    np.concatenate((q, dq, *(_vector(controller, name) for name in ('e', 'e_dot', 'eps', 'eps_dot', 'zeta')),
+                    controller.reference.x, controller.tau, controller.u), out=out[_VECTORS])
+    constraints = get(controller, 'constraints', None)
+    limiter = controller.limiter
+    out[_TAIL] = (get(controller, 'zeta_norm', math.nan), get(controller, 'barrier_margin', math.nan),
+                  get(controller, 'a_gain', math.nan),
+                  constraints.xi_norm if constraints is not None else math.nan,
+                  limiter.saturated_any, limiter.rate_limited_any, get(controller, 'in_breach', False),
+                  get(controller, 'breach_ticks', 0))
     return out
 
 

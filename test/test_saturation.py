@@ -39,6 +39,9 @@ def test_masks_report_which_clip_acted():
     np.testing.assert_allclose(u, [0.5, 1.0, 1.0, 0, 0, 0, -1.0])
     np.testing.assert_array_equal(limiter.saturated, [0, 0, 1, 0, 0, 0, 1])
     np.testing.assert_array_equal(limiter.rate_limited, [0, 1, 1, 0, 0, 0, 1])
+    assert limiter.saturated_any and limiter.rate_limited_any
+    limiter.apply(np.array([0.5, 1.5, 1.5, 0.0, 0.0, 0.0, -1.5]))     # inside both windows
+    assert not limiter.saturated_any and not limiter.rate_limited_any
 
 
 def test_non_finite_torques_never_pass():

@@ -156,7 +156,8 @@ class SitController:
         task, tbg, con, lim = self.task, self.tbg, self.constraints, self.limiter
         task.evaluate(q, dq)
         self.reference.evaluate(t_rel)
-        self.zeta_norm, self.gamma, con.xi_norm, margin, breach = sit_tick(
+        (self.zeta_norm, self.gamma, con.xi_norm, margin, breach, lim.saturated_any,
+         lim.rate_limited_any) = sit_tick(
             t_rel, dt_s, q, dq, task.stacked, self.reference.stacked, task.W, task.is_identity,
             tbg.horizon_s, tbg.e0_stacked, tbg.r_stacked, self.K, self.joint_scale, self.rho, self.omega,
             self.min_margin, con.kappa, con.q_min_rad, con.q_max_rad, con.dq_max_rad_s, con.margin_c,
@@ -195,7 +196,8 @@ def sit_tick(t_rel_s, dt_s, q, dq, x_stacked, xr_stacked, W, w_is_identity, hori
              K, joint_scale, rho, omega, min_margin, kappa, q_min, q_max, dq_max, margin_c, alpha, beta,
              constraint_rows, rows, tau_max_nm, du_max_nm, u, saturated, rate_limited):
     """One tick of the law (module docstring), in place; rows = [e; e_dot; eps; eps_dot; zeta; tau].
-    Returns (|zeta|, gamma, |xi|, the barrier denominator used, whether it was floored (a breach))."""
+    Returns (|zeta|, gamma, |xi|, the barrier denominator used, whether it was floored (a breach),
+    any joint saturated, any joint rate-limited)."""
     tbg_offset(t_rel_s, horizon_s, e0_stacked, r_stacked)
     n = q.size
     eps_sq = eps_dot_sq = zeta_sq = 0.0
@@ -228,5 +230,5 @@ def sit_tick(t_rel_s, dt_s, q, dq, x_stacked, xr_stacked, W, w_is_identity, hori
             for j in range(n):
                 w_zeta += W[i, j] * zeta_row[j]
         rows[5, i] = -coefficient * (joint_scale[i] * w_zeta)
-    limit_input(rows[5], tau_max_nm, du_max_nm, u, saturated, rate_limited)
-    return zeta_norm, gamma, xi_norm, margin, breach
+    any_saturated, any_rate_limited = limit_input(rows[5], tau_max_nm, du_max_nm, u, saturated, rate_limited)
+    return zeta_norm, gamma, xi_norm, margin, breach, any_saturated, any_rate_limited

@@ -21,7 +21,8 @@ class InputLimiter:
     """u = clip(clip(tau, -tau_max, tau_max), u_prev - du_max, u_prev + du_max), du_max = dtau_max * dt.
 
     The second clip is franka::limitRate's torque-rate limit against the last command sent; the
-    masks `saturated` and `rate_limited` say which joints each clip changed on the last tick.
+    masks `saturated` and `rate_limited` say which joints each clip changed on the last tick, and
+    `saturated_any`, `rate_limited_any` whether any did.
     A non-finite tau_i (overflow on absurd inputs) is never passed on: +-inf clips to the limit,
     NaN is replaced by 0 and marked saturated, so u is always finite, bounded and rate-limited.
     """
@@ -33,6 +34,7 @@ class InputLimiter:
         self.u = np.zeros(n)
         self.saturated = np.zeros(n, dtype=bool)
         self.rate_limited = np.zeros(n, dtype=bool)
+        self.saturated_any = self.rate_limited_any = False
 
     @property
     def u_prev(self) -> np.ndarray:
@@ -45,15 +47,17 @@ class InputLimiter:
 
     def apply(self, tau: np.ndarray) -> np.ndarray:
         """Limit tau and return u (an internal buffer, overwritten on the next call)."""
-        limit_input(np.asarray(tau, dtype=float), self.tau_max_nm, self.du_max_nm, self.u, self.saturated,
-                    self.rate_limited)
+        self.saturated_any, self.rate_limited_any = limit_input(
+            np.asarray(tau, dtype=float), self.tau_max_nm, self.du_max_nm, self.u, self.saturated, self.rate_limited)
         return self.u
 
 
 @kernel
 def limit_input(tau, tau_max_nm, du_max_nm, u, saturated, rate_limited):
     """In place, per joint i: c = clip(tau_i, -tau_max_i, tau_max_i) (NaN -> 0, marked saturated),
-    u_i = clip(c, u_i - du_max_i, u_i + du_max_i) against the previous u_i; the masks say which acted."""
+    u_i = clip(c, u_i - du_max_i, u_i + du_max_i) against the previous u_i; the masks say which acted.
+    Returns (any saturated, any rate-limited)."""
+    any_saturated = any_rate_limited = False
     for i in range(tau.size):
         value = tau[i]
         clipped = value
@@ -70,3 +74,6 @@ def limit_input(tau, tau_max_nm, du_max_nm, u, saturated, rate_limited):
         limited = lo if clipped < lo else (hi if clipped > hi else clipped)
         rate_limited[i] = limited != clipped
         u[i] = limited
+        any_saturated = any_saturated or saturated[i]
+        any_rate_limited = any_rate_limited or rate_limited[i]
+    return any_saturated, any_rate_limited

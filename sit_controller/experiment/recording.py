@@ -71,8 +71,8 @@ class RecordingBuffer:
         s['a_gain'][k] = getattr(controller, 'a_gain', np.nan)
         constraints = getattr(controller, 'constraints', None)
         s['xi_norm'][k] = constraints.xi_norm if constraints is not None else np.nan
-        s['saturated'][k] = controller.limiter.saturated.any()
-        s['rate_limited'][k] = controller.limiter.rate_limited.any()
+        s['saturated'][k] = controller.limiter.saturated_any
+        s['rate_limited'][k] = controller.limiter.rate_limited_any
         s['breach'][k] = getattr(controller, 'in_breach', False)
         self.size = k + 1
 
