@@ -61,7 +61,8 @@ def law_figures(ticks: int) -> dict:
             'law_joint_us': joint, 'law_task_us': task}
 
 
-def realtime_loop(executor: str, duration_s: float, warmup_s: float, work_dir: Path, domain_id: int) -> dict:
+def realtime_loop(executor: str, duration_s: float, warmup_s: float, work_dir: Path, domain_id: int,
+                  launch_prefix: tuple[str, ...] = (), bridge_overrides: dict | None = None) -> dict:
     """The controller (executor fast|stock) against the realtime bridge; the two nodes' statistics."""
     from sit_controller.experiment.ros_transport import _Process, ros_environment
     work_dir.mkdir(parents=True, exist_ok=True)
@@ -69,16 +70,16 @@ def realtime_loop(executor: str, duration_s: float, warmup_s: float, work_dir: P
     bridge_params = work_dir / 'bridge_params.yaml'
     bridge_params.write_text(yaml.safe_dump({'sim_bridge': {'ros__parameters': {
         'mode': 'realtime', 'duration_s': float(duration_s + warmup_s), 'results_path': str(bridge_results),
-        'comms_loss_ticks': 100000}}}))
+        'comms_loss_ticks': 100000, **(bridge_overrides or {})}}}))
     env = ros_environment(domain_id)
-    controller_argv = [sys.executable, '-m', 'sit_controller.controller_node', '--ros-args', '--params-file',
+    controller_argv = [*launch_prefix, sys.executable, '-m', 'sit_controller.controller_node', '--ros-args', '--params-file',
                        str(CONFIG / 'controller_joint_space.yaml'), '-p', f'executor:={executor}',
                        '-p', f'results_path:={node_results}', '-p', 'state_timeout_s:=1.0']
     controller = _Process('controller', controller_argv, env, work_dir)
     bridge = None
     try:
         time.sleep(1.5)                           # the controller's subscription exists before the first state
-        bridge = _Process('bridge', [sys.executable, '-m', 'sim_bridge.bridge_node', '--ros-args',
+        bridge = _Process('bridge', [*launch_prefix, sys.executable, '-m', 'sim_bridge.bridge_node', '--ros-args',
                                      '--params-file', str(bridge_params)], env, work_dir)
         time.sleep(1.0 + warmup_s)                # discovery, first command, the bridge's statistics warm-up
         cpu0 = {p.name: _cpu_seconds(p.proc.pid) for p in (controller, bridge)}
