@@ -77,24 +77,36 @@ class JointStateDecoder:
         self._position_at = 0            # absolute offset of the position sequence count
         self.position = self.velocity = self.effort = np.zeros(0)
         self.data_offsets = (0, 0, 0)    # absolute offsets of the position, velocity, effort doubles
+        # the layout of the last message: its length, the three counts and one struct that reads
+        # them back at their offsets (a message of the same length, names and counts has it too)
+        self._length, self._counts, self._counts_struct = -1, (), None
 
     def decode(self, raw: bytes) -> None:
         if len(raw) < 24 or raw[1] != 1:
             raise CdrError('not a little-endian CDR JointState')
         self.sec, self.nanosec = _STAMP.unpack_from(raw, HEADER)
         cached = self._names_bytes
-        if cached and raw.startswith(cached, 12):
-            offset = self._position_at
-        else:
-            offset = self._parse_names(raw)
-        count_p, data_p, offset = _float64_sequence(raw, offset)
-        count_v, data_v, offset = _float64_sequence(raw, offset)
-        count_e, data_e, _ = _float64_sequence(raw, offset)
-        self.data_offsets = (data_p, data_v, data_e)
+        same_names = bool(cached) and raw.startswith(cached, 12)
+        if not (same_names and len(raw) == self._length
+                and self._counts_struct.unpack_from(raw, self._position_at) == self._counts):
+            self._read_layout(raw, self._position_at if same_names else self._parse_names(raw))
+        (count_p, count_v, count_e), (data_p, data_v, data_e) = self._counts, self.data_offsets
         f8 = np.float64
         self.position = np.frombuffer(raw, f8, count_p, data_p)
         self.velocity = np.frombuffer(raw, f8, count_v, data_v)
         self.effort = np.frombuffer(raw, f8, count_e, data_e)
+
+    def _read_layout(self, raw: bytes, offset: int) -> None:
+        """Walk the three float64 sequences from `offset` (checking bounds) and remember the layout."""
+        counts, data, count_at = [], [], []
+        for _ in range(3):
+            count_at.append(_align(offset, 4))
+            count, start, offset = _float64_sequence(raw, offset)
+            counts.append(count)
+            data.append(start)
+        gaps = [b - (a + 4) for a, b in zip(count_at, count_at[1:])]
+        self._counts_struct = struct.Struct(f'<I{gaps[0]}xI{gaps[1]}xI')
+        self._counts, self.data_offsets, self._length = tuple(counts), tuple(data), len(raw)
 
     def _parse_names(self, raw: bytes) -> int:
         _, offset = _string(raw, 12)                    # frame_id

@@ -43,6 +43,17 @@ def test_names_are_parsed_only_when_their_bytes_change():
     assert decoder.names_parsed == 1
 
 
+def test_same_length_with_other_counts_is_decoded_by_its_own_layout():
+    """7/7/0 and 7/0/7 doubles have the same length and names: the cached layout must not be reused."""
+    decoder = cdr.JointStateDecoder()
+    for position, velocity, effort in (([1.0] * 7, [2.0] * 7, []), ([1.0] * 7, [], [3.0] * 7),
+                                       ([1.0] * 7, [2.0] * 7, []), ([4.0] * 7, [5.0] * 7, [])):
+        raw = bytes(serialize_message(JointState(name=NAMES, position=position, velocity=velocity, effort=effort)))
+        decoder.decode(raw)
+        assert (decoder.position.tolist(), decoder.velocity.tolist(), decoder.effort.tolist()) == \
+            (position, velocity, effort)
+
+
 def test_truncated_joint_state_is_an_error():
     raw = bytes(serialize_message(JointState(name=NAMES, position=[0.0] * 7, velocity=[0.0] * 7)))
     with pytest.raises(cdr.CdrError):
