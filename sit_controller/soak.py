@@ -15,7 +15,8 @@ Reported (JSON, also printed):
   pass        memory growth < 20 MB per process, rate >= 995 Hz, no lost log message
 
 Both nodes run in their own ROS_DOMAIN_ID (default 90 + pid % 9) with localhost discovery; their
-logs go next to the JSON. Nothing here changes how the nodes run: they are started as a user would.
+logs go next to the JSON. Nothing here changes how the nodes run: they are started as a user would
+on a robot PC, under `chrt -f 10` where this user may (--fifo-priority 0: not; the report says which).
 """
 from __future__ import annotations
 
@@ -33,8 +34,11 @@ from pathlib import Path
 
 import yaml
 
+from sit_controller.threads import realtime_launch_prefix
+
 ROOT = Path(__file__).resolve().parents[1]
 CONTROLLER_PARAMS = ROOT / 'config' / 'controller_joint_space.yaml'
+FIFO_PRIORITY = 10        # both nodes under SCHED_FIFO where permitted, as on a robot PC (docs/realtime.md)
 MEMORY_LIMIT_MB = 20.0
 RATE_MIN_HZ = 995.0
 
@@ -99,9 +103,10 @@ class DiagnosticsWatcher:
         self._rclpy.shutdown(context=self.context)
 
 
-def _start(module: str, ros_args: list[str], env: dict, log_path: Path) -> tuple[subprocess.Popen, object]:
+def _start(module: str, ros_args: list[str], env: dict, log_path: Path,
+           prefix: list[str]) -> tuple[subprocess.Popen, object]:
     log = log_path.open('w')
-    proc = subprocess.Popen([sys.executable, '-m', module, '--ros-args', *ros_args], env=env, stdout=log,
+    proc = subprocess.Popen([*prefix, sys.executable, '-m', module, '--ros-args', *ros_args], env=env, stdout=log,
                             stderr=subprocess.STDOUT, start_new_session=True)
     return proc, log
 
@@ -125,7 +130,7 @@ def _num(values: dict, key: str, default=0.0) -> float:
 
 
 def run(minutes: float, out: Path, *, warmup_s: float = 10.0, sample_s: float = 10.0,
-        domain_id: int | None = None, keep_bag: bool = False) -> dict:
+        domain_id: int | None = None, keep_bag: bool = False, fifo_priority: int = FIFO_PRIORITY) -> dict:
     out.parent.mkdir(parents=True, exist_ok=True)
     domain_id = domain_id if domain_id is not None else 90 + os.getpid() % 9
     env = dict(os.environ, ROS_DOMAIN_ID=str(domain_id), ROS_AUTOMATIC_DISCOVERY_RANGE='LOCALHOST',
@@ -136,15 +141,16 @@ def run(minutes: float, out: Path, *, warmup_s: float = 10.0, sample_s: float = 
     bag = work / 'soak_bag'
     logs = out.parent
     stem = out.stem
+    prefix, scheduler = realtime_launch_prefix(fifo_priority)
     watcher = DiagnosticsWatcher(domain_id)
     # the controller first (it waits for states), then the bridge (its loop starts with commands coming)
     controller, controller_log = _start(
         'sit_controller.controller_node',
         ['--params-file', str(CONTROLLER_PARAMS), '-p', 'log.enabled:=true', '-p', f'log.path:={bag}',
-         '-p', 'diagnostics_period_s:=1.0'], env, logs / f'{stem}_controller.log')
+         '-p', 'diagnostics_period_s:=1.0'], env, logs / f'{stem}_controller.log', prefix)
     time.sleep(3.0)
     bridge, bridge_log = _start('sim_bridge.bridge_node', ['-p', 'mode:=realtime', '-p', 'diagnostics_period_s:=1.0'],
-                                env, logs / f'{stem}_bridge.log')
+                                env, logs / f'{stem}_bridge.log', prefix)
     pids = {'bridge': bridge.pid, 'controller': controller.pid}
     samples: dict[str, list[int]] = {name: [] for name in pids}
     report: dict = {'date_utc': time.strftime('%Y-%m-%dT%H:%M:%SZ', time.gmtime()),
@@ -152,7 +158,7 @@ def run(minutes: float, out: Path, *, warmup_s: float = 10.0, sample_s: float = 
                     'machine': {'cpus': os.cpu_count(), 'platform': platform.platform(),
                                 'python': platform.python_version(), 'processor': platform.processor() or
                                 platform.machine(), 'load_average_at_start': os.getloadavg()},
-                    'minutes': minutes, 'domain_id': domain_id}
+                    'minutes': minutes, 'domain_id': domain_id, 'scheduler': scheduler}
     try:
         time.sleep(warmup_s)
         for name, proc in (('bridge', bridge), ('controller', controller)):
@@ -267,10 +273,12 @@ def main(argv: list[str] | None = None) -> int:
     parser.add_argument('--sample-s', type=float, default=10.0)
     parser.add_argument('--domain-id', type=int)
     parser.add_argument('--keep-bag', action='store_true')
+    parser.add_argument('--fifo-priority', type=int, default=FIFO_PRIORITY,
+                        help=f'start both nodes under chrt -f PRIORITY where permitted (0: SCHED_OTHER); default {FIFO_PRIORITY}')
     args = parser.parse_args(argv)
     report = run(args.minutes, args.out, warmup_s=args.warmup_s, sample_s=args.sample_s,
-                 domain_id=args.domain_id, keep_bag=args.keep_bag)
-    print(json.dumps({k: report[k] for k in ('memory', 'rate', 'deadlines', 'deadlines_during_window', 'log', 'pass')
+                 domain_id=args.domain_id, keep_bag=args.keep_bag, fifo_priority=args.fifo_priority)
+    print(json.dumps({k: report[k] for k in ('scheduler', 'memory', 'rate', 'deadlines', 'deadlines_during_window', 'log', 'pass')
                       if k in report},
                      indent=2, default=str))
     return 0 if all(report['pass'].values()) else 1

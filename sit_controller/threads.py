@@ -2,6 +2,8 @@
 from __future__ import annotations
 
 import os
+import shutil
+import subprocess
 import threading
 
 BACKGROUND_NICE = 10
@@ -21,3 +23,20 @@ def lower_this_thread_priority(nice: int = BACKGROUND_NICE) -> bool:
     except (OSError, AttributeError):
         return False
     return True
+
+
+def realtime_launch_prefix(priority: int) -> tuple[list[str], str]:
+    """The command prefix that starts a node under SCHED_FIFO `priority` (`chrt -f`, as on a robot
+    PC), and what it gives: (['chrt', '-f', p], 'SCHED_FIFO p (chrt)') where this user may (root,
+    CAP_SYS_NICE or an rtprio limit), else ([], 'SCHED_OTHER (why)'). priority 0: no prefix.
+    Every thread of such a process inherits the policy; the background threads drop it again
+    (lower_this_thread_priority), so the 1 kHz loop and the middleware's threads keep it."""
+    if priority <= 0:
+        return [], 'SCHED_OTHER (not asked)'
+    chrt = shutil.which('chrt')
+    if chrt is None:
+        return [], 'SCHED_OTHER (no chrt on PATH)'
+    trial = subprocess.run([chrt, '-f', str(priority), 'true'], capture_output=True, text=True)
+    if trial.returncode != 0:
+        return [], f'SCHED_OTHER (chrt -f {priority} refused: {trial.stderr.strip()[:120]})'
+    return [chrt, '-f', str(priority)], f'SCHED_FIFO {priority} (chrt)'

@@ -38,8 +38,11 @@ from pathlib import Path
 
 import yaml
 
+from sit_controller.threads import realtime_launch_prefix
+
 ROOT = Path(__file__).resolve().parents[2]
 CONFIG = ROOT / 'config'
+DEFAULT_FIFO_PRIORITY = 10     # both nodes under SCHED_FIFO 10 where permitted, as on a robot PC (docs/realtime.md)
 KEYS = ('law_joint_us_p50', 'law_joint_us_p99', 'law_task_us_p50', 'law_task_us_p99', 'node_path_us_p50',
         'node_path_us_p99', 'rt_rate_hz', 'rt_period_us_p99', 'rt_deadline_miss_fraction', 'rt_latency_us_p50',
         'rt_latency_us_p99', 'controller_cpu_fraction', 'lockstep_rtf', 'stock_rt_rate_hz',
@@ -126,7 +129,7 @@ def _value(d: dict | None, *path, default=math.nan):
     return d
 
 
-def run(quick: bool, duration_s: float | None, out: Path) -> dict:
+def run(quick: bool, duration_s: float | None, out: Path, fifo_priority: int = DEFAULT_FIFO_PRIORITY) -> dict:
     duration_s = duration_s if duration_s is not None else (3.0 if quick else 60.0)
     warmup_s = 1.0 if quick else 3.0
     domain_id = int(os.environ.get('SIT_ROS_DOMAIN_ID', 50 + os.getpid() % 50))
@@ -137,12 +140,14 @@ def run(quick: bool, duration_s: float | None, out: Path) -> dict:
                                 'python': platform.python_version(), 'processor': platform.processor() or
                                 platform.machine(), 'load_average_at_start': os.getloadavg()},
                     'quick': quick, 'rt_duration_s': duration_s}
+    prefix, scheduler = realtime_launch_prefix(fifo_priority)
+    result['scheduler'] = scheduler             # of both nodes, in every run below
     result.update(law_figures(1000 if quick else 5000))
     with tempfile.TemporaryDirectory(prefix='sit-bench-') as tmp:
         tmp = Path(tmp)
         runs = {}
         for executor in ('fast', 'stock'):
-            runs[executor] = realtime_loop(executor, duration_s, warmup_s, tmp / executor, domain_id)
+            runs[executor] = realtime_loop(executor, duration_s, warmup_s, tmp / executor, domain_id, tuple(prefix))
         result.update(lockstep_figures(2.0 if quick else 8.0, tmp / 'lockstep', domain_id))
     fast, stock = runs['fast'], runs['stock']
     result.update({
@@ -180,8 +185,12 @@ def main(argv: list[str] | None = None) -> int:
     parser.add_argument('--out', type=Path, required=True, help='result JSON file')
     parser.add_argument('--quick', action='store_true', help='short durations (smoke test; figures not meaningful)')
     parser.add_argument('--duration-s', type=float, default=None, help='realtime loop duration per executor (60)')
+    parser.add_argument('--fifo-priority', type=int, default=DEFAULT_FIFO_PRIORITY,
+                        help='start both nodes under chrt -f PRIORITY where permitted (0: SCHED_OTHER); '
+                             f'default {DEFAULT_FIFO_PRIORITY}')
     args = parser.parse_args(argv)
-    result = run(args.quick, args.duration_s, args.out)
+    result = run(args.quick, args.duration_s, args.out, args.fifo_priority)
+    print(f"scheduler: {result['scheduler']}")
     width = max(len(k) for k in KEYS)
     for key in KEYS:
         print(f'{key:{width}s}  {result[key]:.6g}')
