@@ -5,7 +5,7 @@ with logging on, for N minutes of wall clock, then a report.
 
 Reported (JSON, also printed):
   memory      VmRSS (from /proc/<pid>/status) of each process after the warm-up and at the end,
-              the growth, and the peak over samples taken every --sample-s seconds
+              the growth, the peak, and the samples themselves (every --sample-s seconds)
   rate        commands the controller sent per second (its `ticks` counter between the first and
               the last diagnostics), and the bridge's accepted commands / steps per second
   deadlines   the bridge's diagnostics at the end: deadline_misses (ticks whose state no command
@@ -193,6 +193,7 @@ def run(minutes: float, out: Path, *, warmup_s: float = 10.0, sample_s: float = 
             'rss_end_mb': rss_end[name] / 1024 if rss_end[name] else None,
             'growth_mb': (rss_end[name] - rss_start[name]) / 1024 if rss_start[name] and rss_end[name] else None,
             'peak_mb': max(samples[name]) / 1024 if samples[name] else None,
+            'samples_mb': [round(kb / 1024, 2) for kb in samples[name]],   # every --sample-s: linear or a plateau
         } for name in pids}
         rates = {}
         for key, counter in (('sit_controller', 'ticks'), ('sim_bridge', 'commands_accepted'),
