@@ -30,13 +30,11 @@ from collections import Counter
 from pathlib import Path
 
 import numpy as np
-import rclpy
 from builtin_interfaces.msg import Time
 from diagnostic_msgs.msg import DiagnosticArray, DiagnosticStatus, KeyValue
 from rclpy.clock import Clock, ClockType
 from rclpy.node import Node
 from rclpy.qos import QoSProfile, ReliabilityPolicy
-from rclpy.signals import SignalHandlerOptions
 from rosgraph_msgs.msg import Clock as ClockMsg
 from sensor_msgs.msg import JointState
 from std_msgs.msg import Float64MultiArray
@@ -253,6 +251,7 @@ class BridgeNode(Node):
                 self._take_commands()
         finally:
             spinner.stop()
+        self.write_results()             # at exit too: a run stopped before duration_s has its figures
 
     def request_stop(self) -> None:
         self.stop_requested = True
@@ -391,22 +390,7 @@ class BridgeNode(Node):
 
 
 def main(args: list[str] | None = None) -> int:
-    rclpy.init(args=args, signal_handler_options=SignalHandlerOptions.NO)
-    try:
-        try:
-            node = BridgeNode()
-        except ConfigError as err:
-            rclpy.logging.get_logger(NODE_NAME).fatal(f'refusing to start: {err}')
-            return 2
-
-        rt.install_stop_handlers(node.request_stop)
-        node.run()
-        node.write_results()
-        node.destroy_node()
-        return 0
-    finally:
-        if rclpy.ok():
-            rclpy.shutdown()
+    return rt.run_node(NODE_NAME, BridgeNode, args)
 
 
 if __name__ == '__main__':

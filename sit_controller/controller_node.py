@@ -27,7 +27,6 @@ from collections import Counter
 from pathlib import Path
 
 import numpy as np
-import rclpy
 from diagnostic_msgs.msg import DiagnosticArray, DiagnosticStatus, KeyValue
 from rcl_interfaces.msg import SetParametersResult
 from rclpy.clock import Clock, ClockType
@@ -35,7 +34,6 @@ from rclpy.duration import Duration
 from rclpy.executors import SingleThreadedExecutor
 from rclpy.node import Node
 from rclpy.qos import QoSProfile, ReliabilityPolicy
-from rclpy.signals import SignalHandlerOptions
 from sensor_msgs.msg import JointState
 from std_msgs.msg import Float64MultiArray, MultiArrayDimension
 from std_srvs.srv import Trigger
@@ -46,7 +44,7 @@ from sit_controller.bench.stats import percentile_summary
 from sit_controller.core.config import PARAMETERS, SPECS, ConfigError, ControllerConfig
 from sit_controller.core.law import SitController
 from sit_controller.state_input import (  # noqa: F401  (StateReader, stamp_s: used by bag.replay)
-    COUNTERS as STATE_COUNTERS, FAULT, IGNORE, RESTART, ZERO, Reporter, StateInput, StateReader, stamp_s)
+    COUNTERS as STATE_COUNTERS, IGNORE, RESTART, Reporter, StateInput, StateReader, stamp_s)
 
 NODE_NAME = 'sit_controller'
 NODE_SPECS = {spec.name: spec for spec in ros_params.CONTROLLER_NODE_PARAMETERS}
@@ -56,7 +54,7 @@ TELEMETRY_QOS = QoSProfile(depth=100, reliability=ReliabilityPolicy.RELIABLE)
 
 
 class ControllerNode(Node):
-    """The node; `spin_until_stopped` runs it, `publish_zero` is the safe output."""
+    """The node; `run` runs it to its safe stop, `publish_zero` is the safe output."""
 
     def __init__(self, **node_kwargs):
         super().__init__(NODE_NAME, **node_kwargs)
@@ -465,6 +463,22 @@ class ControllerNode(Node):
         finally:
             spinner.stop()
 
+    def run(self) -> None:
+        """Spin until stopped, then the safe stop: zero torque (acknowledged by the reader, up to 1 s),
+        the results, the bag finalized (or its failure reported)."""
+        self.spin_until_stopped()
+        self.publish_zero()
+        self.write_results()
+        self.command_pub.wait_for_all_acked(Duration(seconds=1.0))
+        self.get_logger().info('stopped: zero torque commanded')
+        if self.log:
+            try:
+                self.log.close()
+                self.get_logger().info(f'bag finalized ({self.log.dropped} messages dropped)')
+            except Exception as err:    # the writer failed during the run (disk full, ...): already reported
+                self.get_logger().error(f'bag not finalized: {err} ({self.log.dropped} messages dropped); '
+                                        'sit-bag-repair recovers the complete chunks')
+
     def write_results(self) -> None:
         """results_path (if set): the node path timing (us) and counters, as JSON."""
         if not self._results_path:
@@ -489,50 +503,8 @@ def check_no_unknown_parameters(node) -> None:
         raise ConfigError(name, parameter.value, f'a declared parameter name ({hint})')
 
 
-def params_file_problem(argv: list[str]) -> str:
-    """Why rclpy.init could not take the --params-file arguments: the first file that is missing or
-    is not valid YAML, named with line and column (rcl's own error says neither clearly)."""
-    from sit_controller.core.config import read_yaml
-    for flag, path in zip(argv, argv[1:]):
-        if flag == '--params-file':
-            try:
-                read_yaml(path)
-            except ConfigError as err:
-                return f'cannot read the parameter file {err.field}: expected {err.allowed}'
-    return ''
-
-
 def main(args: list[str] | None = None) -> int:
-    try:
-        rclpy.init(args=args, signal_handler_options=SignalHandlerOptions.NO)
-    except Exception as err:    # rclpy's RCLError: e.g. a --params-file that is not valid YAML
-        problem = params_file_problem(list(sys.argv if args is None else args))
-        print(f'[FATAL] [{NODE_NAME}]: refusing to start: {problem or err}', file=sys.stderr, flush=True)
-        return 2
-    try:
-        try:
-            node = ControllerNode()
-        except ConfigError as err:
-            rclpy.logging.get_logger(NODE_NAME).fatal(f'refusing to start: {err}')
-            return 2
-        rt.install_stop_handlers(node.request_stop)
-        node.spin_until_stopped()
-        node.publish_zero()
-        node.write_results()
-        node.command_pub.wait_for_all_acked(Duration(seconds=1.0))
-        node.get_logger().info('stopped: zero torque commanded')
-        if node.log:
-            try:
-                node.log.close()
-                node.get_logger().info(f'bag finalized ({node.log.dropped} messages dropped)')
-            except Exception as err:    # the writer failed during the run (disk full, ...): already reported
-                node.get_logger().error(f'bag not finalized: {err} ({node.log.dropped} messages dropped); '
-                                        'sit-bag-repair recovers the complete chunks')
-        node.destroy_node()
-        return 0
-    finally:
-        if rclpy.ok():
-            rclpy.shutdown()
+    return rt.run_node(NODE_NAME, ControllerNode, args)
 
 
 if __name__ == '__main__':

@@ -78,3 +78,14 @@ def test_missing_file_and_bad_command_line_override_are_refused(ros_domain, args
     node = start(MODULE, args, 'controller')
     assert node.wait(60.0) == 2
     assert fragment in node.log() and 'refusing to start' in node.log()
+
+
+def test_bridge_refuses_a_malformed_parameter_file_naming_line_and_column(ros_domain, tmp_path):
+    """The bridge shares the controller's main() (rt.run_node): the same clear refusal, exit code 2."""
+    _, start, _ = ros_domain
+    path = tmp_path / 'bridge.yaml'
+    path.write_text('sim_bridge:\n  ros__parameters:\n    mode: [realtime\n')
+    node = start('sim_bridge.bridge_node', ['--params-file', str(path)], 'bridge')
+    assert node.wait(60.0) == 2
+    assert re.search(r'refusing to start: cannot read the parameter file \S*bridge.yaml:\d+:\d+: expected valid YAML',
+                     node.log())
