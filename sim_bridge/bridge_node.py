@@ -95,6 +95,7 @@ class BridgeNode(Node):
     def __init__(self, **node_kwargs):
         super().__init__(NODE_NAME, **node_kwargs)
         ros_params.declare(self, ros_params.BRIDGE_PARAMETERS)
+        ros_params.check_no_unknown_parameters(self)   # a typo in a parameter file is refused, not ignored
         p = ros_params.read(self, ros_params.BRIDGE_PARAMETERS)
         self.p = p
         self.plant = plant_from_parameters(p)

@@ -17,7 +17,6 @@ is validated as a whole by SitController.apply_parameters and takes effect at th
 """
 from __future__ import annotations
 
-import difflib
 import json
 import math
 import sys
@@ -60,7 +59,7 @@ class ControllerNode(Node):
         super().__init__(NODE_NAME, **node_kwargs)
         ros_params.declare(self, PARAMETERS)
         ros_params.declare(self, ros_params.CONTROLLER_NODE_PARAMETERS)
-        check_no_unknown_parameters(self)      # a typo in a parameter file is refused, not ignored
+        ros_params.check_no_unknown_parameters(self)   # a typo in a parameter file is refused, not ignored
         # validate the full set once: ConfigError -> the node refuses to start
         config = ControllerConfig.from_parameters(ros_params.read(self, PARAMETERS))
         wiring = ros_params.read(self, ros_params.CONTROLLER_NODE_PARAMETERS)
@@ -488,19 +487,6 @@ class ControllerNode(Node):
                   'node_path_us': percentile_summary(values) if values.size else None,
                   'counts': dict(self.counts)}
         Path(self._results_path).write_text(json.dumps(result, indent=1))
-
-
-def check_no_unknown_parameters(node) -> None:
-    """Refuse parameter overrides (--params-file, -p) naming no declared parameter: rclpy ignores
-    them silently, so a typo ('gains.rhoo') would run with the default. ConfigError names the
-    closest declared name."""
-    declared = set(node._parameters)
-    for name, parameter in sorted(getattr(node, '_parameter_overrides', {}).items()):
-        if name in declared or name.startswith('qos_overrides.'):
-            continue
-        close = difflib.get_close_matches(name, sorted(declared), n=1)
-        hint = f"did you mean '{close[0]}'?" if close else "see 'ros2 param list /sit_controller'"
-        raise ConfigError(name, parameter.value, f'a declared parameter name ({hint})')
 
 
 def main(args: list[str] | None = None) -> int:

@@ -11,6 +11,7 @@ from `[]`); reading it back gives the empty default.
 """
 from __future__ import annotations
 
+import difflib
 import math
 from collections.abc import Iterable, Mapping
 from typing import Any
@@ -206,3 +207,16 @@ def ros_parameters_document(node_name: str, flat: Mapping[str, Any]) -> dict:
             section = section.setdefault(key, {})
         section[leaf] = value
     return {node_name: {'ros__parameters': nested}}
+
+
+def check_no_unknown_parameters(node) -> None:
+    """Refuse parameter overrides (--params-file, -p) naming no declared parameter: rclpy ignores
+    them silently, so a typo ('gains.rhoo') would run with the default. ConfigError names the
+    closest declared name. Call after declaring every parameter."""
+    declared = set(node._parameters)
+    for name, parameter in sorted(getattr(node, '_parameter_overrides', {}).items()):
+        if name in declared or name.startswith('qos_overrides.'):
+            continue
+        close = difflib.get_close_matches(name, sorted(declared), n=1)
+        hint = f"did you mean '{close[0]}'?" if close else f"see 'ros2 param list /{node.get_name()}'"
+        raise ConfigError(name, parameter.value, f'a declared parameter name ({hint})')

@@ -89,3 +89,10 @@ def test_bridge_refuses_a_malformed_parameter_file_naming_line_and_column(ros_do
     assert node.wait(60.0) == 2
     assert re.search(r'refusing to start: cannot read the parameter file \S*bridge.yaml:\d+:\d+: expected valid YAML',
                      node.log())
+
+
+def test_bridge_refuses_an_unknown_parameter_naming_the_closest(ros_domain):
+    _, start, _ = ros_domain
+    node = start('sim_bridge.bridge_node', ['-p', 'mdoe:=realtime'], 'bridge')
+    assert node.wait(60.0) == 2
+    assert "refusing to start: parameter 'mdoe' = 'realtime'" in node.log() and "did you mean 'mode'?" in node.log()
