@@ -158,7 +158,10 @@ class SampleRing:
     """Preallocated ring of int64 samples (ns); `values()` gives the kept ones in order."""
 
     def __init__(self, capacity: int = 200_000):
-        self.samples = np.zeros(capacity, dtype=np.int64)
+        # written now, so the pages are resident from the start: np.zeros' calloc would map them
+        # lazily, and the ring would show as ~1.6 MB of memory growth over its first 200 s
+        self.samples = np.empty(capacity, dtype=np.int64)
+        self.samples.fill(0)
         self.count = 0
 
     def add(self, value: int) -> None:
