@@ -130,3 +130,61 @@ def test_step_allocates_no_arrays():
     tracemalloc.stop()
     grown = sum(stat.size_diff for stat in after.compare_to(before, 'filename'))
     assert grown < 2048, f'step() retained {grown} bytes over 1000 ticks'
+
+
+def _formula_tick(ctrl, t_rel_s, dt_s, q, dq, w, w_dot):
+    """The law of DESIGN.md section 1 written out in plain numpy, from the controller's parameters and
+    the constraint integrator state (w, w_dot) of the previous tick: (tau, u_unlimited, w, w_dot)."""
+    from sit_controller.core.generators import h1_h2
+    g, lim, task = ctrl.config.gains, ctrl.config.limits, ctrl.task
+    x, x_dot = task.x.copy(), task.x_dot.copy()
+    e, e_dot = x - ctrl.reference.x, x_dot - ctrl.reference.x_dot
+    h1, h1d, _, h2, h2d, _ = h1_h2(t_rel_s, ctrl.tbg.horizon_s)
+    eps = e - (h1 * ctrl.tbg.e0 + h2 * ctrl.tbg.e_dot0)
+    eps_dot = e_dot - (h1d * ctrl.tbg.e0 + h2d * ctrl.tbg.e_dot0)
+    zeta = eps_dot + g.K * eps
+    s = np.array([[-1.0], [1.0]])                                         # D = [-I; I]
+    b = np.minimum(lim.dq_max_rad_s - g.margin_c,
+                   g.kappa * np.stack([q - lim.q_min_rad, lim.q_max_rad - q]) - g.margin_c)
+    sigma = np.maximum(w + dt_s * w_dot - s * zeta, 0.0)
+    xi = s * dq + sigma - b
+    gamma = 4.0 * max(1.0, np.linalg.norm(eps), np.linalg.norm(eps_dot),
+                      np.linalg.norm(eps) * np.linalg.norm(eps_dot))
+    margin = max(g.omega - np.linalg.norm(zeta), g.min_margin_fraction * g.omega)
+    tau = -g.rho * (gamma + np.sqrt(2.0) * np.linalg.norm(xi)) / margin * g.joint_scale * (task.W @ zeta)
+    return tau, sigma + s * zeta, g.beta * (g.alpha * s * zeta - xi)
+
+
+@pytest.mark.parametrize('space', ['joint', 'task'])
+def test_compiled_tick_equals_the_law_written_in_numpy(space):
+    """sit_tick (one numba kernel) against the equations in plain numpy, over ticks in which the
+    generators, the constraint integrator and the barrier all take part."""
+    if space == 'task':
+        from sit_controller.core.config import read_yaml, ros_parameters_from_yaml
+        from sit_controller.core.warmup import CONFIG_DIR
+        flat = ros_parameters_from_yaml(read_yaml(CONFIG_DIR / 'controller_task_space.yaml'), 'sit_controller')
+        ctrl = SitController(ControllerConfig.from_parameters(flat))
+    else:
+        ctrl = make_controller(**{'reference.type': 'quintic', 'reference.goal_rad': list(HOME_Q + 0.2),
+                                  'reference.duration_s': 3.0, 'gains.omega': 2.0})
+    rng = np.random.default_rng(11)
+    q, dq = HOME_Q + rng.uniform(-0.05, 0.05, 7), rng.uniform(-0.1, 0.1, 7)
+    ctrl.arm(0.0, q, dq)
+    checked = 0
+    for k in range(1, 40):
+        t_s = 0.001 * k + (0.5 if k > 20 else 0.0)                      # a dt jump too
+        q, dq = q + 0.001 * dq, dq + rng.normal(scale=0.05, size=7)
+        w, w_dot = ctrl.constraints.w.copy(), ctrl.constraints.w_dot.copy()
+        previous_u = ctrl.u.copy()
+        dt_s = t_s - ctrl._t_prev_s
+        ctrl.step(t_s, q, dq)
+        tau, w_next, w_dot_next = _formula_tick(ctrl, t_s - ctrl.t_armed_s, dt_s, q, dq, w, w_dot)
+        np.testing.assert_allclose(ctrl.tau, tau, rtol=1e-9, atol=1e-12)
+        np.testing.assert_allclose(ctrl.constraints.w, w_next, rtol=1e-9, atol=1e-12)
+        np.testing.assert_allclose(ctrl.constraints.w_dot, w_dot_next, rtol=1e-9, atol=1e-12)
+        du = ctrl.limiter.du_max_nm
+        expected_u = np.clip(np.clip(tau, -ctrl.limiter.tau_max_nm, ctrl.limiter.tau_max_nm),
+                             previous_u - du, previous_u + du)
+        np.testing.assert_allclose(ctrl.u, expected_u, rtol=1e-12, atol=1e-12)
+        checked += bool(np.any(ctrl.tau != 0.0))
+    assert checked > 30                        # the ticks commanded something
