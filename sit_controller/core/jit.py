@@ -5,13 +5,39 @@ Why: a numpy call costs about 1 us on 7 numbers here whatever it computes, and a
 dozens of them; one compiled function per tick costs about 2 us in all (measured: docs/realtime.md).
 The kernels work in place on the preallocated arrays of their classes and allocate nothing.
 
-- cache=True: compiled once per machine into __pycache__ (or numba's user cache), loaded after.
+- cache=True: compiled once and loaded after. numba invalidates a cached kernel when its own file
+  changes but not when a kernel it calls changes (law.sit_tick inlines constraints.constraint_tick,
+  ...), so the cache lives in a directory named by a hash of every file that defines a kernel
+  (KERNEL_SOURCES): any edit there starts a fresh cache. $SIT_NUMBA_CACHE_DIR, else
+  $XDG_CACHE_HOME or ~/.cache, + sit_controller/numba-<hash>.
 - error_model='numpy': x / 0 gives inf or nan like numpy, never a ZeroDivisionError mid-tick.
 - no fastmath: IEEE semantics, so that NaN comparisons and the bit-exact replay hold.
 """
 from __future__ import annotations
 
+import hashlib
+import os
+from pathlib import Path
+
 import numba
+
+_PACKAGE = Path(__file__).resolve().parents[1]
+KERNEL_SOURCES = tuple(_PACKAGE / name for name in (
+    'core/jit.py', 'core/generators.py', 'core/constraints.py', 'core/saturation.py', 'core/references.py',
+    'core/tasks.py', 'core/law.py', 'state_input.py'))
+
+
+def cache_dir() -> Path:
+    """The numba cache directory of this exact set of kernel sources."""
+    digest = hashlib.sha256()
+    for path in KERNEL_SOURCES:
+        digest.update(path.read_bytes())
+    root = os.environ.get('SIT_NUMBA_CACHE_DIR') or Path(
+        os.environ.get('XDG_CACHE_HOME') or Path.home() / '.cache') / 'sit_controller'
+    return Path(root) / f'numba-{digest.hexdigest()[:16]}'
+
+
+numba.config.CACHE_DIR = str(cache_dir())     # read when each kernel below is decorated
 
 
 def kernel(function):
