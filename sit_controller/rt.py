@@ -81,15 +81,17 @@ class RawSubscriptionWaiter:
 
 
 class ExecutorThread:
-    """A SingleThreadedExecutor spinning `node` in a daemon thread until `stop()`."""
+    """A SingleThreadedExecutor spinning `node` in a daemon thread until `stop()`; a `background`
+    thread (the nodes' slow traffic) runs at lower priority than the 1 kHz loop."""
 
-    def __init__(self, node, period_s: float = 0.1):
+    def __init__(self, node, period_s: float = 0.1, background: bool = True):
         from rclpy.executors import SingleThreadedExecutor
         self.executor = SingleThreadedExecutor(context=node.context)
         self.executor.add_node(node)
         self._node = node
         self._stop = threading.Event()
         self._period_s = period_s
+        self._background = background
         self.thread = threading.Thread(target=self._spin, name=f'{node.get_name()}-executor', daemon=True)
 
     def start(self) -> ExecutorThread:
@@ -97,7 +99,8 @@ class ExecutorThread:
         return self
 
     def _spin(self) -> None:
-        lower_this_thread_priority()         # parameters, services, diagnostics: not the 1 kHz path
+        if self._background:
+            lower_this_thread_priority()     # parameters, services, diagnostics: not the 1 kHz path
         while not self._stop.is_set() and self._node.context.ok():
             self.executor.spin_once(timeout_sec=self._period_s)
 

@@ -25,7 +25,7 @@ JOINTS = [f'fr3_joint{i}' for i in range(1, 8)]
 
 rclpy = pytest.importorskip('rclpy')
 from rclpy.context import Context  # noqa: E402
-from rclpy.executors import SingleThreadedExecutor  # noqa: E402
+from sit_controller.rt import ExecutorThread  # noqa: E402
 from rclpy.parameter import Parameter, parameter_value_to_python  # noqa: E402
 from rclpy.qos import QoSProfile, ReliabilityPolicy  # noqa: E402
 
@@ -86,15 +86,8 @@ class Probe:
         self.context = Context()
         rclpy.init(context=self.context, domain_id=domain_id)
         self.node = rclpy.create_node('probe', context=self.context)
-        self.executor = SingleThreadedExecutor(context=self.context)
-        self.executor.add_node(self.node)
-        self._stop = threading.Event()
-        self._thread = threading.Thread(target=self._spin, daemon=True)
-        self._thread.start()
-
-    def _spin(self) -> None:
-        while not self._stop.is_set() and self.context.ok():
-            self.executor.spin_once(timeout_sec=0.02)
+        # at normal priority: a lowered test probe could miss messages on a loaded machine
+        self._spinner = ExecutorThread(self.node, period_s=0.02, background=False).start()
 
     def collect(self, msg_type, topic: str, qos=RELIABLE) -> list:
         messages: list = []
@@ -131,9 +124,8 @@ class Probe:
         return {name: parameter_value_to_python(value) for name, value in zip(names, response.values)}
 
     def close(self) -> None:
-        self._stop.set()
-        self._thread.join(5.0)
-        self.executor.shutdown()
+        self._spinner.stop()
+        self._spinner.executor.shutdown()
         self.node.destroy_node()
         rclpy.shutdown(context=self.context)
 
