@@ -117,8 +117,9 @@ _PR_SET_TIMERSLACK = 29
 SWITCH_INTERVAL_S = 1e-4
 
 
-def tune_process(cpu: int | None = None, fifo_priority: int = 0) -> dict:
-    """Unprivileged real-time hints, after start-up; returns what was applied (for diagnostics).
+def tune_process() -> dict:
+    """Unprivileged real-time hints, after start-up; returns what was applied and what the loop
+    thread runs with (for the results and diagnostics).
 
     - gc: collect, freeze the start-up objects (never scanned again), raise the gen-0 threshold
       so that the (allocation-poor) loop triggers a collection rarely; the loop allocates only
@@ -127,8 +128,8 @@ def tune_process(cpu: int | None = None, fifo_priority: int = 0) -> dict:
       loop) waits at most that long for the GIL held by another thread (the executor, the bag
       writer), instead of up to 5 ms.
     - timer slack 1 us (prctl PR_SET_TIMERSLACK; default 50 us): sleeps wake on time.
-    - CPU affinity to `cpu` if given (os.sched_setaffinity).
-    - SCHED_FIFO at fifo_priority if > 0: needs CAP_SYS_NICE / an rtprio limit; refused -> reported.
+    - reported, not set: the scheduling policy and CPUs, which come from how the process was
+      started (`chrt -f`, `taskset`; docs/realtime.md).
     """
     report = {}
     gc.collect()
@@ -142,18 +143,12 @@ def tune_process(cpu: int | None = None, fifo_priority: int = 0) -> dict:
         report['timer_slack_ns'] = 1000 if libc.prctl(_PR_SET_TIMERSLACK, 1000, 0, 0, 0) == 0 else 'refused'
     except OSError as err:      # not Linux
         report['timer_slack_ns'] = f'unavailable ({err})'
-    if cpu is not None:
-        try:
-            os.sched_setaffinity(0, {cpu})
-            report['cpu_affinity'] = [cpu]
-        except OSError as err:
-            report['cpu_affinity'] = f'refused ({err.strerror})'
-    if fifo_priority > 0:
-        try:
-            os.sched_setscheduler(0, os.SCHED_FIFO, os.sched_param(fifo_priority))
-            report['scheduler'] = f'SCHED_FIFO {fifo_priority}'
-        except (OSError, AttributeError) as err:
-            report['scheduler'] = f'SCHED_OTHER (SCHED_FIFO refused: {getattr(err, "strerror", err)})'
+    try:
+        fifo = os.sched_getscheduler(0) == os.SCHED_FIFO
+        report['scheduler'] = f'SCHED_FIFO {os.sched_getparam(0).sched_priority}' if fifo else 'SCHED_OTHER'
+        report['cpu_affinity'] = sorted(os.sched_getaffinity(0))
+    except (OSError, AttributeError) as err:     # not Linux
+        report['scheduler'] = f'unknown ({err})'
     return report
 
 
