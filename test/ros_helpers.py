@@ -88,11 +88,16 @@ class Probe:
         self.node = rclpy.create_node('probe', context=self.context)
         # at normal priority: a lowered test probe could miss messages on a loaded machine
         self._spinner = ExecutorThread(self.node, period_s=0.02, background=False).start()
+        self.subscriptions: dict = {}         # topic -> the collecting subscription
 
     def collect(self, msg_type, topic: str, qos=RELIABLE) -> list:
         messages: list = []
-        self.node.create_subscription(msg_type, topic, messages.append, qos)
+        self.subscriptions[topic] = self.node.create_subscription(msg_type, topic, messages.append, qos)
         return messages
+
+    def matched(self, topic: str) -> bool:
+        """The collecting subscription of `topic` is matched with at least one publisher."""
+        return self.subscriptions[topic].get_publisher_count() >= 1
 
     def publisher(self, msg_type, topic: str, qos=RELIABLE):
         return self.node.create_publisher(msg_type, topic, qos)

@@ -27,10 +27,12 @@ def run_logged_loop(ros_domain, bag, sim_time_s: float):
     so the controller answers exactly that many states."""
     _, start, probe = ros_domain
     telemetry = probe.collect(Float64MultiArray, TELEMETRY)
-    start('sim_bridge.bridge_node', ['-p', 'mode:=lockstep', '-p', f'duration_s:={sim_time_s}'], 'bridge')
     controller = start('sit_controller.controller_node',
                        ['--params-file', str(CONTROLLER_PARAMS), '-p', 'use_sim_time:=true',
                         '-p', 'log.enabled:=true', '-p', f'log.path:={bag}'], 'controller')
+    # the probe must be matched before the (2-3 s) run starts: the bridge waits for the controller only
+    assert wait_for(lambda: probe.matched(TELEMETRY), 60.0), controller.log()
+    start('sim_bridge.bridge_node', ['-p', 'mode:=lockstep', '-p', f'duration_s:={sim_time_s}'], 'bridge')
     assert wait_for(lambda: len(telemetry) > 0, 60.0), controller.log()
     count = -1
     while count != len(telemetry):
