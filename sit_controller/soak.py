@@ -34,11 +34,10 @@ from pathlib import Path
 
 import yaml
 
-from sit_controller.threads import realtime_launch_prefix
+from sit_controller.threads import ROBOT_PC_FIFO_PRIORITY, realtime_launch_prefix
 
 ROOT = Path(__file__).resolve().parents[1]
 CONTROLLER_PARAMS = ROOT / 'config' / 'controller_joint_space.yaml'
-FIFO_PRIORITY = 10        # both nodes under SCHED_FIFO where permitted, as on a robot PC (docs/realtime.md)
 MEMORY_LIMIT_MB = 20.0
 RATE_MIN_HZ = 995.0
 
@@ -130,7 +129,7 @@ def _num(values: dict, key: str, default=0.0) -> float:
 
 
 def run(minutes: float, out: Path, *, warmup_s: float = 10.0, sample_s: float = 10.0,
-        domain_id: int | None = None, keep_bag: bool = False, fifo_priority: int = FIFO_PRIORITY) -> dict:
+        domain_id: int | None = None, keep_bag: bool = False, fifo_priority: int = ROBOT_PC_FIFO_PRIORITY) -> dict:
     out.parent.mkdir(parents=True, exist_ok=True)
     domain_id = domain_id if domain_id is not None else 90 + os.getpid() % 9
     env = dict(os.environ, ROS_DOMAIN_ID=str(domain_id), ROS_AUTOMATIC_DISCOVERY_RANGE='LOCALHOST',
@@ -274,8 +273,8 @@ def main(argv: list[str] | None = None) -> int:
     parser.add_argument('--sample-s', type=float, default=10.0)
     parser.add_argument('--domain-id', type=int)
     parser.add_argument('--keep-bag', action='store_true')
-    parser.add_argument('--fifo-priority', type=int, default=FIFO_PRIORITY,
-                        help=f'start both nodes under chrt -f PRIORITY where permitted (0: SCHED_OTHER); default {FIFO_PRIORITY}')
+    parser.add_argument('--fifo-priority', type=int, default=ROBOT_PC_FIFO_PRIORITY,
+                        help=f'start both nodes under chrt -f PRIORITY where permitted (0: SCHED_OTHER); default {ROBOT_PC_FIFO_PRIORITY}')
     args = parser.parse_args(argv)
     report = run(args.minutes, args.out, warmup_s=args.warmup_s, sample_s=args.sample_s,
                  domain_id=args.domain_id, keep_bag=args.keep_bag, fifo_priority=args.fifo_priority)

@@ -7,6 +7,7 @@ import subprocess
 import threading
 
 BACKGROUND_NICE = 10
+ROBOT_PC_FIFO_PRIORITY = 10    # sit-bench and make soak start both nodes under SCHED_FIFO 10 where permitted
 
 
 def lower_this_thread_priority(nice: int = BACKGROUND_NICE) -> bool:

@@ -38,11 +38,10 @@ from pathlib import Path
 
 import yaml
 
-from sit_controller.threads import realtime_launch_prefix
+from sit_controller.threads import ROBOT_PC_FIFO_PRIORITY, realtime_launch_prefix
 
 ROOT = Path(__file__).resolve().parents[2]
 CONFIG = ROOT / 'config'
-DEFAULT_FIFO_PRIORITY = 10     # both nodes under SCHED_FIFO 10 where permitted, as on a robot PC (docs/realtime.md)
 KEYS = ('law_joint_us_p50', 'law_joint_us_p99', 'law_task_us_p50', 'law_task_us_p99', 'node_path_us_p50',
         'node_path_us_p99', 'rt_rate_hz', 'rt_period_us_p99', 'rt_deadline_miss_fraction', 'rt_latency_us_p50',
         'rt_latency_us_p99', 'controller_cpu_fraction', 'lockstep_rtf', 'stock_rt_rate_hz',
@@ -65,7 +64,7 @@ def law_figures(ticks: int) -> dict:
 
 
 def realtime_loop(executor: str, duration_s: float, warmup_s: float, work_dir: Path, domain_id: int,
-                  launch_prefix: tuple[str, ...] = (), bridge_overrides: dict | None = None) -> dict:
+                  launch_prefix: tuple[str, ...] = ()) -> dict:
     """The controller (executor fast|stock) against the realtime bridge; the two nodes' statistics."""
     from sit_controller.experiment.ros_transport import _Process, ros_environment
     work_dir.mkdir(parents=True, exist_ok=True)
@@ -73,7 +72,7 @@ def realtime_loop(executor: str, duration_s: float, warmup_s: float, work_dir: P
     bridge_params = work_dir / 'bridge_params.yaml'
     bridge_params.write_text(yaml.safe_dump({'sim_bridge': {'ros__parameters': {
         'mode': 'realtime', 'duration_s': float(duration_s + warmup_s), 'results_path': str(bridge_results),
-        'comms_loss_ticks': 100000, **(bridge_overrides or {})}}}))
+        'comms_loss_ticks': 100000}}}))
     env = ros_environment(domain_id)
     controller_argv = [*launch_prefix, sys.executable, '-m', 'sit_controller.controller_node', '--ros-args', '--params-file',
                        str(CONFIG / 'controller_joint_space.yaml'), '-p', f'executor:={executor}',
@@ -129,7 +128,7 @@ def _value(d: dict | None, *path, default=math.nan):
     return d
 
 
-def run(quick: bool, duration_s: float | None, out: Path, fifo_priority: int = DEFAULT_FIFO_PRIORITY) -> dict:
+def run(quick: bool, duration_s: float | None, out: Path, fifo_priority: int = ROBOT_PC_FIFO_PRIORITY) -> dict:
     duration_s = duration_s if duration_s is not None else (3.0 if quick else 60.0)
     warmup_s = 1.0 if quick else 3.0
     domain_id = int(os.environ.get('SIT_ROS_DOMAIN_ID', 50 + os.getpid() % 50))
@@ -185,9 +184,9 @@ def main(argv: list[str] | None = None) -> int:
     parser.add_argument('--out', type=Path, required=True, help='result JSON file')
     parser.add_argument('--quick', action='store_true', help='short durations (smoke test; figures not meaningful)')
     parser.add_argument('--duration-s', type=float, default=None, help='realtime loop duration per executor (60)')
-    parser.add_argument('--fifo-priority', type=int, default=DEFAULT_FIFO_PRIORITY,
+    parser.add_argument('--fifo-priority', type=int, default=ROBOT_PC_FIFO_PRIORITY,
                         help='start both nodes under chrt -f PRIORITY where permitted (0: SCHED_OTHER); '
-                             f'default {DEFAULT_FIFO_PRIORITY}')
+                             f'default {ROBOT_PC_FIFO_PRIORITY}')
     args = parser.parse_args(argv)
     result = run(args.quick, args.duration_s, args.out, args.fifo_priority)
     print(f"scheduler: {result['scheduler']}")

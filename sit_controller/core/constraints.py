@@ -25,8 +25,6 @@ class ConstraintLaw:
     stacked 2n vector; `xi_norm` is |xi|. A tick is one compiled call (`constraint_tick`).
     """
 
-    D_NORM = D_NORM
-
     def __init__(self, q_min_rad, q_max_rad, dq_max_rad_s, kappa, margin_c: float, alpha: float,
                  beta: float):
         n = len(q_min_rad)
