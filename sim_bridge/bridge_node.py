@@ -50,7 +50,8 @@ NODE_NAME = 'sim_bridge'
 QOS = QoSProfile(depth=10, reliability=ReliabilityPolicy.RELIABLE)
 FIRST_COMMAND_REPUBLISH_S = 0.01   # lockstep: re-publish the initial state at ~100 Hz until commanded
 SPIN_NS = 30_000                   # realtime: sleep (in rcl_wait) until 30 us before the tick, then spin
-STATS_WARMUP_S = 1.0               # loop statistics start this long after the first command
+STATS_WARMUP_COMMANDS = 500        # loop statistics start at this accepted command (counted, not timed:
+                                   # a wall-clock warm-up never opens on a fast machine's short lockstep run)
 
 
 def wrench_pulses(p: dict) -> list[WrenchPulse]:
@@ -134,7 +135,7 @@ class BridgeNode(Node):
         self._pending_ns: list[int] = []  # publish times of states no command has followed yet
         self._last_publish_ns = 0
         self._last_command_ns = 0
-        self._stats_from_ns = None        # set at the first command (+ STATS_WARMUP_S)
+        self._stats_from_ns = None        # set at accepted command STATS_WARMUP_COMMANDS
         self.stats = Counter()            # ticks, deadline_misses, commands (inside the statistics window)
         self._stats_window_ns = [0, 0]
         self.tuning = {}
@@ -172,9 +173,9 @@ class BridgeNode(Node):
         self._record_command(now_ns)
 
     def _record_command(self, now_ns: int) -> None:
-        if self._stats_from_ns is None:
-            self._stats_from_ns = now_ns + int(STATS_WARMUP_S * 1e9)
-        if now_ns >= self._stats_from_ns:
+        if self._stats_from_ns is None and self.counts['commands_accepted'] >= STATS_WARMUP_COMMANDS:
+            self._stats_from_ns = now_ns
+        if self._stats_from_ns is not None:
             if self._last_command_ns >= self._stats_from_ns:
                 self.command_period.add(now_ns - self._last_command_ns)
             for published_ns in self._pending_ns:

@@ -36,7 +36,10 @@ RELIABLE = QoSProfile(depth=1000, reliability=ReliabilityPolicy.RELIABLE)
 
 
 def next_domain_id() -> int:
-    return 1 + (os.getpid() * 7 + next(_domains)) % 49
+    """One of 1..49 from the pid and a counter; $SIT_TEST_DOMAIN_RANGE=FIRST:COUNT moves the range
+    (test suites run side by side in several checkouts each take their own)."""
+    first, count = (int(v) for v in os.environ.get('SIT_TEST_DOMAIN_RANGE', '1:49').split(':'))
+    return first + (os.getpid() * 7 + next(_domains)) % count
 
 
 def wait_for(condition, timeout_s: float = 20.0, period_s: float = 0.02) -> bool:

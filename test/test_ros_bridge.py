@@ -3,6 +3,7 @@ NaN commands, rejects wrong sizes, holds the last command; in real-time mode sto
 ticks until ~/error_recovery. Joint 1's axis is vertical, so its measured effort is the applied
 torque (gravity compensation adds nothing there)."""
 import math
+import time
 
 import pytest
 from ros_helpers import diagnostics_values, ros_domain, wait_for  # noqa: F401
@@ -88,3 +89,30 @@ def test_realtime_comms_loss_stops_after_20_missed_ticks_until_error_recovery(ro
     assert wait_for(lambda: any(s.effort[0] == pytest.approx(5.0, abs=1e-9) for s in states[n:])), bridge.log()
     assert wait_for(lambda: int(status(diagnostics).get('comms_violations', 0)) == 2)
     assert 'communication_constraints_violation' in bridge.log()
+
+
+def test_loop_statistics_window_opens_after_counted_commands_not_wall_time(ros_domain):
+    """A fast machine answers 600 states well within a second: the statistics must still cover the
+    commands after the warm-up (a wall-clock warm-up left them empty and lockstep_rtf NaN)."""
+    import numpy as np
+    import rclpy
+    from rclpy.context import Context
+
+    from sim_bridge.bridge_node import STATS_WARMUP_COMMANDS, BridgeNode
+    domain_id, _, _ = ros_domain
+    context = Context()
+    rclpy.init(context=context, domain_id=domain_id)
+    try:
+        node = BridgeNode(context=context)
+        extra = 100
+        for _ in range(STATS_WARMUP_COMMANDS + extra):
+            node.publish_state()
+            node._on_command(np.zeros(7), time.monotonic_ns())
+            node._step()
+        stats = node.loop_statistics()
+        node.destroy_node()
+    finally:
+        rclpy.shutdown(context=context)
+    assert stats['commands'] == extra + 1
+    assert stats['window_s'] > 0.0 and stats['latency_us'] is not None
+    assert stats['latency_us']['n'] == extra

@@ -113,7 +113,7 @@ def lockstep_figures(duration_s: float, work_dir: Path, domain_id: int) -> dict:
     _, wall_s, extras = run_over_ros(scenario, work_dir, domain_id=domain_id, bridge_results=results)
     loop = json.loads(results.read_text())
     # the loop's real-time factor: simulated ms per wall ms between the bridge's statistics window
-    # (1 s after the first command) and the last command; end to end adds process start-up
+    # (from accepted command STATS_WARMUP_COMMANDS on) and the last command; end to end adds process start-up
     loop_rtf = loop['commands'] * PLANT_DT_S / loop['window_s'] if loop['window_s'] > 0 else math.nan
     return {'lockstep_rtf': loop_rtf, 'lockstep_rtf_end_to_end': extras['real_time_factor'],
             'lockstep_sim_s': scenario.duration_s, 'lockstep_wall_s': wall_s,
