@@ -26,7 +26,7 @@ test: $(STAMP)
 # 10-minute real-time soak (bridge realtime + controller logging): memory, rate, deadline misses,
 # log completeness -> $(RESULTS)/soak.json (docs/safety.md has the last run's figures). Not in `make test`.
 soak: $(STAMP)
-	$(BIN)/python -m sit_controller.soak --minutes 10 --out $(RESULTS)/soak.json
+	$(BIN)/python -m sit_controller.bench.soak --minutes 10 --out $(RESULTS)/soak.json
 
 # sit-bench: law step, node path, the 60 s real-time loop (fast and stock), lockstep RTF, logging cost
 # (docs/realtime.md has the figures measured on the development machine)

@@ -32,8 +32,8 @@ setup(
     entry_points={
         'console_scripts': [
             'sit-experiment = sit_controller.experiment.cli:main',
-            'controller_node = sit_controller.controller_node:main',
-            'sit-controller = sit_controller.controller_node:main',
+            'controller_node = sit_controller.ros.controller_node:main',
+            'sit-controller = sit_controller.ros.controller_node:main',
             'sim_bridge = sim_bridge.bridge_node:main',
             'sit-sim-bridge = sim_bridge.bridge_node:main',
             'sit-compare = sit_controller.experiment.compare:main',

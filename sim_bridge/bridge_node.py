@@ -41,7 +41,7 @@ from std_msgs.msg import Float64MultiArray
 from std_srvs.srv import Trigger
 
 from sim_bridge.plant import Fr3Plant, WrenchPulse, build_model
-from sit_controller import cdr, ros_params, rt
+from sit_controller.ros import cdr, params, rt
 from sit_controller.bench.stats import percentile_summary
 from sit_controller.core.config import ConfigError
 from sit_controller.models import JOINT_NAMES
@@ -95,9 +95,9 @@ class BridgeNode(Node):
 
     def __init__(self, **node_kwargs):
         super().__init__(NODE_NAME, **node_kwargs)
-        ros_params.declare(self, ros_params.BRIDGE_PARAMETERS)
-        ros_params.check_no_unknown_parameters(self)   # a typo in a parameter file is refused, not ignored
-        p = ros_params.read(self, ros_params.BRIDGE_PARAMETERS)
+        params.declare(self, params.BRIDGE_PARAMETERS)
+        params.check_no_unknown_parameters(self)   # a typo in a parameter file is refused, not ignored
+        p = params.read(self, params.BRIDGE_PARAMETERS)
         self.p = p
         self.plant = plant_from_parameters(p)
         self.mode = p['mode']

@@ -25,7 +25,7 @@ JOINTS = [f'fr3_joint{i}' for i in range(1, 8)]
 
 rclpy = pytest.importorskip('rclpy')
 from rclpy.context import Context  # noqa: E402
-from sit_controller.rt import ExecutorThread  # noqa: E402
+from sit_controller.ros.rt import ExecutorThread  # noqa: E402
 from rclpy.parameter import Parameter, parameter_value_to_python  # noqa: E402
 from rclpy.qos import QoSProfile, ReliabilityPolicy  # noqa: E402
 

@@ -27,7 +27,7 @@ def run_logged_loop(ros_domain, bag, sim_time_s: float):
     so the controller answers exactly that many states."""
     _, start, probe = ros_domain
     telemetry = probe.collect(Float64MultiArray, TELEMETRY)
-    controller = start('sit_controller.controller_node',
+    controller = start('sit_controller.ros.controller_node',
                        ['--params-file', str(CONTROLLER_PARAMS), '-p', 'use_sim_time:=true',
                         '-p', 'log.enabled:=true', '-p', f'log.path:={bag}'], 'controller')
     # the probe must be matched before the (2-3 s) run starts: the bridge waits for the controller only

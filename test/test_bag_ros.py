@@ -66,7 +66,7 @@ def closed_loop_bag(ros_domain, cli, tmp_path):
     recorder = cli('sit_controller.bag.record', [str(bag), '--topics', STATE, COMMAND, TELEMETRY], domain_id)
     start('sim_bridge.bridge_node', ['-p', 'mode:=lockstep', '-p', 'duration_s:=8.0'], 'bridge')
     assert wait_for(lambda: _recording(probe, STATE), 60.0), 'recorder never subscribed to the state'
-    start('sit_controller.controller_node', ['--params-file', str(CONTROLLER_PARAMS), '-p', 'use_sim_time:=true'],
+    start('sit_controller.ros.controller_node', ['--params-file', str(CONTROLLER_PARAMS), '-p', 'use_sim_time:=true'],
           'controller')
     # the recorder subscribes when it sees each publisher: re-arm once it records all three topics
     assert wait_for(lambda: _recording(probe, COMMAND) and _recording(probe, TELEMETRY), 60.0)

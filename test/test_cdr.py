@@ -8,7 +8,7 @@ from rosgraph_msgs.msg import Clock  # noqa: E402
 from sensor_msgs.msg import JointState  # noqa: E402
 from std_msgs.msg import Float64MultiArray  # noqa: E402
 
-from sit_controller import cdr, telemetry  # noqa: E402
+from sit_controller.ros import cdr, telemetry  # noqa: E402
 
 NAMES = [f'fr3_joint{i}' for i in range(1, 8)]
 

@@ -9,9 +9,9 @@ from diagnostic_msgs.msg import DiagnosticArray  # noqa: E402
 from std_msgs.msg import Float64MultiArray  # noqa: E402
 from std_srvs.srv import Trigger  # noqa: E402
 
-from sit_controller import telemetry  # noqa: E402
+from sit_controller.ros import telemetry  # noqa: E402
 
-MODULE = 'sit_controller.controller_node'
+MODULE = 'sit_controller.ros.controller_node'
 OFFSET_RAD = 0.005      # on joint 2 only: zeta_2 = K e = 0.125 < omega, every other zeta is exactly 0
 Q_OFF = list(HOME_Q)
 Q_OFF[1] += OFFSET_RAD

@@ -12,7 +12,7 @@ from std_msgs.msg import Float64MultiArray  # noqa: E402
 from sit_controller.experiment.runner import CONTROLLER_FACTORIES, build_plant  # noqa: E402
 from sit_controller.experiment.scenario import load_scenario  # noqa: E402
 
-MODULE = 'sit_controller.controller_node'
+MODULE = 'sit_controller.ros.controller_node'
 TICKS = 150
 
 

@@ -11,7 +11,7 @@ from diagnostic_msgs.msg import DiagnosticArray  # noqa: E402
 from std_msgs.msg import Float64MultiArray  # noqa: E402
 from std_srvs.srv import Trigger  # noqa: E402
 
-from sit_controller import telemetry  # noqa: E402
+from sit_controller.ros import telemetry  # noqa: E402
 from sit_controller.bag.reader import BagReader  # noqa: E402
 
 ZERO = [0.0] * 7
@@ -49,7 +49,7 @@ def test_bridge_killed_controller_goes_stale_commands_zero_and_reports(ros_domai
     commands = probe.collect(Float64MultiArray, '/effort_controller/commands')
     diagnostics = probe.collect(DiagnosticArray, '/diagnostics')
     bridge = start('sim_bridge.bridge_node', BRIDGE, 'bridge')
-    controller = start('sit_controller.controller_node', CONTROLLER, 'controller')
+    controller = start('sit_controller.ros.controller_node', CONTROLLER, 'controller')
     assert wait_for(lambda: len(commands) > 200 and any(abs(v) > 0.05 for v in commands[-1].data)), controller.log()
     assert 'SAFETY FAULT' not in controller.log()
     assert wait_for(lambda: controller_status(diagnostics).get('armed') == 'True')
@@ -69,7 +69,7 @@ def test_controller_killed_bridge_stops_recovers_and_a_restarted_controller_rear
     rows = probe.collect(Float64MultiArray, '/sit_controller/telemetry')
     diagnostics = probe.collect(DiagnosticArray, '/diagnostics')
     bridge = start('sim_bridge.bridge_node', BRIDGE, 'bridge')
-    first = start('sit_controller.controller_node', CONTROLLER, 'controller_1')
+    first = start('sit_controller.ros.controller_node', CONTROLLER, 'controller_1')
     assert wait_for(lambda: len(rows) > 300), first.log()
     recover_if_stopped(probe, diagnostics)
     accepted = int(bridge_status(diagnostics).get('commands_accepted', 0))
@@ -91,7 +91,7 @@ def test_controller_killed_bridge_stops_recovers_and_a_restarted_controller_rear
     n_rows = len(rows)
     accepted = int(bridge_status(diagnostics)['commands_accepted'])
     bag = tmp_path / 'second'
-    second = start('sit_controller.controller_node',
+    second = start('sit_controller.ros.controller_node',
                    CONTROLLER + ['-p', 'log.enabled:=true', '-p', f'log.path:={bag}'], 'controller_2')
     assert wait_for(lambda: len(rows) > n_rows + 300), second.log()
     assert wait_for(lambda: int(bridge_status(diagnostics).get('commands_accepted', 0)) > accepted + 100)

@@ -18,7 +18,7 @@ from std_msgs.msg import Float64MultiArray  # noqa: E402
 from sit_controller.bag import writer as writer_module  # noqa: E402
 from sit_controller.bag.writer import BagWriter, TopicSpec  # noqa: E402
 
-MODULE = 'sit_controller.controller_node'
+MODULE = 'sit_controller.ros.controller_node'
 Q_OFF = list(HOME_Q)
 Q_OFF[1] += 0.005
 HOLD = ['-p', 'reference.type:=hold', '-p', 'tbg.T_s:=[0.05]', '-p', 'state_timeout_s:=2.0',

@@ -11,9 +11,9 @@ from sensor_msgs.msg import JointState  # noqa: E402
 from std_msgs.msg import Float64MultiArray  # noqa: E402
 from std_srvs.srv import Trigger  # noqa: E402
 
-from sit_controller import telemetry  # noqa: E402
+from sit_controller.ros import telemetry  # noqa: E402
 
-MODULE = 'sit_controller.controller_node'
+MODULE = 'sit_controller.ros.controller_node'
 Q_OFF = list(HOME_Q)
 Q_OFF[1] += 0.005
 DQ = [0.0] * 7

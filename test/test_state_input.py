@@ -11,7 +11,7 @@ from strategies import valid_gains
 
 from sit_controller.core.config import ControllerConfig
 from sit_controller.core.law import SitController
-from sit_controller.state_input import (
+from sit_controller.ros.state_input import (
     ACCEPTED, FAULT, IGNORE, RESTART, STEP, VERDICTS, ZERO, Reporter, StateInput, stamp_s)
 
 CONFIG = ControllerConfig.from_parameters({'reference.type': 'hold'})
@@ -170,7 +170,7 @@ def test_reporter_throttles_per_reason_and_counts_the_rest():
 
 
 def test_compatibility_names():
-    from sit_controller import controller_node
+    from sit_controller.ros import controller_node
     assert controller_node.StateReader is StateInput and controller_node.stamp_s is stamp_s
 
     class Stamp:

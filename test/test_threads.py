@@ -5,11 +5,11 @@ import sys
 
 import pytest
 
-from sit_controller.threads import realtime_launch_prefix
+from sit_controller.ros.threads import realtime_launch_prefix
 
 PROBE = '''
 import os, threading
-from sit_controller.threads import lower_this_thread_priority
+from sit_controller.ros.threads import lower_this_thread_priority
 seen = {}
 def background():
     seen['lowered'] = lower_this_thread_priority()

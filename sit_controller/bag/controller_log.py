@@ -3,7 +3,7 @@
 Topics (names as the node uses them; `<node>` is the node's fully qualified name):
     <state_topic>          sensor_msgs/msg/JointState        each state as received
     <command_topic>        std_msgs/msg/Float64MultiArray    each command as sent (Nm)
-    <node>/telemetry       std_msgs/msg/Float64MultiArray    per tick, layout sit_controller.telemetry
+    <node>/telemetry       std_msgs/msg/Float64MultiArray    per tick, layout sit_controller.ros.telemetry
                            (t_s, t_since_arming_s, q, dq, e, e_dot, eps, eps_dot, zeta, x_ref, tau, u,
                            |zeta|, omega - |zeta|, a(t), |xi|, flags; self-describing layout.dim)
     <node>/parameters      std_msgs/msg/String               all core parameters (ROS params-file
@@ -15,7 +15,7 @@ shared with the writer thread's I/O); log time is the caller's clock (the node c
 under use_sim_time), so the bag's timeline is the controller's. The per-tick calls take what the
 node has at hand, cheapest first: the serialized bytes it received or published (the fast path:
 enqueue only), a numpy array (command, telemetry: written into a preallocated CDR buffer,
-sit_controller.cdr, ~1 us), or a message object (rclpy serialize_message, ~20 us).
+sit_controller.ros.cdr, ~1 us), or a message object (rclpy serialize_message, ~20 us).
 """
 from __future__ import annotations
 
@@ -28,7 +28,7 @@ from rclpy.qos import QoSProfile
 from rclpy.serialization import serialize_message
 from std_msgs.msg import String
 
-from sit_controller import cdr, telemetry
+from sit_controller.ros import cdr, telemetry
 from sit_controller.bag.qos import dump_yaml, qos_to_dict
 from sit_controller.bag.writer import BagWriter, TopicSpec
 

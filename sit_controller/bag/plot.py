@@ -1,7 +1,7 @@
 """`sit-plot BAG --out DIR`: the paper's figures (experiment.plots.plot_recording, as sit-experiment
 draws them) from a controller log or any bag holding the controller's telemetry topic.
 
-The Recording's series come from the telemetry ticks (layout sit_controller.telemetry); limits,
+The Recording's series come from the telemetry ticks (layout sit_controller.ros.telemetry); limits,
 omega, the horizon and the Theorem-1 bound from the recorded parameters (the first parameters
 message), else from --params-file, else the defaults (said in the figure title).
 """
@@ -20,8 +20,8 @@ from sit_controller.experiment.recording import Recording
 
 def recording_from_bag(bag: str | Path, params_file: str | Path | None = None) -> tuple[Recording, str]:
     """(Recording with t = 0 at the last arming, where its parameters came from)."""
-    from sit_controller import telemetry
-    from sit_controller.controller_node import NODE_NAME
+    from sit_controller.ros import telemetry
+    from sit_controller.ros.controller_node import NODE_NAME
     from sit_controller.core.config import ControllerConfig, read_yaml, ros_parameters_from_yaml
 
     reader = BagReader(bag)

@@ -140,8 +140,8 @@ def offline_replay(bag: str | Path, out_dir: str | Path, params_file: str | Path
     limiter starts from zero after unanswered states (the node's stale disarm) or at the start of
     the log, else from the previous recorded command (the node's ~/rearm keeps u continuous).
     """
-    from sit_controller import telemetry
-    from sit_controller.controller_node import NODE_NAME
+    from sit_controller.ros import telemetry
+    from sit_controller.ros.controller_node import NODE_NAME
     from sit_controller.core.config import ControllerConfig, read_yaml, ros_parameters_from_yaml
     from sit_controller.core.law import SitController
 
@@ -228,7 +228,7 @@ def offline_replay(bag: str | Path, out_dir: str | Path, params_file: str | Path
 def _recorded_states(reader: BagReader, topic: str, joint_names) -> dict[float, tuple[np.ndarray, np.ndarray, int]]:
     """t_s -> (q, dq, index among accepted states), decoded exactly as the node does: its StateReader
     (validity, reordering by name) and header-stamp time, keeping only states newer than the last."""
-    from sit_controller.controller_node import StateReader, stamp_s
+    from sit_controller.ros.controller_node import StateReader, stamp_s
 
     prefix = reader.custom_data.get('sit_controller.arm_prefix', '')
     state_reader = StateReader(tuple(prefix + name for name in joint_names))
@@ -249,7 +249,7 @@ def _arming_state_time(states: dict, t_armed_estimate_s: float) -> float:
 
 def yaml_parameters(text: str) -> dict:
     """The flat core parameters of a recorded parameters message (ROS params-file YAML)."""
-    from sit_controller.controller_node import NODE_NAME
+    from sit_controller.ros.controller_node import NODE_NAME
     from sit_controller.core.config import ros_parameters_from_yaml
     return ros_parameters_from_yaml(yaml.safe_load(text), NODE_NAME, 'recorded parameters')
 

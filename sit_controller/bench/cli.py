@@ -38,7 +38,7 @@ from pathlib import Path
 
 import yaml
 
-from sit_controller.threads import ROBOT_PC_FIFO_PRIORITY, realtime_launch_prefix
+from sit_controller.ros.threads import ROBOT_PC_FIFO_PRIORITY, realtime_launch_prefix
 
 ROOT = Path(__file__).resolve().parents[2]
 CONFIG = ROOT / 'config'
@@ -74,7 +74,7 @@ def realtime_loop(executor: str, duration_s: float, warmup_s: float, work_dir: P
         'mode': 'realtime', 'duration_s': float(duration_s + warmup_s), 'results_path': str(bridge_results),
         'comms_loss_ticks': 100000}}}))
     env = ros_environment(domain_id)
-    controller_argv = [*launch_prefix, sys.executable, '-m', 'sit_controller.controller_node', '--ros-args', '--params-file',
+    controller_argv = [*launch_prefix, sys.executable, '-m', 'sit_controller.ros.controller_node', '--ros-args', '--params-file',
                        str(CONFIG / 'controller_joint_space.yaml'), '-p', f'executor:={executor}',
                        '-p', f'results_path:={node_results}', '-p', 'state_timeout_s:=1.0']
     controller = _Process('controller', controller_argv, env, work_dir)

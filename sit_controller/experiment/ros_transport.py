@@ -19,10 +19,10 @@ from pathlib import Path
 import numpy as np
 import yaml
 
-from sit_controller import cdr, telemetry
+from sit_controller.ros import cdr, telemetry
 from sit_controller.experiment.recording import Recording
 from sit_controller.experiment.scenario import CONTROLLER_NODE_NAME, Scenario
-from sit_controller.ros_params import ros_parameters_document
+from sit_controller.ros.params import ros_parameters_document
 
 BRIDGE_NODE_NAME = 'sim_bridge'
 TELEMETRY_TOPIC = f'/{CONTROLLER_NODE_NAME}/telemetry'
@@ -171,7 +171,7 @@ def run_over_ros(scenario: Scenario, work_dir: Path, *, domain_id: int | None = 
             executor.spin_once(timeout_sec=0.05)
 
     try:
-        processes.append(_Process('controller', _node_argv('sit_controller.controller_node', files['controller']),
+        processes.append(_Process('controller', _node_argv('sit_controller.ros.controller_node', files['controller']),
                                   env, work_dir))
         # the telemetry must be matched before the first state exists: start the bridge after
         spin_until(lambda: subscription.get_publisher_count() >= 1, 60.0, 'waiting for the controller')

@@ -1,7 +1,7 @@
 """Soak test (`make soak`, not part of `make test`): the bridge in realtime mode and the controller
 with logging on, for N minutes of wall clock, then a report.
 
-    python -m sit_controller.soak --minutes 10 --out results/soak.json
+    python -m sit_controller.bench.soak --minutes 10 --out results/soak.json
 
 Reported (JSON, also printed):
   memory      VmRSS (from /proc/<pid>/status) of each process after the warm-up and at the end,
@@ -34,9 +34,9 @@ from pathlib import Path
 
 import yaml
 
-from sit_controller.threads import ROBOT_PC_FIFO_PRIORITY, realtime_launch_prefix
+from sit_controller.ros.threads import ROBOT_PC_FIFO_PRIORITY, realtime_launch_prefix
 
-ROOT = Path(__file__).resolve().parents[1]
+ROOT = Path(__file__).resolve().parents[2]
 CONTROLLER_PARAMS = ROOT / 'config' / 'controller_joint_space.yaml'
 MEMORY_LIMIT_MB = 20.0
 RATE_MIN_HZ = 995.0
@@ -60,7 +60,7 @@ class DiagnosticsWatcher:
         import rclpy
         from diagnostic_msgs.msg import DiagnosticArray
         from rclpy.context import Context
-        from sit_controller.rt import ExecutorThread
+        from sit_controller.ros.rt import ExecutorThread
         self._rclpy = rclpy
         self.context = Context()
         rclpy.init(context=self.context, domain_id=domain_id)
@@ -144,7 +144,7 @@ def run(minutes: float, out: Path, *, warmup_s: float = 10.0, sample_s: float = 
     watcher = DiagnosticsWatcher(domain_id)
     # the controller first (it waits for states), then the bridge (its loop starts with commands coming)
     controller, controller_log = _start(
-        'sit_controller.controller_node',
+        'sit_controller.ros.controller_node',
         ['--params-file', str(CONTROLLER_PARAMS), '-p', 'log.enabled:=true', '-p', f'log.path:={bag}',
          '-p', 'diagnostics_period_s:=1.0'], env, logs / f'{stem}_controller.log', prefix)
     time.sleep(3.0)
@@ -153,7 +153,7 @@ def run(minutes: float, out: Path, *, warmup_s: float = 10.0, sample_s: float = 
     pids = {'bridge': bridge.pid, 'controller': controller.pid}
     samples: dict[str, list[int]] = {name: [] for name in pids}
     report: dict = {'date_utc': time.strftime('%Y-%m-%dT%H:%M:%SZ', time.gmtime()),
-                    'command': ' '.join([os.path.basename(sys.executable), '-m', 'sit_controller.soak', *sys.argv[1:]]),
+                    'command': ' '.join([os.path.basename(sys.executable), '-m', 'sit_controller.bench.soak', *sys.argv[1:]]),
                     'machine': {'cpus': os.cpu_count(), 'platform': platform.platform(),
                                 'python': platform.python_version(), 'processor': platform.processor() or
                                 platform.machine(), 'load_average_at_start': os.getloadavg()},

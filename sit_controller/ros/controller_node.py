@@ -3,7 +3,7 @@
     sub  state_topic    sensor_msgs/JointState (default /franka/joint_states), matched by name
     pub  command_topic  std_msgs/Float64MultiArray efforts (Nm) in joint_names order, reliable
                         (default /effort_controller/commands: the ros2_control forwarder)
-    pub  ~/telemetry    std_msgs/Float64MultiArray, one per tick (layout: sit_controller.telemetry)
+    pub  ~/telemetry    std_msgs/Float64MultiArray, one per tick (layout: sit_controller.ros.telemetry)
     pub  /diagnostics   diagnostic_msgs/DiagnosticArray every diagnostics_period_s
     srv  ~/rearm        std_srvs/Trigger: restart the generators from the current state
 
@@ -12,7 +12,7 @@ Zero torque is published in answer to states while not armed, on a stale state (
 for state_timeout_s on the node clock: zero, disarm, error in diagnostics; the next fresh valid
 state re-arms with fresh generators and is counted), and on shutdown (SIGINT / SIGTERM).
 A state whose stamp is not newer than the last one used is not answered (a repeated state).
-Parameters: every core.config.PARAMETERS entry plus ros_params.CONTROLLER_NODE_PARAMETERS; a set
+Parameters: every core.config.PARAMETERS entry plus params.CONTROLLER_NODE_PARAMETERS; a set
 is validated as a whole by SitController.apply_parameters and takes effect at the next tick.
 """
 from __future__ import annotations
@@ -37,16 +37,16 @@ from sensor_msgs.msg import JointState
 from std_msgs.msg import Float64MultiArray, MultiArrayDimension
 from std_srvs.srv import Trigger
 
-from sit_controller import cdr, ros_params, rt, telemetry
+from sit_controller.ros import cdr, params, rt, telemetry
 from sit_controller.bag.controller_log import ControllerLog
 from sit_controller.bench.stats import percentile_summary
 from sit_controller.core.config import PARAMETERS, SPECS, ConfigError, ControllerConfig
 from sit_controller.core.law import SitController
-from sit_controller.state_input import (  # noqa: F401  (StateReader, stamp_s: used by bag.replay)
+from sit_controller.ros.state_input import (  # noqa: F401  (StateReader, stamp_s: used by bag.replay)
     COUNTERS as STATE_COUNTERS, IGNORE, RESTART, Reporter, StateInput, StateReader, stamp_s)
 
 NODE_NAME = 'sit_controller'
-NODE_SPECS = {spec.name: spec for spec in ros_params.CONTROLLER_NODE_PARAMETERS}
+NODE_SPECS = {spec.name: spec for spec in params.CONTROLLER_NODE_PARAMETERS}
 COMMAND_QOS = QoSProfile(depth=10, reliability=ReliabilityPolicy.RELIABLE)   # SystemDefaults-compatible
 STATE_QOS = QoSProfile(depth=1, reliability=ReliabilityPolicy.RELIABLE)    # keep last 1: no stale queue
 TELEMETRY_QOS = QoSProfile(depth=100, reliability=ReliabilityPolicy.RELIABLE)
@@ -57,12 +57,12 @@ class ControllerNode(Node):
 
     def __init__(self, **node_kwargs):
         super().__init__(NODE_NAME, **node_kwargs)
-        ros_params.declare(self, PARAMETERS)
-        ros_params.declare(self, ros_params.CONTROLLER_NODE_PARAMETERS)
-        ros_params.check_no_unknown_parameters(self)   # a typo in a parameter file is refused, not ignored
+        params.declare(self, PARAMETERS)
+        params.declare(self, params.CONTROLLER_NODE_PARAMETERS)
+        params.check_no_unknown_parameters(self)   # a typo in a parameter file is refused, not ignored
         # validate the full set once: ConfigError -> the node refuses to start
-        config = ControllerConfig.from_parameters(ros_params.read(self, PARAMETERS))
-        wiring = ros_params.read(self, ros_params.CONTROLLER_NODE_PARAMETERS)
+        config = ControllerConfig.from_parameters(params.read(self, PARAMETERS))
+        wiring = params.read(self, params.CONTROLLER_NODE_PARAMETERS)
         self.controller = SitController(config)
         self.controller.warm_up()          # the compiled kernels loaded now, not on the first tick
         self.state_timeout_s = wiring['state_timeout_s']
@@ -173,7 +173,7 @@ class ControllerNode(Node):
             self.node_path.add(time.perf_counter_ns() - started)
 
     def _on_raw_state(self, raw: bytes) -> None:
-        """Fast path: the serialized JointState, decoded into views (sit_controller.cdr)."""
+        """Fast path: the serialized JointState, decoded into views (sit_controller.ros.cdr)."""
         if self.log:
             self.log.state(raw)
         decoder = self._state_cdr
@@ -337,12 +337,12 @@ class ControllerNode(Node):
             for parameter in parameters:
                 name = parameter.name
                 if name in SPECS:
-                    core[name] = ros_params.from_ros(SPECS[name], parameter.value)
+                    core[name] = params.from_ros(SPECS[name], parameter.value)
                 elif name in NODE_SPECS:
                     spec = NODE_SPECS[name]
                     if spec.read_only:
                         raise ConfigError(name, parameter.value, f'no live change ({spec.read_only_reason})')
-                    node[name] = spec.coerce(ros_params.from_ros(spec, parameter.value))
+                    node[name] = spec.coerce(params.from_ros(spec, parameter.value))
             if core:
                 self.controller.apply_parameters(core)   # all or nothing
         except ConfigError as err:
