@@ -22,9 +22,10 @@ BRIDGE = ['-p', 'mode:=realtime', '-p', 'diagnostics_period_s:=0.1', '-p', 'comm
 # closed loop on the stock executor path has been seen to drive the arm into its limits on this
 # machine (docs/safety.md, "Not done"). So the torque is kept below every joint's friction
 # (0.2 Nm < 0.248 Nm): the arm does not move. The rate limit is 10 Nm/s, so that "rate-limited" is
-# visible within 0.2 Nm. The controller holds a posture 0.1 rad away on joint 2, so its command is
-# non-zero (saturated).
-HOLD = [0.0, -0.6853981633974483, 0.0, -2.356194490192345, 0.0, 1.5707963267948966, 0.7853981633974483]
+# visible within 0.2 Nm. The controller holds a posture 0.01 rad away on joint 2, so its command is
+# non-zero (saturated), and |zeta| stays inside the barrier (<= K 0.01 + the TBG's peak rate < omega):
+# a posture the arm cannot reach would be a persistent breach, the fault arm_not_following.
+HOLD = [0.0, -0.7753981633974483, 0.0, -2.356194490192345, 0.0, 1.5707963267948966, 0.7853981633974483]
 CONTROLLER = ['--params-file', str(CONTROLLER_PARAMS), '-p', 'state_timeout_s:=0.2', '-p', 'diagnostics_period_s:=0.1',
               '-p', 'reference.type:=hold', '-p', f'reference.start_rad:={HOLD}', '-p', 'tbg.T_s:=[0.5]',
               '-p', f'limits.tau_max_nm:={[0.2] * 7}', '-p', f'limits.dtau_max_nm_s:={[10.0] * 7}']

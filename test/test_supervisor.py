@@ -169,3 +169,37 @@ def test_unknown_verdict_action_is_a_bug_not_a_silent_step():
     s, _ = make()
     with pytest.raises(ValueError, match='unknown verdict action'):
         s.state('bogus', None, '', MS)
+
+
+def test_a_persistent_breach_latches_arm_not_following_reported_at_once():
+    s, log = armed()
+    assert s.stepped(True, 1.000, 'x') == ()
+    assert s.stepped(True, 1.019, 'x') == ()
+    assert s.stepped(False, 1.020, 'x') == () and s.breach_since_s is None   # a run is unbroken ticks
+    assert s.stepped(True, 1.021, 'x') == () and s.stepped(True, 1.030, 'x') == ()
+    assert s.stepped(True, 1.041, '|zeta| = 1.2') == (sv.DISARM, sv.REPORT)  # 20 ms of state time
+    assert s.mode == sv.FAULTED and list(s.faults) == [sv.NOT_FOLLOWING]
+    assert s.counts['not_following_faults'] == 1 and 'SAFETY FAULT (arm_not_following)' in log[-1][1]
+    assert s.status()[0] == 'ERROR' and '|zeta| = 1.2' in s.status()[1] and 't = 1.021 s' in s.status()[1]
+    assert s.state(STEP, None, '', 1042 * MS) == (sv.DISARM,)    # zero until ~/rearm
+    operations, why = s.rearm(1042 * MS, lambda: None)
+    assert operations == (sv.ARM,) and s.arm_from_present       # from zero torque and the present posture
+    s.arm_done(1.042)
+    assert s.breach_since_s is None and s.stepped(True, 1.043, 'x') == ()   # a new arming, a new run
+
+
+def test_another_commander_disarms_blocks_arming_and_rearm_while_it_lasts():
+    s, log = armed()
+    assert s.commanders_seen('/other_controller') == (sv.DISARM, sv.REPORT)
+    assert s.mode == sv.WAITING and s.counts['foreign_commander_events'] == 1
+    level, message = s.status()
+    assert level == 'ERROR' and '/other_controller' in message
+    assert s.commanders_seen('/other_controller') == ()          # once per appearance
+    assert s.state(STEP, None, '', 1001 * MS) == (sv.ZERO,)      # no arming while it lasts
+    operations, why = s.rearm(1001 * MS, lambda: None)
+    assert operations == () and 'another publisher' in why
+    assert s.commanders_seen('') == () and 'no other publisher' in log[-1][1]
+    assert s.state(STEP, None, '', 1002 * MS) == (sv.ARM, sv.STEP)
+    s, _ = make()
+    assert s.commanders_seen('/x') == (sv.REPORT,)               # not armed: nothing to disarm
+    assert s.state(STEP, None, '', MS) == (sv.ZERO,)

@@ -192,7 +192,7 @@ def offline_replay(bag: str | Path, out_dir: str | Path, params_file: str | Path
                 controller.limiter.reset(previous_u)    # re-armed while running: u continues
             t_armed_s = _arming_state_time(states, t_s - t_since_s)
             q_armed, dq_armed, _ = states[t_armed_s]
-            controller.arm(t_armed_s, q_armed, dq_armed)
+            controller.arm(t_armed_s, q_armed, dq_armed, from_present=arming_ticks > 0)   # as the node re-arms
             arming_ticks += 1
         previous_t_since_s = t_since_s
         previous_index, previous_u = index, row['u']

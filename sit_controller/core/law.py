@@ -61,11 +61,28 @@ def check_joint_reference(reference: QuinticJointReference, lim: Limits) -> None
                           f'(now {speed[i]:.3f}; Assumption 2)')
 
 
-def bind_reference(task, reference, config: ControllerConfig, q: np.ndarray, dq: np.ndarray) -> None:
-    """Evaluate the task at the arming state, bind the reference to it and check that the reference
-    can be followed inside the limits (Assumption 2; raises ConfigError naming what cannot)."""
+def start_at(reference, x: np.ndarray) -> None:
+    """Point-to-point parts (quintics) of an armed reference start at x, their goal kept; periodic
+    parts keep their configured path. A re-arming so does not send the arm back along its path."""
+    if hasattr(reference, 'parts'):
+        bounds = np.cumsum((0,) + tuple(reference.sizes))
+        for part, a, b in zip(reference.parts, bounds, bounds[1:]):
+            start_at(part, x[a:b])
+    elif hasattr(reference, 'delta'):
+        goal = reference.start + reference.delta
+        reference.start[:] = x
+        np.subtract(goal, x, out=reference.delta)
+
+
+def bind_reference(task, reference, config: ControllerConfig, q: np.ndarray, dq: np.ndarray,
+                   from_present: bool = False) -> None:
+    """Evaluate the task at the arming state, bind the reference to it (from_present: start_at the
+    measured x) and check that it can be followed inside the limits (Assumption 2; raises
+    ConfigError naming what cannot)."""
     task.evaluate(q, dq)
     reference.arm(task.x)
+    if from_present:
+        start_at(reference, task.x)
     if task.is_identity:
         check_joint_reference(reference, config.limits)
     else:
@@ -127,12 +144,13 @@ class SitController:
         """The last command (Nm), after saturation and rate limiting."""
         return self.limiter.u
 
-    def arm(self, t_s: float, q: np.ndarray, dq: np.ndarray) -> None:
+    def arm(self, t_s: float, q: np.ndarray, dq: np.ndarray, from_present: bool = False) -> None:
         """Start the generators at t_s from the measured state: e(0), e_dot(0) latched, eps(0) = 0.
+        from_present (a re-arming): the reference starts at the present posture, not its configured start.
 
         Raises ConfigError if the reference cannot be followed inside the limits (Assumption 2).
         """
-        bind_reference(self.task, self.reference, self.config, q, dq)
+        bind_reference(self.task, self.reference, self.config, q, dq, from_present)
         self.reference.evaluate(0.0)
         np.subtract(self.task.x, self.reference.x, out=self.e)
         np.subtract(self.task.x_dot, self.reference.x_dot, out=self.e_dot)

@@ -29,19 +29,19 @@ from rclpy.node import Node
 from rclpy.qos import QoSProfile, ReliabilityPolicy
 from std_srvs.srv import Trigger
 
-from sit_controller.core.config import PARAMETERS, SPECS, ConfigError, ControllerConfig
+from sit_controller.core.config import PARAMETERS, ConfigError, ControllerConfig
 from sit_controller.core.law import SitController
-from sit_controller.ros import cdr, diagnostics, params, rt, supervisor
+from sit_controller.ros import cdr, diagnostics, live_parameters, params, rt, supervisor
 from sit_controller.ros.node_bag import NodeBag
 from sit_controller.ros.state_input import IGNORE, Reporter, StateInput, StateReader, stamp_s  # noqa: F401 (bag.replay)
 from sit_controller.ros.transport import TRANSPORTS
 
 NODE_NAME = 'sit_controller'
-NODE_SPECS = {spec.name: spec for spec in params.CONTROLLER_NODE_PARAMETERS}
 COMMAND_QOS = QoSProfile(depth=10, reliability=ReliabilityPolicy.RELIABLE)   # SystemDefaults-compatible
 STATE_QOS = QoSProfile(depth=1, reliability=ReliabilityPolicy.RELIABLE)    # keep last 1: no stale queue
 TELEMETRY_QOS = QoSProfile(depth=100, reliability=ReliabilityPolicy.RELIABLE)
 QOS = {'state': STATE_QOS, 'command': COMMAND_QOS, 'telemetry': TELEMETRY_QOS}
+COMMANDERS_CHECK_PERIOD_S = 0.5    # steady clock; a graph query, not per tick
 
 
 class ControllerNode(Node):
@@ -85,8 +85,10 @@ class ControllerNode(Node):
         if wiring['loop_mode'] == 'timer':
             self.create_timer(config.control_period_s,
                               locked(self._guarded(lambda: self._carry_out(self.supervisor.tick()))))
-        self.create_timer(wiring['diagnostics_period_s'], locked(self._publish_diagnostics),
-                          clock=Clock(clock_type=ClockType.STEADY_TIME))
+        steady = Clock(clock_type=ClockType.STEADY_TIME)
+        self.create_timer(wiring['diagnostics_period_s'], locked(self._publish_diagnostics), clock=steady)
+        self._command_topic = self.resolve_topic_name(wiring['command_topic'])
+        self.create_timer(COMMANDERS_CHECK_PERIOD_S, locked(self._guarded(self._check_commanders)), clock=steady)
         topics = [self.resolve_topic_name(wiring[key]) for key in ('state_topic', 'command_topic')]
         self.get_logger().info(
             f"armed on the first valid state on '{topics[0]}' (joints {prefixed[0]}..), commanding "
@@ -153,9 +155,11 @@ class ControllerNode(Node):
         for op in operations:
             if op == supervisor.STEP:
                 self._step()
+                self._carry_out(self.supervisor.stepped(controller.in_breach, reader.t_s, f'|zeta| = '
+                                                        f'{controller.zeta_norm:.4g}, omega = {controller.omega:.4g}'))
             elif op == supervisor.ARM:
                 try:
-                    controller.arm(reader.t_s, reader.q, reader.dq)
+                    controller.arm(reader.t_s, reader.q, reader.dq, from_present=self.supervisor.arm_from_present)
                 except ConfigError as err:
                     self.get_logger().error(f'cannot arm: {err}', throttle_duration_sec=1.0)
                     self._carry_out(self.supervisor.arm_failed())
@@ -168,6 +172,8 @@ class ControllerNode(Node):
                 self.publish_zero()
             elif op == supervisor.FORGET:
                 reader.forget_time()
+            elif op == supervisor.REPORT:
+                self._publish_diagnostics()
         return True
 
     def _step(self) -> None:
@@ -183,6 +189,14 @@ class ControllerNode(Node):
         self.counts['zero_commands'] += 1
         self.transport.publish_zero()
 
+    def _check_commanders(self) -> None:
+        """Other publishers on the command topic (a second controller, any node): not while they last."""
+        names = sorted(f'{p.node_namespace.rstrip("/")}/{p.node_name}'
+                       for p in self.get_publishers_info_by_topic(self._command_topic))
+        if self.get_fully_qualified_name() in names:   # ours, once (a namesake elsewhere still counts)
+            names.remove(self.get_fully_qualified_name())
+        self._carry_out(self.supervisor.commanders_seen(', '.join(names)))
+
     # ---------------------------------------------------------------- services and parameters
     def _on_rearm(self, request, response):
         operations, refusal = self.supervisor.rearm(self._now_ns(), self.reader.clear_fault)
@@ -197,28 +211,14 @@ class ControllerNode(Node):
         return response
 
     def _on_set_parameters(self, parameters) -> SetParametersResult:
-        core, node = {}, {}
-        try:
-            for parameter in parameters:
-                name = parameter.name
-                if name in SPECS:
-                    core[name] = params.from_ros(SPECS[name], parameter.value)
-                elif name in NODE_SPECS:
-                    spec = NODE_SPECS[name]
-                    if spec.read_only:
-                        raise ConfigError(name, parameter.value, f'no live change ({spec.read_only_reason})')
-                    node[name] = spec.coerce(params.from_ros(spec, parameter.value))
-            if core:
-                self.controller.apply_parameters(core)   # all or nothing
-        except ConfigError as err:
-            return SetParametersResult(successful=False, reason=str(err))
+        result, core, node = live_parameters.apply(self.controller, parameters)
         if 'state_timeout_s' in node:
             self.supervisor.timeout_s = self.reader.max_gap_s = node['state_timeout_s']
         if core and self.log:
             self.log.parameters(self.controller.config.parameters)
         if core or node:
             self.get_logger().info(f'parameters set: {sorted(core) + sorted(node)}')
-        return SetParametersResult(successful=True)
+        return result
 
     # ---------------------------------------------------------------- diagnostics and the safe stop
     def _publish_diagnostics(self) -> None:

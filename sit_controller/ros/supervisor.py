@@ -6,10 +6,11 @@ The node feeds events in and carries out the operations each one returns, in ord
     ARM      arm the law on the held state; the node reports back `arm_done(t_s)` or `arm_failed()`
     STEP     one law step on the held state, its command and telemetry published
     FORGET   the state judgement forgets the last stamp (the next valid state arms, whatever its stamp)
+    REPORT   publish /diagnostics now (a fault is reported at once, not at the next period)
 
 States (`mode`) and transitions (event -> operations; state_input.py gives the verdict actions):
 
-    WAITING   no law running, no fault: start, stamp gap, arming refused
+    WAITING   no law running, no fault: start, stamp gap, arming refused, another commander
     ARMED     the law runs on every held state
     STALE     no fresh state for timeout_s: disarmed; diagnostics ERROR until the next arming
     FAULTED   one or more latched faults: zero until `rearm` clears all of them
@@ -23,7 +24,12 @@ States (`mode`) and transitions (event -> operations; state_input.py gives the v
     state FAULT (unsafe state)   DISARM -> FAULTED        DISARM -> FAULTED      DISARM (fault added)
     state ZERO (fault latched)   DISARM                   DISARM                 DISARM
     tick, no state held          ZERO                     ZERO                   ZERO
-    tick, state held             ARM, STEP                STEP                   ZERO
+    tick, state held             ARM, STEP (ZERO while    STEP                   ZERO
+                                 another commander)
+    stepped, every tick in       -                        DISARM, REPORT         -
+      breach for BREACH_FAULT_S                           -> FAULTED (arm_not_following)
+    commanders(n > 0)            (no arming: ZERO)        DISARM, REPORT         (kept latched)
+                                                          -> WAITING
     arm_done(t_s)                -> ARMED                 -                      -
     arm_failed                   ZERO, nothing held       -                      -
     timeout, state age > limit   DISARM, FORGET -> STALE  DISARM, FORGET -> STALE (nothing)
@@ -39,7 +45,16 @@ States (`mode`) and transitions (event -> operations; state_input.py gives the v
 arming). The tick follows every used state when `step_on_state` (loop_mode on_state); otherwise
 (loop_mode timer) it is the node's timer. `arm_from_present` says whether an arming is a
 re-arming (the law then starts its reference from the present posture) or the first one. Counters (a shared Counter):
-stale_events, rearms_after_stale, rearms_service, faults_cleared, arm_failures, tick_exceptions.
+stale_events, rearms_after_stale, rearms_service, faults_cleared, arm_failures, tick_exceptions,
+not_following_faults, foreign_commander_events.
+
+An arm that does not follow the commands (the robot stopped by a communication_constraints_violation,
+a stalled or dead forwarder, a blocked joint, a torque limit below the friction): the barrier's
+|zeta| then rises to its floor and stays there, which the law never does while the arm follows
+(no breach in any scenario of docs/comparison.md). Every tick in breach for BREACH_FAULT_S (20 ms)
+of state time latches `arm_not_following`: zero, ERROR reported at once; ~/rearm re-arms from
+zero torque and the present posture. Another publisher on the command topic (`commanders`): ERROR,
+zero, no arming while it lasts.
 """
 from __future__ import annotations
 
@@ -49,8 +64,9 @@ from collections.abc import Callable
 from sit_controller.ros import state_input as verdicts
 
 WAITING, ARMED, STALE, FAULTED = 'waiting', 'armed', 'stale', 'faulted'
-ZERO, DISARM, ARM, STEP, FORGET = 'zero', 'disarm', 'arm', 'step', 'forget_time'
-TICK_EXCEPTION = 'tick_exception'
+ZERO, DISARM, ARM, STEP, FORGET, REPORT = 'zero', 'disarm', 'arm', 'step', 'forget_time', 'report'
+TICK_EXCEPTION, NOT_FOLLOWING = 'tick_exception', 'arm_not_following'
+BREACH_FAULT_S = 0.02              # state time in breach (every tick of it) that latches arm_not_following
 
 
 
@@ -69,6 +85,8 @@ class Supervisor:
         self.counts = counts if counts is not None else Counter()
         self._logger = logger
         self._rearm_requested = False
+        self.breach_since_s: float | None = None   # stamp of the first tick of the present breach run
+        self.commanders = ''               # other publishers on the command topic ('' if none)
 
     # ------------------------------------------------------------------ queries
     @property
@@ -90,6 +108,8 @@ class Supervisor:
             first, detail = next(iter(self.faults.items()))
             more = f' (+ {", ".join(list(self.faults)[1:])})' if len(self.faults) > 1 else ''
             return 'ERROR', f'safety fault {first}{more}: zero torque until ~/rearm ({detail})'
+        if self.commanders:
+            return 'ERROR', f'another publisher on the command topic ({self.commanders}): zero torque, not arming'
         if self.mode == STALE:
             return 'ERROR', 'state stale: zero torque, disarmed'
         if self.mode == WAITING:
@@ -124,7 +144,38 @@ class Supervisor:
             return (ZERO,)
         if self.mode == ARMED:
             return (STEP,)
-        return ARM, STEP
+        return (ZERO,) if self.commanders else (ARM, STEP)
+
+    def stepped(self, in_breach: bool, t_s: float, detail: str) -> tuple[str, ...]:
+        """After a law step on the state stamped t_s: its breach flag (|zeta| at the barrier floor)."""
+        if not in_breach:
+            self.breach_since_s = None
+            return ()
+        if self.breach_since_s is None:
+            self.breach_since_s = t_s
+        if t_s - self.breach_since_s < BREACH_FAULT_S:
+            return ()
+        self.counts['not_following_faults'] += 1
+        self._latch(NOT_FOLLOWING, f'|zeta| at the barrier floor since t = {self.breach_since_s:.3f} s, '
+                    f'{(t_s - self.breach_since_s) * 1e3:.0f} ms of state time ({detail}): the arm does not follow '
+                    'the commands')
+        self._logger.error(f'SAFETY FAULT ({NOT_FOLLOWING}): {self.faults[NOT_FOLLOWING]}; zero torque until ~/rearm')
+        return DISARM, REPORT
+
+    def commanders_seen(self, others: str) -> tuple[str, ...]:
+        """The periodic count of the command topic's publishers: others ('' if none) besides this node."""
+        was, self.commanders = self.commanders, others
+        if others and not was:
+            self.counts['foreign_commander_events'] += 1
+            self._logger.error(f'another publisher on the command topic ({others}): zero torque, no arming '
+                               'while it lasts')
+            if self.mode == ARMED:
+                self.mode = WAITING
+                return DISARM, REPORT
+            return (REPORT,)
+        if was and not others:
+            self._logger.warn('the command topic has no other publisher again: arming on the next valid state')
+        return ()
 
     def arm_done(self, t_s: float) -> None:
         """The law was armed at t_s (after an ARM)."""
@@ -134,7 +185,7 @@ class Supervisor:
         if self._rearm_requested:
             self.counts['rearms_service'] += 1
             self._rearm_requested = False
-        self.mode, self.ever_armed = ARMED, True
+        self.mode, self.ever_armed, self.breach_since_s = ARMED, True, None
 
     def arm_failed(self) -> tuple[str, ...]:
         """The law refused to arm (ConfigError, logged by the node): zero, wait for the next state."""
@@ -166,6 +217,8 @@ class Supervisor:
     def rearm(self, now_ns: int, clear_state_fault: Callable[[], str | None]) -> tuple[tuple[str, ...], str]:
         """~/rearm: (operations, '') or ((), why refused). Clears every latched fault at once, once a
         fresh state is held and `clear_state_fault()` (the state judgement's own latch) agrees."""
+        if self.commanders:
+            return (), f'another publisher on the command topic ({self.commanders})'
         if self.faults:
             names = ', '.join(self.faults)
             why = 'no fresh state' if self.age_s(now_ns) > self.timeout_s else clear_state_fault()

@@ -1,0 +1,138 @@
+"""The supervisor's faults over ROS (issue 13 points 2, 6, 7):
+
+- an arm that does not follow: the controller stalled 100 ms (SIGSTOP/SIGCONT) against the
+  real-time bridge, which latches communication_constraints_violation and holds zero. The
+  controller must not wind up against the stopped arm: a persistent breach latches
+  `arm_not_following` (zero, ERROR), the bridge's ~/error_recovery then leaves the arm at rest,
+  and ~/rearm re-arms from zero torque and the present posture;
+- another publisher on the command topic: ERROR, zero, no arming while it lasts; the "armed on"
+  log line names the remapped state topic.
+"""
+import math
+import signal
+import time
+
+import numpy as np
+from diagnostic_msgs.msg import DiagnosticArray
+from ros_helpers import CONTROLLER_PARAMS, HOME_Q, StateFeeder, diagnostics_values, ros_domain, wait_for  # noqa: F401
+from sensor_msgs.msg import JointState
+from std_msgs.msg import Float64MultiArray
+from std_srvs.srv import Trigger
+
+from sit_controller.ros import telemetry
+from sit_controller.ros.supervisor import BREACH_FAULT_S
+
+ZERO = [0.0] * 7
+Q_MIN = np.array([-2.7437, -1.7837, -2.9007, -3.0421, -2.8065, 0.5445, -3.0159])
+Q_MAX = np.array([2.7437, 1.7837, 2.9007, -0.1518, 2.8065, 4.5169, 3.0159])
+DU_MAX_NM = 1000.0 * 0.001          # the default torque-rate limit per tick
+
+
+def status(diagnostics, name):
+    return diagnostics_values(diagnostics, name)
+
+
+def test_stalled_controller_faults_instead_of_winding_up_and_recovery_does_not_throw_the_arm(ros_domain):
+    _, start, probe = ros_domain
+    rows = probe.collect(Float64MultiArray, '/sit_controller/telemetry')
+    commands = probe.collect(Float64MultiArray, '/effort_controller/commands')
+    states = probe.collect(JointState, '/franka/joint_states')
+    diagnostics = probe.collect(DiagnosticArray, '/diagnostics')
+    bridge = start('sim_bridge.bridge_node', ['-p', 'mode:=realtime', '-p', 'diagnostics_period_s:=0.1'], 'bridge')
+    # the shipped quintic (5 s to the goal): stalled while the reference moves
+    controller = start('sit_controller.ros.controller_node',
+                       ['--params-file', str(CONTROLLER_PARAMS), '-p', 'diagnostics_period_s:=0.1',
+                        '-p', 'state_timeout_s:=0.05'], 'controller')
+    controller_status = lambda: status(diagnostics, 'sit_controller')    # noqa: E731
+    bridge_status = lambda: status(diagnostics, 'sim_bridge')            # noqa: E731
+    assert wait_for(lambda: len(rows) > 200), controller.log()
+    # a loaded machine may already have stopped the robot at start-up (and the controller faulted
+    # on it): recover both, as an operator would, until the closed loop runs
+    for _ in range(5):
+        if bridge_status().get('comms_violation') == 'True':
+            probe.call(Trigger, '/sim_bridge/error_recovery', Trigger.Request())
+        if controller_status().get('fault'):
+            probe.call(Trigger, '/sit_controller/rearm', Trigger.Request())
+        n = len(rows)
+        if wait_for(lambda: len(rows) > n + 300, 10.0) and bridge_status().get('comms_violation') == 'False' \
+                and not controller_status().get('fault'):
+            break
+    assert controller_status().get('armed') == 'True', controller.log()
+
+    controller.signal(signal.SIGSTOP)
+    time.sleep(0.1)
+    controller.signal(signal.SIGCONT)
+    assert wait_for(lambda: bridge_status().get('comms_violation') == 'True'), bridge.log()
+    assert wait_for(lambda: controller_status().get('fault') == 'arm_not_following', 30.0), controller.log()
+    values = controller_status()
+    assert values['_level'] == 2 and 'zero torque until ~/rearm' in values['_message']
+    assert 'SAFETY FAULT (arm_not_following)' in controller.log()
+    assert wait_for(lambda: list(commands[-1].data) == ZERO)
+    # the fault came once every tick had been in breach for BREACH_FAULT_S of state time: within 50 ms
+    ticks = [telemetry.unpack(r.data) for r in rows]
+    last = max(i for i, t in enumerate(ticks) if t['breach'] == 1.0)
+    run = last
+    while run > 0 and ticks[run - 1]['breach'] == 1.0 and ticks[run - 1]['t_s'] < ticks[run]['t_s']:
+        run -= 1
+    assert BREACH_FAULT_S - 1e-9 <= ticks[last]['t_s'] - ticks[run]['t_s'] <= 0.05
+    worst_nm = max(abs(v) for t in ticks[run:last + 1] for v in t['u'])
+
+    # the bridge recovered: the arm stays at rest (zero torque held), not thrown by a wound-up law
+    n_states = len(states)
+    response = probe.call(Trigger, '/sim_bridge/error_recovery', Trigger.Request())
+    assert response.success and 'recovered' in response.message
+    assert wait_for(lambda: len(states) > n_states + 100)
+    time.sleep(1.0)
+    q = np.array([s.position for s in states[n_states:]])
+    dq = np.array([s.velocity for s in states[n_states:]])
+    assert np.all(q >= Q_MIN) and np.all(q <= Q_MAX) and np.max(np.abs(dq)) < 0.05, (np.max(np.abs(dq)), worst_nm)
+    assert all(list(c.data) == ZERO for c in commands[-20:])
+
+    # ~/rearm: arms on the held state, the next one steps. The reference starts at the present posture
+    # (x_ref = q: the arm at rest), the command from zero (within the rate limit of each tick since)
+    n_rows = len(rows)
+    response = probe.call(Trigger, '/sit_controller/rearm', Trigger.Request())
+    assert response.success, response.message
+    assert wait_for(lambda: len(rows) > n_rows), controller.log()
+    first = telemetry.unpack(rows[n_rows].data)
+    assert 0.0 < first['t_since_arming_s'] < 0.01
+    assert np.max(np.abs(first['x_ref'] - first['q'])) < 1e-4, (first['x_ref'], first['q'])
+    assert np.max(np.abs(first['u'])) <= DU_MAX_NM * (1 + first['t_since_arming_s'] / 0.001) + 1e-9
+
+
+def test_another_commander_blocks_arming_while_it_lasts_and_the_log_names_the_remapped_topic(ros_domain):
+    _, start, probe = ros_domain
+    rows = probe.collect(Float64MultiArray, '/sit_controller/telemetry')
+    commands = probe.collect(Float64MultiArray, '/effort_controller/commands')
+    diagnostics = probe.collect(DiagnosticArray, '/diagnostics')
+    intruder = probe.publisher(Float64MultiArray, '/effort_controller/commands')
+    controller = start('sit_controller.ros.controller_node',
+                       ['--params-file', str(CONTROLLER_PARAMS), '-p', 'reference.type:=hold', '-p', 'tbg.T_s:=[0.05]',
+                        '-p', 'state_timeout_s:=2.0', '-p', 'diagnostics_period_s:=0.1',
+                        '-r', '/franka/joint_states:=/left/franka/joint_states'], 'controller')
+    controller_status = lambda: status(diagnostics, 'sit_controller')    # noqa: E731
+    # the check runs every 0.5 s on the graph as discovered: states once the controller has seen it
+    # (a commander not yet discovered cannot be seen: docs/safety.md)
+    assert wait_for(lambda: 'another publisher' in controller_status().get('_message', '')), controller.log()
+    q = list(HOME_Q)
+    q[1] += 0.005
+    feeder = StateFeeder(probe, q, topic='/left/franka/joint_states')
+    try:
+        assert wait_for(lambda: len(commands) > 50), controller.log()
+        values = controller_status()
+        assert values['_level'] == 2 and values['armed'] == 'False'
+        n = len(commands)
+        assert wait_for(lambda: len(commands) > n + 50)
+        assert all(list(c.data) == ZERO for c in commands) and not rows, \
+            ([telemetry.unpack(r.data)['t_s'] for r in rows[:3]], controller.log())     # never armed
+        response = probe.call(Trigger, '/sit_controller/rearm', Trigger.Request())
+        assert not response.success and 'another publisher' in response.message
+        probe.node.destroy_publisher(intruder)                            # gone: it arms
+        assert wait_for(lambda: len(rows) > 20 and abs(commands[-1].data[1]) > 0.5), controller.log()
+        assert wait_for(lambda: controller_status().get('_level') == 0)
+    finally:
+        feeder.stop()
+    log = controller.log()
+    assert "armed on the first valid state on '/left/franka/joint_states'" in log
+    assert 'another publisher on the command topic (' in log and int(values['foreign_commander_events']) == 1
+    assert math.isfinite(float(values['state_age_s']))
