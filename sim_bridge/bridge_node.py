@@ -15,9 +15,14 @@ compensation, clips to tau_max and rate-limits (1000 Nm/s). No physics here: all
 Modes: `lockstep` publishes state k, waits (lockstep_timeout_s, wall clock) for the command that
 answers it, then steps: deterministic. Until the first command arrives the initial state is
 re-published at ~100 Hz without stepping; after that a timeout steps with the held command and
-counts a miss. `realtime` steps at 1 kHz of wall clock with zero-order hold; once commands have
-started, comms_loss_ticks consecutive ticks without a new one stop the robot like
+counts a miss. `realtime` steps at 1 kHz of wall clock with zero-order hold. When commands stop,
+`on_command_loss` decides: `hold` (default) is the documented deployment, franka_ros2 with the
+forwarder, which applies the last command forever (a dead controller's torque stays on the arm:
+`sit_controller.ros.command_guard` is what makes that safe); `reflex_stop` is the bare libfranka
+link: comms_loss_ticks consecutive ticks without a new command stop the robot like
 communication_constraints_violation (zero torque, commands refused) until ~/error_recovery.
+Either way `held_nonzero_ticks_max` counts the longest run of ticks a non-zero command was applied
+without a new one. Every parameter is fixed while the node runs (live sets are refused).
 """
 from __future__ import annotations
 
@@ -101,6 +106,7 @@ class BridgeNode(Node):
         self.p = p
         self.plant = plant_from_parameters(p)
         self.mode = p['mode']
+        self.reflex_stop = p['on_command_loss'] == 'reflex_stop'
         self.lockstep_timeout_s = p['lockstep_timeout_s']
         n = len(JOINT_NAMES)
         self.dt_s = self.plant.dt_s
@@ -111,6 +117,8 @@ class BridgeNode(Node):
         self.commanded = False            # the first command has arrived
         self.comms_violation = False
         self.consecutive_missed = 0
+        self.held_nonzero_ticks = 0       # ticks since a new command, while the held one is not zero
+        self.held_nonzero_ticks_max = 0
         self.counts = Counter()           # commands_accepted, dropped_non_finite, rejected_wrong_size,
         self.stop_requested = False       # rejected_while_stopped, lockstep_misses, comms_violations, overruns
 
@@ -126,6 +134,8 @@ class BridgeNode(Node):
         self._waiter = rt.RawSubscriptionWaiter(self.command_sub, self.context)
         self._lock = threading.Lock()     # commands / error recovery / stepping vs. the executor thread
         self.create_service(Trigger, '~/error_recovery', self._on_error_recovery)
+        specs = {spec.name: spec for spec in params.BRIDGE_PARAMETERS}
+        self.add_on_set_parameters_callback(lambda parameters: params.refuse_live_changes(specs, parameters))
         self.create_timer(p['diagnostics_period_s'], self._publish_diagnostics,
                           clock=Clock(clock_type=ClockType.STEADY_TIME))
         # loop statistics (the bridge knows when it published state k and when a command came)
@@ -224,7 +234,14 @@ class BridgeNode(Node):
         if self.counts['steps'] % self._clock_every == 0:
             self.clock_pub.publish(self._clock.encode(sec, nanosec))    # after the state: it is not awaited
 
-    def _step(self) -> None:
+    def _step(self, new_command: bool) -> None:
+        """One plant step with the held command; counts the run of ticks a non-zero command is applied
+        without a new one (what a dead or stalled controller leaves on the arm)."""
+        if new_command or not self.held_nm.any():
+            self.held_nonzero_ticks = 0
+        else:
+            self.held_nonzero_ticks += 1
+            self.held_nonzero_ticks_max = max(self.held_nonzero_ticks_max, self.held_nonzero_ticks)
         self.plant.step(self.held_nm)
         self.counts['steps'] += 1
 
@@ -295,8 +312,8 @@ class BridgeNode(Node):
                 self._waiter.wait(remaining)
                 self._take_commands()
             with self._lock:
+                self._step(self.new_command)
                 self.new_command = False
-                self._step()
             if not self.finished:
                 self.publish_state()
 
@@ -322,10 +339,10 @@ class BridgeNode(Node):
                             and self._last_publish_ns >= self._stats_from_ns:
                         self.stats['deadline_misses'] += 1
                     self.consecutive_missed = 0 if self.new_command else self.consecutive_missed + 1
-                    if self.consecutive_missed >= self.p['comms_loss_ticks']:
+                    if self.reflex_stop and self.consecutive_missed >= self.p['comms_loss_ticks']:
                         self._enter_comms_violation()
+                self._step(self.new_command)
                 self.new_command = False
-                self._step()
             self.publish_state()
 
     def _enter_comms_violation(self) -> None:
@@ -341,12 +358,13 @@ class BridgeNode(Node):
         misses (ticks whose state no command followed before the next tick), CPU use of this process."""
         window_s = max(self._stats_window_ns[1] - self._stats_window_ns[0], 1) * 1e-9
         ticks = self.stats['ticks']
-        result = {'mode': self.mode, 'ticks': ticks, 'commands': self.stats['commands'],
+        result = {'mode': self.mode, 'on_command_loss': self.p['on_command_loss'], 'ticks': ticks, 'commands': self.stats['commands'],
                   'window_s': window_s if self.stats['commands'] else 0.0,
                   'command_rate_hz': self.stats['commands'] / window_s if self.stats['commands'] > 1 else 0.0,
                   'deadline_misses': self.stats['deadline_misses'],
                   'deadline_miss_fraction': self.stats['deadline_misses'] / ticks if ticks else math.nan,
                   'overruns': self.counts['overruns'], 'lockstep_misses': self.counts['lockstep_misses'],
+                  'held_nonzero_ticks_max': self.held_nonzero_ticks_max,
                   'sim_time_s': self.plant.time_s, 'wall_time_s': time.monotonic() - self._started_wall,
                   'cpu_time_s': time.process_time(), 'tuning': self.tuning}
         for key, ring in (('latency_us', self.latency), ('command_period_us', self.command_period),
@@ -365,9 +383,10 @@ class BridgeNode(Node):
     def _publish_diagnostics(self) -> None:
         wall_s = time.monotonic() - self._started_wall
         status = DiagnosticStatus(name=f'{self.get_name()}: simulated FR3', hardware_id='mujoco_fr3')
-        values = {'mode': self.mode, 'sim_time_s': self.plant.time_s, 'wall_time_s': wall_s,
+        values = {'mode': self.mode, 'on_command_loss': self.p['on_command_loss'], 'sim_time_s': self.plant.time_s, 'wall_time_s': wall_s,
                   'real_time_factor': self.plant.time_s / max(wall_s, 1e-9), 'commanded': self.commanded,
                   'comms_violation': self.comms_violation, 'consecutive_missed_ticks': self.consecutive_missed,
+                  'held_nonzero_ticks': self.held_nonzero_ticks, 'held_nonzero_ticks_max': self.held_nonzero_ticks_max,
                   'held_command_nm': [round(v, 6) for v in self.held_nm.tolist()],
                   'clipped_ticks': self.plant.clipped_ticks, 'rate_limited_ticks': self.plant.rate_limited_ticks,
                   'finished': self.finished}

@@ -1,6 +1,7 @@
 """The bridge node behaves like franka_ros2's effort forwarder + the robot: starts from zero, drops
-NaN commands, rejects wrong sizes, holds the last command; in real-time mode stops after 20 missed
-ticks until ~/error_recovery. Joint 1's axis is vertical, so its measured effort is the applied
+NaN commands, rejects wrong sizes, holds the last command (in real-time mode by default for ever,
+as the forwarder does; with on_command_loss reflex_stop it stops after 20 missed ticks until
+~/error_recovery, as bare libfranka does). Joint 1's axis is vertical, so its measured effort is the applied
 torque (gravity compensation adds nothing there)."""
 import math
 import time
@@ -64,12 +65,29 @@ def test_lockstep_forwarder_zero_start_nan_dropped_wrong_size_rejected_last_held
     assert 'command of size 3 rejected' in bridge.log()
 
 
-def test_realtime_comms_loss_stops_after_20_missed_ticks_until_error_recovery(ros_domain):
+def test_realtime_default_holds_the_last_command_for_ever_like_the_forwarder(ros_domain):
     _, start, probe = ros_domain
     states = probe.collect(JointState, '/franka/joint_states')
     diagnostics = probe.collect(DiagnosticArray, '/diagnostics')
     pub = probe.publisher(Float64MultiArray, '/effort_controller/commands')
     bridge = start_bridge(start, 'realtime')
+    assert wait_for(lambda: pub.get_subscription_count() >= 1 and len(states) > 5)
+    pub.publish(command([2.0] + [0.0] * 6))    # then silence: the forwarder applies it for ever
+    assert wait_for(lambda: int(status(diagnostics).get('held_nonzero_ticks', 0)) > 500), bridge.log()
+    values = status(diagnostics)
+    assert values['comms_violation'] == 'False' and values['on_command_loss'] == 'hold'
+    assert int(values['held_nonzero_ticks_max']) >= int(values['held_nonzero_ticks'])
+    assert states[-1].effort[0] == pytest.approx(2.0, abs=1e-9)
+    pub.publish(command([0.0] * 7))            # a zero ends the count: nothing non-zero is held
+    assert wait_for(lambda: status(diagnostics).get('held_nonzero_ticks') == '0'), bridge.log()
+
+
+def test_realtime_reflex_stop_after_20_missed_ticks_until_error_recovery(ros_domain):
+    _, start, probe = ros_domain
+    states = probe.collect(JointState, '/franka/joint_states')
+    diagnostics = probe.collect(DiagnosticArray, '/diagnostics')
+    pub = probe.publisher(Float64MultiArray, '/effort_controller/commands')
+    bridge = start_bridge(start, 'realtime', '-p', 'on_command_loss:=reflex_stop')
     assert wait_for(lambda: pub.get_subscription_count() >= 1 and len(states) > 5)
     assert not status(diagnostics).get('comms_violation') == 'True'     # no command yet: nothing to miss
 
@@ -108,7 +126,7 @@ def test_loop_statistics_window_opens_after_counted_commands_not_wall_time(ros_d
         for _ in range(STATS_WARMUP_COMMANDS + extra):
             node.publish_state()
             node._on_command(np.zeros(7), time.monotonic_ns())
-            node._step()
+            node._step(True)
         stats = node.loop_statistics()
         node.destroy_node()
     finally:

@@ -17,7 +17,8 @@ from sit_controller.bag.reader import BagReader  # noqa: E402
 ZERO = [0.0] * 7
 DU_MAX_NM = 10.0 * 0.001            # the torque-rate limit per 1 ms tick (limits.dtau_max_nm_s below)
 # tolerant thresholds on a shared 2-core machine: a hiccup must not look like the fault under test
-BRIDGE = ['-p', 'mode:=realtime', '-p', 'diagnostics_period_s:=0.1', '-p', 'comms_loss_ticks:=500']
+BRIDGE = ['-p', 'mode:=realtime', '-p', 'diagnostics_period_s:=0.1', '-p', 'on_command_loss:=reflex_stop',
+          '-p', 'comms_loss_ticks:=500']
 # These tests are about the protocol between the nodes, not the closed loop's dynamics. The real-time
 # closed loop on the stock executor path has been seen to drive the arm into its limits on this
 # machine (docs/safety.md, "Not done"). So the torque is kept below every joint's friction

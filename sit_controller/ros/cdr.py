@@ -7,7 +7,7 @@ straight from/into preallocated numpy arrays with these codecs.
 
 Wire format, after the 4-byte encapsulation header (00 01 00 00 = CDR little endian): every
 primitive is aligned to its size *relative to the end of that header*; a string is
-uint32 length (including the NUL) + bytes + NUL; a sequence is uint32 count + elements.
+uint32 length (including the NUL) + bytes (no NUL) + NUL; a sequence is uint32 count + elements.
 
     sensor_msgs/JointState      int32 sec, uint32 nanosec, string frame_id, string[] name,
                                 float64[] position, float64[] velocity, float64[] effort
@@ -18,6 +18,8 @@ uint32 length (including the NUL) + bytes + NUL; a sequence is uint32 count + el
 Templates (constant prefixes) are produced once by rclpy's own serializer, so the byte layout is
 the middleware's, not a guess; the tests compare every codec with serialize/deserialize_message.
 Padding bytes written by other serializers may be arbitrary: decoders never rely on them.
+Decoders read nothing without checking its bounds first: any bytes that are not a well-formed
+message of their type (truncated, mutated, random) raise CdrError, never another exception.
 """
 from __future__ import annotations
 
@@ -39,20 +41,29 @@ class CdrError(ValueError):
     """The bytes are not a well-formed message of the expected type."""
 
 
+def _u32(raw: bytes, offset: int) -> int:
+    """The uint32 at `offset` (already aligned); CdrError if the message ends before it."""
+    if offset + 4 > len(raw):
+        raise CdrError(f'message of {len(raw)} bytes ends before the uint32 at {offset}')
+    return _U32.unpack_from(raw, offset)[0]
+
+
 def _string(raw: bytes, offset: int) -> tuple[str, int]:
     offset = _align(offset, 4)
-    (length,) = _U32.unpack_from(raw, offset)
+    length = _u32(raw, offset)
     start = offset + 4
     end = start + length
     if length == 0 or end > len(raw):
         raise CdrError(f'bad string length {length} at {offset}')
+    if raw[end - 1] != 0 or raw.find(0, start, end - 1) != -1:     # one NUL, the last byte (a C string)
+        raise CdrError(f'string at {offset} is not NUL-terminated or contains a NUL')
     return raw[start:end - 1].decode('utf-8', 'replace'), end
 
 
 def _float64_sequence(raw: bytes, offset: int) -> tuple[int, int, int]:
     """(count, offset of the first double, offset after the sequence)."""
     offset = _align(offset, 4)
-    (count,) = _U32.unpack_from(raw, offset)
+    count = _u32(raw, offset)
     data = _align(offset + 4, 8) if count else offset + 4
     end = data + 8 * count
     if end > len(raw):
@@ -65,7 +76,8 @@ class JointStateDecoder:
 
     After `decode(raw)`: `sec`, `nanosec` (header stamp), `names` (list of str, parsed only when
     the bytes of the frame_id + name section differ from the last message's), `position`,
-    `velocity`, `effort` (read-only float64 views into `raw`, no copy). Raises CdrError.
+    `velocity`, `effort` (read-only float64 views into `raw`, no copy). Raises CdrError; after
+    one, the next message is decoded from scratch (no layout of a half-read message is reused).
     """
 
     def __init__(self):
@@ -82,6 +94,13 @@ class JointStateDecoder:
         self._length, self._counts, self._counts_struct = -1, (), None
 
     def decode(self, raw: bytes) -> None:
+        try:
+            self._decode(raw)
+        except CdrError:
+            self._names_bytes, self._length = b'', -1     # forget the cached layout
+            raise
+
+    def _decode(self, raw: bytes) -> None:
         if len(raw) < 24 or raw[1] != 1:
             raise CdrError('not a little-endian CDR JointState')
         self.sec, self.nanosec = _STAMP.unpack_from(raw, HEADER)
@@ -111,7 +130,7 @@ class JointStateDecoder:
     def _parse_names(self, raw: bytes) -> int:
         _, offset = _string(raw, 12)                    # frame_id
         offset = _align(offset, 4)
-        (count,) = _U32.unpack_from(raw, offset)
+        count = _u32(raw, offset)
         offset += 4
         names = []
         for _ in range(count):
@@ -158,7 +177,7 @@ def float64_array_data(raw: bytes) -> np.ndarray:
     """The `data` of a serialized std_msgs/Float64MultiArray as a read-only float64 view."""
     if len(raw) < 16 or raw[1] != 1:
         raise CdrError('not a little-endian CDR Float64MultiArray')
-    (n_dims,) = _U32.unpack_from(raw, HEADER)
+    n_dims = _u32(raw, HEADER)
     offset = HEADER + 4
     for _ in range(n_dims):
         _, offset = _string(raw, offset)

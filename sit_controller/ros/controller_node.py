@@ -33,6 +33,7 @@ from rclpy.duration import Duration
 from rclpy.executors import SingleThreadedExecutor
 from rclpy.node import Node
 from rclpy.qos import QoSProfile, ReliabilityPolicy
+from rclpy.serialization import deserialize_message
 from sensor_msgs.msg import JointState
 from std_msgs.msg import Float64MultiArray, MultiArrayDimension
 from std_srvs.srv import Trigger
@@ -99,7 +100,8 @@ class ControllerNode(Node):
                                                       raw=True, callback_group=rt.DedicatedGroup())
             self._waiter = rt.RawSubscriptionWaiter(self.state_sub, self.context)
         else:
-            self.state_sub = self.create_subscription(JointState, wiring['state_topic'], self._on_state, STATE_QOS)
+            self.state_sub = self.create_subscription(JointState, wiring['state_topic'], self._on_serialized_state,
+                                                      STATE_QOS, raw=True)   # bytes rclpy refuses are counted
         self.create_service(Trigger, '~/rearm', self._locked(self._on_rearm))
         self.add_on_set_parameters_callback(self._locked(self._on_set_parameters))
 
@@ -172,6 +174,23 @@ class ControllerNode(Node):
         if self.counts['ticks'] != ticks:
             self.node_path.add(time.perf_counter_ns() - started)
 
+    def _on_serialized_state(self, raw: bytes) -> None:
+        """Stock path: rclpy's deserializer; bytes it refuses are a malformed state, as on the fast path."""
+        try:
+            msg = deserialize_message(raw, JointState)
+        except RuntimeError as err:      # rclpy's RMWError: Fast CDR refused the bytes
+            self._malformed(err)
+            return
+        self._on_state(msg)
+
+    def _malformed(self, err: Exception) -> None:
+        """Bytes that are not a JointState: ignored like any bad state (counted, logged, zero if not armed)."""
+        self.counts['invalid_malformed'] += 1
+        self.get_logger().warn(f'state ignored (malformed): {err}; the last command is held',
+                               throttle_duration_sec=1.0)
+        if not self.controller.armed:
+            self.publish_zero()
+
     def _on_raw_state(self, raw: bytes) -> None:
         """Fast path: the serialized JointState, decoded into views (sit_controller.ros.cdr)."""
         if self.log:
@@ -179,10 +198,8 @@ class ControllerNode(Node):
         decoder = self._state_cdr
         try:
             decoder.decode(raw)
-        except cdr.CdrError:
-            self.counts['invalid_malformed'] += 1
-            if not self.controller.armed:
-                self.publish_zero()
+        except cdr.CdrError as err:
+            self._malformed(err)
             return
         self._on_state_values(decoder.names, decoder.sec + decoder.nanosec * 1e-9, decoder.position,
                               decoder.velocity)
@@ -343,12 +360,12 @@ class ControllerNode(Node):
                     if spec.read_only:
                         raise ConfigError(name, parameter.value, f'no live change ({spec.read_only_reason})')
                     node[name] = spec.coerce(params.from_ros(spec, parameter.value))
+                else:                                    # use_sim_time and anything outside the table
+                    raise params.live_change_refusal(NODE_SPECS, name, parameter.value)
             if core:
                 self.controller.apply_parameters(core)   # all or nothing
         except ConfigError as err:
             return SetParametersResult(successful=False, reason=str(err))
-        if 'state_timeout_s' in node:
-            self.state_timeout_s = self.reader.max_gap_s = node['state_timeout_s']
         if core and self.log:
             self.log.parameters(self.controller.config.parameters)
         if core or node:

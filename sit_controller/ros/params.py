@@ -16,7 +16,7 @@ import math
 from collections.abc import Iterable, Mapping
 from typing import Any
 
-from rcl_interfaces.msg import FloatingPointRange, IntegerRange, ParameterDescriptor, ParameterType
+from rcl_interfaces.msg import FloatingPointRange, IntegerRange, ParameterDescriptor, ParameterType, SetParametersResult
 from rclpy.parameter import Parameter
 
 from sit_controller.core.config import ConfigError, ParamSpec
@@ -33,6 +33,7 @@ _ROS_TYPES = {
 }
 _WIRING = 'topics and loop wiring are fixed for the node lifetime; remap or restart'
 _BUILT_AT_START = 'the simulated robot is built at start-up; edit the parameter file and restart'
+_WATCHDOG = 'the stale-state watchdog is fixed for the node lifetime; edit the parameter file and restart'
 
 # --- controller node: ROS wiring, not control law
 CONTROLLER_NODE_PARAMETERS: tuple[ParamSpec, ...] = (
@@ -50,7 +51,8 @@ CONTROLLER_NODE_PARAMETERS: tuple[ParamSpec, ...] = (
               choices=('on_state', 'timer'), read_only_reason=_WIRING),
     ParamSpec('state_timeout_s', 'double', 0.02,
               'state age (s, node clock: sim time under use_sim_time) after which the controller '
-              'commands zero and disarms; it re-arms on the next fresh valid state', 1e-3, 10.0),
+              'commands zero and disarms; it re-arms on the next fresh valid state', 1e-3, 10.0,
+              read_only_reason=_WATCHDOG),
     ParamSpec('diagnostics_period_s', 'double', 0.5, 'period of /diagnostics (s, wall clock)', 0.05, 60.0,
               read_only_reason=_WIRING),
     ParamSpec('log.enabled', 'bool', False,
@@ -82,10 +84,16 @@ BRIDGE_PARAMETERS: tuple[ParamSpec, ...] = (
               read_only_reason=_WIRING),
     ParamSpec('lockstep_timeout_s', 'double', 1.0,
               'lockstep: wall time (s) to wait for the answer to a state before stepping with the held '
-              'command (counted as a miss)', 1e-4, 60.0),
+              'command (counted as a miss)', 1e-4, 60.0, read_only_reason=_WIRING),
+    ParamSpec('on_command_loss', 'string', 'hold',
+              'realtime, when commands stop: hold = what franka_ros2 with the JointGroupEffortController '
+              'forwarder does (the last command is applied forever; make a dead controller safe with '
+              'command_guard); reflex_stop = the bare libfranka link: after comms_loss_ticks the robot stops '
+              '(communication_constraints_violation, zero) until ~/error_recovery',
+              choices=('hold', 'reflex_stop'), read_only_reason=_WIRING),
     ParamSpec('comms_loss_ticks', 'integer', 20,
-              'realtime: consecutive ticks without a new command after which the robot stops '
-              '(communication_constraints_violation)', 1, 100000, read_only_reason=_WIRING),
+              'realtime, on_command_loss reflex_stop: consecutive ticks without a new command after which the '
+              'robot stops (communication_constraints_violation)', 1, 100000, read_only_reason=_WIRING),
     ParamSpec('duration_s', 'double', 0.0, 'simulated time (s) after which stepping stops; 0 = run forever',
               0.0, 1e6, read_only_reason=_BUILT_AT_START),
     ParamSpec('diagnostics_period_s', 'double', 0.5, 'period of /diagnostics (s, wall clock)', 0.05, 60.0,
@@ -207,6 +215,35 @@ def ros_parameters_document(node_name: str, flat: Mapping[str, Any]) -> dict:
             section = section.setdefault(key, {})
         section[leaf] = value
     return {node_name: {'ros__parameters': nested}}
+
+
+# rclpy's own parameters of every node: fixed once the node runs (use_sim_time switches the clock the
+# stale-state watchdog and the stamps are judged on: set live without a /clock it would read -1.8e9 s)
+RCLPY_PARAMETERS = {'use_sim_time': 'the node clock (and the stale-state watchdog on it) is fixed for the node '
+                                    'lifetime; restart with -p use_sim_time:=...',
+                    'start_type_description_service': 'fixed by rclpy at start-up'}
+
+
+def live_change_refusal(specs: Mapping[str, ParamSpec], name: str, value: Any) -> ConfigError | None:
+    """Why a live set of `name` is refused (None: allowed): a read-only parameter of the table, one of
+    rclpy's own (RCLPY_PARAMETERS), or a name outside the table. Type and range are checked by the caller."""
+    spec = specs.get(name)
+    if spec is None:
+        reason = RCLPY_PARAMETERS.get(name, f"a parameter of this node's table (see 'ros2 param list')")
+        return ConfigError(name, value, f'no live change ({reason})')
+    if spec.read_only:
+        return ConfigError(name, value, f'no live change ({spec.read_only_reason})')
+    return None
+
+
+def refuse_live_changes(specs: Mapping[str, ParamSpec], parameters) -> SetParametersResult:
+    """An on-set-parameters callback for a node none of whose parameters may change live: the first
+    parameter's refusal (live_change_refusal), or success for an empty set."""
+    for parameter in parameters:
+        refusal = live_change_refusal(specs, parameter.name, parameter.value) or ConfigError(
+            parameter.name, parameter.value, 'no live change (fixed for the node lifetime)')
+        return SetParametersResult(successful=False, reason=str(refusal))
+    return SetParametersResult(successful=True)
 
 
 def check_no_unknown_parameters(node) -> None:
