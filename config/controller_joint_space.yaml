@@ -1,5 +1,5 @@
 # Controller node parameters, joint space (standard ROS 2 form: ros2 run ... --params-file).
-sit_controller:
+/**:   # every node name and namespace (e.g. -r __ns:=/left): the file is for one node; pass it to that one
   ros__parameters:
     joint_names: [fr3_joint1, fr3_joint2, fr3_joint3, fr3_joint4, fr3_joint5, fr3_joint6, fr3_joint7]
     control_period_s: 0.001

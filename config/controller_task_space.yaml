@@ -1,7 +1,7 @@
 # Controller node parameters, task space (paper case b; standard ROS 2 form: --params-file).
 # Stack x = [p (3, m); [r31, r32] (2); q3, q7 (2, rad)] of the flange: 7 components, W = J^-1 (damped
 # near singularities). Tuning: docs/theory-task-space.md.
-sit_controller:
+/**:   # every node name and namespace (e.g. -r __ns:=/left): the file is for one node; pass it to that one
   ros__parameters:
     joint_names: [fr3_joint1, fr3_joint2, fr3_joint3, fr3_joint4, fr3_joint5, fr3_joint6, fr3_joint7]
     control_period_s: 0.001

@@ -1,5 +1,5 @@
 # MuJoCo FR3 bridge (ros2 run sit_controller sim_bridge --ros-args --params-file config/sim_bridge.yaml).
-sim_bridge:
+/**:   # every node name and namespace (e.g. -r __ns:=/left)
   ros__parameters:
     mode: realtime            # lockstep (deterministic, waits for each command) | realtime (1 kHz wall clock)
     state_topic: /franka/joint_states

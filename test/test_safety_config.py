@@ -5,7 +5,7 @@ a node that wrongly started would arm and command."""
 import re
 
 import pytest
-from ros_helpers import HOME_Q, StateFeeder, ros_domain, wait_for  # noqa: F401
+from ros_helpers import HOME_Q, ROOT, StateFeeder, ros_domain, wait_for  # noqa: F401
 
 from std_msgs.msg import Float64MultiArray  # noqa: E402
 
@@ -39,6 +39,14 @@ CASES = {   # name -> (parameter file text, fragments the refusal line must cont
                                  ["parameter 'reference.goal_rad[3]' = 0.5", '[-3.0421, -0.1518]']),
     'state_timeout_out_of_range': (params('    state_timeout_s: 0.0\n'),
                                    ["parameter 'state_timeout_s' = 0.0", '[0.001, 10.0]']),
+    # files that say nothing for this node: rclpy would start it on its defaults without a word
+    'node_name_typo': ('sit_controler:\n  ros__parameters:\n    gains:\n      rho: 2.0\n',
+                       ["node_name_typo.yaml has the sections ['sit_controler']", "'sit_controller'", "'/**'"]),
+    'empty_file': ('', ['empty_file.yaml has an empty file', 'a section for this node']),
+    'scalar_only': ('just a string\n', ['scalar_only.yaml has a str, not a mapping']),
+    'binary_file': (bytes(range(256)) * 4, ['binary_file.yaml: expected a YAML text file (byte 128 is not UTF-8)']),
+    'over_1_mib': (params('    gains:\n      rho: 2.0\n') + ('#' * 99 + '\n') * 20_000,
+                   ['over_1_mib.yaml has 2000061 bytes: expected at most 1048576 bytes']),
 }
 
 
@@ -50,7 +58,7 @@ def test_each_bad_parameter_file_is_refused_naming_key_value_and_allowed(ros_dom
         nodes = {}
         for name, (text, _) in CASES.items():
             path = tmp_path / f'{name}.yaml'
-            path.write_text(text)
+            path.write_bytes(text if isinstance(text, bytes) else text.encode())
             nodes[name] = start(MODULE, ['--params-file', str(path)], name)
         codes = {name: node.wait(60.0) for name, node in nodes.items()}
     finally:
@@ -96,3 +104,25 @@ def test_bridge_refuses_an_unknown_parameter_naming_the_closest(ros_domain):
     node = start('sim_bridge.bridge_node', ['-p', 'mdoe:=realtime'], 'bridge')
     assert node.wait(60.0) == 2
     assert "refusing to start: parameter 'mdoe' = 'realtime'" in node.log() and "did you mean 'mode'?" in node.log()
+
+
+def test_shipped_configs_apply_under_a_namespace_and_a_node_keyed_file_is_refused_there(ros_domain, tmp_path):
+    """config/*.yaml are keyed '/**': under -r __ns:=/left their values are the node's (rclpy matches a
+    'sit_controller:' key only to /sit_controller and would start /left/sit_controller on its defaults)."""
+    _, start, probe = ros_domain
+    left = ['-r', '__ns:=/left']
+    controller = start(MODULE, ['--params-file', str(ROOT / 'config' / 'controller_joint_space.yaml'), *left],
+                       'controller')
+    bridge = start('sim_bridge.bridge_node', ['--params-file', str(ROOT / 'config' / 'sim_bridge.yaml'), *left,
+                                              '-p', 'state_topic:=/left/unused', '-p', 'command_topic:=/left/unused_cmd'],
+                   'bridge')
+    node_keyed = tmp_path / 'node_keyed.yaml'
+    node_keyed.write_text(params('    gains:\n      rho: 2.0\n'))
+    refused = start(MODULE, ['--params-file', str(node_keyed), *left], 'refused')
+    assert probe.get_parameters('left/sit_controller', ['gains.rho', 'gains.omega']) == {'gains.rho': 6.0,
+                                                                                         'gains.omega': 0.5}
+    assert probe.get_parameters('left/sim_bridge', ['mode']) == {'mode': 'realtime'}
+    assert refused.wait(60.0) == 2
+    assert "has the sections ['sit_controller']: expected a section for this node: a top-level key " \
+           "'sit_controller', '/left/sit_controller' or '/**'" in refused.log()
+    assert controller.proc.poll() is None and bridge.proc.poll() is None

@@ -373,6 +373,8 @@ def read_yaml(path: str | Path) -> Any:
         text = path.read_text()
     except OSError as err:
         raise ConfigError(str(path), None, f'a readable YAML file ({err.strerror})') from err
+    except UnicodeDecodeError as err:
+        raise ConfigError(str(path), None, f'a YAML text file (byte {err.start} is not UTF-8)') from err
     try:
         return yaml.safe_load(text)
     except yaml.YAMLError as err:

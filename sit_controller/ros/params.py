@@ -13,13 +13,15 @@ from __future__ import annotations
 
 import difflib
 import math
+import os
+import re
 from collections.abc import Iterable, Mapping
 from typing import Any
 
 from rcl_interfaces.msg import FloatingPointRange, IntegerRange, ParameterDescriptor, ParameterType, SetParametersResult
 from rclpy.parameter import Parameter
 
-from sit_controller.core.config import ConfigError, ParamSpec
+from sit_controller.core.config import ConfigError, ParamSpec, read_yaml
 from sit_controller.models import HOME_Q, JOINT_NAMES
 
 _ROS_TYPES = {
@@ -257,3 +259,85 @@ def check_no_unknown_parameters(node) -> None:
         close = difflib.get_close_matches(name, sorted(declared), n=1)
         hint = f"did you mean '{close[0]}'?" if close else f"see 'ros2 param list /{node.get_name()}'"
         raise ConfigError(name, parameter.value, f'a declared parameter name ({hint})')
+
+
+MAX_PARAMETER_FILE_BYTES = 1 << 20     # 1 MiB: a parameter file of these nodes is a few kB
+
+
+def _ros_arguments(argv: list[str]) -> list[str]:
+    """The arguments between each --ros-args and the next '--' (or the end)."""
+    ros, inside = [], False
+    for arg in argv:
+        if arg == '--ros-args':
+            inside = True
+        elif arg == '--':
+            inside = False
+        elif inside:
+            ros.append(arg)
+    return ros
+
+
+def node_fully_qualified_name(argv: list[str], node_name: str) -> str:
+    """The node's name after the command line's `-r [node:]__ns:=` / `__node:=` remaps (as rcl applies
+    them: a rule with a node prefix applies only to that node)."""
+    namespace, name = '/', node_name
+    ros = _ros_arguments(argv)
+    for flag, rule in zip(ros, ros[1:]):
+        if flag not in ('-r', '--remap') or ':=' not in rule:
+            continue
+        source, target = rule.split(':=', 1)
+        node, _, source = source.rpartition(':')
+        if node and node != node_name:
+            continue
+        if source == '__ns':
+            namespace = target if target.startswith('/') else '/' + target
+        elif source in ('__node', '__name'):
+            name = target
+    return namespace.rstrip('/') + '/' + name
+
+
+def section_matches(key: str, fully_qualified_name: str) -> bool:
+    """Whether a parameter file's top-level key applies to the node, as rcl/rclpy match it: a leading
+    '/' is implied, '/*' is one name token and '/**' any number of them."""
+    key = key if key.startswith('/') else '/' + key
+    pattern = re.escape(key).replace(r'/\*\*', r'(/\w+)*').replace(r'/\*', r'(/\w+)')
+    return re.fullmatch(pattern, fully_qualified_name) is not None
+
+
+def check_parameter_files(argv: list[str], node_name: str) -> None:
+    """Refuse, before rcl reads them, the --params-file files that would start the node on its
+    defaults without a word: over MAX_PARAMETER_FILE_BYTES, not UTF-8 text, not YAML, not a mapping
+    (empty, a scalar), or with no section for this node (its name, its namespaced name, a wildcard
+    such as '/**'). ConfigError names the file and the sections found."""
+    ros = _ros_arguments(argv)
+    fully_qualified_name = node_fully_qualified_name(argv, node_name)
+    for flag, path in zip(ros, ros[1:]):
+        if flag != '--params-file':
+            continue
+        try:
+            size = os.stat(path).st_size
+        except OSError as err:
+            raise ConfigError(path, None, f'a readable YAML file ({err.strerror})') from err
+        if size > MAX_PARAMETER_FILE_BYTES:
+            raise ConfigError(path, f'{size} bytes',
+                              f'at most {MAX_PARAMETER_FILE_BYTES} bytes (a parameter file of this node is a few kB)')
+        document = read_yaml(path)
+        expected = (f"a section for this node: a top-level key '{node_name}', '{fully_qualified_name}' or '/**' "
+                    "with a 'ros__parameters' mapping")
+        if not isinstance(document, Mapping):
+            found = 'an empty file' if document is None else f'a {type(document).__name__}, not a mapping'
+            raise ConfigError(path, found, expected)
+        sections = [key for key in document if isinstance(key, str) and section_matches(key, fully_qualified_name)]
+        if not sections:
+            raise ConfigError(path, f'the sections {sorted(map(str, document))}', expected)
+        for key in sections:
+            section = document[key]
+            if not isinstance(section, Mapping) or not isinstance(section.get('ros__parameters'), Mapping):
+                raise ConfigError(f'{path}: {key}', repr(section), "a mapping with a 'ros__parameters' mapping")
+
+
+def parameter_file_problem(err: ConfigError) -> str:
+    """The refusal line of a parameter file (ConfigError of check_parameter_files or read_yaml)."""
+    if err.value is None:
+        return f'cannot read the parameter file {err.field}: expected {err.allowed}'
+    return f'the parameter file {err.field} has {err.value}: expected {err.allowed}'

@@ -32,6 +32,7 @@ from rclpy.callback_groups import CallbackGroup
 from rclpy.guard_condition import GuardCondition
 from rclpy.impl.implementation_singleton import rclpy_implementation as _rclpy
 
+from sit_controller.ros import params
 from sit_controller.ros.threads import lower_this_thread_priority
 
 
@@ -194,7 +195,7 @@ def params_file_problem(argv: list[str]) -> str:
             try:
                 read_yaml(path)
             except ConfigError as err:
-                return f'cannot read the parameter file {err.field}: expected {err.allowed}'
+                return params.parameter_file_problem(err)
     return ''
 
 
@@ -207,6 +208,12 @@ def run_node(node_name: str, node_factory: Callable, args: list[str] | None = No
     from rclpy.signals import SignalHandlerOptions
 
     from sit_controller.core.config import ConfigError
+    try:        # files that would start the node on its defaults without a word, refused before rcl reads them
+        params.check_parameter_files(list(sys.argv if args is None else args), node_name)
+    except ConfigError as err:
+        print(f'[FATAL] [{node_name}]: refusing to start: {params.parameter_file_problem(err)}', file=sys.stderr,
+              flush=True)
+        return 2
     try:
         rclpy.init(args=args, signal_handler_options=SignalHandlerOptions.NO)
     except Exception as err:    # rclpy's RCLError: e.g. a --params-file that is not valid YAML
