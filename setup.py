@@ -36,6 +36,8 @@ setup(
             'sit-controller = sit_controller.ros.controller_node:main',
             'sim_bridge = sim_bridge.bridge_node:main',
             'sit-sim-bridge = sim_bridge.bridge_node:main',
+            'command_guard = sit_controller.ros.command_guard:main',
+            'sit-command-guard = sit_controller.ros.command_guard:main',
             'sit-compare = sit_controller.experiment.compare:main',
             'sit-record = sit_controller.bag.record:main',
             'sit-replay = sit_controller.bag.replay:main',

@@ -358,7 +358,8 @@ class BridgeNode(Node):
         misses (ticks whose state no command followed before the next tick), CPU use of this process."""
         window_s = max(self._stats_window_ns[1] - self._stats_window_ns[0], 1) * 1e-9
         ticks = self.stats['ticks']
-        result = {'mode': self.mode, 'on_command_loss': self.p['on_command_loss'], 'ticks': ticks, 'commands': self.stats['commands'],
+        result = {'mode': self.mode, 'on_command_loss': self.p['on_command_loss'], 'ticks': ticks,
+                  'commands': self.stats['commands'],
                   'window_s': window_s if self.stats['commands'] else 0.0,
                   'command_rate_hz': self.stats['commands'] / window_s if self.stats['commands'] > 1 else 0.0,
                   'deadline_misses': self.stats['deadline_misses'],
@@ -383,7 +384,8 @@ class BridgeNode(Node):
     def _publish_diagnostics(self) -> None:
         wall_s = time.monotonic() - self._started_wall
         status = DiagnosticStatus(name=f'{self.get_name()}: simulated FR3', hardware_id='mujoco_fr3')
-        values = {'mode': self.mode, 'on_command_loss': self.p['on_command_loss'], 'sim_time_s': self.plant.time_s, 'wall_time_s': wall_s,
+        values = {'mode': self.mode, 'on_command_loss': self.p['on_command_loss'], 'sim_time_s': self.plant.time_s,
+                  'wall_time_s': wall_s,
                   'real_time_factor': self.plant.time_s / max(wall_s, 1e-9), 'commanded': self.commanded,
                   'comms_violation': self.comms_violation, 'consecutive_missed_ticks': self.consecutive_missed,
                   'held_nonzero_ticks': self.held_nonzero_ticks, 'held_nonzero_ticks_max': self.held_nonzero_ticks_max,

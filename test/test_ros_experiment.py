@@ -47,3 +47,34 @@ def test_case_a_over_ros_meets_the_bounds_and_matches_in_process(ros_run):
                            wall_time_s=wall_time_s)
     assert summary['max_err_after_T'] == pytest.approx(in_process['max_err_after_T'], abs=1e-6)
     assert summary['settle_time_s'] == in_process['settle_time_s']
+
+
+def test_a_run_that_cannot_progress_ends_within_its_duration_plus_60_s_naming_the_reason(tmp_path, monkeypatch):
+    """One CPU-bound process per core, and a bridge that never steps (alive, silent: a stalled
+    simulator): the run ends with RosTransportError saying what it waited for and how far it got,
+    within duration + 60 s of wall time (the bound the run promises), nodes stopped included."""
+    import dataclasses
+    import time
+
+    from sit_controller.experiment import ros_transport
+
+    scenario = dataclasses.replace(load_scenario(SCENARIO), duration_s=1.0)
+    node_argv = ros_transport._node_argv
+
+    def stalled_bridge(module, params_file):
+        if module == 'sim_bridge.bridge_node':
+            return [sys.executable, '-c', 'import time; time.sleep(600)']
+        return node_argv(module, params_file)
+
+    monkeypatch.setattr(ros_transport, '_node_argv', stalled_bridge)
+    burners = [subprocess.Popen([sys.executable, '-c', 'while True: pass']) for _ in range(os.cpu_count() or 1)]
+    try:
+        started = time.monotonic()
+        with pytest.raises(ros_transport.RosTransportError, match='receiving 1000 telemetry ticks: 0 received'):
+            ros_transport.run_over_ros(scenario, tmp_path, domain_id=next_domain_id())
+        elapsed_s = time.monotonic() - started
+    finally:
+        for burner in burners:
+            burner.kill()
+            burner.wait()
+    assert elapsed_s <= scenario.duration_s + 60.0, elapsed_s

@@ -114,7 +114,7 @@ def test_shipped_configs_apply_under_a_namespace_and_a_node_keyed_file_is_refuse
     controller = start(MODULE, ['--params-file', str(ROOT / 'config' / 'controller_joint_space.yaml'), *left],
                        'controller')
     bridge = start('sim_bridge.bridge_node', ['--params-file', str(ROOT / 'config' / 'sim_bridge.yaml'), *left,
-                                              '-p', 'state_topic:=/left/unused', '-p', 'command_topic:=/left/unused_cmd'],
+                                              '-p', 'state_topic:=/left/states', '-p', 'command_topic:=/left/efforts'],
                    'bridge')
     node_keyed = tmp_path / 'node_keyed.yaml'
     node_keyed.write_text(params('    gains:\n      rho: 2.0\n'))

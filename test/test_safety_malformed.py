@@ -1,6 +1,7 @@
 """Malformed serialized JointStates (truncated at many lengths, bytes mutated) published as raw bytes
 by a second process on the state topic, against the running controller on both executors: the node
-stays up, counts each one (as malformed, or as the bad state rclpy's deserializer makes of it), answers none of them while armed (the forwarder holds the last command),
+stays up, counts each one (as malformed, or as the bad state rclpy's deserializer makes of it),
+answers none of them while armed (the forwarder holds the last command),
 and every command it sends is finite."""
 import math
 

@@ -114,11 +114,17 @@ def _node_argv(module: str, params_file: Path) -> list[str]:
     return [sys.executable, '-m', module, '--ros-args', '--params-file', str(params_file)]
 
 
+BUDGET_OVER_DURATION_S = 60.0     # the whole run, start-up to stopped nodes, ends within duration + this
+STOP_RESERVE_S = 10.0             # of which kept for stopping the two nodes (SIGINT, then SIGKILL)
+
+
 def run_over_ros(scenario: Scenario, work_dir: Path, *, domain_id: int | None = None,
                  timeout_s: float | None = None, bridge_results: Path | None = None) -> tuple[Recording, float, dict]:
     """Run the scenario over ROS; returns (recording, wall time of the loop (s), extras).
 
-    work_dir receives the two parameter files and the two node logs. Raises RosTransportError.
+    Every wait is bounded by one deadline: the run ends (complete, or RosTransportError naming what
+    it was waiting for and how far it got) within timeout_s (default duration + 60 s) of wall time,
+    the nodes stopped included. work_dir receives the two parameter files and the two node logs.
     """
     import rclpy
     from rclpy.context import Context
@@ -129,7 +135,8 @@ def run_over_ros(scenario: Scenario, work_dir: Path, *, domain_id: int | None = 
 
     domain_id = default_domain_id() if domain_id is None else domain_id
     ticks = int(round(scenario.duration_s / PLANT_DT_S))
-    timeout_s = 120.0 + 20.0 * scenario.duration_s if timeout_s is None else timeout_s
+    timeout_s = scenario.duration_s + BUDGET_OVER_DURATION_S if timeout_s is None else timeout_s
+    run_deadline = time.monotonic() + timeout_s - STOP_RESERVE_S
     work_dir = Path(work_dir)
     work_dir.mkdir(parents=True, exist_ok=True)
     files = {}
@@ -160,31 +167,42 @@ def run_over_ros(scenario: Scenario, work_dir: Path, *, domain_id: int | None = 
     executor.add_node(node)
     processes: list[_Process] = []
 
-    def spin_until(condition, limit_s: float, what: str) -> None:
-        deadline = time.monotonic() + limit_s
+    def spin_until(condition, limit_s: float, what) -> None:
+        """Spin until condition(), a node exits, limit_s or the run's deadline; `what()` says what and how far."""
+        entered = time.monotonic()
+        deadline = min(entered + limit_s, run_deadline)
         while not condition():
             for p in processes:
                 if not p.alive():
-                    raise RosTransportError(f'{p.name} exited with {p.proc.returncode} while {what}:\n{p.tail()}')
+                    raise RosTransportError(f'{p.name} exited with {p.proc.returncode} while {what()}:\n{p.tail()}')
             if time.monotonic() > deadline:
-                raise RosTransportError(f'timed out after {limit_s:.0f} s {what}')
+                budget = '' if deadline < run_deadline else \
+                    f' (the run is bounded by duration + {BUDGET_OVER_DURATION_S:.0f} s = {timeout_s:.0f} s)'
+                raise RosTransportError(f'timed out after {time.monotonic() - entered:.0f} s {what()}{budget}')
             executor.spin_once(timeout_sec=0.05)
+
+    def receiving() -> str:
+        elapsed_s = time.monotonic() - started
+        rtf = len(rows) * PLANT_DT_S / elapsed_s if elapsed_s > 0 else 0.0
+        return (f'receiving {ticks} telemetry ticks: {len(rows)} received, real-time factor {rtf:.2f}, bridge '
+                f"at sim time {bridge_status.get('sim_time_s', '?')} s (a loaded machine runs lockstep slower "
+                'than real time)')
 
     try:
         processes.append(_Process('controller', _node_argv('sit_controller.ros.controller_node', files['controller']),
                                   env, work_dir))
         # the telemetry must be matched before the first state exists: start the bridge after
-        spin_until(lambda: subscription.get_publisher_count() >= 1, 60.0, 'waiting for the controller')
+        spin_until(lambda: subscription.get_publisher_count() >= 1, timeout_s, lambda: 'waiting for the controller')
         settle = time.monotonic() + 0.3
-        spin_until(lambda: time.monotonic() > settle, 5.0, 'letting discovery settle')
+        spin_until(lambda: time.monotonic() > settle, 5.0, lambda: 'letting discovery settle')
         started = time.monotonic()
         processes.append(_Process('bridge', _node_argv('sim_bridge.bridge_node', files['bridge']), env, work_dir))
-        spin_until(lambda: len(rows) >= ticks, timeout_s, f'receiving {ticks} telemetry ticks')
+        spin_until(lambda: len(rows) >= ticks, timeout_s, receiving)
         wall_time_s = time.monotonic() - started
         diagnostics_seen = time.monotonic() + 1.5      # the bridge's last diagnostics (lockstep misses)
-        spin_until(lambda: time.monotonic() > diagnostics_seen, 5.0, 'reading the bridge diagnostics')
+        spin_until(lambda: time.monotonic() > diagnostics_seen, 5.0, lambda: 'reading the bridge diagnostics')
     finally:
-        codes = {p.name: p.stop() for p in reversed(processes)}
+        codes = {p.name: p.stop(STOP_RESERVE_S / 2 - 1.0) for p in reversed(processes)}
         executor.shutdown()
         node.destroy_node()
         rclpy.shutdown(context=context)

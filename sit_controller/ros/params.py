@@ -139,6 +139,21 @@ BRIDGE_PARAMETERS: tuple[ParamSpec, ...] = (
               read_only_reason=_WIRING),
 )
 
+# --- command guard node: zero on the forwarder's topic when the controller's commands stop
+GUARD_PARAMETERS: tuple[ParamSpec, ...] = (
+    ParamSpec('command_topic', 'string', '/effort_controller/commands',
+              "the forwarder's std_msgs/Float64MultiArray effort topic (the controller's command_topic)",
+              read_only_reason=_WIRING),
+    ParamSpec('command_timeout_s', 'double', 0.01,
+              'wall time (s) after the last non-zero command the forwarder would apply after which zero is '
+              'commanded (the forwarder holds the last command for ever)', 0.002, 1.0, read_only_reason=_WATCHDOG),
+    ParamSpec('joint_count', 'integer', len(JOINT_NAMES),
+              'number of efforts in a command the forwarder applies (its joints parameter)', 1, 64,
+              read_only_reason=_WIRING),
+    ParamSpec('diagnostics_period_s', 'double', 0.5, 'period of /diagnostics (s, wall clock)', 0.05, 60.0,
+              read_only_reason=_WIRING),
+)
+
 
 def descriptor(spec: ParamSpec) -> ParameterDescriptor:
     """The ParameterDescriptor of a spec: type, description (with units and allowed values), range
@@ -231,7 +246,7 @@ def live_change_refusal(specs: Mapping[str, ParamSpec], name: str, value: Any) -
     rclpy's own (RCLPY_PARAMETERS), or a name outside the table. Type and range are checked by the caller."""
     spec = specs.get(name)
     if spec is None:
-        reason = RCLPY_PARAMETERS.get(name, f"a parameter of this node's table (see 'ros2 param list')")
+        reason = RCLPY_PARAMETERS.get(name, "a parameter of this node's table (see 'ros2 param list')")
         return ConfigError(name, value, f'no live change ({reason})')
     if spec.read_only:
         return ConfigError(name, value, f'no live change ({spec.read_only_reason})')

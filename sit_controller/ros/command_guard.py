@@ -1,0 +1,139 @@
+"""ROS 2 node `command_guard`: zero torque on the forwarder's topic when the controller's commands stop.
+
+On the real FR3 the JointGroupEffortController forwarder applies the last command it received for
+ever, and libfranka's watchdog sees only its own network link: a controller that dies (SIGKILL, a
+crash) or stalls (SIGSTOP, a swap storm, a debugger) leaves its last torque on the arm. This node
+watches the command topic and, when no command the forwarder would apply has come for
+command_timeout_s (wall clock) while the last one was not zero, publishes one zero command there.
+
+    sub  command_topic  std_msgs/Float64MultiArray (default /effort_controller/commands), raw bytes
+    pub  command_topic  the same topic: a zero of joint_count efforts, once per loss of commands
+    pub  /diagnostics   diagnostic_msgs/DiagnosticArray every diagnostics_period_s
+
+Which messages count as a command is what the forwarder does with them: finite and of joint_count
+values (anything else it drops, and keeps holding the previous one). A zero command ends the watch
+(a held zero is the safe command: the arm floats in the robot's gravity compensation), so the
+guard's own zero, echoed back to it, and a controller that answers with zeros while not armed start
+nothing. The guard is a second publisher on the forwarder's topic by design: relaying the
+controller's commands through it would add a hop to the 1 kHz loop and make it a second process
+the arm's torque depends on; it publishes only when the controller has gone silent. It never
+publishes on its own stop (a running controller would be overridden for a tick).
+"""
+from __future__ import annotations
+
+import sys
+import time
+from collections import Counter
+
+import numpy as np
+from diagnostic_msgs.msg import DiagnosticArray, DiagnosticStatus, KeyValue
+from rclpy.clock import Clock, ClockType
+from rclpy.node import Node
+from rclpy.qos import QoSProfile, ReliabilityPolicy
+from std_msgs.msg import Float64MultiArray
+
+from sit_controller.ros import cdr, params, rt
+
+NODE_NAME = 'command_guard'
+QOS = QoSProfile(depth=10, reliability=ReliabilityPolicy.RELIABLE)   # the forwarder's SystemDefaults
+IDLE_WAIT_NS = 50_000_000          # wait while nothing non-zero is held (stop and diagnostics stay prompt)
+
+
+class CommandGuard(Node):
+    """The guard; `run()` is its loop (module docstring), diagnostics spin in an executor thread."""
+
+    def __init__(self, **node_kwargs):
+        super().__init__(NODE_NAME, **node_kwargs)
+        params.declare(self, params.GUARD_PARAMETERS)
+        params.check_no_unknown_parameters(self)
+        p = params.read(self, params.GUARD_PARAMETERS)
+        specs = {spec.name: spec for spec in params.GUARD_PARAMETERS}
+        self.add_on_set_parameters_callback(lambda parameters: params.refuse_live_changes(specs, parameters))
+        self.topic = p['command_topic']
+        self.timeout_ns = round(p['command_timeout_s'] * 1e9)
+        self.joint_count = p['joint_count']
+        self._zero = cdr.Float64ArrayEncoder(self.joint_count).to_bytes()
+        self.publisher = self.create_publisher(Float64MultiArray, self.topic, QOS)
+        self.subscription = self.create_subscription(Float64MultiArray, self.topic, lambda msg: None, QOS, raw=True,
+                                                     callback_group=rt.DedicatedGroup())
+        self._waiter = rt.RawSubscriptionWaiter(self.subscription, self.context)
+        self.deadline_ns: int | None = None    # set while a non-zero command is held by the forwarder
+        self.last_command_ns = 0
+        self.counts = Counter()   # commands (non-zero, applied), zero_commands_seen, ignored, zeros_commanded
+        self.stop_requested = False
+        self.diagnostics_pub = self.create_publisher(DiagnosticArray, '/diagnostics', 10)
+        self.create_timer(p['diagnostics_period_s'], self._publish_diagnostics,
+                          clock=Clock(clock_type=ClockType.STEADY_TIME))
+        self.get_logger().info(f"watching '{self.topic}': zero after {p['command_timeout_s'] * 1e3:.1f} ms "
+                               'without a command while a non-zero one is held')
+
+    def on_command(self, raw: bytes, now_ns: int) -> None:
+        """One message on the topic, judged as the forwarder judges it."""
+        try:
+            values = cdr.float64_array_data(raw)
+        except cdr.CdrError:
+            values = None
+        if values is None or values.size != self.joint_count or not np.isfinite(values).all():
+            self.counts['ignored'] += 1           # the forwarder drops it and holds the previous command
+            return
+        self.last_command_ns = now_ns
+        if values.any():
+            self.counts['commands'] += 1
+            self.deadline_ns = now_ns + self.timeout_ns
+        else:
+            self.counts['zero_commands_seen'] += 1
+            self.deadline_ns = None               # a zero is held: nothing to guard
+
+    def check(self, now_ns: int) -> None:
+        """Past the deadline: command zero (once per loss of commands)."""
+        if self.deadline_ns is None or now_ns < self.deadline_ns:
+            return
+        silent_ms = (now_ns - self.last_command_ns) * 1e-6
+        self.deadline_ns = None
+        self.publisher.publish(self._zero)
+        self.counts['zeros_commanded'] += 1
+        self.get_logger().error(f"no command on '{self.topic}' for {silent_ms:.1f} ms while a non-zero one was "
+                                'held: zero commanded (the forwarder holds the last command for ever)')
+
+    def run(self) -> None:
+        spinner = rt.ExecutorThread(self).start()
+        rt.tune_process()
+        waiter = self._waiter
+        try:
+            while not self.stop_requested and self.context.ok():
+                deadline = self.deadline_ns
+                waiter.wait(IDLE_WAIT_NS if deadline is None else max(deadline - time.monotonic_ns(), 0))
+                while (raw := waiter.take()) is not None:
+                    self.on_command(raw, time.monotonic_ns())
+                self.check(time.monotonic_ns())
+        finally:
+            spinner.stop()
+
+    def request_stop(self) -> None:
+        self.stop_requested = True
+        self._waiter.wake()
+
+    def _publish_diagnostics(self) -> None:
+        status = DiagnosticStatus(name=f'{self.get_name()}: command watchdog', hardware_id=self.topic)
+        age_s = (time.monotonic_ns() - self.last_command_ns) * 1e-9 if self.last_command_ns else float('inf')
+        values = {'watching': self.deadline_ns is not None, 'command_age_s': age_s,
+                  'publishers': self.subscription.get_publisher_count(),
+                  **{key: self.counts[key] for key in ('commands', 'zero_commands_seen', 'ignored', 'zeros_commanded')}}
+        status.values = [KeyValue(key=k, value=str(v)) for k, v in values.items()]
+        if self.counts['zeros_commanded'] and self.deadline_ns is None:
+            status.level = DiagnosticStatus.WARN
+            status.message = f"commands stopped {self.counts['zeros_commanded']} time(s): zero commanded"
+        else:
+            status.level = DiagnosticStatus.OK
+            status.message = 'watching' if self.deadline_ns else 'no non-zero command held'
+        array = DiagnosticArray(status=[status])
+        array.header.stamp = self.get_clock().now().to_msg()
+        self.diagnostics_pub.publish(array)
+
+
+def main(args: list[str] | None = None) -> int:
+    return rt.run_node(NODE_NAME, CommandGuard, args)
+
+
+if __name__ == '__main__':
+    sys.exit(main())

@@ -1,0 +1,56 @@
+"""A dead or stalled controller on the real stack: the forwarder (the bridge's default
+on_command_loss hold) applies its last torque for ever. With command_guard running, SIGKILL or
+SIGSTOP of the controller gives a zero command within 20 bridge ticks (20 ms of sim time, counted by
+the bridge: held_nonzero_ticks_max) and the arm drifts less than 0.02 rad over the next 2 s of sim
+time (measured on the bridge's published state)."""
+import signal
+
+import pytest
+from ros_helpers import CONTROLLER_PARAMS, diagnostics_values, ros_domain, wait_for  # noqa: F401
+
+from diagnostic_msgs.msg import DiagnosticArray  # noqa: E402
+from sensor_msgs.msg import JointState  # noqa: E402
+from std_msgs.msg import Float64MultiArray  # noqa: E402
+
+from sit_controller.ros import telemetry  # noqa: E402
+
+HOLD = [0.0, -0.6853981633974483, 0.0, -2.356194490192345, 0.0, 1.5707963267948966, 0.7853981633974483]
+BRIDGE = ['-p', 'mode:=realtime', '-p', 'diagnostics_period_s:=0.1']          # on_command_loss: hold (default)
+# the arm is moved 0.1 rad on joint 2 within 0.5 s and held there: killed once still, with a torque held
+CONTROLLER = ['--params-file', str(CONTROLLER_PARAMS), '-p', 'state_timeout_s:=0.2', '-p', 'reference.type:=hold',
+              '-p', f'reference.start_rad:={HOLD}', '-p', 'tbg.T_s:=[0.5]']
+
+
+def stamp_s(msg) -> float:
+    return msg.header.stamp.sec + msg.header.stamp.nanosec * 1e-9
+
+
+@pytest.mark.parametrize('fault', [signal.SIGKILL, signal.SIGSTOP], ids=['SIGKILL', 'SIGSTOP'])
+def test_command_guard_zeroes_a_dead_or_stalled_controllers_held_torque(ros_domain, fault):
+    _, start, probe = ros_domain
+    states = probe.collect(JointState, '/franka/joint_states')
+    rows = probe.collect(Float64MultiArray, '/sit_controller/telemetry')
+    diagnostics = probe.collect(DiagnosticArray, '/diagnostics')
+    start('sim_bridge.bridge_node', BRIDGE, 'bridge')
+    guard = start('sit_controller.ros.command_guard', ['-p', 'diagnostics_period_s:=0.1'], 'guard')
+    controller = start('sit_controller.ros.controller_node', CONTROLLER, 'controller')
+    bridge_status = lambda: diagnostics_values(diagnostics, 'sim_bridge')          # noqa: E731
+    guard_status = lambda: diagnostics_values(diagnostics, 'command_guard')        # noqa: E731
+    settled = lambda: rows and telemetry.unpack(rows[-1].data)['t_since_arming_s'] > 1.5   # noqa: E731
+    assert wait_for(settled, 60.0), controller.log() + guard.log()
+    assert 'SAFETY FAULT' not in controller.log()
+
+    controller.signal(fault)
+    t_fault_s = telemetry.unpack(rows[-1].data)['t_s']        # the last state the controller answered
+    assert wait_for(lambda: stamp_s(states[-1]) > t_fault_s + 2.1 and int(guard_status().get('zeros_commanded', 0)) >= 1
+                    and float(bridge_status().get('sim_time_s', 0.0)) > t_fault_s + 2.1, 60.0), guard.log()
+    assert wait_for(lambda: bridge_status().get('held_command_nm') == str([0.0] * 7)), bridge_status()
+    status = bridge_status()
+    assert status['comms_violation'] == 'False' and status['on_command_loss'] == 'hold'
+    assert int(status['held_nonzero_ticks_max']) <= 20, status          # zero within 20 ms of sim time
+    after = [s for s in states if t_fault_s <= stamp_s(s) <= t_fault_s + 2.0]
+    assert stamp_s(after[-1]) > t_fault_s + 1.99 and len(after) > 1500       # the probe saw the 2 s
+    q0 = after[0].position
+    drift = max(abs(a - b) for s in after for a, b in zip(s.position, q0))
+    assert drift < 0.02, drift
+    assert 'zero commanded' in guard.log() and guard.proc.poll() is None
