@@ -21,8 +21,8 @@ forwarder, which applies the last command forever (a dead controller's torque st
 `sit_controller.ros.command_guard` is what makes that safe); `reflex_stop` is the bare libfranka
 link: comms_loss_ticks consecutive ticks without a new command stop the robot like
 communication_constraints_violation (zero torque, commands refused) until ~/error_recovery.
-Either way `held_nonzero_ticks_max` counts the longest run of ticks a non-zero command was applied
-without a new one. Every parameter is fixed while the node runs (live sets are refused).
+Either way the bridge counts the runs of ticks a non-zero command was applied without a new one
+(`held_nonzero_ticks` now, `_last` the last run a new command ended, `_max` the longest). Every parameter is fixed while the node runs (live sets are refused).
 """
 from __future__ import annotations
 
@@ -119,6 +119,7 @@ class BridgeNode(Node):
         self.consecutive_missed = 0
         self.held_nonzero_ticks = 0       # ticks since a new command, while the held one is not zero
         self.held_nonzero_ticks_max = 0
+        self.held_nonzero_ticks_last = 0  # the length of the last such run that a new command ended
         self.counts = Counter()           # commands_accepted, dropped_non_finite, rejected_wrong_size,
         self.stop_requested = False       # rejected_while_stopped, lockstep_misses, comms_violations, overruns
 
@@ -238,6 +239,8 @@ class BridgeNode(Node):
         """One plant step with the held command; counts the run of ticks a non-zero command is applied
         without a new one (what a dead or stalled controller leaves on the arm)."""
         if new_command or not self.held_nm.any():
+            if self.held_nonzero_ticks:
+                self.held_nonzero_ticks_last = self.held_nonzero_ticks
             self.held_nonzero_ticks = 0
         else:
             self.held_nonzero_ticks += 1
@@ -389,6 +392,7 @@ class BridgeNode(Node):
                   'real_time_factor': self.plant.time_s / max(wall_s, 1e-9), 'commanded': self.commanded,
                   'comms_violation': self.comms_violation, 'consecutive_missed_ticks': self.consecutive_missed,
                   'held_nonzero_ticks': self.held_nonzero_ticks, 'held_nonzero_ticks_max': self.held_nonzero_ticks_max,
+                  'held_nonzero_ticks_last': self.held_nonzero_ticks_last,
                   'held_command_nm': [round(v, 6) for v in self.held_nm.tolist()],
                   'clipped_ticks': self.plant.clipped_ticks, 'rate_limited_ticks': self.plant.rate_limited_ticks,
                   'finished': self.finished}

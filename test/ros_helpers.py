@@ -55,11 +55,11 @@ def wait_for(condition, timeout_s: float = 20.0, period_s: float = 0.02) -> bool
 class NodeProcess:
     """`python -m module --ros-args ...` in its own process group, output to a log file."""
 
-    def __init__(self, module: str, ros_args: list[str], domain_id: int, log_path: Path):
+    def __init__(self, module: str, ros_args: list[str], domain_id: int, log_path: Path, prefix=()):
         env = dict(os.environ, ROS_DOMAIN_ID=str(domain_id), PYTHONUNBUFFERED='1')
         self.log_path = log_path
         self._log = log_path.open('w')
-        self.proc = subprocess.Popen([sys.executable, '-m', module, '--ros-args', *ros_args], env=env,
+        self.proc = subprocess.Popen([*prefix, sys.executable, '-m', module, '--ros-args', *ros_args], env=env,
                                      stdout=self._log, stderr=subprocess.STDOUT, start_new_session=True)
 
     def log(self) -> str:
@@ -185,13 +185,14 @@ def diagnostics_values(messages: list, prefix: str) -> dict:
 
 @pytest.fixture
 def ros_domain(tmp_path):
-    """(domain_id, start(module, ros_args, name) -> NodeProcess, probe); everything cleaned up."""
+    """(domain_id, start(module, ros_args, name, prefix=()) -> NodeProcess, probe); everything cleaned up.
+    prefix: a command prefix, e.g. threads.realtime_launch_prefix's chrt."""
     domain_id = next_domain_id()
     processes: list[NodeProcess] = []
     probe = Probe(domain_id)
 
-    def start(module: str, ros_args: list[str], name: str) -> NodeProcess:
-        process = NodeProcess(module, ros_args, domain_id, tmp_path / f'{name}.log')
+    def start(module: str, ros_args: list[str], name: str, prefix=()) -> NodeProcess:
+        process = NodeProcess(module, ros_args, domain_id, tmp_path / f'{name}.log', prefix)
         processes.append(process)
         return process
 
