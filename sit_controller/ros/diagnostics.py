@@ -1,0 +1,68 @@
+"""The controller node's /diagnostics status: one DiagnosticStatus 'sit_controller: control loop'.
+
+Level and message: the supervisor's life cycle first (fault latched, stale: ERROR; not armed:
+WARN), then a barrier breach (WARN), then a logging failure (WARN), else OK 'armed'. Values: the
+law's margins and counters, the state judgement's counters (every one, 0 if it never fired), the
+node's counters, the bag's state.
+"""
+from __future__ import annotations
+
+import numpy as np
+from diagnostic_msgs.msg import DiagnosticArray, DiagnosticStatus, KeyValue
+
+from sit_controller.ros.state_input import COUNTERS as STATE_COUNTERS
+
+LEVELS = {'OK': DiagnosticStatus.OK, 'WARN': DiagnosticStatus.WARN, 'ERROR': DiagnosticStatus.ERROR}
+
+
+class LoopRate:
+    """Ticks per second of the steady clock between two reports."""
+
+    def __init__(self, now_s: float):
+        self._ticks, self._t_s = 0, now_s
+
+    def rate_hz(self, ticks: int, now_s: float) -> float:
+        rate = (ticks - self._ticks) / max(now_s - self._t_s, 1e-9)
+        self._ticks, self._t_s = ticks, now_s
+        return rate
+
+
+def controller_status(name: str, controller, reader, supervisor, counts, *, rate_hz: float, age_s: float,
+                      log, log_error: str) -> DiagnosticStatus:
+    """The status of one report (see the module docstring)."""
+    c, lim = controller, controller.config.limits
+    q, dq = reader.q, reader.dq
+    values = {
+        'armed': c.armed, 'loop_rate_hz': rate_hz, 'state_age_s': age_s,
+        't_since_arming_s': (reader.t_s - c.t_armed_s) if c.armed else 0.0,
+        'barrier_margin': c.barrier_margin, 'zeta_over_omega': c.zeta_norm / c.omega,
+        'breach_ticks': c.breach_ticks, 'breach_events': c.breach_events, 'xi_norm': c.constraints.xi_norm,
+        'min_position_margin_rad': float(np.min(np.minimum(q - lim.q_min_rad, lim.q_max_rad - q))),
+        'min_velocity_margin_rad_s': float(np.min(lim.dq_max_rad_s - np.abs(dq))),
+        'log_enabled': log is not None,
+    }
+    if log:
+        values['log_dropped_messages'] = log.dropped
+    values['log_error'] = log_error
+    values['fault'] = ','.join(supervisor.faults)
+    values['supervisor_state'] = supervisor.mode
+    values['unknown_joint_names_ignored'] = reader.messages_with_unknown_names
+    values['unknown_joint_names'] = ','.join(reader.unknown_names)
+    values.update(sorted(counts.items()))
+    for key in STATE_COUNTERS:                 # every state-judgement counter, 0 if it never fired
+        values.setdefault(key, counts[key])
+    level, message = supervisor.status()
+    if level == 'OK' and c.in_breach:
+        level, message = 'WARN', 'barrier breach: |zeta| at the margin floor'
+    if level == 'OK' and log_error:
+        level, message = 'WARN', f'armed; logging failed: {log_error}'
+    status = DiagnosticStatus(name=f'{name}: control loop', hardware_id='sit_controller', level=LEVELS[level],
+                              message=message)
+    status.values = [KeyValue(key=k, value=str(v)) for k, v in values.items()]
+    return status
+
+
+def array(status: DiagnosticStatus, stamp) -> DiagnosticArray:
+    message = DiagnosticArray(status=[status])
+    message.header.stamp = stamp
+    return message

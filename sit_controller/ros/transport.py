@@ -1,0 +1,215 @@
+"""How the controller node's states come in and its commands and telemetry go out: one interface,
+two paths (parameter `executor`, docs/realtime.md).
+
+    FastTransport    the dedicated loop: waits (GIL released) on the state subscription alone, takes
+                     the serialized bytes, decodes them in place (sit_controller.ros.cdr) and publishes
+                     serialized commands; the node's other entities spin in an executor thread
+    StockTransport   rclpy's executor: the subscription callback gets a JointState object
+
+Both call the node's handlers with the node lock held:
+    on_state(message)   one received state (bytes or JointState: `contents(message)` reads it, the
+                        node's bag takes either as it is)
+    check_timeout()     the periodic stale check, every `check_period_s()`
+and publish the same values bit for bit (test_ros_fast_path). `node_path` samples state taken ->
+command published (ns), for the ticks that published a command.
+"""
+from __future__ import annotations
+
+import threading
+import time
+from collections.abc import Callable
+
+import numpy as np
+from rclpy.executors import SingleThreadedExecutor
+from rclpy.qos import QoSProfile
+from sensor_msgs.msg import JointState
+from std_msgs.msg import Float64MultiArray, MultiArrayDimension
+
+from sit_controller.ros import cdr, rt, telemetry
+from sit_controller.ros.state_input import stamp_s
+
+MIN_CHECK_PERIOD_S = 0.005
+
+
+class Transport:
+    """The shared part: publishers, the publishing calls' contract, the handler wiring."""
+
+    executor_name = ''
+
+    def __init__(self, node, state_topic: str, command_topic: str, n_joints: int,
+                 qos: dict[str, QoSProfile], log=None):
+        self.node = node
+        self.log = log
+        self.lock = threading.RLock()     # the loop vs. the executor's other callbacks
+        self.node_path = rt.SampleRing()
+        self.commands_published = 0
+        self.tuning: dict = {}
+        self.command_pub = node.create_publisher(Float64MultiArray, command_topic, qos['command'])
+        self.telemetry_pub = node.create_publisher(Float64MultiArray, '~/telemetry', qos['telemetry'])
+        self._state_topic, self._state_qos, self._n = state_topic, qos['state'], n_joints
+        self._on_state: Callable = lambda message: None
+        self._check_timeout: Callable = lambda: None
+        self._check_period_s: Callable[[], float] = lambda: MIN_CHECK_PERIOD_S
+
+    def start(self, on_state: Callable, check_timeout: Callable, check_period_s: Callable[[], float]) -> None:
+        """Subscribe; the handlers are called with the lock held from then on."""
+        self._on_state, self._check_timeout, self._check_period_s = on_state, check_timeout, check_period_s
+        self._subscribe()
+
+    def locked(self, callback: Callable) -> Callable:
+        """callback run under the node lock (parameters, services, timers vs. the loop)."""
+        def run(*args):
+            with self.lock:
+                return callback(*args)
+        return run
+
+    def _deliver(self, message) -> None:
+        started = time.perf_counter_ns()
+        published = self.commands_published
+        with self.lock:
+            self._on_state(message)
+        if self.commands_published != published:
+            self.node_path.add(time.perf_counter_ns() - started)
+
+    def check_period_s(self) -> float:
+        return max(self._check_period_s(), MIN_CHECK_PERIOD_S)
+
+    # implemented by each path
+    def _subscribe(self) -> None:
+        raise NotImplementedError
+
+    def contents(self, message) -> tuple:
+        """(names, stamp_s, position, velocity) of a received state; raises cdr.CdrError if malformed."""
+        raise NotImplementedError
+
+    def publish_command(self, u: np.ndarray) -> None:
+        raise NotImplementedError
+
+    def publish_zero(self) -> None:
+        raise NotImplementedError
+
+    def publish_telemetry(self, controller, t_s: float, q: np.ndarray, dq: np.ndarray) -> None:
+        raise NotImplementedError
+
+    def spin(self, stop_requested: Callable[[], bool]) -> None:
+        """Run until stop_requested() or the context is shut down."""
+        raise NotImplementedError
+
+
+class FastTransport(Transport):
+    """Serialized states in a dedicated loop, serialized commands and telemetry written in place."""
+
+    executor_name = 'fast'
+
+    def __init__(self, *args, **kwargs):
+        super().__init__(*args, **kwargs)
+        self._decoder = cdr.JointStateDecoder()
+        self._command = cdr.Float64ArrayEncoder(self._n)
+        self._zero = self._command.to_bytes()
+        self._telemetry = cdr.Float64ArrayEncoder(telemetry.SIZE, telemetry.layout_dims())
+
+    def _subscribe(self) -> None:
+        subscription = self.node.create_subscription(JointState, self._state_topic, lambda msg: None,
+                                                     self._state_qos, raw=True, callback_group=rt.DedicatedGroup())
+        self._waiter = rt.RawSubscriptionWaiter(subscription, self.node.context)
+
+    def contents(self, raw: bytes) -> tuple:
+        decoder = self._decoder
+        decoder.decode(raw)
+        return decoder.names, decoder.sec + decoder.nanosec * 1e-9, decoder.position, decoder.velocity
+
+    def publish_command(self, u: np.ndarray) -> None:
+        np.copyto(self._command.data, u)
+        command = self._command.to_bytes()
+        self.command_pub.publish(command)
+        self.commands_published += 1
+        if self.log:
+            self.log.command(command)
+
+    def publish_zero(self) -> None:
+        self.command_pub.publish(self._zero)
+        if self.log:
+            self.log.command(self._zero)
+
+    def publish_telemetry(self, controller, t_s: float, q: np.ndarray, dq: np.ndarray) -> None:
+        telemetry.pack(controller, t_s, q, dq, self._telemetry.data)
+        row = self._telemetry.to_bytes()
+        self.telemetry_pub.publish(row)
+        if self.log:
+            self.log.telemetry(row)
+
+    def spin(self, stop_requested: Callable[[], bool]) -> None:
+        """Wait on the state subscription, take, deliver; the stale check every check_period_s.
+        Parameters, services, diagnostics and /clock spin in an executor thread."""
+        spinner = rt.ExecutorThread(self.node).start()
+        self.tuning = rt.tune_process()
+        waiter, context = self._waiter, self.node.context
+        next_check_ns = 0
+        try:
+            while not stop_requested() and context.ok():
+                period_ns = int(self.check_period_s() * 1e9)
+                waiter.wait(period_ns)
+                raw = waiter.take()
+                if raw is not None:
+                    self._deliver(raw)
+                now_ns = time.monotonic_ns()
+                if now_ns >= next_check_ns:
+                    next_check_ns = now_ns + period_ns
+                    with self.lock:
+                        self._check_timeout()
+        finally:
+            spinner.stop()
+
+
+class StockTransport(Transport):
+    """rclpy's executor: deserialized JointState callbacks, message objects published."""
+
+    executor_name = 'stock'
+
+    def __init__(self, *args, **kwargs):
+        super().__init__(*args, **kwargs)
+        self._command = Float64MultiArray()
+        self._zero = [0.0] * self._n
+        self._telemetry_msg = Float64MultiArray()
+        self._telemetry_msg.layout.dim = [MultiArrayDimension(label=label, size=size, stride=stride)
+                                          for label, size, stride in telemetry.layout_dims()]
+        self._telemetry = np.zeros(telemetry.SIZE)
+
+    def _subscribe(self) -> None:
+        self.node.create_subscription(JointState, self._state_topic, self._deliver, self._state_qos)
+        self.node.create_timer(self.check_period_s(), self.locked(lambda: self._check_timeout()))
+
+    def contents(self, msg: JointState) -> tuple:
+        return msg.name, stamp_s(msg.header.stamp), msg.position, msg.velocity
+
+    def publish_command(self, u: np.ndarray) -> None:
+        self._command.data = u.tolist()
+        self.command_pub.publish(self._command)
+        self.commands_published += 1
+        if self.log:
+            self.log.command(u)
+
+    def publish_zero(self) -> None:
+        self._command.data = self._zero
+        self.command_pub.publish(self._command)
+        if self.log:
+            self.log.command(self._command)
+
+    def publish_telemetry(self, controller, t_s: float, q: np.ndarray, dq: np.ndarray) -> None:
+        telemetry.pack(controller, t_s, q, dq, self._telemetry)
+        self._telemetry_msg.data = self._telemetry.tolist()
+        self.telemetry_pub.publish(self._telemetry_msg)
+        if self.log:
+            self.log.telemetry(self._telemetry)
+
+    def spin(self, stop_requested: Callable[[], bool]) -> None:
+        executor = SingleThreadedExecutor(context=self.node.context)
+        executor.add_node(self.node)
+        try:
+            while not stop_requested() and self.node.context.ok():
+                executor.spin_once(timeout_sec=0.05)
+        finally:
+            executor.remove_node(self.node)
+
+
+TRANSPORTS = {cls.executor_name: cls for cls in (FastTransport, StockTransport)}
