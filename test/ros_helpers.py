@@ -1,45 +1,45 @@
 """Launch-free ROS test helpers: a domain per test, node subprocesses, a probe node in a thread.
 
-Every test gets its own ROS_DOMAIN_ID (1..49, from the pid and a counter) with localhost-only
-discovery; node processes run in their own process group and are always killed by the fixture's
-finalizer. The probe is an rclpy node in its own Context, spun in a background thread.
+Every test gets its own ROS_DOMAIN_ID (sit_controller.ros.processes: the test range 1..49, or
+$SIT_TEST_DOMAIN_RANGE) with localhost-only discovery; node processes run in their own process group
+and are always killed by the fixture's finalizer. The probe is an rclpy node in its own Context,
+spun in a background thread.
 """
 from __future__ import annotations
 
-import itertools
 import math
-import os
-import signal
-import subprocess
-import sys
 import threading
 import time
 from pathlib import Path
 
 import pytest
+import rclpy
+from rclpy.context import Context
+from rclpy.parameter import Parameter, parameter_value_to_python
+from rclpy.qos import QoSProfile, ReliabilityPolicy
+
+from sit_controller.ros import processes
+from sit_controller.ros.processes import NodeProcess
+from sit_controller.ros.rt import ExecutorThread
 
 ROOT = Path(__file__).resolve().parents[1]
 CONTROLLER_PARAMS = ROOT / 'config' / 'controller_joint_space.yaml'
 HOME_Q = [0.0, -math.pi / 4, 0.0, -3 * math.pi / 4, 0.0, math.pi / 2, math.pi / 4]
 JOINTS = [f'fr3_joint{i}' for i in range(1, 8)]
 
-rclpy = pytest.importorskip('rclpy')
-from rclpy.context import Context  # noqa: E402
-from sit_controller.ros.rt import ExecutorThread  # noqa: E402
-from rclpy.parameter import Parameter, parameter_value_to_python  # noqa: E402
-from rclpy.qos import QoSProfile, ReliabilityPolicy  # noqa: E402
-
-os.environ['ROS_AUTOMATIC_DISCOVERY_RANGE'] = 'LOCALHOST'
-os.environ.pop('ROS_LOCALHOST_ONLY', None)
-_domains = itertools.count()
+processes.use_localhost_discovery()
 RELIABLE = QoSProfile(depth=1000, reliability=ReliabilityPolicy.RELIABLE)
 
 
 def next_domain_id() -> int:
-    """One of 1..49 from the pid and a counter; $SIT_TEST_DOMAIN_RANGE=FIRST:COUNT moves the range
-    (test suites run side by side in several checkouts each take their own)."""
-    first, count = (int(v) for v in os.environ.get('SIT_TEST_DOMAIN_RANGE', '1:49').split(':'))
-    return first + (os.getpid() * 7 + next(_domains)) % count
+    """A fresh id of the test range (processes.domain_id('test'))."""
+    return processes.domain_id('test')
+
+
+def start_node(module: str, ros_args: list[str], domain_id: int, log_path: Path) -> NodeProcess:
+    """`python -m module --ros-args ros_args` on domain_id, output to log_path (the caller kills it)."""
+    return NodeProcess(Path(log_path).stem, processes.node_argv(module, ros_args),
+                       processes.ros_environment(domain_id), log_path)
 
 
 def wait_for(condition, timeout_s: float = 20.0, period_s: float = 0.02) -> bool:
@@ -50,36 +50,6 @@ def wait_for(condition, timeout_s: float = 20.0, period_s: float = 0.02) -> bool
             return True
         time.sleep(period_s)
     return bool(condition())
-
-
-class NodeProcess:
-    """`python -m module --ros-args ...` in its own process group, output to a log file."""
-
-    def __init__(self, module: str, ros_args: list[str], domain_id: int, log_path: Path):
-        env = dict(os.environ, ROS_DOMAIN_ID=str(domain_id), PYTHONUNBUFFERED='1')
-        self.log_path = log_path
-        self._log = log_path.open('w')
-        self.proc = subprocess.Popen([sys.executable, '-m', module, '--ros-args', *ros_args], env=env,
-                                     stdout=self._log, stderr=subprocess.STDOUT, start_new_session=True)
-
-    def log(self) -> str:
-        self._log.flush()
-        return self.log_path.read_text(errors='replace')
-
-    def signal(self, signum) -> None:
-        self.proc.send_signal(signum)
-
-    def wait(self, timeout_s: float = 20.0) -> int:
-        return self.proc.wait(timeout_s)
-
-    def kill(self) -> None:
-        if self.proc.poll() is None:
-            try:
-                os.killpg(self.proc.pid, signal.SIGKILL)
-            except ProcessLookupError:
-                pass
-            self.proc.wait()
-        self._log.close()
 
 
 class Probe:
@@ -191,7 +161,7 @@ def ros_domain(tmp_path):
     probe = Probe(domain_id)
 
     def start(module: str, ros_args: list[str], name: str) -> NodeProcess:
-        process = NodeProcess(module, ros_args, domain_id, tmp_path / f'{name}.log')
+        process = start_node(module, ros_args, domain_id, tmp_path / f'{name}.log')
         processes.append(process)
         return process
 

@@ -3,7 +3,7 @@ executor path answer the same states with bit-identical commands and telemetry. 
 publishes one state, waits for both answers, then the next."""
 import numpy as np
 import pytest
-from ros_helpers import (CONTROLLER_PARAMS, JOINTS, ROOT, NodeProcess, Probe, next_domain_id,  # noqa: F401
+from ros_helpers import (CONTROLLER_PARAMS, JOINTS, ROOT, Probe, next_domain_id, start_node,  # noqa: F401
                          ros_domain, wait_for)
 
 from sensor_msgs.msg import JointState  # noqa: E402
@@ -34,9 +34,9 @@ def closed_loop_states(ticks: int):
 def test_fast_and_stock_paths_give_identical_commands(ros_domain, tmp_path):
     domain_fast, start, probe_fast = ros_domain
     probe_stock = Probe(next_domain_id())
-    stock = NodeProcess(MODULE, ['--params-file', str(CONTROLLER_PARAMS), '-p', 'executor:=stock',
-                                 '-p', 'state_timeout_s:=10.0'], probe_stock.context.get_domain_id(),
-                        tmp_path / 'stock.log')
+    stock = start_node(MODULE, ['--params-file', str(CONTROLLER_PARAMS), '-p', 'executor:=stock',
+                                '-p', 'state_timeout_s:=10.0'], probe_stock.context.get_domain_id(),
+                       tmp_path / 'stock.log')
     try:
         start(MODULE, ['--params-file', str(CONTROLLER_PARAMS), '-p', 'executor:=fast',
                        '-p', 'state_timeout_s:=10.0'], 'fast')

@@ -38,6 +38,7 @@ from pathlib import Path
 
 import yaml
 
+from sit_controller.ros import processes
 from sit_controller.ros.threads import ROBOT_PC_FIFO_PRIORITY, realtime_launch_prefix
 
 ROOT = Path(__file__).resolve().parents[2]
@@ -66,36 +67,37 @@ def law_figures(ticks: int) -> dict:
 def realtime_loop(executor: str, duration_s: float, warmup_s: float, work_dir: Path, domain_id: int,
                   launch_prefix: tuple[str, ...] = ()) -> dict:
     """The controller (executor fast|stock) against the realtime bridge; the two nodes' statistics."""
-    from sit_controller.experiment.ros_transport import _Process, ros_environment
     work_dir.mkdir(parents=True, exist_ok=True)
     bridge_results, node_results = work_dir / 'bridge_results.json', work_dir / 'controller_results.json'
     bridge_params = work_dir / 'bridge_params.yaml'
     bridge_params.write_text(yaml.safe_dump({'sim_bridge': {'ros__parameters': {
         'mode': 'realtime', 'duration_s': float(duration_s + warmup_s), 'results_path': str(bridge_results),
         'comms_loss_ticks': 100000}}}))
-    env = ros_environment(domain_id)
-    controller_argv = [*launch_prefix, sys.executable, '-m', 'sit_controller.ros.controller_node', '--ros-args', '--params-file',
-                       str(CONFIG / 'controller_joint_space.yaml'), '-p', f'executor:={executor}',
-                       '-p', f'results_path:={node_results}', '-p', 'state_timeout_s:=1.0']
-    controller = _Process('controller', controller_argv, env, work_dir)
+    env = processes.ros_environment(domain_id)
+    controller_argv = processes.node_argv(
+        'sit_controller.ros.controller_node',
+        ['--params-file', str(CONFIG / 'controller_joint_space.yaml'), '-p', f'executor:={executor}',
+         '-p', f'results_path:={node_results}', '-p', 'state_timeout_s:=1.0'], launch_prefix)
+    controller = processes.NodeProcess('controller', controller_argv, env, work_dir / 'controller.log')
     bridge = None
     try:
         time.sleep(1.5)                           # the controller's subscription exists before the first state
-        bridge = _Process('bridge', [*launch_prefix, sys.executable, '-m', 'sim_bridge.bridge_node', '--ros-args',
-                                     '--params-file', str(bridge_params)], env, work_dir)
+        bridge = processes.NodeProcess(
+            'bridge', processes.node_argv('sim_bridge.bridge_node', ['--params-file', str(bridge_params)], launch_prefix),
+            env, work_dir / 'bridge.log')
         time.sleep(1.0 + warmup_s)                # discovery, first command, the bridge's statistics warm-up
-        cpu0 = {p.name: _cpu_seconds(p.proc.pid) for p in (controller, bridge)}
+        cpu0 = {p.name: _cpu_seconds(p.pid) for p in (controller, bridge)}
         wall0 = time.monotonic()
         deadline = wall0 + duration_s + 60.0
         while not bridge_results.exists():
             for p in (controller, bridge):
                 if not p.alive():
-                    raise RuntimeError(f'{p.name} exited with {p.proc.returncode}:\n{p.tail()}')
+                    raise RuntimeError(f'{p.name} exited with {p.returncode}:\n{p.tail()}')
             if time.monotonic() > deadline:
                 raise RuntimeError(f'the bridge wrote no results in {duration_s + 60:.0f} s:\n{bridge.tail()}')
             time.sleep(0.1)
         wall = time.monotonic() - wall0
-        cpu = {p.name: (_cpu_seconds(p.proc.pid) - cpu0[p.name]) / wall for p in (controller, bridge)}
+        cpu = {p.name: (_cpu_seconds(p.pid) - cpu0[p.name]) / wall for p in (controller, bridge)}
     finally:
         codes = {p.name: p.stop() for p in (bridge, controller) if p is not None}
     bridge_stats = json.loads(bridge_results.read_text())
@@ -131,7 +133,7 @@ def _value(d: dict | None, *path, default=math.nan):
 def run(quick: bool, duration_s: float | None, out: Path, fifo_priority: int = ROBOT_PC_FIFO_PRIORITY) -> dict:
     duration_s = duration_s if duration_s is not None else (3.0 if quick else 60.0)
     warmup_s = 1.0 if quick else 3.0
-    domain_id = int(os.environ.get('SIT_ROS_DOMAIN_ID', 50 + os.getpid() % 50))
+    domain_id = processes.domain_id('bench')
     started = time.time()
     result: dict = {'date_utc': time.strftime('%Y-%m-%dT%H:%M:%SZ', time.gmtime()),
                     'command': ' '.join(shlex.quote(a) for a in ['sit-bench', *sys.argv[1:]]),

@@ -14,9 +14,10 @@ Reported (JSON, also printed):
               bag's metadata.yaml vs the controller's ticks, and the writer's dropped counter
   pass        memory growth < 20 MB per process, rate >= 995 Hz, no lost log message
 
-Both nodes run in their own ROS_DOMAIN_ID (default 90 + pid % 9) with localhost discovery; their
-logs go next to the JSON. Nothing here changes how the nodes run: they are started as a user would
-on a robot PC, under `chrt -f 10` where this user may (--fifo-priority 0: not; the report says which).
+Both nodes run in their own ROS_DOMAIN_ID ($SIT_ROS_DOMAIN_ID, else one of 90..99:
+sit_controller.ros.processes) with localhost discovery; their logs go next to the JSON. Nothing here
+changes how the nodes run: they are started as a user would on a robot PC, under `chrt -f 10`
+where this user may (--fifo-priority 0: not; the report says which).
 """
 from __future__ import annotations
 
@@ -25,8 +26,6 @@ import json
 import os
 import platform
 import shutil
-import signal
-import subprocess
 import sys
 import tempfile
 import time
@@ -34,6 +33,7 @@ from pathlib import Path
 
 import yaml
 
+from sit_controller.ros import processes
 from sit_controller.ros.threads import ROBOT_PC_FIFO_PRIORITY, realtime_launch_prefix
 
 ROOT = Path(__file__).resolve().parents[2]
@@ -102,25 +102,6 @@ class DiagnosticsWatcher:
         self._rclpy.shutdown(context=self.context)
 
 
-def _start(module: str, ros_args: list[str], env: dict, log_path: Path,
-           prefix: list[str]) -> tuple[subprocess.Popen, object]:
-    log = log_path.open('w')
-    proc = subprocess.Popen([*prefix, sys.executable, '-m', module, '--ros-args', *ros_args], env=env, stdout=log,
-                            stderr=subprocess.STDOUT, start_new_session=True)
-    return proc, log
-
-
-def _stop(proc: subprocess.Popen, timeout_s: float = 30.0) -> int:
-    if proc.poll() is None:
-        proc.send_signal(signal.SIGINT)
-        try:
-            return proc.wait(timeout_s)
-        except subprocess.TimeoutExpired:
-            os.killpg(proc.pid, signal.SIGKILL)
-            return proc.wait()
-    return proc.returncode
-
-
 def _num(values: dict, key: str, default=0.0) -> float:
     try:
         return float(values.get(key, default))
@@ -131,11 +112,9 @@ def _num(values: dict, key: str, default=0.0) -> float:
 def run(minutes: float, out: Path, *, warmup_s: float = 10.0, sample_s: float = 10.0,
         domain_id: int | None = None, keep_bag: bool = False, fifo_priority: int = ROBOT_PC_FIFO_PRIORITY) -> dict:
     out.parent.mkdir(parents=True, exist_ok=True)
-    domain_id = domain_id if domain_id is not None else 90 + os.getpid() % 9
-    env = dict(os.environ, ROS_DOMAIN_ID=str(domain_id), ROS_AUTOMATIC_DISCOVERY_RANGE='LOCALHOST',
-               PYTHONUNBUFFERED='1')
-    env.pop('ROS_LOCALHOST_ONLY', None)
-    os.environ.update(ROS_AUTOMATIC_DISCOVERY_RANGE='LOCALHOST')
+    domain_id = domain_id if domain_id is not None else processes.domain_id('soak')
+    env = processes.ros_environment(domain_id)
+    processes.use_localhost_discovery()          # the diagnostics watcher's participant
     work = Path(tempfile.mkdtemp(prefix='sit_soak_'))
     bag = work / 'soak_bag'
     logs = out.parent
@@ -143,13 +122,14 @@ def run(minutes: float, out: Path, *, warmup_s: float = 10.0, sample_s: float = 
     prefix, scheduler = realtime_launch_prefix(fifo_priority)
     watcher = DiagnosticsWatcher(domain_id)
     # the controller first (it waits for states), then the bridge (its loop starts with commands coming)
-    controller, controller_log = _start(
+    controller = processes.NodeProcess('controller', processes.node_argv(
         'sit_controller.ros.controller_node',
         ['--params-file', str(CONTROLLER_PARAMS), '-p', 'log.enabled:=true', '-p', f'log.path:={bag}',
-         '-p', 'diagnostics_period_s:=1.0'], env, logs / f'{stem}_controller.log', prefix)
+         '-p', 'diagnostics_period_s:=1.0'], prefix), env, logs / f'{stem}_controller.log')
     time.sleep(3.0)
-    bridge, bridge_log = _start('sim_bridge.bridge_node', ['-p', 'mode:=realtime', '-p', 'diagnostics_period_s:=1.0'],
-                                env, logs / f'{stem}_bridge.log', prefix)
+    bridge = processes.NodeProcess('bridge', processes.node_argv(
+        'sim_bridge.bridge_node', ['-p', 'mode:=realtime', '-p', 'diagnostics_period_s:=1.0'], prefix),
+        env, logs / f'{stem}_bridge.log')
     pids = {'bridge': bridge.pid, 'controller': controller.pid}
     samples: dict[str, list[int]] = {name: [] for name in pids}
     report: dict = {'date_utc': time.strftime('%Y-%m-%dT%H:%M:%SZ', time.gmtime()),
@@ -161,8 +141,8 @@ def run(minutes: float, out: Path, *, warmup_s: float = 10.0, sample_s: float = 
     try:
         time.sleep(warmup_s)
         for name, proc in (('bridge', bridge), ('controller', controller)):
-            if proc.poll() is not None:
-                raise RuntimeError(f'{name} exited during the warm-up (code {proc.returncode}); see its log')
+            if not proc.alive():
+                raise RuntimeError(f'{name} exited during the warm-up (code {proc.returncode}):\n{proc.tail()}')
         # a communication_constraints_violation during start-up (first ticks slow): recover once, as
         # an operator would, and count it; violations during the measured window are reported below
         bridge_now = watcher.latest.get('sim_bridge', (0, {}))[1]
@@ -180,7 +160,7 @@ def run(minutes: float, out: Path, *, warmup_s: float = 10.0, sample_s: float = 
                 value = rss_kb(pid)
                 if value is not None:
                     samples[name].append(value)
-            if bridge.poll() is not None or controller.poll() is not None:
+            if not (bridge.alive() and controller.alive()):
                 report['aborted'] = 'a node exited during the run'
                 break
         rss_end = {name: rss_kb(pid) for name, pid in pids.items()}
@@ -212,19 +192,15 @@ def run(minutes: float, out: Path, *, warmup_s: float = 10.0, sample_s: float = 
                                ('deadline_misses', 'overruns', 'comms_violations', 'consecutive_missed_ticks',
                                 'real_time_factor', 'latency_us_p50', 'latency_us_p99') if key in bridge_end}
         # clean stop: bridge first (no more states), one diagnostics round, then the controller
-        report['bridge_exit_code'] = _stop(bridge)
+        report['bridge_exit_code'] = bridge.stop(timeout_s=30.0)
         time.sleep(2.5)
         final = watcher.latest.get('sit_controller', (0, {}))[1]
         ticks = int(_num(final, 'ticks'))
-        report['controller_exit_code'] = _stop(controller)
+        report['controller_exit_code'] = controller.stop(timeout_s=30.0)
         report['log'] = log_completeness(bag, ticks, final)
     finally:
-        for proc in (bridge, controller):
-            if proc.poll() is None:
-                os.killpg(proc.pid, signal.SIGKILL)
-                proc.wait()
-        bridge_log.close()
-        controller_log.close()
+        bridge.kill()
+        controller.kill()
         watcher.close()
         if not keep_bag:
             shutil.rmtree(work, ignore_errors=True)

@@ -9,44 +9,24 @@ in-process run (noise off: same numbers up to float rounding of the stamps).
 """
 from __future__ import annotations
 
-import os
-import signal
-import subprocess
-import sys
 import time
 from pathlib import Path
 
 import numpy as np
 import yaml
 
-from sit_controller.ros import cdr, telemetry
 from sit_controller.experiment.recording import Recording
 from sit_controller.experiment.scenario import CONTROLLER_NODE_NAME, Scenario
+from sit_controller.ros import cdr, processes, telemetry
 from sit_controller.ros.params import ros_parameters_document
 
 BRIDGE_NODE_NAME = 'sim_bridge'
 TELEMETRY_TOPIC = f'/{CONTROLLER_NODE_NAME}/telemetry'
 PLANT_DT_S = 0.001
-DOMAIN_ENV = 'SIT_ROS_DOMAIN_ID'
 
 
 class RosTransportError(RuntimeError):
     """The ROS run could not start or did not deliver a complete, contiguous run."""
-
-
-def ros_environment(domain_id: int) -> dict[str, str]:
-    """The environment of a node process: its domain, localhost-only discovery."""
-    env = dict(os.environ)
-    env['ROS_DOMAIN_ID'] = str(domain_id)
-    env['ROS_AUTOMATIC_DISCOVERY_RANGE'] = 'LOCALHOST'
-    env.pop('ROS_LOCALHOST_ONLY', None)       # deprecated in Jazzy; the range above replaces it
-    env['PYTHONUNBUFFERED'] = '1'
-    return env
-
-
-def default_domain_id() -> int:
-    """$SIT_ROS_DOMAIN_ID, else one of 50..99 from the pid (tests use 1..49)."""
-    return int(os.environ.get(DOMAIN_ENV, 50 + os.getpid() % 50))
 
 
 def controller_parameters(scenario: Scenario) -> dict:
@@ -80,38 +60,9 @@ def bridge_parameters(scenario: Scenario, results_path: Path | None = None) -> d
     return ros_parameters_document(BRIDGE_NODE_NAME, flat)
 
 
-class _Process:
-    """A node subprocess in its own process group, logging to a file; stop() always cleans up."""
-
-    def __init__(self, name: str, argv: list[str], env: dict, log_dir: Path):
-        self.name = name
-        self.log_path = log_dir / f'{name}.log'
-        self._log = self.log_path.open('w')
-        self.proc = subprocess.Popen(argv, env=env, stdout=self._log, stderr=subprocess.STDOUT,
-                                     start_new_session=True)
-
-    def alive(self) -> bool:
-        return self.proc.poll() is None
-
-    def stop(self, timeout_s: float = 10.0) -> int | None:
-        """SIGINT, then SIGKILL of the process group after timeout_s; returns the exit code."""
-        if self.alive():
-            self.proc.send_signal(signal.SIGINT)
-            try:
-                self.proc.wait(timeout_s)
-            except subprocess.TimeoutExpired:
-                os.killpg(self.proc.pid, signal.SIGKILL)
-                self.proc.wait()
-        self._log.close()
-        return self.proc.returncode
-
-    def tail(self, lines: int = 15) -> str:
-        self._log.flush()
-        return '\n'.join(self.log_path.read_text(errors='replace').splitlines()[-lines:])
-
-
-def _node_argv(module: str, params_file: Path) -> list[str]:
-    return [sys.executable, '-m', module, '--ros-args', '--params-file', str(params_file)]
+def _start_node(name: str, module: str, params_file: Path, env: dict, work_dir: Path) -> processes.NodeProcess:
+    return processes.NodeProcess(name, processes.node_argv(module, ['--params-file', str(params_file)]), env,
+                                 work_dir / f'{name}.log')
 
 
 def run_over_ros(scenario: Scenario, work_dir: Path, *, domain_id: int | None = None,
@@ -127,7 +78,7 @@ def run_over_ros(scenario: Scenario, work_dir: Path, *, domain_id: int | None = 
     from diagnostic_msgs.msg import DiagnosticArray
     from std_msgs.msg import Float64MultiArray
 
-    domain_id = default_domain_id() if domain_id is None else domain_id
+    domain_id = processes.domain_id('experiment') if domain_id is None else domain_id
     ticks = int(round(scenario.duration_s / PLANT_DT_S))
     timeout_s = 120.0 + 20.0 * scenario.duration_s if timeout_s is None else timeout_s
     work_dir = Path(work_dir)
@@ -137,9 +88,8 @@ def run_over_ros(scenario: Scenario, work_dir: Path, *, domain_id: int | None = 
                            ('bridge', bridge_parameters(scenario, bridge_results))):
         files[name] = work_dir / f'{name}_params.yaml'
         files[name].write_text(yaml.safe_dump(document, sort_keys=False))
-    env = ros_environment(domain_id)
-    os.environ['ROS_AUTOMATIC_DISCOVERY_RANGE'] = 'LOCALHOST'    # this process's participant too
-    os.environ.pop('ROS_LOCALHOST_ONLY', None)
+    env = processes.ros_environment(domain_id)
+    processes.use_localhost_discovery()          # this process's participant too
 
     context = Context()
     rclpy.init(context=context, domain_id=domain_id)
@@ -158,33 +108,33 @@ def run_over_ros(scenario: Scenario, work_dir: Path, *, domain_id: int | None = 
     node.create_subscription(DiagnosticArray, '/diagnostics', on_diagnostics, 10)
     executor = SingleThreadedExecutor(context=context)
     executor.add_node(node)
-    processes: list[_Process] = []
+    nodes: list[processes.NodeProcess] = []
 
     def spin_until(condition, limit_s: float, what: str) -> None:
         deadline = time.monotonic() + limit_s
         while not condition():
-            for p in processes:
+            for p in nodes:
                 if not p.alive():
-                    raise RosTransportError(f'{p.name} exited with {p.proc.returncode} while {what}:\n{p.tail()}')
+                    raise RosTransportError(f'{p.name} exited with {p.returncode} while {what}:\n{p.tail()}')
             if time.monotonic() > deadline:
                 raise RosTransportError(f'timed out after {limit_s:.0f} s {what}')
             executor.spin_once(timeout_sec=0.05)
 
     try:
-        processes.append(_Process('controller', _node_argv('sit_controller.ros.controller_node', files['controller']),
-                                  env, work_dir))
+        nodes.append(_start_node('controller', 'sit_controller.ros.controller_node', files['controller'], env,
+                                 work_dir))
         # the telemetry must be matched before the first state exists: start the bridge after
         spin_until(lambda: subscription.get_publisher_count() >= 1, 60.0, 'waiting for the controller')
         settle = time.monotonic() + 0.3
         spin_until(lambda: time.monotonic() > settle, 5.0, 'letting discovery settle')
         started = time.monotonic()
-        processes.append(_Process('bridge', _node_argv('sim_bridge.bridge_node', files['bridge']), env, work_dir))
+        nodes.append(_start_node('bridge', 'sim_bridge.bridge_node', files['bridge'], env, work_dir))
         spin_until(lambda: len(rows) >= ticks, timeout_s, f'receiving {ticks} telemetry ticks')
         wall_time_s = time.monotonic() - started
         diagnostics_seen = time.monotonic() + 1.5      # the bridge's last diagnostics (lockstep misses)
         spin_until(lambda: time.monotonic() > diagnostics_seen, 5.0, 'reading the bridge diagnostics')
     finally:
-        codes = {p.name: p.stop() for p in reversed(processes)}
+        codes = {p.name: p.stop() for p in reversed(nodes)}
         executor.shutdown()
         node.destroy_node()
         rclpy.shutdown(context=context)

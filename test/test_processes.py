@@ -1,0 +1,112 @@
+"""sit_controller.ros.processes: the domain-id policy (ranges, environment overrides, errors) and the
+node launcher's clean-up (SIGINT first, then SIGKILL of the whole process group). No ROS process."""
+import signal
+import sys
+import time
+from pathlib import Path
+
+import pytest
+
+from sit_controller.ros import processes
+
+RUN_PURPOSES = ('experiment', 'bench', 'soak')
+
+
+@pytest.fixture
+def clean_env(monkeypatch):
+    monkeypatch.delenv(processes.DOMAIN_ENV, raising=False)
+    monkeypatch.delenv(processes.TEST_RANGE_ENV, raising=False)
+    return monkeypatch
+
+
+def poll(condition, timeout_s: float = 20.0) -> bool:
+    deadline = time.monotonic() + timeout_s
+    while not condition() and time.monotonic() < deadline:
+        time.sleep(0.02)
+    return bool(condition())
+
+
+def test_each_purpose_has_its_own_range_and_picks_inside_it(clean_env):
+    ranges = {purpose: set(range(first, first + count)) for purpose, (first, count) in processes.DOMAIN_RANGES.items()}
+    purposes = list(ranges)
+    for i, a in enumerate(purposes):
+        for b in purposes[i + 1:]:
+            assert not ranges[a] & ranges[b], (a, b)
+    for purpose in purposes:
+        assert {processes.domain_id(purpose) for _ in range(5)} <= ranges[purpose]
+
+
+def test_sit_ros_domain_id_sets_the_run_domain_but_not_the_tests(clean_env):
+    clean_env.setenv(processes.DOMAIN_ENV, '120')
+    assert [processes.domain_id(p) for p in RUN_PURPOSES] == [120, 120, 120]
+    first, count = processes.DOMAIN_RANGES['test']
+    assert first <= processes.domain_id('test') < first + count    # one domain per test, whatever the run's
+
+
+def test_sit_test_domain_range_moves_the_test_range_and_each_call_is_a_new_id(clean_env):
+    clean_env.setenv(processes.TEST_RANGE_ENV, '120:20')
+    ids = [processes.domain_id('test') for _ in range(20)]
+    assert set(ids) == set(range(120, 140))                       # consecutive tests never share a domain
+    assert processes.domain_id('experiment') in range(50, 80)     # the runs keep theirs
+
+
+@pytest.mark.parametrize('variable, value', [
+    (processes.DOMAIN_ENV, 'abc'), (processes.DOMAIN_ENV, '-1'), (processes.DOMAIN_ENV, '233'),
+    (processes.TEST_RANGE_ENV, '120'), (processes.TEST_RANGE_ENV, '120:0'), (processes.TEST_RANGE_ENV, '230:20')])
+def test_an_unusable_override_names_the_variable_the_value_and_what_is_allowed(clean_env, variable, value):
+    clean_env.setenv(variable, value)
+    purpose = 'test' if variable == processes.TEST_RANGE_ENV else 'bench'
+    with pytest.raises(processes.DomainIdError) as err:
+        processes.domain_id(purpose)
+    message = str(err.value)
+    assert f'{variable}={value!r}' in message and 'allowed' in message and '\n' not in message
+
+
+def test_node_environment_is_its_domain_with_localhost_discovery():
+    env = processes.ros_environment(7, {'ROS_LOCALHOST_ONLY': '1', 'PATH': '/bin'})
+    assert env == {'ROS_DOMAIN_ID': '7', 'ROS_AUTOMATIC_DISCOVERY_RANGE': 'LOCALHOST', 'PYTHONUNBUFFERED': '1',
+                   'PATH': '/bin'}
+
+
+def python_process(tmp_path: Path, code: str) -> processes.NodeProcess:
+    argv = [sys.executable, '-c', code]
+    return processes.NodeProcess('probe', argv, processes.ros_environment(1), tmp_path / 'probe.log')
+
+
+def gone(pid: int) -> bool:
+    """No such process, or a zombie waiting for init (it has exited)."""
+    try:
+        return Path(f'/proc/{pid}/stat').read_text().rsplit(')', 1)[1].split()[0] == 'Z'
+    except (OSError, IndexError):
+        return True
+
+
+def test_stop_lets_the_node_stop_itself_on_sigint(tmp_path):
+    node = python_process(tmp_path, (
+        'import signal, sys, time\n'
+        'signal.signal(signal.SIGINT, lambda *_: (print("safe stop"), sys.exit(0)))\n'
+        'print("ready")\n'
+        'while True: time.sleep(0.05)\n'))
+    try:
+        assert poll(lambda: 'ready' in node.log()), node.log()
+        assert node.stop() == 0
+        assert node.tail(1) == 'safe stop' and not node.alive()
+    finally:
+        node.kill()
+
+
+def test_stop_kills_the_whole_group_of_a_node_that_ignores_sigint(tmp_path):
+    node = python_process(tmp_path, (
+        'import signal, subprocess, sys, time\n'
+        'signal.signal(signal.SIGINT, signal.SIG_IGN)\n'
+        'child = subprocess.Popen([sys.executable, "-c", "import time; time.sleep(600)"])\n'
+        'print("child", child.pid)\n'
+        'while True: time.sleep(0.05)\n'))
+    try:
+        assert poll(lambda: 'child' in node.log()), node.log()
+        child_pid = int(node.log().split()[1])
+        assert node.stop(timeout_s=0.2) == -signal.SIGKILL
+        assert poll(lambda: gone(child_pid)), f'child {child_pid} of the node survived'
+        assert node.stop() == -signal.SIGKILL and node.kill() == -signal.SIGKILL    # again: no error
+    finally:
+        node.kill()
