@@ -42,7 +42,7 @@ from std_srvs.srv import Trigger
 
 from sim_bridge.plant import Fr3Plant, WrenchPulse, build_model
 from sit_controller.ros import cdr, params, rt
-from sit_controller.bench.stats import percentile_summary
+from sit_controller.stats import percentile_summary
 from sit_controller.core.config import ConfigError
 from sit_controller.models import JOINT_NAMES
 

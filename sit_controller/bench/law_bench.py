@@ -7,7 +7,7 @@ from pathlib import Path
 
 import numpy as np
 
-from sit_controller.bench.stats import percentile_summary
+from sit_controller.stats import percentile_summary
 from sit_controller.experiment.runner import CONTROLLER_FACTORIES, build_plant
 from sit_controller.experiment.scenario import load_scenario
 

@@ -39,7 +39,7 @@ from std_srvs.srv import Trigger
 
 from sit_controller.ros import cdr, params, rt, telemetry
 from sit_controller.bag.controller_log import ControllerLog
-from sit_controller.bench.stats import percentile_summary
+from sit_controller.stats import percentile_summary
 from sit_controller.core.config import PARAMETERS, SPECS, ConfigError, ControllerConfig
 from sit_controller.core.law import SitController
 from sit_controller.ros.state_input import (  # noqa: F401  (StateReader, stamp_s: used by bag.replay)
