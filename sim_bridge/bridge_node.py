@@ -40,6 +40,7 @@ from sensor_msgs.msg import JointState
 from std_msgs.msg import Float64MultiArray
 from std_srvs.srv import Trigger
 
+from sim_bridge.params import BRIDGE_PARAMETERS
 from sim_bridge.plant import Fr3Plant, WrenchPulse, build_model
 from sit_controller.ros import cdr, params, rt
 from sit_controller.stats import percentile_summary
@@ -95,9 +96,9 @@ class BridgeNode(Node):
 
     def __init__(self, **node_kwargs):
         super().__init__(NODE_NAME, **node_kwargs)
-        params.declare(self, params.BRIDGE_PARAMETERS)
+        params.declare(self, BRIDGE_PARAMETERS)
         params.check_no_unknown_parameters(self)   # a typo in a parameter file is refused, not ignored
-        p = params.read(self, params.BRIDGE_PARAMETERS)
+        p = params.read(self, BRIDGE_PARAMETERS)
         self.p = p
         self.plant = plant_from_parameters(p)
         self.mode = p['mode']
