@@ -1,10 +1,12 @@
 """sit_controller is a valid ament_python package: what `colcon build` + `ros2 run` rely on."""
+import json
 import os
 import shutil
 import subprocess
 import sys
 import xml.etree.ElementTree as ET
 from configparser import ConfigParser
+from pathlib import Path
 
 from ros_helpers import ROOT
 
@@ -42,6 +44,24 @@ def _assert_ros2_run_layout(prefix):
     assert (prefix / 'share' / 'sit_controller' / 'config' / 'franka_ros2_controllers.yaml').is_file()
 
 
+def _assert_installed_code_finds_the_installed_config(prefix, tmp_path):
+    """The installed package (not this checkout) finds its parameter files in prefix/share: the
+    kernel warm-up's, sit-bench's and the soak's."""
+    site, = prefix.glob('lib/python*/site-packages')
+    probe = ('import json, sit_controller, sit_controller.core.warmup as w, sit_controller.bench.cli as b, '
+             'sit_controller.bench.soak as s; print(json.dumps([sit_controller.__file__, '
+             '[str(p) for p in w.DEFAULT_FILES], str(b.CONFIG / "experiments" / "joint_space.yaml"), '
+             'str(s.CONTROLLER_PARAMS)]))')
+    env = dict(os.environ, PYTHONPATH=str(site))
+    done = subprocess.run([sys.executable, '-c', probe], cwd=tmp_path, env=env, capture_output=True, text=True)
+    assert done.returncode == 0, done.stderr[-2000:]
+    package, warmup_files, bench_file, soak_file = json.loads(done.stdout.splitlines()[-1])
+    assert Path(package).is_relative_to(site)
+    share = prefix / 'share' / 'sit_controller' / 'config'
+    for path in [*warmup_files, bench_file, soak_file]:
+        assert Path(path).is_relative_to(share) and Path(path).is_file(), path
+
+
 def test_setup_py_install_puts_executables_where_ros2_run_looks(tmp_path):
     """What colcon's ament_python build does: `setup.py install` honouring setup.cfg's script dir."""
     src = _copy_package(tmp_path)
@@ -51,6 +71,7 @@ def test_setup_py_install_puts_executables_where_ros2_run_looks(tmp_path):
                    cwd=src, check=True, capture_output=True)
     _assert_ros2_run_layout(prefix)
     assert "'console_scripts', 'controller_node'" in (prefix / 'lib' / 'sit_controller' / 'controller_node').read_text()
+    _assert_installed_code_finds_the_installed_config(prefix, tmp_path)
 
 
 def test_colcon_build(tmp_path):
@@ -61,3 +82,4 @@ def test_colcon_build(tmp_path):
     subprocess.run([colcon, 'build', '--base-paths', str(src.parent)], cwd=tmp_path, check=True,
                    capture_output=True, timeout=300)
     _assert_ros2_run_layout(tmp_path / 'install' / 'sit_controller')
+    _assert_installed_code_finds_the_installed_config(tmp_path / 'install' / 'sit_controller', tmp_path)

@@ -38,11 +38,11 @@ from pathlib import Path
 
 import yaml
 
+from sit_controller.paths import config_dir
 from sit_controller.ros import processes
 from sit_controller.ros.threads import ROBOT_PC_FIFO_PRIORITY, realtime_launch_prefix
 
-ROOT = Path(__file__).resolve().parents[2]
-CONFIG = ROOT / 'config'
+CONFIG = config_dir()
 KEYS = ('law_joint_us_p50', 'law_joint_us_p99', 'law_task_us_p50', 'law_task_us_p99', 'node_path_us_p50',
         'node_path_us_p99', 'rt_rate_hz', 'rt_period_us_p99', 'rt_deadline_miss_fraction', 'rt_latency_us_p50',
         'rt_latency_us_p99', 'controller_cpu_fraction', 'lockstep_rtf', 'stock_rt_rate_hz',

@@ -33,11 +33,11 @@ from pathlib import Path
 
 import yaml
 
+from sit_controller.paths import config_dir
 from sit_controller.ros import processes
 from sit_controller.ros.threads import ROBOT_PC_FIFO_PRIORITY, realtime_launch_prefix
 
-ROOT = Path(__file__).resolve().parents[2]
-CONTROLLER_PARAMS = ROOT / 'config' / 'controller_joint_space.yaml'
+CONTROLLER_PARAMS = config_dir() / 'controller_joint_space.yaml'
 MEMORY_LIMIT_MB = 20.0
 RATE_MIN_HZ = 995.0
 

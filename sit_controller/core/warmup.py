@@ -3,7 +3,8 @@
 numba compiles a kernel on its first call (about 10 s for all of them here) and caches the machine
 code (sit_controller.core.jit); `make` runs this once after installing, so that no node and no
 test pays the compilation on its first tick. Default: the joint- and task-space parameter files
-of config/, which between them reach every kernel.
+of config/ (sit_controller.paths: the checkout's or the installed one), which between them reach
+every kernel.
 """
 from __future__ import annotations
 
@@ -16,8 +17,9 @@ import numpy as np
 from sit_controller.core.config import ControllerConfig, read_yaml, ros_parameters_from_yaml
 from sit_controller.core.law import SitController
 from sit_controller.core.saturation import InputLimiter
+from sit_controller.paths import config_dir
 
-CONFIG_DIR = Path(__file__).resolve().parents[2] / 'config'
+CONFIG_DIR = config_dir()
 DEFAULT_FILES = (CONFIG_DIR / 'controller_joint_space.yaml', CONFIG_DIR / 'controller_task_space.yaml')
 
 
