@@ -169,18 +169,10 @@ def test_reporter_throttles_per_reason_and_counts_the_rest():
     assert 'until re-armed' in rep.line(VERDICTS['position_outside_limits'], 'z', 0.0)
 
 
-def test_compatibility_names():
-    from sit_controller.ros import controller_node
-    assert controller_node.StateReader is StateInput and controller_node.stamp_s is stamp_s
-
+def test_stamp_s_is_seconds_of_a_builtin_time():
     class Stamp:
         sec, nanosec = 3, 500_000_000
     assert stamp_s(Stamp) == 3.5
-
-    class Msg:
-        name, position, velocity = NAMES[::-1], HOME[::-1], DQ[::-1]
-    r = controller_node.StateReader(NAMES)                              # what bag.replay builds
-    assert r.read(Msg) is None and np.array_equal(r.q, HOME)
 
 
 # ------------------------------------------------------------------ properties

@@ -8,7 +8,8 @@ Topics (names as the node uses them; `<node>` is the node's fully qualified name
                            |zeta|, omega - |zeta|, a(t), |xi|, flags; self-describing layout.dim)
     <node>/parameters      std_msgs/msg/String               all core parameters (ROS params-file
                            YAML), at start and after every accepted change
-The bag's custom_data names these roles (ROLE_KEYS), so tools find them without guessing.
+The bag's custom_data names these roles (ROLE_KEYS), so tools find them without guessing;
+`controller_topics` finds them in a bag, `recorded_parameters` reads a parameters message back.
 
 On the control path each call appends serialized bytes to the writer's queue (no disk, no lock
 shared with the writer thread's I/O); log time is the caller's clock (the node clock: sim time
@@ -24,16 +25,55 @@ from pathlib import Path
 from typing import Any
 
 import numpy as np
+import yaml
 from rclpy.qos import QoSProfile
 from rclpy.serialization import serialize_message
 from std_msgs.msg import String
 
-from sit_controller.ros import cdr, telemetry
 from sit_controller.bag.qos import dump_yaml, qos_to_dict
+from sit_controller.bag.reader import BagError, BagReader
 from sit_controller.bag.writer import BagWriter, TopicSpec
+from sit_controller.core.config import CONTROLLER_NODE_NAME, SPECS, read_yaml, ros_parameters_from_yaml
+from sit_controller.ros import cdr, telemetry
 
 ROLE_KEYS = {'state': 'sit_controller.state_topic', 'command': 'sit_controller.command_topic',
              'telemetry': 'sit_controller.telemetry_topic', 'parameters': 'sit_controller.parameters_topic'}
+
+
+def controller_topics(reader: BagReader) -> dict[str, str]:
+    """role -> topic of a controller log: state, telemetry (always; else BagError) and parameters (if
+    recorded), from custom_data (ROLE_KEYS), else by type (one JointState topic, .../telemetry, .../parameters)."""
+    roles = {role: reader.custom_data[key] for role, key in ROLE_KEYS.items() if key in reader.custom_data}
+    if 'state' not in roles:
+        states = reader.topics_of_type('sensor_msgs/msg/JointState')
+        if len(states) == 1:
+            roles['state'] = states[0]
+    for role, type_name in (('telemetry', 'std_msgs/msg/Float64MultiArray'), ('parameters', 'std_msgs/msg/String')):
+        if role not in roles:
+            found = [t for t in reader.topics_of_type(type_name) if t.endswith('/' + role)]
+            if found:
+                roles[role] = found[0]
+    for role in ('state', 'telemetry'):
+        if role not in roles or roles[role] not in reader.topics:
+            raise BagError(f'{reader.path}: not a controller log: no {role} topic '
+                           f'(topics: {", ".join(sorted(reader.topics))})')
+    return roles
+
+
+def core_parameters(document: Any, source: str) -> dict[str, Any]:
+    """The core (control law) parameters of the controller's section of a params-file document."""
+    flat = ros_parameters_from_yaml(document, CONTROLLER_NODE_NAME, source)
+    return {name: value for name, value in flat.items() if name in SPECS}
+
+
+def parameters_file(path: str | Path) -> dict[str, Any]:
+    """core_parameters of a ROS parameter file (ConfigError naming the file if it is not one)."""
+    return core_parameters(read_yaml(path), str(path))
+
+
+def recorded_parameters(text: str) -> dict[str, Any]:
+    """core_parameters of a recorded parameters message (the inverse of parameters_yaml)."""
+    return core_parameters(yaml.safe_load(text), 'recorded parameters')
 
 
 def parameters_yaml(node_name: str, flat: Mapping[str, Any]) -> str:

@@ -13,29 +13,28 @@ from pathlib import Path
 
 import numpy as np
 
+from sit_controller.bag.controller_log import controller_topics, parameters_file, recorded_parameters
 from sit_controller.bag.reader import BagError, BagReader
-from sit_controller.bag.replay import _controller_topics, _core_parameters, yaml_parameters
 from sit_controller.experiment.recording import Recording
 
 
 def recording_from_bag(bag: str | Path, params_file: str | Path | None = None) -> tuple[Recording, str]:
     """(Recording with t = 0 at the last arming, where its parameters came from)."""
+    from sit_controller.core.config import ControllerConfig
     from sit_controller.ros import telemetry
-    from sit_controller.ros.controller_node import NODE_NAME
-    from sit_controller.core.config import ControllerConfig, read_yaml, ros_parameters_from_yaml
 
     reader = BagReader(bag)
-    roles = _controller_topics(reader)
+    roles = controller_topics(reader)
     rows, parameters, source = [], None, 'defaults'
     if params_file is not None:
-        parameters = _core_parameters(ros_parameters_from_yaml(read_yaml(params_file), NODE_NAME, str(params_file)))
+        parameters = parameters_file(params_file)
         source = str(params_file)
     topics = [roles['telemetry']] + ([roles['parameters']] if 'parameters' in roles and parameters is None else [])
     for message, msg in reader.decoded(topics):
         if message.topic == roles['telemetry']:
             rows.append(msg.data)
         elif parameters is None:
-            parameters, source = _core_parameters(yaml_parameters(msg.data)), 'recorded'
+            parameters, source = recorded_parameters(msg.data), 'recorded'
     if not rows:
         raise BagError(f"{reader.path}: telemetry topic '{roles['telemetry']}' has no messages")
     t_s, series = telemetry.recording_series(np.array(rows))

@@ -7,9 +7,10 @@ rosgraph_msgs/Clock with the bag time (at --clock-hz and before every message). 
 bags written by rosbag2 (storage mcap).
 
 Offline (see `offline_replay`): every recorded telemetry tick is recomputed by SitController from
-the recorded JointState decoded exactly as the node does (its StateReader and header-stamp time),
-arming where the recorded controller armed; DIR/replay.npz holds recorded and recomputed commands,
-DIR/replay.json `max_abs_diff_nm` and `ticks_compared`.
+the recorded JointStates judged as the node judges them (ros.state_input.StateInput.check on the
+header stamp: validity, names, stamp order, safe set, fault latch; see `recorded_states`), arming
+where the recorded controller armed; DIR/replay.npz holds recorded and recomputed commands,
+DIR/replay.json `max_abs_diff_nm`, `ticks_compared` and `states_judged` (the judgement's counts).
 """
 from __future__ import annotations
 
@@ -18,10 +19,10 @@ import json
 import signal
 import sys
 import time
+from collections import Counter
 from pathlib import Path
 
 import numpy as np
-import yaml
 
 from sit_controller.bag.reader import BagError, BagReader, message_class
 
@@ -103,32 +104,6 @@ def play(reader: BagReader, *, rate: float = 1.0, start_offset_s: float = 0.0, l
 
 
 # ---------------------------------------------------------------------------------------- offline
-def _controller_topics(reader: BagReader) -> dict[str, str]:
-    """The state, telemetry and parameters topics of a controller log (custom_data, else by type)."""
-    from sit_controller.bag.controller_log import ROLE_KEYS
-
-    roles = {role: reader.custom_data[key] for role, key in ROLE_KEYS.items() if key in reader.custom_data}
-    if 'state' not in roles:
-        states = reader.topics_of_type('sensor_msgs/msg/JointState')
-        if len(states) == 1:
-            roles['state'] = states[0]
-    for role, type_name in (('telemetry', 'std_msgs/msg/Float64MultiArray'), ('parameters', 'std_msgs/msg/String')):
-        if role not in roles:
-            found = [t for t in reader.topics_of_type(type_name) if t.endswith('/' + role)]
-            if found:
-                roles[role] = found[0]
-    for role in ('state', 'telemetry'):
-        if role not in roles or roles[role] not in reader.topics:
-            raise BagError(f'{reader.path}: not a controller log: no {role} topic '
-                           f'(topics: {", ".join(sorted(reader.topics))})')
-    return roles
-
-
-def _core_parameters(flat: dict) -> dict:
-    from sit_controller.core.config import SPECS
-    return {name: value for name, value in flat.items() if name in SPECS}
-
-
 def offline_replay(bag: str | Path, out_dir: str | Path, params_file: str | Path | None = None) -> dict:
     """Recompute every recorded tick; writes DIR/replay.npz and DIR/replay.json, returns the latter.
 
@@ -137,18 +112,18 @@ def offline_replay(bag: str | Path, out_dir: str | Path, params_file: str | Path
     first tick logged after it. Arming: wherever the recorded t_since_arming_s is 0 or drops (a
     re-arm), on the recorded state at t_s - t_since_arming_s; ticks before the first arming cannot
     be reproduced and are skipped (counted). At an arming tick the
-    limiter starts from zero after unanswered states (the node's stale disarm) or at the start of
+    limiter starts from zero after unanswered states (the node's stale or fault disarm) or at the start of
     the log, else from the previous recorded command (the node's ~/rearm keeps u continuous).
     """
-    from sit_controller.ros import telemetry
-    from sit_controller.ros.controller_node import NODE_NAME
-    from sit_controller.core.config import ControllerConfig, read_yaml, ros_parameters_from_yaml
+    from sit_controller.bag.controller_log import controller_topics, parameters_file, recorded_parameters
+    from sit_controller.core.config import ControllerConfig
     from sit_controller.core.law import SitController
+    from sit_controller.ros import telemetry
 
     reader = BagReader(bag)
-    roles = _controller_topics(reader)
+    roles = controller_topics(reader)
     if params_file is not None:
-        base = _core_parameters(ros_parameters_from_yaml(read_yaml(params_file), NODE_NAME, str(params_file)))
+        base = parameters_file(params_file)
         source = str(params_file)
     else:
         base, source = None, 'recorded'
@@ -160,7 +135,7 @@ def offline_replay(bag: str | Path, out_dir: str | Path, params_file: str | Path
     tick_topics = [roles[r] for r in ('telemetry', 'parameters') if r in roles]
     for message, msg in reader.decoded(tick_topics):
         if message.topic == roles.get('parameters'):
-            recorded = _core_parameters(yaml_parameters(msg.data))
+            recorded = recorded_parameters(msg.data)
             if controller is None:
                 base = recorded if base is None else base
             elif source == 'recorded':
@@ -173,7 +148,8 @@ def offline_replay(bag: str | Path, out_dir: str | Path, params_file: str | Path
             if base is None:
                 raise BagError(f'{reader.path}: no recorded parameters topic; give --params-file')
             controller = SitController(ControllerConfig.from_parameters(base))
-            states = _recorded_states(reader, roles['state'], controller.config.joint_names)
+            tick_stamps = {telemetry.unpack(m.data)['t_s'] for _, m in reader.decoded([roles['telemetry']])}
+            states, judged = recorded_states(reader, roles['state'], controller.config, tick_stamps)
         row = telemetry.unpack(msg.data)
         t_s = row['t_s']
         if t_s not in states:
@@ -218,6 +194,7 @@ def offline_replay(bag: str | Path, out_dir: str | Path, params_file: str | Path
         'ticks_without_state': ticks_without_state,
         'ticks_before_first_arming': ticks_before_first_arming,
         'arming_ticks': arming_ticks,
+        'states_judged': judged,
         'state_topic': roles['state'],
         'telemetry_topic': roles['telemetry'],
     }
@@ -225,33 +202,42 @@ def offline_replay(bag: str | Path, out_dir: str | Path, params_file: str | Path
     return report
 
 
-def _recorded_states(reader: BagReader, topic: str, joint_names) -> dict[float, tuple[np.ndarray, np.ndarray, int]]:
-    """t_s -> (q, dq, index among accepted states), decoded exactly as the node does: its StateReader
-    (validity, reordering by name) and header-stamp time, keeping only states newer than the last."""
-    from sit_controller.ros.controller_node import StateReader, stamp_s
+def recorded_states(reader: BagReader, topic: str, config, tick_stamps: set[float]
+                    ) -> tuple[dict[float, tuple[np.ndarray, np.ndarray, int]], dict[str, int]]:
+    """(t_s -> (q, dq, index), verdict counts) of the recorded JointStates, judged as the node judges
+    them: StateInput.check of sit_controller.ros.state_input (validity, names, stamp order, the safe
+    set and its fault latch) with the node's limits and the recorded arm prefix, on the header stamp.
+
+    Kept: the states the judgement takes q, dq from (every verdict but IGNORE), indexed in order, so
+    that a gap in the indices of two answered states means states left unanswered in between (a
+    stale or faulted stretch). A latched fault is cleared (~/rearm: not in the bag) before the first
+    state the node answered after it (its stamp is in tick_stamps, the recorded telemetry's). max_gap_s
+    is left infinite (the node's state_timeout_s is not in the bag): a stamp jump (RESTART) takes
+    q, dq like an accepted state, and the re-arming it causes is read from the recorded telemetry.
+    The counts are keyed like the node's /diagnostics counters.
+    """
+    from sit_controller.ros.state_input import IGNORE, StateInput, stamp_s
 
     prefix = reader.custom_data.get('sit_controller.arm_prefix', '')
-    state_reader = StateReader(tuple(prefix + name for name in joint_names))
-    states, last_t_s = {}, -np.inf
+    lim = config.limits
+    judge = StateInput(tuple(prefix + name for name in config.joint_names), lim.q_min_rad, lim.q_max_rad,
+                       lim.dq_max_rad_s)
+    states: dict[float, tuple[np.ndarray, np.ndarray, int]] = {}
+    judged: Counter[str] = Counter()
     for _, msg in reader.decoded([topic]):
-        if state_reader.read(msg) is None:
-            t_s = stamp_s(msg.header.stamp)
-            if t_s > last_t_s:
-                last_t_s = t_s
-                states[t_s] = (state_reader.q.copy(), state_reader.dq.copy(), len(states))
-    return states
+        t_s = stamp_s(msg.header.stamp)
+        if judge.fault is not None and t_s in tick_stamps and judge.clear_fault() is None:
+            judged['faults_cleared'] += 1
+        verdict = judge.check(msg.name, t_s, msg.position, msg.velocity)
+        judged[verdict.counter] += 1
+        if verdict.action != IGNORE:
+            states[judge.t_s] = (judge.q.copy(), judge.dq.copy(), len(states))
+    return states, dict(judged)
 
 
 def _arming_state_time(states: dict, t_armed_estimate_s: float) -> float:
     """The recorded state stamp the controller armed on (t_s - t_since_arming_s, up to rounding)."""
     return min(states, key=lambda t_s: abs(t_s - t_armed_estimate_s))
-
-
-def yaml_parameters(text: str) -> dict:
-    """The flat core parameters of a recorded parameters message (ROS params-file YAML)."""
-    from sit_controller.ros.controller_node import NODE_NAME
-    from sit_controller.core.config import ros_parameters_from_yaml
-    return ros_parameters_from_yaml(yaml.safe_load(text), NODE_NAME, 'recorded parameters')
 
 
 # ---------------------------------------------------------------------------------------- CLI

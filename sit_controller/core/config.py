@@ -381,6 +381,9 @@ def read_yaml(path: str | Path) -> Any:
         raise ConfigError(where, None, f'valid YAML ({getattr(err, "problem", err)})') from err
 
 
+CONTROLLER_NODE_NAME = 'sit_controller'    # the controller node's name: the key of its parameter files
+
+
 def ros_parameters_from_yaml(document: Any, node_name: str, source: str = 'YAML') -> dict[str, Any]:
     """Extract the flat parameters of `node_name` from a `node: {ros__parameters: ...}` document.
 

@@ -16,7 +16,8 @@ import numpy as np
 import yaml
 
 from sit_controller.experiment.recording import Recording
-from sit_controller.experiment.scenario import CONTROLLER_NODE_NAME, Scenario
+from sit_controller.core.config import CONTROLLER_NODE_NAME
+from sit_controller.experiment.scenario import Scenario
 from sit_controller.ros import cdr, processes, telemetry
 from sit_controller.ros.params import ros_parameters_document
 

@@ -20,11 +20,10 @@ from typing import Any
 import numpy as np
 
 from sit_controller.core.config import (
-    ConfigError, ControllerConfig, flatten_parameters, read_yaml, ros_parameters_from_yaml)
+    CONTROLLER_NODE_NAME, ConfigError, ControllerConfig, flatten_parameters, read_yaml, ros_parameters_from_yaml)
 from sit_controller.core.task_space import task_offset_start
 from sit_controller.models import HOME_Q
 
-CONTROLLER_NODE_NAME = 'sit_controller'
 _SCENARIO_KEYS = {'name', 'duration_s', 'tolerance', 'initial_offset_deg', 'seed', 'initial_q_rad',
                   'initial_position_offset_m'}
 _PLANT_KEYS = {'gravity_compensation', 'payload_mass_kg', 'payload_attach_time_s', 'q_noise_std_rad',

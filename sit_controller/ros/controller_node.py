@@ -40,12 +40,12 @@ from std_srvs.srv import Trigger
 from sit_controller.ros import cdr, params, rt, telemetry
 from sit_controller.bag.controller_log import ControllerLog
 from sit_controller.stats import percentile_summary
+from sit_controller.core.config import CONTROLLER_NODE_NAME as NODE_NAME
 from sit_controller.core.config import PARAMETERS, SPECS, ConfigError, ControllerConfig
 from sit_controller.core.law import SitController
-from sit_controller.ros.state_input import (  # noqa: F401  (StateReader, stamp_s: used by bag.replay)
-    COUNTERS as STATE_COUNTERS, IGNORE, RESTART, Reporter, StateInput, StateReader, stamp_s)
+from sit_controller.ros.state_input import COUNTERS as STATE_COUNTERS
+from sit_controller.ros.state_input import IGNORE, RESTART, Reporter, StateInput, stamp_s
 
-NODE_NAME = 'sit_controller'
 NODE_SPECS = {spec.name: spec for spec in params.CONTROLLER_NODE_PARAMETERS}
 COMMAND_QOS = QoSProfile(depth=10, reliability=ReliabilityPolicy.RELIABLE)   # SystemDefaults-compatible
 STATE_QOS = QoSProfile(depth=1, reliability=ReliabilityPolicy.RELIABLE)    # keep last 1: no stale queue

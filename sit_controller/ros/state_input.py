@@ -289,24 +289,6 @@ class StateInput:
         """After a stale gap (the node disarmed): the next valid state arms, whatever its stamp."""
         self.t_s = -math.inf
 
-    # ------------------------------------------------------------------ compatibility
-    def read(self, msg) -> str | None:
-        """Content check of a sensor_msgs/JointState (no stamp ordering, no latch): None or the reason.
-
-        The bag replay uses this with the node's decoding; q, dq are updated only when None.
-        """
-        problem = self.decode(msg.name, msg.position, msg.velocity)
-        if problem is not None:
-            return problem.reason
-        unsafe = self._unsafe()
-        if unsafe is not None:
-            return unsafe.reason
-        np.copyto(self._state, self._new)
-        return None
-
-
-StateReader = StateInput     # the name used by controller_node and bag.replay
-
 
 def stamp_s(stamp) -> float:
     """builtin_interfaces/Time -> seconds."""
