@@ -32,15 +32,15 @@ from rclpy.node import Node
 from rclpy.qos import QoSProfile, ReliabilityPolicy
 from std_srvs.srv import Trigger
 
-from sit_controller.bench.stats import percentile_summary
+from sit_controller.core.config import CONTROLLER_NODE_NAME as NODE_NAME
 from sit_controller.core.config import PARAMETERS, SPECS, ConfigError, ControllerConfig
 from sit_controller.core.law import SitController
 from sit_controller.ros import cdr, diagnostics, params, rt, supervisor
 from sit_controller.ros.node_bag import NodeBag
-from sit_controller.ros.state_input import IGNORE, Reporter, StateInput, StateReader, stamp_s  # noqa: F401 (bag.replay)
+from sit_controller.ros.state_input import IGNORE, Reporter, StateInput
 from sit_controller.ros.transport import TRANSPORTS
+from sit_controller.stats import percentile_summary
 
-NODE_NAME = 'sit_controller'
 NODE_SPECS = {spec.name: spec for spec in params.CONTROLLER_NODE_PARAMETERS}
 COMMAND_QOS = QoSProfile(depth=10, reliability=ReliabilityPolicy.RELIABLE)   # SystemDefaults-compatible
 STATE_QOS = QoSProfile(depth=1, reliability=ReliabilityPolicy.RELIABLE)    # keep last 1: no stale queue
