@@ -58,15 +58,18 @@ def test_a_run_that_cannot_progress_ends_within_its_duration_plus_60_s_naming_th
 
     from sit_controller.experiment import ros_transport
 
+    from sit_controller.ros import processes
+
     scenario = dataclasses.replace(load_scenario(SCENARIO), duration_s=1.0)
-    node_argv = ros_transport._node_argv
+    start_node = ros_transport._start_node
 
-    def stalled_bridge(module, params_file):
+    def stalled_bridge(name, module, params_file, env, work_dir):
         if module == 'sim_bridge.bridge_node':
-            return [sys.executable, '-c', 'import time; time.sleep(600)']
-        return node_argv(module, params_file)
+            return processes.NodeProcess(name, [sys.executable, '-c', 'import time; time.sleep(600)'], env,
+                                         work_dir / f'{name}.log')
+        return start_node(name, module, params_file, env, work_dir)
 
-    monkeypatch.setattr(ros_transport, '_node_argv', stalled_bridge)
+    monkeypatch.setattr(ros_transport, '_start_node', stalled_bridge)
     burners = [subprocess.Popen([sys.executable, '-c', 'while True: pass']) for _ in range(os.cpu_count() or 1)]
     try:
         started = time.monotonic()
