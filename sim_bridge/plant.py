@@ -78,6 +78,24 @@ def build_model(suspended_load_mass_kg=None, cable_length_m=0.3):
     return model
 
 
+# What a plant setting may be (inclusive ranges, units in the names): scenario files are checked
+# against this table (sit_controller.experiment.scenario); a value outside it is refused, not clipped.
+PLANT_SETTING_RANGES = {
+    "payload_mass_kg": (0.0, 20.0),            # FR3 rated payload 3 kg; more for overload tests
+    "payload_attach_time_s": (0.0, 1e6),
+    "q_noise_std_rad": (0.0, 0.01),            # FR3 encoders: ~1e-4 rad
+    "dq_noise_std_rad_s": (0.0, 1.0),
+    "suspended_load_mass_kg": (1e-3, 20.0),    # leave the key out for no load
+    "cable_length_m": (0.05, 1.0),
+}
+WRENCH_PULSE_RANGES = {
+    "start_s": (0.0, 1e6),
+    "duration_s": (0.001, 1e6),                # at least one 1 ms tick, else the pulse does nothing
+    "force_n": (-1000.0, 1000.0),              # per world-frame component
+    "torque_nm": (-200.0, 200.0),
+}
+
+
 @dataclass(frozen=True)
 class WrenchPulse:
     """A constant world-frame wrench at the flange while start_s <= t < start_s + duration_s."""

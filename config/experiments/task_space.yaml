@@ -3,7 +3,7 @@
 scenario:
   name: task_space
   duration_s: 8.0
-  tolerance: 0.002
+  tolerance: {position_m: 0.002, posture: 0.002, joints_rad: 0.002}   # per task, each in its own unit
   initial_position_offset_m: [0.0, 0.0, 0.26]
   seed: 0
 controller:

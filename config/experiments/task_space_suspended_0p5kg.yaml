@@ -6,7 +6,7 @@
 scenario:
   name: task_space_suspended_0p5kg
   duration_s: 8.0
-  tolerance: 0.005
+  tolerance: {position_m: 0.005, posture: 0.005, joints_rad: 0.005}   # per task, each in its own unit
   initial_position_offset_m: [-0.06, 0.0, 0.08]
   seed: 0
 controller:

@@ -15,7 +15,7 @@ import numpy as np
 
 from sit_controller.bag.reader import BagError, BagReader
 from sit_controller.bag.replay import _controller_topics, _core_parameters, yaml_parameters
-from sit_controller.experiment.recording import Recording
+from sit_controller.experiment.recording import Recording, recording_for
 
 
 def recording_from_bag(bag: str | Path, params_file: str | Path | None = None) -> tuple[Recording, str]:
@@ -40,11 +40,7 @@ def recording_from_bag(bag: str | Path, params_file: str | Path | None = None) -
         raise BagError(f"{reader.path}: telemetry topic '{roles['telemetry']}' has no messages")
     t_s, series = telemetry.recording_series(np.array(rows))
     config = ControllerConfig.from_parameters(parameters or {})
-    lim = config.limits
-    recording = Recording(t_s=t_s, series=series, q_min_rad=lim.q_min_rad, q_max_rad=lim.q_max_rad,
-                          dq_max_rad_s=lim.dq_max_rad_s, tau_max_nm=lim.tau_max_nm, omega=config.gains.omega,
-                          horizon_s=float(config.horizons_s.max()), eps_bound=config.theorem_error_bound(),
-                          extras={'bag': str(reader.path), 'parameters': source})
+    recording = recording_for(config, t_s, series, extras={'bag': str(reader.path), 'parameters': source})
     return recording, source
 
 

@@ -2,6 +2,7 @@
 from __future__ import annotations
 
 import math
+from collections.abc import Mapping
 
 import numpy as np
 
@@ -22,9 +23,51 @@ def _max_or_zero(values: np.ndarray) -> float:
     return float(np.max(values)) if values.size else 0.0
 
 
-def summarize(rec: Recording, *, scenario: str, controller: str, tolerance: float,
+TASK_UNITS = {'position': 'm', 'posture': '1', 'joints': 'rad'}   # unit of each task's error
+
+
+def task_error_norms(rec: Recording) -> dict[str, np.ndarray]:
+    """|e_k| per tick of each task k in its own unit: position (m), posture |[r31, r32]| (1), joints
+    (rad); a joint-space run is the one task 'joints' (all joints)."""
+    slices = rec.task_slices or {'joints': (0, rec.series['e'].shape[1])}
+    return {name: np.linalg.norm(rec.series['e'][:, start:stop], axis=1) for name, (start, stop) in slices.items()}
+
+
+def tolerance_per_task(rec: Recording, tolerance: float | Mapping[str, float]) -> dict[str, float]:
+    """{task: tolerance}: one number for every task (each in its own unit), or the given mapping,
+    which must name every task of the run."""
+    names = rec.task_slices or {'joints': None}
+    if not isinstance(tolerance, Mapping):
+        return {name: float(tolerance) for name in names}
+    missing = [name for name in names if name not in tolerance]
+    if missing:
+        raise ValueError(f'no tolerance for the task(s) {missing} (given: {sorted(tolerance)})')
+    return {name: float(tolerance[name]) for name in names}
+
+
+def within_tolerance(rec: Recording, tolerance: float | Mapping[str, float]) -> np.ndarray:
+    """Per tick: every task's error below its tolerance (|e_k| < tol_k for all k)."""
+    tolerances = tolerance_per_task(rec, tolerance)
+    inside = np.ones(rec.t_s.size, dtype=bool)
+    for name, norm in task_error_norms(rec).items():
+        inside &= norm < tolerances[name]
+    return inside
+
+
+def settle_per_task(rec: Recording, tolerance: float | Mapping[str, float]) -> dict[str, float | None]:
+    """The settle time of each task against its own tolerance (None: never)."""
+    tolerances = tolerance_per_task(rec, tolerance)
+    return {name: settle_time_s(rec.t_s, norm, tolerances[name]) for name, norm in task_error_norms(rec).items()}
+
+
+def summarize(rec: Recording, *, scenario: str, controller: str, tolerance: float | Mapping[str, float],
               wall_time_s: float, period_s: float = 0.001) -> dict:
-    """The summary keys of the foundation issue (stable), plus a few more."""
+    """The summary keys of the foundation issue (stable), plus a few more.
+
+    settle_time_s is the last of the per-task settle times (settle_time_s_per_task, each task against
+    its own tolerance in its own unit; None if any task never settles); max_err_after_T and
+    err_norm_at_T / rms_err_after_T stay the norm of the whole stacked error (mixed units in task
+    space: max_err_after_T_per_task is the per-unit figure)."""
     t, s = rec.t_s, rec.series
     error_norm = np.linalg.norm(s['e'], axis=1)
     after = t >= rec.horizon_s
@@ -33,12 +76,15 @@ def summarize(rec: Recording, *, scenario: str, controller: str, tolerance: floa
     vel_violation = np.maximum(np.abs(dq) - rec.dq_max_rad_s, 0.0)
     u_steps = np.diff(np.vstack([np.zeros(u.shape[1]), u]), axis=0)   # the first command follows zero
     zeta = s['zeta_norm']
+    settle = settle_per_task(rec, tolerance)
+    never = any(value is None for value in settle.values())
+    max_after_per_task = {name: _max_or_zero(norm[after]) for name, norm in task_error_norms(rec).items()}
     summary = {
         'scenario': scenario,
         'controller': controller,
         'T_s': rec.horizon_s,
-        'tolerance': tolerance,
-        'settle_time_s': settle_time_s(t, error_norm, tolerance),
+        'tolerance': dict(tolerance) if isinstance(tolerance, Mapping) else tolerance,
+        'settle_time_s': None if never else max(settle.values()),
         'max_err_after_T': _max_or_zero(error_norm[after]),
         'eps_bound': rec.eps_bound,
         'max_pos_violation_rad': float(pos_violation.max()),
@@ -58,18 +104,17 @@ def summarize(rec: Recording, *, scenario: str, controller: str, tolerance: floa
         'rms_err_after_T': float(math.sqrt(np.mean(error_norm[after] ** 2))) if after.any() else None,
         'min_pos_margin_rad': float(np.min(np.minimum(q - rec.q_min_rad, rec.q_max_rad - q))),
         'ticks': int(t.size),
+        'unit_per_task': {name: TASK_UNITS[name] for name in settle},
+        'tolerance_per_task': tolerance_per_task(rec, tolerance),
+        'settle_time_s_per_task': settle,
+        'max_err_after_T_per_task': max_after_per_task,
     }
-    summary.update(task_space_summary(rec))
+    summary.update(task_space_summary(max_after_per_task))
     summary.update(rec.extras)
     return summary
 
 
-def task_space_summary(rec: Recording) -> dict:
+def task_space_summary(max_err_after_T_per_task: Mapping[str, float]) -> dict:
     """Task-space runs: the largest position error (m) and posture error (1) after T, by norm."""
-    after = rec.t_s >= rec.horizon_s
-    out = {}
-    for name, key in (('position', 'max_pos_err_after_T_m'), ('posture', 'max_posture_err_after_T')):
-        e = rec.task_columns(name)
-        if e is not None:
-            out[key] = _max_or_zero(np.linalg.norm(e[after], axis=1))
-    return out
+    keys = {'position': 'max_pos_err_after_T_m', 'posture': 'max_posture_err_after_T'}
+    return {key: max_err_after_T_per_task[name] for name, key in keys.items() if name in max_err_after_T_per_task}

@@ -10,6 +10,8 @@ from typing import Any
 
 import numpy as np
 
+from sit_controller.core.config import TASK_SIZES
+
 # name -> per-tick width (0 = scalar); n = number of joints / task components
 VECTOR_FIELDS = ('q', 'dq', 'u', 'tau', 'e', 'e_dot', 'x_ref')
 SCALAR_FIELDS = ('zeta_norm', 'barrier_margin', 'a_gain', 'xi_norm')
@@ -43,6 +45,31 @@ class Recording:
 
     def __getitem__(self, name: str) -> np.ndarray:
         return self.series[name]
+
+
+def task_slices_of(config) -> dict[str, tuple[int, int]]:
+    """The (start, stop) columns of each task of a ControllerConfig's task stack (empty in joint space),
+    from the parameters alone (the sizes of config.TASK_SIZES)."""
+    p = config.parameters
+    if p['task.space'] != 'task':
+        return {}
+    slices, start = {}, 0
+    for name in p['task.stack']:
+        size = len(p['task.joint_subset']) if TASK_SIZES[name] is None else TASK_SIZES[name]
+        slices[name] = (start, start + size)
+        start += size
+    return slices
+
+
+def recording_for(config, t_s: np.ndarray, series: dict[str, np.ndarray], **fields) -> Recording:
+    """A Recording judged against a ControllerConfig: its limits, omega, longest horizon, Theorem-1
+    bound and task columns (fields: extras)."""
+    lim = config.limits
+    slices = task_slices_of(config)
+    return Recording(t_s=t_s, series=series, q_min_rad=lim.q_min_rad, q_max_rad=lim.q_max_rad,
+                     dq_max_rad_s=lim.dq_max_rad_s, tau_max_nm=lim.tau_max_nm, omega=config.gains.omega,
+                     horizon_s=float(config.horizons_s.max()), eps_bound=config.theorem_error_bound(),
+                     error_unit='task' if slices else 'rad', task_slices=slices, **fields)
 
 
 class RecordingBuffer:

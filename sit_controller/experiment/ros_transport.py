@@ -20,7 +20,7 @@ import numpy as np
 import yaml
 
 from sit_controller.ros import cdr, telemetry
-from sit_controller.experiment.recording import Recording
+from sit_controller.experiment.recording import Recording, recording_for
 from sit_controller.experiment.scenario import CONTROLLER_NODE_NAME, Scenario
 from sit_controller.ros.params import ros_parameters_document
 
@@ -198,10 +198,7 @@ def run_over_ros(scenario: Scenario, work_dir: Path, *, domain_id: int | None = 
                                 f't = {t_state[first_bad]:.6f} s); a state or its telemetry was lost')
     t_s, series = telemetry.recording_series(data)
     config = scenario.controller_config()
-    recording = Recording(t_s=t_s, series=series, q_min_rad=config.limits.q_min_rad,
-                          q_max_rad=config.limits.q_max_rad, dq_max_rad_s=config.limits.dq_max_rad_s,
-                          tau_max_nm=config.limits.tau_max_nm, omega=config.gains.omega,
-                          horizon_s=float(config.horizons_s.max()), eps_bound=config.theorem_error_bound())
+    recording = recording_for(config, t_s, series)
     extras = {'transport': 'ros', 'ros_domain_id': domain_id,
               'real_time_factor': scenario.duration_s / wall_time_s if wall_time_s > 0 else None,
               'lockstep_misses': int(bridge_status['lockstep_misses']) if 'lockstep_misses' in bridge_status else None,

@@ -7,7 +7,7 @@ import numpy as np
 
 from sit_controller.core.baselines import BASELINES
 from sit_controller.core.law import SitController
-from sit_controller.experiment.recording import Recording, RecordingBuffer, cable_summary
+from sit_controller.experiment.recording import Recording, RecordingBuffer, cable_summary, recording_for
 from sit_controller.experiment.scenario import Scenario
 from sim_bridge.plant import Fr3Plant, WrenchPulse, build_model
 
@@ -31,17 +31,6 @@ def build_plant(scenario: Scenario) -> Fr3Plant:
     return plant
 
 
-def recording_from_buffer(buffer: RecordingBuffer, controller, scenario: Scenario) -> Recording:
-    config = scenario.controller_config()
-    t_s, series = buffer.trimmed()
-    task_slices = {name: (s.start, s.stop) for name, s in getattr(controller.task, 'slices', {}).items()}
-    return Recording(t_s=t_s, series=series, q_min_rad=config.limits.q_min_rad,
-                     q_max_rad=config.limits.q_max_rad, dq_max_rad_s=config.limits.dq_max_rad_s,
-                     tau_max_nm=config.limits.tau_max_nm, omega=config.gains.omega,
-                     horizon_s=float(config.horizons_s.max()), eps_bound=config.theorem_error_bound(),
-                     error_unit='task' if task_slices else 'rad', task_slices=task_slices)
-
-
 def run_in_process(scenario: Scenario, controller_name: str = 'sit') -> tuple[Recording, float]:
     """Run the scenario; returns the recording (t = 0 at arming) and the wall time (s)."""
     config = scenario.controller_config()
@@ -61,7 +50,7 @@ def run_in_process(scenario: Scenario, controller_name: str = 'sit') -> tuple[Re
             tension_n[k] = plant.cable_tension_n()
         plant.step(u)
     wall_time_s = time.perf_counter() - started
-    recording = recording_from_buffer(buffer, controller, scenario)
+    recording = recording_for(config, *buffer.trimmed())
     if tension_n is not None:
         recording.series['cable_tension_n'] = tension_n
         recording.extras.update(cable_summary(recording.t_s, tension_n))

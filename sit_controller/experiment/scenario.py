@@ -5,13 +5,19 @@
                  the position reference's start, by inverse kinematics from initial_q_rad or HOME_Q)}
     controller: {params_file: <ROS parameter file, relative to this file>, node_name, parameters: {...}}
     plant:      {gravity_compensation, payload_mass_kg, payload_attach_time_s, q_noise_std_rad,
-                 dq_noise_std_rad_s, wrench_pulses: [{start_s, duration_s, force_n, torque_nm}]}
+                 dq_noise_std_rad_s, suspended_load_mass_kg, cable_length_m,
+                 wrench_pulses: [{start_s, duration_s, force_n, torque_nm}]}
+`tolerance` is one number (every task, each in its own unit) or one per task of the stack:
+{position_m, posture, joints_rad} (joint space: joints_rad). Every key is checked like a parameter
+file: unknown keys (with the nearest known one), types and the ranges of sim_bridge.plant's tables;
+a ConfigError names the file, the key, the value and what is allowed.
 The controller section reuses the controller node's parameter file, so a scenario runs the same
 tuned gains in process and over ROS.
 """
 from __future__ import annotations
 
 import dataclasses
+import difflib
 import math
 from collections.abc import Mapping
 from pathlib import Path
@@ -23,21 +29,27 @@ from sit_controller.core.config import (
     ConfigError, ControllerConfig, flatten_parameters, read_yaml, ros_parameters_from_yaml)
 from sit_controller.core.task_space import task_offset_start
 from sit_controller.models import HOME_Q
+from sim_bridge.plant import PLANT_SETTING_RANGES, WRENCH_PULSE_RANGES
 
 CONTROLLER_NODE_NAME = 'sit_controller'
-_SCENARIO_KEYS = {'name', 'duration_s', 'tolerance', 'initial_offset_deg', 'seed', 'initial_q_rad',
-                  'initial_position_offset_m'}
-_PLANT_KEYS = {'gravity_compensation', 'payload_mass_kg', 'payload_attach_time_s', 'q_noise_std_rad',
-               'dq_noise_std_rad_s', 'wrench_pulses', 'suspended_load_mass_kg', 'cable_length_m'}
+_SECTIONS = ('scenario', 'controller', 'plant')
+_SCENARIO_KEYS = ('name', 'duration_s', 'tolerance', 'initial_offset_deg', 'seed', 'initial_q_rad',
+                  'initial_position_offset_m')
+_CONTROLLER_KEYS = ('params_file', 'node_name', 'parameters')
+_PLANT_KEYS = ('gravity_compensation', *PLANT_SETTING_RANGES, 'wrench_pulses')
+TOLERANCE_KEYS = {'position': 'position_m', 'posture': 'posture', 'joints': 'joints_rad'}   # task -> key
+TOLERANCE_RANGE = (1e-9, 10.0)
 
 
 @dataclasses.dataclass(frozen=True)
 class Scenario:
-    """A validated scenario: run settings, controller parameters (flat) and plant settings."""
+    """A validated scenario: run settings, controller parameters (flat) and plant settings.
+
+    `tolerance` is one number or {task name: tolerance in the task's unit} (metrics.summarize)."""
 
     name: str
     duration_s: float
-    tolerance: float
+    tolerance: float | Mapping[str, float]
     initial_q_rad: np.ndarray
     seed: int
     controller_parameters: Mapping[str, Any]
@@ -48,23 +60,119 @@ class Scenario:
         return ControllerConfig.from_parameters(self.controller_parameters)
 
 
-def _section(document: Mapping, key: str, allowed: set[str] | None, source: str) -> dict:
+def _check_keys(section: Mapping, allowed, where: str) -> None:
+    """Refuse a key not in `allowed`, naming the nearest known one."""
+    for name in section:
+        if name not in allowed:
+            close = difflib.get_close_matches(str(name), allowed, n=1)
+            hint = f"did you mean '{close[0]}'? " if close else ''
+            raise ConfigError(f'{where}.{name}', section[name], f'a known key ({hint}known: {", ".join(allowed)})')
+
+
+def _section(document: Mapping, key: str, allowed, source: str) -> dict:
     section = document.get(key, {}) or {}
     if not isinstance(section, Mapping):
         raise ConfigError(f'{source}: {key}', section, 'a mapping')
     if allowed is not None:
-        for name in section:
-            if name not in allowed:
-                raise ConfigError(f'{source}: {key}.{name}', section[name],
-                                  f'one of the keys {sorted(allowed)}')
+        _check_keys(section, allowed, f'{source}: {key}')
     return dict(section)
 
 
-def _number(section: Mapping, key: str, default: float, low: float, high: float, where: str) -> float:
+def _is_number(value) -> bool:
+    return isinstance(value, (int, float)) and not isinstance(value, bool) and math.isfinite(value)
+
+
+def _number(section: Mapping, key: str, default: float | None, low: float, high: float, where: str) -> float:
+    """section[key] (or the default) as a float in [low, high]."""
     value = section.get(key, default)
-    if isinstance(value, bool) or not isinstance(value, (int, float)) or not (low <= value <= high):
+    if not _is_number(value) or not (low <= value <= high):
         raise ConfigError(f'{where}.{key}', value, f'a number in [{low}, {high}]')
     return float(value)
+
+
+def _vector(section: Mapping, key: str, size: int, low: float, high: float, where: str) -> tuple[float, ...]:
+    """section[key] as `size` numbers, each in [low, high]."""
+    value = section[key]
+    if not (isinstance(value, list) and len(value) == size and all(_is_number(v) and low <= v <= high
+                                                                   for v in value)):
+        raise ConfigError(f'{where}.{key}', value, f'{size} numbers, each in [{low}, {high}]')
+    return tuple(float(v) for v in value)
+
+
+def _tolerance(run: Mapping, task_names, where: str) -> float | dict[str, float]:
+    """One tolerance for every task, or {task name: tolerance} from {position_m, posture, joints_rad}."""
+    value = run.get('tolerance', 0.01)
+    if not isinstance(value, Mapping):
+        return _number(run, 'tolerance', 0.01, *TOLERANCE_RANGE, where)
+    keys = {TOLERANCE_KEYS[name]: name for name in task_names}
+    _check_keys(value, tuple(keys), f'{where}.tolerance')
+    if set(value) != set(keys):
+        raise ConfigError(f'{where}.tolerance', dict(value),
+                          f'one number or a tolerance for every task of the stack ({", ".join(keys)})')
+    return {name: _number(value, key, None, *TOLERANCE_RANGE, f'{where}.tolerance') for key, name in keys.items()}
+
+
+def _wrench_pulses(value, duration_s: float, where: str) -> list[dict]:
+    """The pulses as dicts with all four keys (start_s, duration_s, force_n, torque_nm)."""
+    if value is None:
+        return []
+    if not isinstance(value, list):
+        raise ConfigError(where, value, 'a list of {start_s, duration_s, force_n, torque_nm}')
+    pulses = []
+    for i, pulse in enumerate(value):
+        here = f'{where}[{i}]'
+        if not isinstance(pulse, Mapping):
+            raise ConfigError(here, pulse, 'a mapping {start_s, duration_s, force_n, torque_nm}')
+        _check_keys(pulse, tuple(WRENCH_PULSE_RANGES), here)
+        start_low, start_high = WRENCH_PULSE_RANGES['start_s']
+        start_s = _number(pulse, 'start_s', None, start_low, min(start_high, duration_s), here)
+        length_s = _number(pulse, 'duration_s', None, *WRENCH_PULSE_RANGES['duration_s'], here)
+        vectors = {key: _vector(pulse, key, 3, *WRENCH_PULSE_RANGES[key], here) if key in pulse else (0.0,) * 3
+                   for key in ('force_n', 'torque_nm')}
+        pulses.append({'start_s': start_s, 'duration_s': length_s, **vectors})
+    return pulses
+
+
+def _plant(section: Mapping, duration_s: float, where: str) -> dict:
+    """The plant settings, checked against sim_bridge.plant.PLANT_SETTING_RANGES."""
+    plant: dict[str, Any] = {}
+    if 'gravity_compensation' in section:
+        if not isinstance(section['gravity_compensation'], bool):
+            raise ConfigError(f'{where}.gravity_compensation', section['gravity_compensation'], 'true or false')
+        plant['gravity_compensation'] = section['gravity_compensation']
+    for key, (low, high) in PLANT_SETTING_RANGES.items():
+        if key in section:
+            plant[key] = _number(section, key, None, low, high, where)
+    if plant.get('payload_attach_time_s', 0.0) > duration_s:
+        raise ConfigError(f'{where}.payload_attach_time_s', plant['payload_attach_time_s'],
+                          f'a time inside the run [0, {duration_s}] s')
+    if 'cable_length_m' in plant and 'suspended_load_mass_kg' not in plant:
+        raise ConfigError(f'{where}.cable_length_m', plant['cable_length_m'],
+                          'only with suspended_load_mass_kg (the cable carries that load)')
+    if 'wrench_pulses' in section:
+        plant['wrench_pulses'] = _wrench_pulses(section['wrench_pulses'], duration_s, f'{where}.wrench_pulses')
+    return plant
+
+
+def _controller_parameters(controller: Mapping, path: Path, source: str) -> dict[str, Any]:
+    """The flat controller parameters: the params_file's section of node_name, then the overrides."""
+    where = f'{source}: controller'
+    flat: dict[str, Any] = {}
+    for key in ('params_file', 'node_name'):
+        if key in controller and not (isinstance(controller[key], str) and controller[key]):
+            raise ConfigError(f'{where}.{key}', controller[key], 'a non-empty string')
+    if 'params_file' in controller:
+        params_path = (path.parent / controller['params_file']).resolve()
+        node_name = controller.get('node_name', CONTROLLER_NODE_NAME)
+        flat.update(ros_parameters_from_yaml(read_yaml(params_path), node_name, str(params_path)))
+    overrides = flatten_parameters(_section(controller, 'parameters', None, where))
+    flat.update(overrides)
+    try:
+        ControllerConfig.from_parameters(flat)
+    except ConfigError as err:
+        origin = f'{where}.parameters' if err.field in overrides else f'{source}: controller.params_file'
+        raise ConfigError(f'{origin}: {err.field}', err.value, err.allowed) from err
+    return flat
 
 
 def initial_offset_state(reference_start_rad: np.ndarray, offset_rad: float, q_min_rad: np.ndarray,
@@ -80,6 +188,44 @@ def initial_offset_state(reference_start_rad: np.ndarray, offset_rad: float, q_m
     return q0
 
 
+def _initial_state(run: Mapping, config: ControllerConfig, where: str) -> np.ndarray:
+    """q0 from initial_q_rad, or the reference start (HOME_Q) with initial_offset_deg (joint space) or
+    initial_position_offset_m (task space)."""
+    lim = config.limits
+    task_space = config.parameters['task.space'] == 'task'
+    if 'initial_offset_deg' in run and ('initial_q_rad' in run or task_space):
+        raise ConfigError(f'{where}.initial_offset_deg', run['initial_offset_deg'],
+                          'only in joint space without initial_q_rad (task space: initial_position_offset_m)')
+    if 'initial_q_rad' in run:
+        value = run['initial_q_rad']
+        n = len(config.joint_names)
+        if not (isinstance(value, list) and len(value) == n and all(_is_number(v) for v in value)):
+            raise ConfigError(f'{where}.initial_q_rad', value, f'{n} joint angles (rad)')
+        initial_q = np.array(value, dtype=float)
+        outside = np.flatnonzero((initial_q < lim.q_min_rad) | (initial_q > lim.q_max_rad))
+        if outside.size:
+            i = int(outside[0])
+            raise ConfigError(f'{where}.initial_q_rad', value,
+                              f'angles inside the limits (joint {i + 1}: [{lim.q_min_rad[i]}, {lim.q_max_rad[i]}] rad)')
+    elif task_space:
+        initial_q = HOME_Q.copy()
+    else:
+        start = config.parameters['reference.start_rad']
+        start = start if start.size else HOME_Q
+        offset_rad = math.radians(_number(run, 'initial_offset_deg', 0.0, -90.0, 90.0, where))
+        initial_q = initial_offset_state(start, offset_rad, lim.q_min_rad, lim.q_max_rad)
+    if 'initial_position_offset_m' in run:
+        offset_m = run['initial_position_offset_m']
+        _vector(run, 'initial_position_offset_m', 3, -2.0, 2.0, where)
+        initial_q = task_offset_start(config, initial_q, offset_m)
+        outside = np.flatnonzero((initial_q < lim.q_min_rad) | (initial_q > lim.q_max_rad))
+        if outside.size:
+            raise ConfigError(f'{where}.initial_position_offset_m', offset_m,
+                              f'an offset reachable inside the joint limits (joint {outside[0] + 1} would be '
+                              f'at {initial_q[outside[0]]:.3f} rad)')
+    return initial_q
+
+
 def load_scenario(path: str | Path) -> Scenario:
     """Read and validate a scenario file (errors name the file and the key)."""
     path = Path(path)
@@ -87,48 +233,24 @@ def load_scenario(path: str | Path) -> Scenario:
     document = read_yaml(path)
     if not isinstance(document, Mapping):
         raise ConfigError(source, document, 'a mapping with scenario, controller and plant sections')
-    for key in document:
-        if key not in ('scenario', 'controller', 'plant'):
-            raise ConfigError(f'{source}: {key}', document[key], 'one of the sections scenario, controller, plant')
+    _check_keys(document, _SECTIONS, source)
     run = _section(document, 'scenario', _SCENARIO_KEYS, source)
-    controller = _section(document, 'controller', {'params_file', 'node_name', 'parameters'}, source)
-    plant = _section(document, 'plant', _PLANT_KEYS, source)
-
-    flat: dict[str, Any] = {}
-    if 'params_file' in controller:
-        params_path = (path.parent / controller['params_file']).resolve()
-        node_name = controller.get('node_name', CONTROLLER_NODE_NAME)
-        flat.update(ros_parameters_from_yaml(read_yaml(params_path), node_name, str(params_path)))
-    flat.update(flatten_parameters(_section(controller, 'parameters', None, source)))
+    controller = _section(document, 'controller', _CONTROLLER_KEYS, source)
+    plant_section = _section(document, 'plant', _PLANT_KEYS, source)
+    flat = _controller_parameters(controller, path, source)
     config = ControllerConfig.from_parameters(flat)
 
     where = f'{source}: scenario'
+    name = run.get('name', path.stem)
+    if not (isinstance(name, str) and name):
+        raise ConfigError(f'{where}.name', name, 'a non-empty string')
     duration_s = _number(run, 'duration_s', 8.0, 0.01, 3600.0, where)
-    tolerance = _number(run, 'tolerance', 0.01, 1e-9, 10.0, where)
-    seed = int(_number(run, 'seed', 0, 0, 2**31 - 1, where))
-    if 'initial_q_rad' in run:
-        initial_q = np.array(run['initial_q_rad'], dtype=float)
-        if initial_q.shape != (len(config.joint_names),):
-            raise ConfigError(f'{where}.initial_q_rad', run['initial_q_rad'], '7 joint angles (rad)')
-    elif config.parameters['task.space'] == 'task':
-        initial_q = HOME_Q.copy()
-    else:
-        start = config.parameters['reference.start_rad']
-        start = start if start.size else HOME_Q
-        offset_rad = math.radians(_number(run, 'initial_offset_deg', 0.0, -90.0, 90.0, where))
-        initial_q = initial_offset_state(start, offset_rad, config.limits.q_min_rad, config.limits.q_max_rad)
-    if 'initial_position_offset_m' in run:
-        offset_m = run['initial_position_offset_m']
-        if not (isinstance(offset_m, list) and len(offset_m) == 3
-                and all(isinstance(v, (int, float)) and not isinstance(v, bool) for v in offset_m)):
-            raise ConfigError(f'{where}.initial_position_offset_m', offset_m, '3 numbers (m, world frame)')
-        initial_q = task_offset_start(config, initial_q, offset_m)
-        lim = config.limits
-        outside = np.flatnonzero((initial_q < lim.q_min_rad) | (initial_q > lim.q_max_rad))
-        if outside.size:
-            raise ConfigError(f'{where}.initial_position_offset_m', offset_m,
-                              f'an offset reachable inside the joint limits (joint {outside[0] + 1} would be '
-                              f'at {initial_q[outside[0]]:.3f} rad)')
-    return Scenario(name=str(run.get('name', path.stem)), duration_s=duration_s, tolerance=tolerance,
-                    initial_q_rad=initial_q, seed=seed, controller_parameters=flat, plant=plant,
-                    source=source)
+    task_names = config.parameters['task.stack'] if config.parameters['task.space'] == 'task' else ('joints',)
+    tolerance = _tolerance(run, task_names, where)
+    seed = run.get('seed', 0)
+    if not (isinstance(seed, int) and not isinstance(seed, bool) and 0 <= seed < 2**31):
+        raise ConfigError(f'{where}.seed', seed, f'an integer in [0, {2**31 - 1}]')
+    initial_q = _initial_state(run, config, where)
+    plant = _plant(plant_section, duration_s, f'{source}: plant')
+    return Scenario(name=name, duration_s=duration_s, tolerance=tolerance, initial_q_rad=initial_q, seed=seed,
+                    controller_parameters=flat, plant=plant, source=source)

@@ -1,0 +1,58 @@
+"""Summary metrics: per-task settle times, each task in its own unit against its own tolerance."""
+import numpy as np
+import pytest
+
+from sit_controller.experiment.metrics import summarize, within_tolerance
+from sit_controller.experiment.recording import Recording
+from sit_controller.models import DQ_MAX_RAD_S, HOME_Q, Q_MAX_TIGHT_RAD, Q_MIN_TIGHT_RAD, TAU_MAX_NM
+
+SLICES = {'position': (0, 3), 'posture': (3, 5), 'joints': (5, 7)}
+TOLERANCES = {'position': 0.002, 'posture': 0.002, 'joints': 0.005}
+
+
+def task_space_recording(position_settles_s=0.9, posture_settles_s=0.8):
+    """3 s at 1 kHz, T = 1 s: position error 0.1 m until position_settles_s, then 1 mm; posture error
+    0.05 until posture_settles_s, then 0; joints error 3 mrad throughout (below its 5 mrad)."""
+    t = np.arange(3000) * 0.001
+    e = np.zeros((t.size, 7))
+    e[:, 0] = np.where(t < position_settles_s, 0.1, 0.001)
+    e[:, 3] = np.where(t < posture_settles_s, 0.05, 0.0)
+    e[:, 5] = 0.003
+    series = {'e': e, 'q': np.tile(HOME_Q, (t.size, 1)), 'dq': np.zeros((t.size, 7)), 'u': np.zeros((t.size, 7)),
+              'zeta_norm': np.zeros(t.size), **{k: np.zeros(t.size, dtype=bool)
+                                                for k in ('saturated', 'rate_limited', 'breach')}}
+    return Recording(t_s=t, series=series, q_min_rad=Q_MIN_TIGHT_RAD, q_max_rad=Q_MAX_TIGHT_RAD,
+                     dq_max_rad_s=DQ_MAX_RAD_S, tau_max_nm=TAU_MAX_NM, omega=0.5, horizon_s=1.0, eps_bound=0.1,
+                     error_unit='task', task_slices=SLICES)
+
+
+def test_task_space_settle_is_the_last_task_settle_each_in_its_own_unit():
+    rec = task_space_recording()
+    summary = summarize(rec, scenario='s', controller='c', tolerance=TOLERANCES, wall_time_s=0.0)
+    assert summary['settle_time_s_per_task'] == pytest.approx({'position': 0.9, 'posture': 0.8, 'joints': 0.0})
+    assert summary['settle_time_s'] == pytest.approx(0.9)
+    # the stacked norm (m and rad mixed, 3.2e-3) never gets below the 2 mm of the position task
+    assert summary['max_err_after_T'] == pytest.approx(np.hypot(0.001, 0.003))
+    assert summary['max_err_after_T_per_task'] == pytest.approx({'position': 0.001, 'posture': 0.0, 'joints': 0.003})
+    assert summary['max_pos_err_after_T_m'] == pytest.approx(0.001)
+    assert summary['unit_per_task'] == {'position': 'm', 'posture': '1', 'joints': 'rad'}
+    assert summary['tolerance_per_task'] == TOLERANCES
+
+
+def test_one_tolerance_applies_to_every_task_and_a_task_that_never_settles_makes_settle_none():
+    rec = task_space_recording()
+    summary = summarize(rec, scenario='s', controller='c', tolerance=0.002, wall_time_s=0.0)
+    assert summary['settle_time_s_per_task']['joints'] is None        # 3 mrad > 2 mrad throughout
+    assert summary['settle_time_s'] is None
+    assert summary['tolerance_per_task'] == {'position': 0.002, 'posture': 0.002, 'joints': 0.002}
+
+
+def test_within_tolerance_is_every_task_inside_its_tolerance():
+    inside = within_tolerance(task_space_recording(), TOLERANCES)
+    assert not inside[:900].any() and inside[900:].all()
+
+
+def test_a_tolerance_mapping_must_name_every_task():
+    with pytest.raises(ValueError, match='joints'):
+        summarize(task_space_recording(), scenario='s', controller='c',
+                  tolerance={'position': 0.002, 'posture': 0.002}, wall_time_s=0.0)
