@@ -39,6 +39,17 @@ def test_case_b_sit_meets_the_bounds(comparison):
     assert_within_limits(summary)
 
 
+def test_case_b_settles_per_task_by_T_each_in_its_own_unit(comparison):
+    """The position (m), posture and joints (rad) tasks each settle by T = 1.5 s against their own
+    tolerance; the headline is the last of them (the norm of the stacked m and rad error said 6.01 s)."""
+    summary = comparison[1]['results']['task_space']['sit']
+    per_task = summary['settle_time_s_per_task']
+    assert set(per_task) == {'position', 'posture', 'joints'}
+    assert summary['unit_per_task'] == {'position': 'm', 'posture': '1', 'joints': 'rad'}
+    assert summary['settle_time_s'] == max(per_task.values())
+    assert summary['settle_time_s'] <= summary['T_s']
+
+
 def test_compare_writes_json_table_and_figures(comparison):
     out, document = comparison
     assert set(document['results']) == {'joint_space_payload', 'task_space'}
@@ -61,15 +72,39 @@ def test_case_a_payload_table_shows_where_the_baselines_settle(comparison):
     assert sit['settle_time_s'] is not None and sit['settle_time_s'] <= sit['T_s']
     assert_within_limits(sit)
     table = (out / 'comparison.md').read_text()
+    header = next(line for line in table.splitlines() if line.startswith('| scenario |'))
+    titles = [c.strip() for c in header.strip('|').split('|')]
     for name in ('pd', 'ctc'):
         summary = runs[name]
         row = next(line for line in table.splitlines() if line.startswith(f'| joint_space_payload | {name} |'))
-        cells = [c.strip() for c in row.strip('|').split('|')]
+        cells = dict(zip(titles, (c.strip() for c in row.strip('|').split('|'))))
         settle = 'never' if summary['settle_time_s'] is None else f'{summary["settle_time_s"]:.3f}'
-        assert cells[2] == settle
-        assert cells[3] == f'{summary["max_err_after_T"]:.3g}'
-        assert cells[6] == f'{summary["max_pos_violation_rad"]:.3g}'
-        assert cells[7] == f'{summary["max_vel_violation_rad_s"]:.3g}'
+        assert cells['settle [s]'] == settle
+        assert cells['settle pos / posture / joints [s]'] == '-'           # joint space: one task
+        assert cells['max joint err after T [rad]'] == f'{summary["max_err_after_T"]:.3g}'
+        assert cells['q violation [rad]'] == f'{summary["max_pos_violation_rad"]:.3g}'
+        assert cells['dq violation [rad/s]'] == f'{summary["max_vel_violation_rad_s"]:.3g}'
+    task_row = next(line for line in table.splitlines() if line.startswith('| task_space | sit |'))
+    per_task = document['results']['task_space']['sit']['settle_time_s_per_task']
+    assert ' / '.join(f'{per_task[k]:.3f}' for k in ('position', 'posture', 'joints')) in task_row
+
+
+def test_baselines_track_the_laws_path_inside_every_limit(comparison):
+    """pd and ctc get the law's own TBG path (not a 30 degree or 0.26 m step), integral action and a
+    friction feed-forward: no limit crossed, unsaturated after T, settled by T in case a (when
+    stepped, pd went into a rate-limited limit cycle at 44 rad/s and ctc ended 0.07 rad off)."""
+    _, document = comparison
+    for name in ('pd', 'ctc'):
+        summary = document['results']['joint_space_payload'][name]
+        assert summary['max_pos_violation_rad'] == 0.0 and summary['max_vel_violation_rad_s'] == 0.0, name
+        assert summary['saturation_fraction_after_T'] == 0.0, name
+        assert summary['settle_time_s'] is not None and summary['settle_time_s'] <= summary['T_s'], name
+        assert summary['max_err_after_T'] < 0.002, name
+    for name in ('pd', 'ctc', 'osc'):
+        summary = document['results']['task_space'][name]
+        assert summary['max_pos_violation_rad'] == 0.0 and summary['max_vel_violation_rad_s'] == 0.0, name
+        assert summary['saturation_fraction_after_T'] == 0.0, name
+        assert summary['max_pos_err_after_T_m'] < 0.002, name
 
 
 @pytest.mark.parametrize('load', ['0p5', '1'])

@@ -1,8 +1,8 @@
 """sit-compare SCENARIO... --out DIR: every applicable controller on every scenario, side by side.
 
 Writes DIR/comparison.json ({'provenance': {...}, 'results': {scenario: {controller: summary}}},
-summary = metrics.summarize of the run, with max_pos_err_after_T_m / max_posture_err_after_T in task
-space), DIR/comparison.md (the table) and the figures of plots.plot_comparison. A controller that
+summary = metrics.summarize of the run), DIR/comparison.md (the table: errors per task, each in its
+unit) and the figures of plots.plot_comparison; progress on stderr when it is a terminal (tqdm). A controller that
 refuses a scenario (ConfigError) is reported with its error instead of a summary.
 """
 from __future__ import annotations
@@ -15,47 +15,55 @@ import sys
 import time
 from pathlib import Path
 
+from tqdm import tqdm
+
 from sit_controller.core.config import ConfigError
 from sit_controller.experiment.metrics import summarize
 from sit_controller.experiment.plots import plot_comparison
 from sit_controller.experiment.runner import CONTROLLER_FACTORIES, applicable_controllers, run_in_process
 from sit_controller.experiment.scenario import load_scenario
 
+# (summary key, column title, format); settle_time_s_per_task is {task: s}, shown as
+# 'position / posture / joints' in task space; a key the summary lacks shows '-'.
 TABLE_COLUMNS = (
-    ('settle_time_s', 'settle [s]', '{:.3f}'),
-    ('max_err_after_T', 'max abs(e) after T', '{:.3g}'),
+    ('settle_time_s', 'settle [s]', 'time'),
+    ('settle_time_s_per_task', 'settle pos / posture / joints [s]', 'times'),
+    ('max_joints_err_after_T_rad', 'max joint err after T [rad]', '{:.3g}'),
     ('max_pos_err_after_T_m', 'max pos err after T [mm]', 'mm'),
     ('max_posture_err_after_T', 'max posture err after T', '{:.3g}'),
+    ('final_err', 'final err', '{:.3g}'),
     ('max_pos_violation_rad', 'q violation [rad]', '{:.3g}'),
     ('max_vel_violation_rad_s', 'dq violation [rad/s]', '{:.3g}'),
     ('max_torque_ratio', 'max abs(u)/u_max', '{:.2f}'),
     ('max_torque_rate_nm_s', 'max du/dt [Nm/s]', '{:.0f}'),
     ('saturation_fraction_after_T', 'saturated after T', '{:.0%}'),
+    ('rate_limited_fraction_after_T', 'rate-limited after T', '{:.0%}'),
     ('barrier_breaches', 'breaches', '{}'),
+    ('replans', 'replans', '{}'),
+    ('recovered_within_s', 'recovered within [s]', 'time'),
 )
+PER_TASK_ORDER = ('position', 'posture', 'joints')
+_MISSING = object()
 
 
-class ProgressBar:
-    """A plain text bar on stderr: [#####.....] done/total label."""
-
-    def __init__(self, total: int, width: int = 30, stream=sys.stderr):
-        self.total, self.width, self.stream, self.done = total, width, stream, 0
-
-    def show(self, label: str) -> None:
-        filled = round(self.width * self.done / max(self.total, 1))
-        self.stream.write(f'\r[{"#" * filled}{"." * (self.width - filled)}] {self.done}/{self.total} {label:<40}')
-        self.stream.flush()
-
-    def advance(self, label: str) -> None:
-        self.done += 1
-        self.show(label)
-        if self.done == self.total:
-            self.stream.write('\n')
+def _value(summary: dict, key: str):
+    """A column's value (max_joints_err_after_T_rad: the joints task's entry of max_err_after_T_per_task)."""
+    if key == 'max_joints_err_after_T_rad':
+        return summary.get('max_err_after_T_per_task', {}).get('joints', _MISSING)
+    return summary.get(key, _MISSING)
 
 
 def _cell(value, fmt: str) -> str:
+    if value is _MISSING:
+        return '-'
+    if fmt == 'times':
+        if len(value) < 2:
+            return '-'                      # joint space: the one task is the headline settle
+        return ' / '.join(_cell(value[name], 'time') for name in PER_TASK_ORDER if name in value)
     if value is None:
-        return 'never' if fmt == '{:.3f}' else '-'
+        return 'never' if fmt == 'time' else '-'
+    if fmt == 'time':
+        return f'{value:.3f}'
     if fmt == 'mm':
         return f'{1000.0 * value:.2f}'
     return fmt.format(value)
@@ -70,7 +78,7 @@ def markdown_table(results: dict) -> str:
             if 'error' in summary:
                 cells = [f'refused: {summary["error"]}'] + [''] * (len(TABLE_COLUMNS) - 1)
             else:
-                cells = [_cell(summary.get(key), fmt) for key, _, fmt in TABLE_COLUMNS]
+                cells = [_cell(_value(summary, key), fmt) for key, _, fmt in TABLE_COLUMNS]
             lines.append(f'| {scenario} | {controller} | ' + ' | '.join(cells) + ' |')
     return '\n'.join(lines) + '\n'
 
@@ -109,15 +117,14 @@ def main(argv: list[str] | None = None) -> int:
         print(f'sit-compare: {err}', file=sys.stderr)
         return 2
     plan = [(sc, [c for c in applicable_controllers(sc) if c in wanted]) for sc in scenarios]
-    bar = ProgressBar(sum(len(controllers) for _, controllers in plan))
-    bar.show('starting')
+    bar = tqdm(total=sum(len(controllers) for _, controllers in plan), unit='run', file=sys.stderr, disable=None)
     results: dict[str, dict] = {}
     figures: list[Path] = []
     args.out.mkdir(parents=True, exist_ok=True)
     for scenario, controllers in plan:
         runs, recordings = {}, {}
         for controller in controllers:
-            bar.show(f'{scenario.name} / {controller}')
+            bar.set_postfix_str(f'{scenario.name} / {controller}')
             try:
                 recording, wall_time_s = run_in_process(scenario, controller)
             except ConfigError as err:
@@ -126,10 +133,11 @@ def main(argv: list[str] | None = None) -> int:
                 recordings[controller] = recording
                 runs[controller] = summarize(recording, scenario=scenario.name, controller=controller,
                                              tolerance=scenario.tolerance, wall_time_s=wall_time_s)
-            bar.advance(f'{scenario.name} / {controller}')
+            bar.update()
         results[scenario.name] = runs
         if recordings and not args.no_plots:
             figures += plot_comparison(recordings, args.out, scenario.name)
+    bar.close()
     document = {'provenance': provenance(argv), 'results': results}
     (args.out / 'comparison.json').write_text(json.dumps(document, indent=2) + '\n')
     figure_list = ''.join(f'- [{p.name}]({p.name})\n' for p in figures)
