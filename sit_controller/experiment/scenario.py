@@ -9,8 +9,8 @@
                  wrench_pulses: [{start_s, duration_s, force_n, torque_nm}]}
 `tolerance` is one number (every task, each in its own unit) or one per task of the stack:
 {position_m, posture, joints_rad} (joint space: joints_rad). Every key is checked like a parameter
-file: unknown keys (with the nearest known one), types and the ranges of sim_bridge.plant's tables;
-a ConfigError names the file, the key, the value and what is allowed.
+file: unknown keys (with the nearest known one), types, and the ranges of sim_bridge.params' tables
+(the bridge's own); a ConfigError names the file, the key, the value and what is allowed.
 The controller section reuses the controller node's parameter file, so a scenario runs the same
 tuned gains in process and over ROS.
 """
@@ -26,12 +26,11 @@ from typing import Any
 import numpy as np
 
 from sit_controller.core.config import (
-    ConfigError, ControllerConfig, flatten_parameters, read_yaml, ros_parameters_from_yaml)
+    CONTROLLER_NODE_NAME, ConfigError, ControllerConfig, flatten_parameters, read_yaml, ros_parameters_from_yaml)
 from sit_controller.core.task_space import task_offset_start
 from sit_controller.models import HOME_Q
-from sim_bridge.plant import PLANT_SETTING_RANGES, WRENCH_PULSE_RANGES
+from sim_bridge.params import PLANT_SETTING_RANGES, WRENCH_PULSE_RANGES
 
-CONTROLLER_NODE_NAME = 'sit_controller'
 _SECTIONS = ('scenario', 'controller', 'plant')
 _SCENARIO_KEYS = ('name', 'duration_s', 'tolerance', 'initial_offset_deg', 'seed', 'initial_q_rad',
                   'initial_position_offset_m')
@@ -134,7 +133,7 @@ def _wrench_pulses(value, duration_s: float, where: str) -> list[dict]:
 
 
 def _plant(section: Mapping, duration_s: float, where: str) -> dict:
-    """The plant settings, checked against sim_bridge.plant.PLANT_SETTING_RANGES."""
+    """The plant settings, checked against sim_bridge.params.PLANT_SETTING_RANGES."""
     plant: dict[str, Any] = {}
     if 'gravity_compensation' in section:
         if not isinstance(section['gravity_compensation'], bool):
