@@ -9,14 +9,19 @@ import numpy as np
 from sit_controller.experiment.recording import Recording
 
 
+def settle_time_of(t_s: np.ndarray, inside: np.ndarray) -> float | None:
+    """First time after which `inside` (per tick) holds for the rest of the run (None: never)."""
+    outside = np.flatnonzero(~inside)
+    if outside.size == 0:
+        return float(t_s[0]) if t_s.size else None
+    if outside[-1] + 1 >= t_s.size:
+        return None
+    return float(t_s[outside[-1] + 1])
+
+
 def settle_time_s(t_s: np.ndarray, error_norm: np.ndarray, tolerance: float) -> float | None:
     """First time after which |e| stays below tolerance for the rest of the run (None: never)."""
-    above = np.flatnonzero(error_norm >= tolerance)
-    if above.size == 0:
-        return float(t_s[0])
-    if above[-1] + 1 >= t_s.size:
-        return None
-    return float(t_s[above[-1] + 1])
+    return settle_time_of(t_s, error_norm < tolerance)
 
 
 def _max_or_zero(values: np.ndarray) -> float:
