@@ -1,7 +1,8 @@
 """The supervisor's faults over ROS (issue 13 points 2, 6, 7):
 
 - an arm that does not follow: the controller stalled 100 ms (SIGSTOP/SIGCONT) against the
-  real-time bridge, which latches communication_constraints_violation and holds zero. The
+  real-time bridge in reflex_stop mode (the bare libfranka link), which latches
+  communication_constraints_violation and holds zero. The
   controller must not wind up against the stopped arm: a persistent breach latches
   `arm_not_following` (zero, ERROR), the bridge's ~/error_recovery then leaves the arm at rest,
   and ~/rearm re-arms from zero torque and the present posture;
@@ -38,7 +39,8 @@ def test_stalled_controller_faults_instead_of_winding_up_and_recovery_does_not_t
     commands = probe.collect(Float64MultiArray, '/effort_controller/commands')
     states = probe.collect(JointState, '/franka/joint_states')
     diagnostics = probe.collect(DiagnosticArray, '/diagnostics')
-    bridge = start('sim_bridge.bridge_node', ['-p', 'mode:=realtime', '-p', 'diagnostics_period_s:=0.1'], 'bridge')
+    bridge = start('sim_bridge.bridge_node', ['-p', 'mode:=realtime', '-p', 'diagnostics_period_s:=0.1',
+                                              '-p', 'on_command_loss:=reflex_stop'], 'bridge')
     # the shipped quintic (5 s to the goal): stalled while the reference moves
     controller = start('sit_controller.ros.controller_node',
                        ['--params-file', str(CONTROLLER_PARAMS), '-p', 'diagnostics_period_s:=0.1',

@@ -3,7 +3,8 @@
 numba compiles a kernel on its first call (about 10 s for all of them here) and caches the machine
 code (sit_controller.core.jit); `make` runs this once after installing, so that no node and no
 test pays the compilation on its first tick. Default: the joint- and task-space parameter files
-of config/, which between them reach every kernel.
+of config/ (sit_controller.paths: the checkout's or the installed one), which between them reach
+every kernel.
 """
 from __future__ import annotations
 
@@ -13,11 +14,12 @@ from pathlib import Path
 
 import numpy as np
 
-from sit_controller.core.config import ControllerConfig, read_yaml, ros_parameters_from_yaml
+from sit_controller.core.config import CONTROLLER_NODE_NAME, ControllerConfig, read_yaml, ros_parameters_from_yaml
 from sit_controller.core.law import SitController
 from sit_controller.core.saturation import InputLimiter
+from sit_controller.paths import config_dir
 
-CONFIG_DIR = Path(__file__).resolve().parents[2] / 'config'
+CONFIG_DIR = config_dir()
 DEFAULT_FILES = (CONFIG_DIR / 'controller_joint_space.yaml', CONFIG_DIR / 'controller_task_space.yaml')
 
 
@@ -25,7 +27,7 @@ def warm_up(params_files=DEFAULT_FILES) -> float:
     """Load or compile the kernels that these controller parameter files use; returns seconds taken."""
     started = time.monotonic()
     for path in params_files:
-        flat = ros_parameters_from_yaml(read_yaml(path), 'sit_controller', str(path))
+        flat = ros_parameters_from_yaml(read_yaml(path), CONTROLLER_NODE_NAME, str(path))
         SitController(ControllerConfig.from_parameters(flat)).warm_up()
     InputLimiter(np.ones(1), np.ones(1), 1e-3).apply(np.zeros(1))     # the plant's limiter
     return time.monotonic() - started

@@ -29,14 +29,15 @@ from rclpy.node import Node
 from rclpy.qos import QoSProfile, ReliabilityPolicy
 from std_srvs.srv import Trigger
 
+from sit_controller.core.config import CONTROLLER_NODE_NAME as NODE_NAME
 from sit_controller.core.config import PARAMETERS, ConfigError, ControllerConfig
 from sit_controller.core.law import SitController
 from sit_controller.ros import cdr, diagnostics, live_parameters, params, rt, supervisor
+from sit_controller.ros.command_guard import NODE_NAME as GUARD
 from sit_controller.ros.node_bag import NodeBag
-from sit_controller.ros.state_input import IGNORE, Reporter, StateInput, StateReader, stamp_s  # noqa: F401 (bag.replay)
+from sit_controller.ros.state_input import IGNORE, Reporter, StateInput
 from sit_controller.ros.transport import TRANSPORTS
 
-NODE_NAME = 'sit_controller'
 COMMAND_QOS = QoSProfile(depth=10, reliability=ReliabilityPolicy.RELIABLE)   # SystemDefaults-compatible
 STATE_QOS = QoSProfile(depth=1, reliability=ReliabilityPolicy.RELIABLE)    # keep last 1: no stale queue
 TELEMETRY_QOS = QoSProfile(depth=100, reliability=ReliabilityPolicy.RELIABLE)
@@ -191,8 +192,8 @@ class ControllerNode(Node):
 
     def _check_commanders(self) -> None:
         """Other publishers on the command topic (a second controller, any node): not while they last."""
-        names = sorted(f'{p.node_namespace.rstrip("/")}/{p.node_name}'
-                       for p in self.get_publishers_info_by_topic(self._command_topic))
+        names = sorted(f'{p.node_namespace.rstrip("/")}/{p.node_name}'   # the guard publishes zero there by design
+                       for p in self.get_publishers_info_by_topic(self._command_topic) if p.node_name != GUARD)
         if self.get_fully_qualified_name() in names:   # ours, once (a namesake elsewhere still counts)
             names.remove(self.get_fully_qualified_name())
         self._carry_out(self.supervisor.commanders_seen(', '.join(names)))
@@ -212,8 +213,6 @@ class ControllerNode(Node):
 
     def _on_set_parameters(self, parameters) -> SetParametersResult:
         result, core, node = live_parameters.apply(self.controller, parameters)
-        if 'state_timeout_s' in node:
-            self.supervisor.timeout_s = self.reader.max_gap_s = node['state_timeout_s']
         if core and self.log:
             self.log.parameters(self.controller.config.parameters)
         if core or node:

@@ -1,6 +1,7 @@
 """Live parameter changes of the controller node (`ros2 param set`, SetParametersAtomically): the
 law's parameters validated as a whole by SitController.apply_parameters (all or nothing), the
-node's own ones refused when read-only, with the reason naming the field."""
+node's own ones refused when read-only, any other name (use_sim_time, ...) refused: the reason names
+the field."""
 from __future__ import annotations
 
 from rcl_interfaces.msg import SetParametersResult
@@ -24,6 +25,8 @@ def apply(controller, parameters) -> tuple[SetParametersResult, dict, dict]:
                 if spec.read_only:
                     raise ConfigError(name, parameter.value, f'no live change ({spec.read_only_reason})')
                 node[name] = spec.coerce(params.from_ros(spec, parameter.value))
+            else:                                    # use_sim_time and anything outside the table
+                raise params.live_change_refusal(NODE_SPECS, name, parameter.value)
         if core:
             controller.apply_parameters(core)   # all or nothing
     except ConfigError as err:
