@@ -64,7 +64,7 @@ def write_run(bag: Path) -> tuple[dict, int]:
             controller.disarm()
             if judge.t_s >= 0.2 and judge.clear_fault() is None:      # ~/rearm once the arm is safe again
                 counts['faults_cleared'] = counts.get('faults_cleared', 0) + 1
-                controller.arm(judge.t_s, judge.q, judge.dq)
+                controller.arm(judge.t_s, judge.q, judge.dq, from_present=True)   # as the node re-arms
             continue
         if not controller.armed:
             controller.arm(judge.t_s, judge.q, judge.dq)
