@@ -15,11 +15,13 @@ from std_msgs.msg import Float64MultiArray  # noqa: E402
 from sit_controller.ros import telemetry  # noqa: E402
 from sit_controller.ros.threads import ROBOT_PC_FIFO_PRIORITY, realtime_launch_prefix  # noqa: E402
 
-HOLD = [0.0, -0.6853981633974483, 0.0, -2.356194490192345, 0.0, 1.5707963267948966, 0.7853981633974483]
+HOLD = [0.0, -0.7753981633974483, 0.0, -2.356194490192345, 0.0, 1.5707963267948966, 0.7853981633974483]
 BRIDGE = ['-p', 'mode:=realtime', '-p', 'diagnostics_period_s:=0.1']          # on_command_loss: hold (default)
-# The controller holds a posture 0.1 rad away on joint 2, its torque saturated at 0.2 Nm, below every
+# The controller holds a posture 0.01 rad away on joint 2, its torque saturated at 0.2 Nm, below every
 # joint's friction (0.248 Nm): a non-zero command the forwarder would hold, on an arm that stays put
-# whatever the closed loop does on a loaded machine (the test is about the guard, not the law)
+# whatever the closed loop does on a loaded machine (the test is about the guard, not the law). Close
+# enough that |zeta| stays inside the barrier: a posture the arm cannot reach is a persistent breach,
+# the controller's fault arm_not_following
 CONTROLLER = ['--params-file', str(CONTROLLER_PARAMS), '-p', 'state_timeout_s:=0.2', '-p', 'reference.type:=hold',
               '-p', f'reference.start_rad:={HOLD}', '-p', 'tbg.T_s:=[0.5]', '-p', f'limits.tau_max_nm:={[0.2] * 7}',
               '-p', f'limits.dtau_max_nm_s:={[10.0] * 7}']

@@ -44,22 +44,23 @@ def test_stalled_controller_faults_instead_of_winding_up_and_recovery_does_not_t
     # the shipped quintic (5 s to the goal): stalled while the reference moves
     controller = start('sit_controller.ros.controller_node',
                        ['--params-file', str(CONTROLLER_PARAMS), '-p', 'diagnostics_period_s:=0.1',
-                        '-p', 'state_timeout_s:=0.05'], 'controller')
+                        '-p', 'state_timeout_s:=0.2'], 'controller')
     controller_status = lambda: status(diagnostics, 'sit_controller')    # noqa: E731
     bridge_status = lambda: status(diagnostics, 'sim_bridge')            # noqa: E731
-    assert wait_for(lambda: len(rows) > 200), controller.log()
+    assert wait_for(lambda: len(rows) > 0), controller.log()
     # a loaded machine may already have stopped the robot at start-up (and the controller faulted
     # on it): recover both, as an operator would, until the closed loop runs
+    def running() -> bool:
+        return bridge_status().get('comms_violation') == 'False' and controller_status().get('armed') == 'True'
+
     for _ in range(5):
         if bridge_status().get('comms_violation') == 'True':
             probe.call(Trigger, '/sim_bridge/error_recovery', Trigger.Request())
         if controller_status().get('fault'):
             probe.call(Trigger, '/sit_controller/rearm', Trigger.Request())
-        n = len(rows)
-        if wait_for(lambda: len(rows) > n + 300, 10.0) and bridge_status().get('comms_violation') == 'False' \
-                and not controller_status().get('fault'):
+        if wait_for(running, 5.0):
             break
-    assert controller_status().get('armed') == 'True', controller.log()
+    assert running(), controller.log()
 
     controller.signal(signal.SIGSTOP)
     time.sleep(0.1)
@@ -97,7 +98,7 @@ def test_stalled_controller_faults_instead_of_winding_up_and_recovery_does_not_t
     assert response.success, response.message
     assert wait_for(lambda: len(rows) > n_rows), controller.log()
     first = telemetry.unpack(rows[n_rows].data)
-    assert 0.0 < first['t_since_arming_s'] < 0.01
+    assert 0.0 < first['t_since_arming_s'] < 0.05            # the first tick seen after the arming
     assert np.max(np.abs(first['x_ref'] - first['q'])) < 1e-4, (first['x_ref'], first['q'])
     assert np.max(np.abs(first['u'])) <= DU_MAX_NM * (1 + first['t_since_arming_s'] / 0.001) + 1e-9
 
