@@ -28,25 +28,23 @@ States (`mode`) and transitions (event -> operations; state_input.py gives the v
                                  another commander)
     stepped, every tick in       -                        DISARM, REPORT         -
       breach for BREACH_FAULT_S                           -> FAULTED (arm_not_following)
-    commanders(n > 0)            (no arming: ZERO)        DISARM, REPORT         (kept latched)
+    commanders_seen(others)      (no arming: ZERO)        DISARM, REPORT         (kept latched)
                                                           -> WAITING
     arm_done(t_s)                -> ARMED                 -                      -
-    arm_failed                   ZERO, nothing held       -                      -
+    arm_failed                   DISARM, nothing held     DISARM -> WAITING      -
     timeout, state age > limit   DISARM, FORGET -> STALE  DISARM, FORGET -> STALE (nothing)
     exception (in a tick)        DISARM -> FAULTED        DISARM -> FAULTED      DISARM
-    rearm                        ARM if a state is held   ARM (the limiter kept: u continuous)
-                                 (else refused)
-                                                                                 every fault cleared, ARM
-                                                                                 (refused without a fresh
-                                                                                 state or while the state
-                                                                                 is unsafe)
+    rearm (~/rearm)              ARM if a state is held   ARM (limiter kept:     every fault cleared, ARM
+                                 (else refused)           u continuous)          (refused: no fresh state,
+                                                                                 the state still unsafe)
+    rearm is refused in every state while another commander is seen.
 
 "held": a valid state is held that the law may step on (cleared by DISARM, stale, a refused
 arming). The tick follows every used state when `step_on_state` (loop_mode on_state); otherwise
 (loop_mode timer) it is the node's timer. `arm_from_present` says whether an arming is a
-re-arming (the law then starts its reference from the present posture) or the first one. Counters (a shared Counter):
-stale_events, rearms_after_stale, rearms_service, faults_cleared, arm_failures, tick_exceptions,
-not_following_faults, foreign_commander_events.
+re-arming (the law then starts its reference from the present posture) or the first one.
+Counters (a shared Counter): stale_events, rearms_after_stale, rearms_service, faults_cleared,
+arm_failures, tick_exceptions, not_following_faults, foreign_commander_events.
 
 An arm that does not follow the commands (the robot stopped by a communication_constraints_violation,
 a stalled or dead forwarder, a blocked joint, a torque limit below the friction): the barrier's
@@ -67,7 +65,6 @@ WAITING, ARMED, STALE, FAULTED = 'waiting', 'armed', 'stale', 'faulted'
 ZERO, DISARM, ARM, STEP, FORGET, REPORT = 'zero', 'disarm', 'arm', 'step', 'forget_time', 'report'
 TICK_EXCEPTION, NOT_FOLLOWING = 'tick_exception', 'arm_not_following'
 BREACH_FAULT_S = 0.02              # state time in breach (every tick of it) that latches arm_not_following
-
 
 
 class Supervisor:
