@@ -55,10 +55,12 @@ def test_command_guard_zeroes_a_dead_or_stalled_controllers_held_torque(ros_doma
     assert status['comms_violation'] == 'False' and status['on_command_loss'] == 'hold'
     # the run of ticks the dead controller's torque was applied, ended by the guard's zero: within 20 ms
     assert status['held_nonzero_ticks'] == '0' and int(status['held_nonzero_ticks_last']) <= 20, status
-    after = [s for s in states if t_fault_s <= stamp_s(s) <= t_fault_s + 2.0]
-    # the probe saw the 2 s (a loaded probe may drop some of the 1 kHz states: a drift shows in any sample)
-    assert stamp_s(after[0]) < t_fault_s + 0.01 and stamp_s(after[-1]) > t_fault_s + 1.99 and len(after) > 100
-    q0 = after[0].position
+    # drift from the last state seen at or before the fault, over every state seen in the next 2 s (a
+    # loaded probe may drop some of the 1 kHz states: a drift shows in any sample, and the end is seen)
+    before = [s for s in states if stamp_s(s) <= t_fault_s]
+    after = [s for s in states if t_fault_s < stamp_s(s) <= t_fault_s + 2.0]
+    assert before and after and any(stamp_s(s) > t_fault_s + 1.9 for s in after) and len(after) > 100
+    q0 = before[-1].position
     drift = max(abs(a - b) for s in after for a, b in zip(s.position, q0))
     assert drift < 0.02, drift
     assert 'zero commanded' in guard.log() and guard.proc.poll() is None
