@@ -22,7 +22,8 @@ forwarder, which applies the last command forever (a dead controller's torque st
 link: comms_loss_ticks consecutive ticks without a new command stop the robot like
 communication_constraints_violation (zero torque, commands refused) until ~/error_recovery.
 Either way the bridge counts the runs of ticks a non-zero command was applied without a new one
-(`held_nonzero_ticks` now, `_last` the last run a new command ended, `_max` the longest). Every parameter is fixed while the node runs (live sets are refused).
+(`held_nonzero_ticks` now, `_last` the last run a new command ended, `_max` the longest).
+Every parameter is fixed while the node runs (live sets are refused).
 """
 from __future__ import annotations
 

@@ -1,8 +1,8 @@
 """A dead or stalled controller on the real stack: the forwarder (the bridge's default
 on_command_loss hold) applies its last torque for ever. With command_guard running, SIGKILL or
 SIGSTOP of the controller gives a zero command within 20 bridge ticks (20 ms of sim time, counted by
-the bridge: held_nonzero_ticks_last, the run the guard's zero ended) and the arm drifts less than 0.02 rad over the next 2 s of sim
-time (measured on the bridge's published state)."""
+the bridge: held_nonzero_ticks_last, the run the guard's zero ended) and the arm drifts less than
+0.02 rad over the next 2 s of sim time (measured on the bridge's published state)."""
 import signal
 
 import pytest
