@@ -128,7 +128,10 @@ def run(minutes: float, out: Path, *, warmup_s: float = 10.0, sample_s: float = 
          '-p', 'diagnostics_period_s:=1.0'], prefix), env, logs / f'{stem}_controller.log')
     time.sleep(3.0)
     bridge = processes.NodeProcess('bridge', processes.node_argv(
-        'sim_bridge.bridge_node', ['-p', 'mode:=realtime', '-p', 'diagnostics_period_s:=1.0'], prefix),
+        'sim_bridge.bridge_node', ['-p', 'mode:=realtime', '-p', 'diagnostics_period_s:=1.0',
+                                   # a 20-tick gap stops the robot and is counted (comms_violations): the
+                                   # default hold, like the forwarder, would never report one
+                                   '-p', 'on_command_loss:=reflex_stop'], prefix),
         env, logs / f'{stem}_bridge.log')
     pids = {'bridge': bridge.pid, 'controller': controller.pid}
     samples: dict[str, list[int]] = {name: [] for name in pids}
