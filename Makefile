@@ -5,7 +5,7 @@ BIN := $(VENV)/bin
 STAMP := $(VENV)/.installed
 RESULTS ?= results
 
-.PHONY: demo test bench soak clean
+.PHONY: demo lint test test-fast bench soak clean
 
 $(STAMP): requirements.txt setup.py
 	test -x $(BIN)/python || $(PYTHON) -m venv $(VENV)
@@ -20,8 +20,16 @@ demo: $(STAMP)
 	$(BIN)/sit-experiment config/experiments/joint_space_payload.yaml --out $(RESULTS)/joint_space_payload
 	@echo "Results: $(RESULTS)/joint_space/ and $(RESULTS)/joint_space_payload/ (summary.json, *.png)"
 
-test: $(STAMP)
+lint: $(STAMP)
+	$(BIN)/ruff check .
+
+# ruff first (ruff.toml), then every test
+test: lint
 	$(BIN)/python -m pytest -q || { rc=$$?; [ $$rc -ne 5 ] || echo "pytest collected no tests: failing" >&2; exit $$rc; }
+
+# the tests that start no ROS process or context (not marked `ros`): the core, plant, bag format, ...
+test-fast: lint
+	$(BIN)/python -m pytest -q -m 'not ros' || { rc=$$?; [ $$rc -ne 5 ] || echo "pytest collected no tests: failing" >&2; exit $$rc; }
 
 # 10-minute real-time soak (bridge realtime + controller logging): memory, rate, deadline misses,
 # log completeness -> $(RESULTS)/soak.json (docs/safety.md has the last run's figures). Not in `make test`.

@@ -42,10 +42,10 @@ from std_srvs.srv import Trigger
 
 from sim_bridge.params import BRIDGE_PARAMETERS
 from sim_bridge.plant import Fr3Plant, WrenchPulse, build_model
-from sit_controller.ros import cdr, params, rt
-from sit_controller.stats import percentile_summary
 from sit_controller.core.config import ConfigError
 from sit_controller.models import JOINT_NAMES
+from sit_controller.ros import cdr, params, rt
+from sit_controller.stats import percentile_summary
 
 NODE_NAME = 'sim_bridge'
 QOS = QoSProfile(depth=10, reliability=ReliabilityPolicy.RELIABLE)
@@ -105,7 +105,7 @@ class BridgeNode(Node):
         self.lockstep_timeout_s = p['lockstep_timeout_s']
         n = len(JOINT_NAMES)
         self.dt_s = self.plant.dt_s
-        self.max_ticks = int(round(p['duration_s'] / self.dt_s)) if p['duration_s'] > 0 else None
+        self.max_ticks = round(p['duration_s'] / self.dt_s) if p['duration_s'] > 0 else None
 
         self.held_nm = np.zeros(n)
         self.new_command = False

@@ -21,8 +21,7 @@ import mujoco
 import numpy as np
 
 from sit_controller.core.saturation import InputLimiter
-from sit_controller.models import (DTAU_MAX_NM_S, FLANGE_SITE_NAME, FR3_MJCF_PATH, HOME_Q,
-                                   JOINT_NAMES, TAU_MAX_NM)
+from sit_controller.models import DTAU_MAX_NM_S, FLANGE_SITE_NAME, FR3_MJCF_PATH, HOME_Q, JOINT_NAMES, TAU_MAX_NM
 
 PAYLOAD_BODY_NAME = "payload"
 PAYLOAD_RADIUS_M = 0.05  # the attached payload's inertia is that of a solid sphere of this radius

@@ -9,14 +9,15 @@ import pytest
 import yaml
 from mcap.reader import make_reader
 from mcap_ros2.decoder import DecoderFactory
+from std_msgs.msg import Float64MultiArray
 
-from ros_helpers import CONTROLLER_PARAMS, ros_domain, wait_for  # noqa: F401  (fixture)
+from sit_controller.bag.reader import BagReader
+from sit_controller.bag.repair import repair
+from sit_controller.bag.replay import offline_replay
 
-from std_msgs.msg import Float64MultiArray  # noqa: E402
+from ros_helpers import CONTROLLER_PARAMS, wait_for
 
-from sit_controller.bag.reader import BagReader  # noqa: E402
-from sit_controller.bag.repair import repair  # noqa: E402
-from sit_controller.bag.replay import offline_replay  # noqa: E402
+pytestmark = pytest.mark.ros          # starts ROS processes / contexts (make test-fast skips)
 
 TELEMETRY = '/sit_controller/telemetry'
 

@@ -7,7 +7,6 @@ node does (docs/safety.md): ignored states are not answered, a fault disarms and
 from pathlib import Path
 
 import numpy as np
-from rclpy.qos import QoSProfile
 from sensor_msgs.msg import JointState
 
 from sit_controller.bag.controller_log import ControllerLog, parameters_file

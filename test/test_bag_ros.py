@@ -2,9 +2,7 @@
 mcap library, offline replay exactness, sit-plot, sit-replay timing, SIGINT / SIGTERM finalization."""
 from __future__ import annotations
 
-import os
 import signal
-import subprocess
 import sys
 import time
 
@@ -13,43 +11,40 @@ import pytest
 import yaml
 from mcap.reader import make_reader
 from mcap_ros2.decoder import DecoderFactory
+from rclpy.serialization import serialize_message
+from std_msgs.msg import Float64MultiArray, String
+from std_srvs.srv import Trigger
 
-from ros_helpers import CONTROLLER_PARAMS, ros_domain, wait_for  # noqa: F401  (fixture)
+from sit_controller.bag.reader import BagReader
+from sit_controller.bag.writer import BagWriter, TopicSpec
+from sit_controller.ros import processes
 
-from rclpy.serialization import serialize_message  # noqa: E402
-from std_msgs.msg import Float64MultiArray, String  # noqa: E402
-from std_srvs.srv import Trigger  # noqa: E402
+from ros_helpers import CONTROLLER_PARAMS, wait_for
 
-from sit_controller.bag.reader import BagReader  # noqa: E402
-from sit_controller.bag.writer import BagWriter, TopicSpec  # noqa: E402
+pytestmark = pytest.mark.ros          # starts ROS processes / contexts (make test-fast skips)
 
 STATE, COMMAND, TELEMETRY = '/franka/joint_states', '/effort_controller/commands', '/sit_controller/telemetry'
 
 
 @pytest.fixture
 def cli(tmp_path):
-    """start(module, args, domain_id) -> Popen of one of our CLIs; all killed at the end."""
-    procs = []
+    """start(module, args, domain_id) -> NodeProcess of one of our CLIs; all killed at the end."""
+    started = []
 
     def start(module, args, domain_id):
-        env = dict(os.environ, ROS_DOMAIN_ID=str(domain_id), PYTHONUNBUFFERED='1')
-        log = open(tmp_path / f'{module.rsplit(".", 1)[-1]}-{len(procs)}.log', 'w')
-        proc = subprocess.Popen([sys.executable, '-m', module, *args], env=env, stdout=log,
-                                stderr=subprocess.STDOUT, start_new_session=True)
-        procs.append((proc, log))
-        return proc
+        name = f'{module.rsplit(".", 1)[-1]}-{len(started)}'
+        started.append(processes.NodeProcess(name, [sys.executable, '-m', module, *args],
+                                             processes.ros_environment(domain_id), tmp_path / f'{name}.log'))
+        return started[-1]
 
     yield start
-    for proc, log in procs:
-        if proc.poll() is None:
-            os.killpg(proc.pid, signal.SIGKILL)
-            proc.wait()
-        log.close()
+    for process in started:
+        process.kill()
 
 
-def _finish(proc, signum=signal.SIGINT) -> int:
-    proc.send_signal(signum)
-    return proc.wait(30)
+def _finish(process, signum=signal.SIGINT) -> int:
+    process.signal(signum)
+    return process.wait(30)
 
 
 def _recording(probe, topic: str) -> bool:

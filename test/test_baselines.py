@@ -4,8 +4,12 @@ import pinocchio
 import pytest
 
 from sit_controller.core.baselines import (
-    FRANKA_IMPEDANCE_D_NM_S_RAD, FRANKA_IMPEDANCE_K_NM_RAD, ComputedTorqueBaseline, JointImpedanceBaseline,
-    OperationalSpaceBaseline)
+    FRANKA_IMPEDANCE_D_NM_S_RAD,
+    FRANKA_IMPEDANCE_K_NM_RAD,
+    ComputedTorqueBaseline,
+    JointImpedanceBaseline,
+    OperationalSpaceBaseline,
+)
 from sit_controller.core.config import ConfigError, ControllerConfig
 from sit_controller.models import FR3_MJCF_PATH, HOME_Q
 

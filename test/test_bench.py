@@ -7,17 +7,19 @@ import subprocess
 import sys
 
 import pytest
-from ros_helpers import ROOT, next_domain_id
 
 from sit_controller.bench.cli import KEYS
 
+from ros_helpers import ROOT, next_domain_id
+
+pytestmark = pytest.mark.ros          # starts ROS processes / contexts (make test-fast skips)
+
 
 def test_sit_bench_quick_reports_every_key(tmp_path):
-    pytest.importorskip('rclpy')
     out = tmp_path / 'bench.json'
     env = dict(os.environ, SIT_ROS_DOMAIN_ID=str(next_domain_id()))
     done = subprocess.run([sys.executable, '-m', 'sit_controller.bench.cli', '--quick', '--out', str(out)],
-                          capture_output=True, text=True, cwd=ROOT, env=env, timeout=600)
+                          capture_output=True, text=True, cwd=ROOT, env=env, timeout=600, check=False)
     assert done.returncode == 0, done.stderr[-3000:]
     result = json.loads(out.read_text())
     for key in KEYS:

@@ -1,14 +1,12 @@
 """The hand-written CDR codecs agree with rclpy's serializer, byte for byte where they write."""
 import numpy as np
 import pytest
+from rclpy.serialization import deserialize_message, serialize_message
+from rosgraph_msgs.msg import Clock
+from sensor_msgs.msg import JointState
+from std_msgs.msg import Float64MultiArray
 
-pytest.importorskip('rclpy')
-from rclpy.serialization import deserialize_message, serialize_message  # noqa: E402
-from rosgraph_msgs.msg import Clock  # noqa: E402
-from sensor_msgs.msg import JointState  # noqa: E402
-from std_msgs.msg import Float64MultiArray  # noqa: E402
-
-from sit_controller.ros import cdr, telemetry  # noqa: E402
+from sit_controller.ros import cdr, telemetry
 
 NAMES = [f'fr3_joint{i}' for i in range(1, 8)]
 

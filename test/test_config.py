@@ -2,8 +2,7 @@
 import numpy as np
 import pytest
 
-from sit_controller.core.config import (
-    PARAMETERS, ConfigError, ControllerConfig, read_yaml, ros_parameters_from_yaml)
+from sit_controller.core.config import PARAMETERS, ConfigError, ControllerConfig, read_yaml, ros_parameters_from_yaml
 
 
 def test_defaults_are_valid_and_typed():

@@ -8,9 +8,9 @@ from sit_controller.experiment import compare
 from sit_controller.experiment.metrics import summarize
 from sit_controller.experiment.runner import run_in_process
 from sit_controller.experiment.scenario import load_scenario
+from sit_controller.paths import config_dir
 
-from test_experiment_joint_space import ROOT, SCENARIOS  # noqa: F401  (same layout)
-
+SCENARIOS = config_dir() / 'experiments'
 RATE_LIMIT_NM_S = 1000.0 + 1e-6    # the limiter's 1 Nm per 1 ms tick, up to float rounding
 
 

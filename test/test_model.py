@@ -5,9 +5,17 @@ import numpy as np
 import pinocchio as pin
 import pytest
 
-from sit_controller.models import (FLANGE_SITE_NAME, FR3_MJCF_PATH, HOME_Q, JOINT_NAMES,
-                                   Q_MAX_OFFICIAL_RAD, Q_MAX_TIGHT_RAD, Q_MIN_OFFICIAL_RAD,
-                                   Q_MIN_TIGHT_RAD, TAU_MAX_NM)
+from sit_controller.models import (
+    FLANGE_SITE_NAME,
+    FR3_MJCF_PATH,
+    HOME_Q,
+    JOINT_NAMES,
+    Q_MAX_OFFICIAL_RAD,
+    Q_MAX_TIGHT_RAD,
+    Q_MIN_OFFICIAL_RAD,
+    Q_MIN_TIGHT_RAD,
+    TAU_MAX_NM,
+)
 
 # Franka's published Craig (modified) DH parameters of the FR3, joints 1..7 then the flange:
 # T_i = RotX(alpha_i) TransX(a_i) RotZ(theta_i) TransZ(d_i). An independent source, not our file.

@@ -5,11 +5,12 @@ import math
 import numpy as np
 from hypothesis import HealthCheck, given, settings
 from hypothesis import strategies as st
-from strategies import valid_gains
 
 from sit_controller.core.config import ControllerConfig
 from sit_controller.core.law import SitController
 from sit_controller.models import HOME_Q, TAU_MAX_NM
+
+from strategies import valid_gains
 
 SETTINGS = settings(max_examples=60, deadline=None, suppress_health_check=[HealthCheck.too_slow])
 ANY_FLOAT = st.floats(allow_nan=True, allow_infinity=True, width=64)

@@ -6,8 +6,7 @@ import pytest
 
 from sit_controller.core.config import ConfigError, ControllerConfig
 from sit_controller.core.law import SitController
-from sit_controller.core.references import (
-    HypotrochoidReference, QuinticReference, SineReference, StackedReference)
+from sit_controller.core.references import HypotrochoidReference, QuinticReference, SineReference, StackedReference
 from sit_controller.core.task_space import build_task_and_reference, check_task_reference
 from sit_controller.models import HOME_Q
 

@@ -6,13 +6,15 @@ import math
 import time
 
 import pytest
-from ros_helpers import diagnostics_values, ros_domain, wait_for  # noqa: F401
+from diagnostic_msgs.msg import DiagnosticArray
+from rosgraph_msgs.msg import Clock
+from sensor_msgs.msg import JointState
+from std_msgs.msg import Float64MultiArray
+from std_srvs.srv import Trigger
 
-from diagnostic_msgs.msg import DiagnosticArray  # noqa: E402
-from rosgraph_msgs.msg import Clock  # noqa: E402
-from sensor_msgs.msg import JointState  # noqa: E402
-from std_msgs.msg import Float64MultiArray  # noqa: E402
-from std_srvs.srv import Trigger  # noqa: E402
+from ros_helpers import diagnostics_values, wait_for
+
+pytestmark = pytest.mark.ros          # starts ROS processes / contexts (make test-fast skips)
 
 MODULE = 'sim_bridge.bridge_node'
 
@@ -71,7 +73,7 @@ def test_realtime_comms_loss_stops_after_20_missed_ticks_until_error_recovery(ro
     pub = probe.publisher(Float64MultiArray, '/effort_controller/commands')
     bridge = start_bridge(start, 'realtime')
     assert wait_for(lambda: pub.get_subscription_count() >= 1 and len(states) > 5)
-    assert not status(diagnostics).get('comms_violation') == 'True'     # no command yet: nothing to miss
+    assert status(diagnostics).get('comms_violation') != 'True'     # no command yet: nothing to miss
 
     pub.publish(command([2.0] + [0.0] * 6))    # then silence: 20 ticks later the robot stops
     assert wait_for(lambda: status(diagnostics).get('comms_violation') == 'True'), bridge.log()

@@ -3,13 +3,15 @@ state, shutdown on SIGINT/SIGTERM, a bad parameter file refused. Nodes are subpr
 import signal
 
 import pytest
-from ros_helpers import CONTROLLER_PARAMS, HOME_Q, JOINTS, StateFeeder, diagnostics_values, ros_domain, wait_for  # noqa: F401
+from diagnostic_msgs.msg import DiagnosticArray
+from std_msgs.msg import Float64MultiArray
+from std_srvs.srv import Trigger
 
-from diagnostic_msgs.msg import DiagnosticArray  # noqa: E402
-from std_msgs.msg import Float64MultiArray  # noqa: E402
-from std_srvs.srv import Trigger  # noqa: E402
+from sit_controller.ros import telemetry
 
-from sit_controller.ros import telemetry  # noqa: E402
+from ros_helpers import CONTROLLER_PARAMS, HOME_Q, JOINTS, StateFeeder, diagnostics_values, wait_for
+
+pytestmark = pytest.mark.ros          # starts ROS processes / contexts (make test-fast skips)
 
 MODULE = 'sit_controller.ros.controller_node'
 OFFSET_RAD = 0.005      # on joint 2 only: zeta_2 = K e = 0.125 < omega, every other zeta is exactly 0
@@ -86,7 +88,7 @@ def test_set_parameters_live_refused_out_of_range_and_read_only(ros_domain):
         assert not result.successful and 'read-only' in result.reason
         values = probe.get_parameters('sit_controller', ['gains.rho', 'gains.K', 'limits.tau_max_nm'])
         assert values['gains.rho'] == 12.0 and list(values['gains.K']) == [25.0] * 7
-        assert list(values['limits.tau_max_nm'])[0] == 87.0
+        assert values['limits.tau_max_nm'][0] == 87.0
         n = len(rows)
         assert wait_for(lambda: len(rows) > n + 5)
         assert rho_seen(rows[-1].data) == pytest.approx(12.0)

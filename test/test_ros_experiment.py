@@ -6,11 +6,14 @@ import subprocess
 import sys
 
 import pytest
-from ros_helpers import ROOT, next_domain_id
 
 from sit_controller.experiment.metrics import summarize
 from sit_controller.experiment.runner import run_in_process
 from sit_controller.experiment.scenario import load_scenario
+
+from ros_helpers import ROOT, next_domain_id
+
+pytestmark = pytest.mark.ros          # starts ROS processes / contexts (make test-fast skips)
 
 SCENARIO = ROOT / 'config' / 'experiments' / 'joint_space.yaml'
 
@@ -21,7 +24,7 @@ def ros_run(tmp_path_factory):
     env = dict(os.environ, SIT_ROS_DOMAIN_ID=str(next_domain_id()))
     done = subprocess.run([sys.executable, '-m', 'sit_controller.experiment.cli', str(SCENARIO),
                            '--transport', 'ros', '--out', str(out)],
-                          capture_output=True, text=True, cwd=ROOT, env=env, timeout=400)
+                          capture_output=True, text=True, cwd=ROOT, env=env, timeout=400, check=False)
     assert done.returncode == 0, done.stderr[-3000:]
     return out, json.loads((out / 'summary.json').read_text())
 

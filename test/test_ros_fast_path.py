@@ -3,14 +3,15 @@ executor path answer the same states with bit-identical commands and telemetry. 
 publishes one state, waits for both answers, then the next."""
 import numpy as np
 import pytest
-from ros_helpers import (CONTROLLER_PARAMS, JOINTS, ROOT, Probe, next_domain_id, start_node,  # noqa: F401
-                         ros_domain, wait_for)
+from sensor_msgs.msg import JointState
+from std_msgs.msg import Float64MultiArray
 
-from sensor_msgs.msg import JointState  # noqa: E402
-from std_msgs.msg import Float64MultiArray  # noqa: E402
+from sit_controller.experiment.runner import CONTROLLER_FACTORIES, build_plant
+from sit_controller.experiment.scenario import load_scenario
 
-from sit_controller.experiment.runner import CONTROLLER_FACTORIES, build_plant  # noqa: E402
-from sit_controller.experiment.scenario import load_scenario  # noqa: E402
+from ros_helpers import CONTROLLER_PARAMS, JOINTS, ROOT, Probe, next_domain_id, start_node, wait_for
+
+pytestmark = pytest.mark.ros          # starts ROS processes / contexts (make test-fast skips)
 
 MODULE = 'sit_controller.ros.controller_node'
 TICKS = 150
@@ -32,7 +33,7 @@ def closed_loop_states(ticks: int):
 
 
 def test_fast_and_stock_paths_give_identical_commands(ros_domain, tmp_path):
-    domain_fast, start, probe_fast = ros_domain
+    _, start, probe_fast = ros_domain
     probe_stock = Probe(next_domain_id())
     stock = start_node(MODULE, ['--params-file', str(CONTROLLER_PARAMS), '-p', 'executor:=stock',
                                 '-p', 'state_timeout_s:=10.0'], probe_stock.context.get_domain_id(),
@@ -53,7 +54,7 @@ def test_fast_and_stock_paths_give_identical_commands(ros_domain, tmp_path):
             msg.header.stamp.sec, msg.header.stamp.nanosec = divmod(k * 1_000_000, 1_000_000_000)
             for side in sides.values():
                 side['pub'].publish(msg)
-            assert wait_for(lambda: all(len(s['commands']) >= k + 1 for s in sides.values()), 10.0), \
+            assert wait_for(lambda k=k: all(len(s['commands']) >= k + 1 for s in sides.values()), 10.0), \
                 (k, {n: len(s['commands']) for n, s in sides.items()})
         fast, slow = (np.array([list(m.data) for m in sides[n]['commands']]) for n in ('fast', 'stock'))
         assert fast.shape == (TICKS, 7) and np.abs(fast).max() > 0.5      # the law was really commanding

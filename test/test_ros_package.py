@@ -53,7 +53,8 @@ def _assert_installed_code_finds_the_installed_config(prefix, tmp_path):
              '[str(p) for p in w.DEFAULT_FILES], str(b.CONFIG / "experiments" / "joint_space.yaml"), '
              'str(s.CONTROLLER_PARAMS)]))')
     env = dict(os.environ, PYTHONPATH=str(site))
-    done = subprocess.run([sys.executable, '-c', probe], cwd=tmp_path, env=env, capture_output=True, text=True)
+    done = subprocess.run([sys.executable, '-c', probe], cwd=tmp_path, env=env, capture_output=True, text=True,
+                          check=False)
     assert done.returncode == 0, done.stderr[-2000:]
     package, warmup_files, bench_file, soak_file = json.loads(done.stdout.splitlines()[-1])
     assert Path(package).is_relative_to(site)

@@ -5,9 +5,11 @@ a node that wrongly started would arm and command."""
 import re
 
 import pytest
-from ros_helpers import HOME_Q, StateFeeder, ros_domain, wait_for  # noqa: F401
+from std_msgs.msg import Float64MultiArray
 
-from std_msgs.msg import Float64MultiArray  # noqa: E402
+from ros_helpers import HOME_Q, StateFeeder
+
+pytestmark = pytest.mark.ros          # starts ROS processes / contexts (make test-fast skips)
 
 MODULE = 'sit_controller.ros.controller_node'
 Q_MAX = [2.7437, 1.7837, 2.9007, -0.1518, 2.8065, 4.5169, 3.0159]

@@ -3,16 +3,20 @@ reports it); the controller killed (the bridge stops like the robot, recovers th
 ~/error_recovery); the controller restarted while the bridge runs (re-arms cleanly from the current
 state: first command 0, then rate-limited, no torque jump). The controller runs on the wall clock,
 like on the real robot (stamps are the robot's, staleness is judged on the node clock)."""
+import itertools
 import signal
 
-from ros_helpers import CONTROLLER_PARAMS, diagnostics_values, ros_domain, wait_for  # noqa: F401
+import pytest
+from diagnostic_msgs.msg import DiagnosticArray
+from std_msgs.msg import Float64MultiArray
+from std_srvs.srv import Trigger
 
-from diagnostic_msgs.msg import DiagnosticArray  # noqa: E402
-from std_msgs.msg import Float64MultiArray  # noqa: E402
-from std_srvs.srv import Trigger  # noqa: E402
+from sit_controller.bag.reader import BagReader
+from sit_controller.ros import telemetry
 
-from sit_controller.ros import telemetry  # noqa: E402
-from sit_controller.bag.reader import BagReader  # noqa: E402
+from ros_helpers import CONTROLLER_PARAMS, diagnostics_values, wait_for
+
+pytestmark = pytest.mark.ros          # starts ROS processes / contexts (make test-fast skips)
 
 ZERO = [0.0] * 7
 DU_MAX_NM = 10.0 * 0.001            # the torque-rate limit per 1 ms tick (limits.dtau_max_nm_s below)
@@ -65,7 +69,6 @@ def test_bridge_killed_controller_goes_stale_commands_zero_and_reports(ros_domai
 
 def test_controller_killed_bridge_stops_recovers_and_a_restarted_controller_rearms_without_jump(ros_domain, tmp_path):
     _, start, probe = ros_domain
-    commands = probe.collect(Float64MultiArray, '/effort_controller/commands')
     rows = probe.collect(Float64MultiArray, '/sit_controller/telemetry')
     diagnostics = probe.collect(DiagnosticArray, '/diagnostics')
     bridge = start('sim_bridge.bridge_node', BRIDGE, 'bridge')
@@ -108,5 +111,5 @@ def test_controller_killed_bridge_stops_recovers_and_a_restarted_controller_rear
     assert max(abs(v) for c in new for v in c) > 0.05 and 'SAFETY FAULT' not in second.log()   # controlling
     assert all(v == 0.0 for v in new[-1])                              # the shutdown zero (SIGINT)
     new = new[:-1]
-    for previous, current in zip(new, new[1:]):                        # in between, rate-limited
+    for previous, current in itertools.pairwise(new):                        # in between, rate-limited
         assert all(abs(a - b) <= DU_MAX_NM + 1e-9 for a, b in zip(previous, current)), (previous, current)

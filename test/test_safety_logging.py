@@ -10,13 +10,13 @@ import subprocess
 import sys
 
 import pytest
-from ros_helpers import CONTROLLER_PARAMS, HOME_Q, StateFeeder, diagnostics_values, ros_domain, wait_for  # noqa: F401
+from diagnostic_msgs.msg import DiagnosticArray
+from std_msgs.msg import Float64MultiArray
 
-from diagnostic_msgs.msg import DiagnosticArray  # noqa: E402
-from std_msgs.msg import Float64MultiArray  # noqa: E402
+from sit_controller.bag import writer as writer_module
+from sit_controller.bag.writer import BagWriter, TopicSpec
 
-from sit_controller.bag import writer as writer_module  # noqa: E402
-from sit_controller.bag.writer import BagWriter, TopicSpec  # noqa: E402
+from ros_helpers import CONTROLLER_PARAMS, HOME_Q, StateFeeder, diagnostics_values, wait_for
 
 MODULE = 'sit_controller.ros.controller_node'
 Q_OFF = list(HOME_Q)
@@ -30,7 +30,7 @@ class FullDisk:
     """A binary file whose writes fail with ENOSPC once `capacity` bytes were written."""
 
     def __init__(self, path, capacity: int):
-        self._file = open(path, 'wb')
+        self._file = open(path, 'wb')  # noqa: SIM115  (a file object: closed by its close())
         self.capacity, self.written = capacity, 0
 
     def write(self, data) -> int:
@@ -68,6 +68,7 @@ def test_writer_unwritable_path_is_an_oserror(tmp_path, path):
         BagWriter(path, [TOPIC])
 
 
+@pytest.mark.ros
 def test_unwritable_log_path_control_goes_on_and_it_is_reported(ros_domain, tmp_path):
     _, start, probe = ros_domain
     commands = probe.collect(Float64MultiArray, '/effort_controller/commands')
@@ -79,7 +80,7 @@ def test_unwritable_log_path_control_goes_on_and_it_is_reported(ros_domain, tmp_
     feeder = StateFeeder(probe, Q_OFF)
     try:
         assert wait_for(lambda: len(commands) > 30 and abs(commands[-1].data[1]) > 0.5), node.log()
-        status = lambda: diagnostics_values(diagnostics, 'sit_controller')    # noqa: E731
+        status = lambda: diagnostics_values(diagnostics, 'sit_controller')
         assert wait_for(lambda: status().get('armed') == 'True' and status().get('log_error'))
         values = status()
         assert 'cannot open the bag' in values['log_error'] and str(bag) in values['log_error']
@@ -90,6 +91,7 @@ def test_unwritable_log_path_control_goes_on_and_it_is_reported(ros_domain, tmp_
         feeder.stop()
 
 
+@pytest.mark.ros
 def test_disk_full_during_the_run_control_goes_on_and_it_is_reported(ros_domain, tmp_path):
     """The node's bag hits a file-size limit (RLIMIT_FSIZE: write fails with EFBIG, as with a full
     disk it fails with ENOSPC) during the run: commands go on, diagnostics and log report it."""
@@ -109,9 +111,10 @@ def test_disk_full_during_the_run_control_goes_on_and_it_is_reported(ros_domain,
         proc = subprocess.Popen(
             [sys.executable, '-m', MODULE, '--ros-args', '--params-file', str(CONTROLLER_PARAMS), *HOLD,
              '-p', 'log.enabled:=true', '-p', f'log.path:={tmp_path / "bag"}', '--disable-external-lib-logs'],
-            env=env, stdout=log, stderr=subprocess.STDOUT, start_new_session=True, preexec_fn=limit_file_size)
+            env=env, stdout=log, stderr=subprocess.STDOUT, start_new_session=True,
+            preexec_fn=limit_file_size)  # noqa: PLW1509  (RLIMIT_FSIZE in the child only, before exec)
     feeder = StateFeeder(probe, Q_OFF, rate_hz=500.0)
-    status = lambda: diagnostics_values(diagnostics, 'sit_controller')       # noqa: E731
+    status = lambda: diagnostics_values(diagnostics, 'sit_controller')
     try:
         assert wait_for(lambda: status().get('log_error'), 60.0), log_path.read_text()
         n = len(commands)

@@ -4,14 +4,17 @@ the last command held / zero and re-armed / zero and latched until ~/rearm), a c
 each after the previous one was seen (the state subscription may keep only the latest message)."""
 import math
 
-from ros_helpers import CONTROLLER_PARAMS, HOME_Q, JOINTS, diagnostics_values, ros_domain, wait_for  # noqa: F401
+import pytest
+from diagnostic_msgs.msg import DiagnosticArray
+from sensor_msgs.msg import JointState
+from std_msgs.msg import Float64MultiArray
+from std_srvs.srv import Trigger
 
-from diagnostic_msgs.msg import DiagnosticArray  # noqa: E402
-from sensor_msgs.msg import JointState  # noqa: E402
-from std_msgs.msg import Float64MultiArray  # noqa: E402
-from std_srvs.srv import Trigger  # noqa: E402
+from sit_controller.ros import telemetry
 
-from sit_controller.ros import telemetry  # noqa: E402
+from ros_helpers import CONTROLLER_PARAMS, HOME_Q, JOINTS, diagnostics_values, wait_for
+
+pytestmark = pytest.mark.ros          # starts ROS processes / contexts (make test-fast skips)
 
 MODULE = 'sit_controller.ros.controller_node'
 Q_OFF = list(HOME_Q)
@@ -43,7 +46,7 @@ IGNORED = {   # reason -> message builder(last good stamp)
     'not_newer': lambda t: joint_state(t, position=replace(Q_OFF, 0, 0.3)),
     'stamp_backwards': lambda t: joint_state(t - 0.004, position=replace(Q_OFF, 0, 0.3)),
 }
-IGNORED_INF = lambda t: joint_state(t + 0.0005, velocity=replace(DQ, 5, -math.inf))  # noqa: E731
+IGNORED_INF = lambda t: joint_state(t + 0.0005, velocity=replace(DQ, 5, -math.inf))
 
 
 def test_bad_messages_reactions_counters_and_log_lines(ros_domain):
@@ -56,8 +59,8 @@ def test_bad_messages_reactions_counters_and_log_lines(ros_domain):
                           '-p', 'tbg.T_s:=[0.05]', '-p', 'state_timeout_s:=5.0', '-p', 'diagnostics_period_s:=0.1'],
                  'controller')
     assert wait_for(lambda: pub.get_subscription_count() >= 1), node.log()
-    answered = lambda t: any(abs(telemetry.unpack(r.data)['t_s'] - t) < 1e-7 for r in rows)  # noqa: E731
-    status = lambda: diagnostics_values(diagnostics, 'sit_controller')                          # noqa: E731
+    answered = lambda t: any(abs(telemetry.unpack(r.data)['t_s'] - t) < 1e-7 for r in rows)
+    status = lambda: diagnostics_values(diagnostics, 'sit_controller')
     t = 1.0
     good = []
 
@@ -78,7 +81,7 @@ def test_bad_messages_reactions_counters_and_log_lines(ros_domain):
         key = f'invalid_{reason}' if reason != 'not_newer' else 'not_newer'
         expected[key] = expected.get(key, 0) + 1
         pub.publish(build(t))
-        assert wait_for(lambda: int(status().get(key, -1)) == expected[key]), (reason, status())
+        assert wait_for(lambda key=key: int(status().get(key, -1)) == expected[key]), (reason, status())
         send_good()
     stamps = [telemetry.unpack(r.data)['t_s'] for r in rows]
     assert len(stamps) == len(good) and all(abs(a - b) < 1e-7 for a, b in zip(stamps, good))
@@ -100,37 +103,38 @@ def test_bad_messages_reactions_counters_and_log_lines(ros_domain):
     assert 'state gap (stamp_jump)' in node.log()
 
     # --- outside the safe set: zero torque and an error state, latched until ~/rearm
-    for reason, bad in (('position_outside_limits', dict(position=replace(Q_OFF, 3, -0.05))),
-                        ('velocity_absurd', dict(velocity=replace(DQ, 0, 5.5)))):
+    for reason, bad in (('position_outside_limits', {'position': replace(Q_OFF, 3, -0.05)}),
+                        ('velocity_absurd', {'velocity': replace(DQ, 0, 5.5)})):
         for _ in range(5):
             send_good()
         n_rows = len(rows)
         t += 0.001
         pub.publish(joint_state(t, **bad))
         assert wait_for(lambda: list(commands[-1].data) == ZERO), reason
-        assert wait_for(lambda: status().get('fault') == reason and status()['_level'] == 2), status()
+        assert wait_for(lambda reason=reason: status().get('fault') == reason and status()['_level'] == 2), status()
         assert 'zero torque until ~/rearm' in status()['_message']
         # safe states while latched: answered with zero, no control tick
         n_commands = len(commands)
         for k in range(1, 4):
             t += 0.001
             pub.publish(joint_state(t))
-            assert wait_for(lambda: len(commands) >= n_commands + k)
+            assert wait_for(lambda n=n_commands + k: len(commands) >= n)
         assert all(list(c.data) == ZERO for c in commands[n_commands:]) and len(rows) == n_rows
         # ~/rearm refused while the latest state is outside, accepted from a safe one
         t += 0.001
         pub.publish(joint_state(t, **bad))
-        assert wait_for(lambda: len(commands) >= n_commands + 4)
+        assert wait_for(lambda n=n_commands + 4: len(commands) >= n)
         response = probe.call(Trigger, '/sit_controller/rearm', Trigger.Request())
         assert not response.success and 'still outside' in response.message
         t += 0.001
         pub.publish(joint_state(t))
-        assert wait_for(lambda: len(commands) >= n_commands + 5)
+        assert wait_for(lambda n=n_commands + 5: len(commands) >= n)
         response = probe.call(Trigger, '/sit_controller/rearm', Trigger.Request())
         assert response.success, response.message
         send_good()
         assert telemetry.unpack(rows[-1].data)['t_since_arming_s'] > 0.0       # armed again, controlling
         assert f'SAFETY FAULT ({reason})' in node.log()
-        assert wait_for(lambda: status().get('fault') == '' and int(status().get(f'invalid_{reason}', 0)) >= 2)
+        assert wait_for(lambda reason=reason: status().get('fault') == ''
+                        and int(status().get(f'invalid_{reason}', 0)) >= 2)
     assert wait_for(lambda: int(status().get('faults_cleared', 0)) == 2)
     assert int(status()['states_while_faulted']) >= 6

@@ -7,12 +7,23 @@ import numpy as np
 import pytest
 from hypothesis import HealthCheck, given, settings
 from hypothesis import strategies as st
-from strategies import valid_gains
 
 from sit_controller.core.config import ControllerConfig
 from sit_controller.core.law import SitController
 from sit_controller.ros.state_input import (
-    ACCEPTED, FAULT, IGNORE, RESTART, STEP, VERDICTS, ZERO, Reporter, StateInput, stamp_s)
+    ACCEPTED,
+    FAULT,
+    IGNORE,
+    RESTART,
+    STEP,
+    VERDICTS,
+    ZERO,
+    Reporter,
+    StateInput,
+    stamp_s,
+)
+
+from strategies import valid_gains
 
 CONFIG = ControllerConfig.from_parameters({'reference.type': 'hold'})
 LIM = CONFIG.limits

@@ -4,8 +4,7 @@ import pytest
 
 from sit_controller.core.config import ConfigError, ControllerConfig
 from sit_controller.core.task_space import build_task_stack
-from sit_controller.core.tasks import (
-    FrameKinematics, FramePositionTask, JointSubsetTask, TaskStack, ZAxisUpPostureTask)
+from sit_controller.core.tasks import FrameKinematics, FramePositionTask, JointSubsetTask, TaskStack, ZAxisUpPostureTask
 from sit_controller.models import HOME_Q
 
 RNG = np.random.default_rng(3)

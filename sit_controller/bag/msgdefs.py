@@ -68,12 +68,12 @@ def _dependencies(text: str, package: str) -> list[str]:
     return sorted(found)
 
 
-@functools.lru_cache(maxsize=None)
+@functools.cache
 def _msg_text(type_name: str) -> str:
     return interface_file(type_name, '.msg').read_text()
 
 
-@functools.lru_cache(maxsize=None)
+@functools.cache
 def full_message_definition(type_name: str) -> str:
     """The concatenated `ros2msg` definition rosbag2 writes into the MCAP schema of `type_name`."""
     seen: set[str] = set()
@@ -92,7 +92,7 @@ def full_message_definition(type_name: str) -> str:
     return append(type_name, _MAX_DEPTH)
 
 
-@functools.lru_cache(maxsize=None)
+@functools.cache
 def type_description_hash(type_name: str) -> str:
     """The RIHS01 type hash of `type_name` (from its installed type-description .json), or ''."""
     package, namespace, name = split_type_name(type_name)

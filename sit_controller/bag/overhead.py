@@ -11,8 +11,8 @@ import numpy as np
 from rclpy.serialization import serialize_message
 from sensor_msgs.msg import JointState
 
-from sit_controller.ros import cdr, telemetry
 from sit_controller.bag.controller_log import ControllerLog
+from sit_controller.ros import cdr, telemetry
 
 
 def measure_logging_overhead(n_ticks: int = 5000, period_s: float = 0.001) -> dict:

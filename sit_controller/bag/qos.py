@@ -12,8 +12,7 @@ from typing import Any
 
 import yaml
 from rclpy.duration import Duration
-from rclpy.qos import (DurabilityPolicy, HistoryPolicy, LivelinessPolicy, QoSProfile,
-                       ReliabilityPolicy)
+from rclpy.qos import DurabilityPolicy, HistoryPolicy, LivelinessPolicy, QoSProfile, ReliabilityPolicy
 
 _POLICIES = (('history', HistoryPolicy), ('reliability', ReliabilityPolicy),
              ('durability', DurabilityPolicy), ('liveliness', LivelinessPolicy))
@@ -83,7 +82,7 @@ def profiles_from_yaml(text: str) -> list[dict[str, Any]]:
         return []
     loaded = yaml.safe_load(text)
     if not isinstance(loaded, list):
-        raise ValueError(f'offered_qos_profiles is not a YAML list: {text[:80]!r}')
+        raise ValueError(f'offered_qos_profiles is not a YAML list: {text[:80]!r}')  # noqa: TRY004 (a bad value)
     return loaded
 
 

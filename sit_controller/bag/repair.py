@@ -23,8 +23,7 @@ from mcap.records import Channel, Chunk, Message, Metadata, Schema
 from mcap.stream_reader import MAGIC_SIZE, breakup_chunk
 
 from sit_controller.bag.qos import profiles_from_yaml
-from sit_controller.bag.writer import (CUSTOM_DATA_RECORD, TopicSpec, open_mcap, rosbag2_metadata,
-                                       write_metadata_yaml)
+from sit_controller.bag.writer import CUSTOM_DATA_RECORD, TopicSpec, open_mcap, rosbag2_metadata, write_metadata_yaml
 
 _MAGIC = b'\x89MCAP0\r\n'
 _RECORD_HEADER = struct.Struct('<BQ')
@@ -88,7 +87,7 @@ def scan(path: Path) -> Salvage:
                     salvage.custom_data.update(metadata.metadata)
             elif opcode == Opcode.FOOTER:
                 salvage.complete = True
-        except Exception as err:  # a corrupt record ends the usable data, whatever the parser says
+        except Exception as err:  # noqa: BLE001  a corrupt record ends the usable data, whatever the parser says
             salvage.stopped_because = f'{_opcode_name(opcode)} record at byte {offset} is corrupt ({err})'
             break
         offset = body_start + length

@@ -21,7 +21,7 @@ import threading
 import time
 from collections.abc import Iterable, Mapping
 from pathlib import Path
-from typing import Any
+from typing import Any, Self
 
 from mcap.writer import CompressionType, Writer
 
@@ -124,7 +124,7 @@ class BagWriter:
         self.drain_period_s = float(drain_period_s)
         self.custom_data = {str(k): str(v) for k, v in (custom_data or {}).items()}
         self._fsync = fsync
-        self._file = open(self.path, 'wb')
+        self._file = open(self.path, 'wb')  # noqa: SIM115  (kept open until close())
         self._mcap = open_mcap(self._file, int(chunk_size_bytes), compression)
         if self.custom_data:
             self._mcap.add_metadata(CUSTOM_DATA_RECORD, self.custom_data)
@@ -208,7 +208,7 @@ class BagWriter:
                 self._stop.wait(self.drain_period_s)
                 self._drain()
             self._drain()
-        except BaseException as err:  # reported by close(); the queue keeps counting drops
+        except BaseException as err:  # noqa: BLE001  reported by close(); the queue keeps counting drops
             self._error = err
             self.closed = True
 
@@ -224,8 +224,7 @@ class BagWriter:
                 counts[topic] += 1
                 if self._start_ns is None or log_ns < self._start_ns:
                     self._start_ns = log_ns
-                if log_ns > self._end_ns:
-                    self._end_ns = log_ns
+                self._end_ns = max(self._end_ns, log_ns)
             if self._chunk_opened_at is not None and \
                     time.monotonic() - self._chunk_opened_at >= self.max_chunk_age_s:
                 self._close_chunk()
@@ -274,7 +273,7 @@ class BagWriter:
             raise RuntimeError(f'bag writer for {self.bag_dir} failed: {self._error}') from self._error
         return metadata
 
-    def __enter__(self) -> BagWriter:
+    def __enter__(self) -> Self:
         return self
 
     def __exit__(self, *exc) -> None:

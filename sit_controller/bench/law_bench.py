@@ -7,9 +7,9 @@ from pathlib import Path
 
 import numpy as np
 
-from sit_controller.stats import percentile_summary
 from sit_controller.experiment.runner import CONTROLLER_FACTORIES, build_plant
 from sit_controller.experiment.scenario import load_scenario
+from sit_controller.stats import percentile_summary
 
 
 def time_law_steps(scenario_path: Path, ticks: int = 5000, controller_name: str = 'sit') -> dict:

@@ -60,6 +60,7 @@ class DiagnosticsWatcher:
         import rclpy
         from diagnostic_msgs.msg import DiagnosticArray
         from rclpy.context import Context
+
         from sit_controller.ros.rt import ExecutorThread
         self._rclpy = rclpy
         self.context = Context()

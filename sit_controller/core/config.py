@@ -18,8 +18,7 @@ from typing import Any
 import numpy as np
 import yaml
 
-from sit_controller.models import (
-    DQ_MAX_RAD_S, DTAU_MAX_NM_S, JOINT_NAMES, Q_MAX_TIGHT_RAD, Q_MIN_TIGHT_RAD, TAU_MAX_NM)
+from sit_controller.models import DQ_MAX_RAD_S, DTAU_MAX_NM_S, JOINT_NAMES, Q_MAX_TIGHT_RAD, Q_MIN_TIGHT_RAD, TAU_MAX_NM
 
 N_JOINTS = 7
 

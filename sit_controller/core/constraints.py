@@ -14,7 +14,6 @@ import numpy as np
 
 from sit_controller.core.jit import kernel
 
-
 D_NORM = math.sqrt(2.0)   # spectral norm of D = [-I; I]
 
 
@@ -92,16 +91,16 @@ def constraint_tick(q, dq, zeta, dt_s, starting, kappa, q_min, q_max, dq_max, c,
         cap = dq_max[i] - c
         b0 = kappa[i] * (q[i] - q_min[i]) - c
         b1 = kappa[i] * (q_max[i] - q[i]) - c
-        b0 = cap if b0 > cap else b0
-        b1 = cap if b1 > cap else b1
+        b0 = min(b0, cap)
+        b1 = min(b1, cap)
         if starting:
             v0, v1 = b0 + dq[i], b1 - dq[i]
             outside = outside or v0 < 0.0 or v1 < 0.0
         else:
             v0 = rows[2, i] + dt_s * rows[4, i] + zeta[i]
             v1 = rows[3, i] + dt_s * rows[5, i] - zeta[i]
-        sigma0 = 0.0 if v0 < 0.0 else v0
-        sigma1 = 0.0 if v1 < 0.0 else v1
+        sigma0 = max(v0, 0.0)
+        sigma1 = max(v1, 0.0)
         xi0 = -dq[i] + sigma0 - b0
         xi1 = dq[i] + sigma1 - b1
         rows[0, i], rows[1, i] = xi0, xi1

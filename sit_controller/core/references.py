@@ -8,6 +8,7 @@ point-to-point (QuinticReference). StackedReference stacks one reference per tas
 """
 from __future__ import annotations
 
+import itertools
 import math
 
 import numpy as np
@@ -171,7 +172,7 @@ class StackedReference(_Reference):
         self.sizes = tuple(sizes)
         self.dim = sum(self.sizes)
         bounds = np.cumsum((0,) + self.sizes)
-        self._slices = [slice(int(a), int(b)) for a, b in zip(bounds, bounds[1:])]
+        self._slices = [slice(int(a), int(b)) for a, b in itertools.pairwise(bounds)]
         self._allocate(self.dim)
         for part, s in zip(self.parts, self._slices):
             part.use_buffer(self.stacked[:, s])      # each part writes its block of the stack

@@ -1,6 +1,8 @@
 """Input limits: the paper's saturation u = S(tau) tau, and the FR3's torque-rate limit."""
 from __future__ import annotations
 
+import math
+
 import numpy as np
 
 from sit_controller.core.jit import kernel
@@ -65,13 +67,13 @@ def limit_input(tau, tau_max_nm, du_max_nm, u, saturated, rate_limited):
             clipped = tau_max_nm[i]
         elif clipped < -tau_max_nm[i]:
             clipped = -tau_max_nm[i]
-        if clipped != clipped:               # NaN
+        if math.isnan(clipped):
             clipped = 0.0
             saturated[i] = True
         else:
             saturated[i] = clipped != value
         lo, hi = u[i] - du_max_nm[i], u[i] + du_max_nm[i]
-        limited = lo if clipped < lo else (hi if clipped > hi else clipped)
+        limited = lo if clipped < lo else min(clipped, hi)
         rate_limited[i] = limited != clipped
         u[i] = limited
         any_saturated = any_saturated or saturated[i]

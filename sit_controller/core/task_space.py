@@ -13,8 +13,7 @@ from __future__ import annotations
 import numpy as np
 
 from sit_controller.core.config import ConfigError, ControllerConfig, Limits
-from sit_controller.core.references import (
-    HypotrochoidReference, QuinticReference, SineReference, StackedReference)
+from sit_controller.core.references import HypotrochoidReference, QuinticReference, SineReference, StackedReference
 from sit_controller.core.tasks import TASK_TYPES, FrameKinematics, JointSubsetTask, TaskStack
 
 IK_TOLERANCE = 1e-10          # Newton stop: |x_target - f(q)| (m, 1, rad)

@@ -269,7 +269,7 @@ def stack_rows_and_inverse(kinds, args, q, dq, placement, frame_jacobian, sigma_
         x_dot[i] = acc
     try:
         inverse = np.linalg.inv(J)
-    except Exception:          # singular to machine precision
+    except Exception:  # noqa: BLE001  singular to machine precision (numba catches only Exception)
         return False
     inverse_sq = 0.0
     for i in range(n):

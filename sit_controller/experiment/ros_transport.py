@@ -15,8 +15,8 @@ from pathlib import Path
 import numpy as np
 import yaml
 
-from sit_controller.experiment.recording import Recording
 from sit_controller.core.config import CONTROLLER_NODE_NAME
+from sit_controller.experiment.recording import Recording
 from sit_controller.experiment.scenario import Scenario
 from sit_controller.ros import cdr, processes, telemetry
 from sit_controller.ros.params import ros_parameters_document
@@ -73,14 +73,14 @@ def run_over_ros(scenario: Scenario, work_dir: Path, *, domain_id: int | None = 
     work_dir receives the two parameter files and the two node logs. Raises RosTransportError.
     """
     import rclpy
+    from diagnostic_msgs.msg import DiagnosticArray
     from rclpy.context import Context
     from rclpy.executors import SingleThreadedExecutor
     from rclpy.qos import HistoryPolicy, QoSProfile, ReliabilityPolicy
-    from diagnostic_msgs.msg import DiagnosticArray
     from std_msgs.msg import Float64MultiArray
 
     domain_id = processes.domain_id('experiment') if domain_id is None else domain_id
-    ticks = int(round(scenario.duration_s / PLANT_DT_S))
+    ticks = round(scenario.duration_s / PLANT_DT_S)
     timeout_s = 120.0 + 20.0 * scenario.duration_s if timeout_s is None else timeout_s
     work_dir = Path(work_dir)
     work_dir.mkdir(parents=True, exist_ok=True)

@@ -5,11 +5,11 @@ import time
 
 import numpy as np
 
+from sim_bridge.plant import Fr3Plant, WrenchPulse, build_model
 from sit_controller.core.baselines import BASELINES
 from sit_controller.core.law import SitController
 from sit_controller.experiment.recording import Recording, RecordingBuffer, cable_summary
 from sit_controller.experiment.scenario import Scenario
-from sim_bridge.plant import Fr3Plant, WrenchPulse, build_model
 
 CONTROLLER_FACTORIES = {'sit': SitController, **BASELINES}
 TASK_SPACE_ONLY = ('osc',)   # baselines that need a task stack (task.space = task)
@@ -47,7 +47,7 @@ def run_in_process(scenario: Scenario, controller_name: str = 'sit') -> tuple[Re
     config = scenario.controller_config()
     controller = CONTROLLER_FACTORIES[controller_name](config)
     plant = build_plant(scenario)
-    ticks = int(round(scenario.duration_s / plant.dt_s))
+    ticks = round(scenario.duration_s / plant.dt_s)
     buffer = RecordingBuffer(ticks, len(config.joint_names))
     tension_n = np.zeros(ticks) if 'suspended_load_mass_kg' in scenario.plant else None
     started = time.perf_counter()

@@ -20,7 +20,13 @@ from typing import Any
 import numpy as np
 
 from sit_controller.core.config import (
-    CONTROLLER_NODE_NAME, ConfigError, ControllerConfig, flatten_parameters, read_yaml, ros_parameters_from_yaml)
+    CONTROLLER_NODE_NAME,
+    ConfigError,
+    ControllerConfig,
+    flatten_parameters,
+    read_yaml,
+    ros_parameters_from_yaml,
+)
 from sit_controller.core.task_space import task_offset_start
 from sit_controller.models import HOME_Q
 

@@ -21,6 +21,7 @@ Padding bytes written by other serializers may be arbitrary: decoders never rely
 """
 from __future__ import annotations
 
+import itertools
 import struct
 
 import numpy as np
@@ -104,7 +105,7 @@ class JointStateDecoder:
             count, start, offset = _float64_sequence(raw, offset)
             counts.append(count)
             data.append(start)
-        gaps = [b - (a + 4) for a, b in zip(count_at, count_at[1:])]
+        gaps = [b - (a + 4) for a, b in itertools.pairwise(count_at)]
         self._counts_struct = struct.Struct(f'<I{gaps[0]}xI{gaps[1]}xI')
         self._counts, self.data_offsets, self._length = tuple(counts), tuple(data), len(raw)
 

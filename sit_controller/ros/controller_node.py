@@ -37,14 +37,14 @@ from sensor_msgs.msg import JointState
 from std_msgs.msg import Float64MultiArray, MultiArrayDimension
 from std_srvs.srv import Trigger
 
-from sit_controller.ros import cdr, params, rt, telemetry
 from sit_controller.bag.controller_log import ControllerLog
-from sit_controller.stats import percentile_summary
 from sit_controller.core.config import CONTROLLER_NODE_NAME as NODE_NAME
 from sit_controller.core.config import PARAMETERS, SPECS, ConfigError, ControllerConfig
 from sit_controller.core.law import SitController
+from sit_controller.ros import cdr, params, rt, telemetry
 from sit_controller.ros.state_input import COUNTERS as STATE_COUNTERS
 from sit_controller.ros.state_input import IGNORE, RESTART, Reporter, StateInput, stamp_s
+from sit_controller.stats import percentile_summary
 
 NODE_SPECS = {spec.name: spec for spec in params.CONTROLLER_NODE_PARAMETERS}
 COMMAND_QOS = QoSProfile(depth=10, reliability=ReliabilityPolicy.RELIABLE)   # SystemDefaults-compatible

@@ -153,8 +153,8 @@ class StateInput:
             return
         missing = [name for name in self.joint_names if name not in lookup]
         if missing:
-            self._name_problem = ('missing_joints', f'configured joints {_short(missing)} not in the message '
-                                  f'(names {_short(names_list)})')
+            self._name_problem = ('missing_joints', (f'configured joints {_short(missing)} not in the message '
+                                                     f'(names {_short(names_list)})'))
             return
         self._index = [lookup[name] for name in self.joint_names]
         self._index_arr[:] = self._index

@@ -20,6 +20,7 @@ n = 7 (joints = task components). Flags are 0.0 / 1.0.
 """
 from __future__ import annotations
 
+import itertools
 import math
 
 import numpy as np
@@ -58,7 +59,7 @@ _VECTOR_BLOCKS = ('q', 'dq', 'e', 'e_dot', 'eps', 'eps_dot', 'zeta', 'x_ref', 't
 _VECTORS = slice(SLICES['q'].start, SLICES['u'].stop)
 _TAIL = slice(SLICES['zeta_norm'].start, SIZE)
 _NAN_BLOCK = np.full(N, math.nan)
-assert all(SLICES[a].stop == SLICES[b].start for a, b in zip(_VECTOR_BLOCKS, _VECTOR_BLOCKS[1:]))
+assert all(SLICES[a].stop == SLICES[b].start for a, b in itertools.pairwise(_VECTOR_BLOCKS))
 assert [name for name, _ in BLOCKS[BLOCKS.index(('zeta_norm', 1)):]] == [
     'zeta_norm', 'barrier_margin', 'a_gain', 'xi_norm', 'saturated_any', 'rate_limited_any', 'breach', 'breach_ticks']
 

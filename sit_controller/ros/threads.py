@@ -37,7 +37,7 @@ def realtime_launch_prefix(priority: int) -> tuple[list[str], str]:
     chrt = shutil.which('chrt')
     if chrt is None:
         return [], 'SCHED_OTHER (no chrt on PATH)'
-    trial = subprocess.run([chrt, '-f', str(priority), 'true'], capture_output=True, text=True)
+    trial = subprocess.run([chrt, '-f', str(priority), 'true'], capture_output=True, text=True, check=False)
     if trial.returncode != 0:
         return [], f'SCHED_OTHER (chrt -f {priority} refused: {trial.stderr.strip()[:120]})'
     return [chrt, '-f', str(priority)], f'SCHED_FIFO {priority} (chrt)'
