@@ -1,4 +1,5 @@
 """sit_controller is a valid ament_python package: what `colcon build` + `ros2 run` rely on."""
+import ast
 import json
 import os
 import shutil
@@ -10,6 +11,7 @@ from pathlib import Path
 
 from ros_helpers import ROOT
 
+PIP_SIDE = ('pinocchio', 'mcap_vendor')       # exec_depends whose Python side comes from requirements.txt
 EXECUTABLES = ('controller_node', 'sim_bridge', 'sit-controller', 'sit-sim-bridge', 'sit-experiment')
 
 
@@ -26,6 +28,28 @@ def test_package_xml_setup_cfg_and_resource_marker():
     name = subprocess.run([sys.executable, 'setup.py', '--name'], cwd=ROOT, capture_output=True, text=True,
                           check=True).stdout.split()
     assert name[-1] == 'sit_controller'
+
+
+def _imported_top_level_modules() -> set[str]:
+    found = set()
+    for package in ('sit_controller', 'sim_bridge'):
+        for path in (ROOT / package).rglob('*.py'):
+            for node in ast.walk(ast.parse(path.read_text())):
+                if isinstance(node, ast.Import):
+                    found.update(alias.name.split('.')[0] for alias in node.names)
+                elif isinstance(node, ast.ImportFrom) and node.module and not node.level:
+                    found.add(node.module.split('.')[0])
+    return found
+
+
+def test_package_xml_declares_exactly_the_ros_packages_the_code_imports():
+    """rosdep installs what package.xml names: every ROS package imported is declared, and every
+    ROS package declared is imported (python3-*, pinocchio, mcap_vendor are the pip-side ones)."""
+    declared = {e.text for e in ET.parse(ROOT / 'package.xml').getroot().iter('exec_depend')}
+    ros_declared = {name for name in declared if not name.startswith('python3-') and name not in PIP_SIDE}
+    imported = _imported_top_level_modules()
+    ros_imported = {name for name in imported if name == 'rclpy' or name.endswith(('_msgs', '_srvs', '_interfaces'))}
+    assert ros_imported == ros_declared
 
 
 def _copy_package(tmp_path):
