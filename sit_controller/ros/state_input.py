@@ -43,7 +43,7 @@ from collections.abc import Sequence
 
 import numpy as np
 
-from sit_controller.core.jit import kernel
+from sit_controller.core.bounds import all_inside
 
 STEP, IGNORE, RESTART, FAULT, ZERO = 'step', 'ignore', 'restart', 'fault', 'zero'
 VELOCITY_FACTOR = 2.0          # |dq| above this multiple of dq_max is not a speed the robot can have
@@ -319,13 +319,3 @@ class Reporter:
                     STEP: 'used'}[verdict.action]
         suffix = f' (+{more} more in the last {self.period_s:g} s)' if more else ''
         return f'{what} ({reason}): {detail}; {reaction}{suffix}'
-
-
-@kernel
-def all_inside(values, lo, hi):
-    """True iff every lo <= value <= hi (so also finite: NaN fails both comparisons)."""
-    for i in range(values.shape[0]):
-        for j in range(values.shape[1]):
-            if not lo[i, j] <= values[i, j] <= hi[i, j]:
-                return False
-    return True

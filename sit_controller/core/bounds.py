@@ -1,0 +1,13 @@
+"""The safe-set test of the state judgement (sit_controller.ros.state_input), compiled: one call per
+state instead of a dozen numpy calls."""
+from sit_controller.core.jit import kernel
+
+
+@kernel
+def all_inside(values, lo, hi):
+    """True iff every lo <= value <= hi (so also finite: NaN fails both comparisons)."""
+    for i in range(values.shape[0]):
+        for j in range(values.shape[1]):
+            if not lo[i, j] <= values[i, j] <= hi[i, j]:
+                return False
+    return True
