@@ -21,7 +21,7 @@ import threading
 import time
 from collections.abc import Iterable, Mapping
 from pathlib import Path
-from typing import Any, Self
+from typing import Any
 
 from mcap.writer import CompressionType, Writer
 
@@ -273,7 +273,7 @@ class BagWriter:
             raise RuntimeError(f'bag writer for {self.bag_dir} failed: {self._error}') from self._error
         return metadata
 
-    def __enter__(self) -> Self:
+    def __enter__(self):
         return self
 
     def __exit__(self, *exc) -> None:
