@@ -5,8 +5,8 @@ import yaml
 from sensor_msgs.msg import JointState
 from std_msgs.msg import Float64MultiArray
 
-from sit_controller.bag import measure_logging_overhead
 from sit_controller.bag.controller_log import ROLE_KEYS, ControllerLog
+from sit_controller.bag.overhead import measure_logging_overhead
 from sit_controller.bag.reader import BagReader
 from sit_controller.core.config import ControllerConfig
 

@@ -1,5 +1,2 @@
 """rosbag2-compatible bags (storage mcap, metadata version 9): writer, reader, the controller's log,
 sit-record, sit-replay, sit-bag-repair, sit-plot. See docs/logging.md."""
-from sit_controller.bag.overhead import measure_logging_overhead
-
-__all__ = ['measure_logging_overhead']
