@@ -33,7 +33,13 @@ from std_msgs.msg import String
 from sit_controller.bag.qos import dump_yaml, qos_to_dict
 from sit_controller.bag.reader import BagError, BagReader
 from sit_controller.bag.writer import BagWriter, TopicSpec
-from sit_controller.core.config import CONTROLLER_NODE_NAME, SPECS, read_yaml, ros_parameters_from_yaml
+from sit_controller.core.config import (
+    CONTROLLER_NODE_NAME,
+    SPECS,
+    parameters_document,
+    read_yaml,
+    ros_parameters_from_yaml,
+)
 from sit_controller.ros import cdr, telemetry
 
 ROLE_KEYS = {'state': 'sit_controller.state_topic', 'command': 'sit_controller.command_topic',
@@ -77,19 +83,9 @@ def recorded_parameters(text: str) -> dict[str, Any]:
 
 
 def parameters_yaml(node_name: str, flat: Mapping[str, Any]) -> str:
-    """Flat dotted parameters -> ROS params-file YAML (`node: {ros__parameters: {nested}}`)."""
-    nested: dict[str, Any] = {}
-    for name, value in sorted(flat.items()):
-        if isinstance(value, np.ndarray):
-            value = value.tolist()
-        elif isinstance(value, tuple):
-            value = list(value)
-        branch = nested
-        *parents, leaf = name.split('.')
-        for part in parents:
-            branch = branch.setdefault(part, {})
-        branch[leaf] = value
-    return dump_yaml({node_name: {'ros__parameters': nested}})
+    """Flat dotted parameters -> ROS params-file YAML (`node: {ros__parameters: {nested}}`), sorted,
+    empty arrays kept (recorded_parameters reads them back exactly)."""
+    return dump_yaml(parameters_document(node_name, dict(sorted(flat.items()))))
 
 
 class ControllerLog:

@@ -365,6 +365,20 @@ def flatten_parameters(nested: Mapping[str, Any], prefix: str = '') -> dict[str,
     return flat
 
 
+def parameters_document(node_name: str, flat: Mapping[str, Any]) -> dict[str, Any]:
+    """{node_name: {ros__parameters: nested}} from flat dotted names (the inverse of
+    ros_parameters_from_yaml), in the order of `flat`; numpy values and tuples become lists."""
+    nested: dict[str, Any] = {}
+    for name, value in flat.items():
+        value = value.tolist() if hasattr(value, 'tolist') else value
+        *parents, leaf = name.split('.')
+        section = nested
+        for key in parents:
+            section = section.setdefault(key, {})
+        section[leaf] = list(value) if isinstance(value, tuple) else value
+    return {node_name: {'ros__parameters': nested}}
+
+
 def read_yaml(path: str | Path) -> Any:
     """Parse a YAML file; a syntax error becomes a ConfigError naming the file, line and column."""
     path = Path(path)

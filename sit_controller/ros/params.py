@@ -18,7 +18,7 @@ from typing import Any
 from rcl_interfaces.msg import FloatingPointRange, IntegerRange, ParameterDescriptor, ParameterType
 from rclpy.parameter import Parameter
 
-from sit_controller.core.config import ConfigError, ParamSpec
+from sit_controller.core.config import ConfigError, ParamSpec, parameters_document
 
 _ROS_TYPES = {
     'double': ParameterType.PARAMETER_DOUBLE,
@@ -126,22 +126,11 @@ def read(node, specs: Iterable[ParamSpec]) -> dict[str, Any]:
 
 
 def ros_parameters_document(node_name: str, flat: Mapping[str, Any]) -> dict:
-    """{node_name: {ros__parameters: nested}} from flat dotted names; numpy arrays become lists,
-    empty arrays are left out (ROS parameter files cannot type them; the defaults are empty)."""
-    nested: dict[str, Any] = {}
-    for name, value in flat.items():
-        if hasattr(value, 'tolist'):
-            value = value.tolist()
-        if isinstance(value, tuple):
-            value = list(value)
-        if isinstance(value, list) and not value:
-            continue
-        *parents, leaf = name.split('.')
-        section = nested
-        for key in parents:
-            section = section.setdefault(key, {})
-        section[leaf] = value
-    return {node_name: {'ros__parameters': nested}}
+    """The --params-file document of flat dotted parameters (core.config.parameters_document) without
+    the empty arrays: a ROS parameter file cannot type them (the nodes' defaults are empty)."""
+    def empty(value) -> bool:
+        return not isinstance(value, str) and hasattr(value, '__len__') and len(value) == 0
+    return parameters_document(node_name, {name: value for name, value in flat.items() if not empty(value)})
 
 
 def check_no_unknown_parameters(node) -> None:
