@@ -14,10 +14,11 @@ from sit_controller.bag.replay import offline_replay
 from sit_controller.core.config import ControllerConfig
 from sit_controller.core.law import SitController
 from sit_controller.models import HOME_Q, JOINT_NAMES
+from sit_controller.paths import config_dir
 from sit_controller.ros import telemetry
 from sit_controller.ros.state_input import IGNORE, STEP, StateInput
 
-CONTROLLER_PARAMS = Path(__file__).resolve().parents[1] / 'config' / 'controller_joint_space.yaml'
+CONTROLLER_PARAMS = config_dir() / 'controller_joint_space.yaml'
 
 
 def joint_state(k: int, q, dq, names=JOINT_NAMES) -> JointState:

@@ -2,18 +2,18 @@
 import json
 import subprocess
 import sys
-from pathlib import Path
 
 import pytest
 
-ROOT = Path(__file__).resolve().parents[1]
-SCENARIOS = ROOT / 'config' / 'experiments'
+from sit_controller.paths import config_dir
+
+SCENARIOS = config_dir() / 'experiments'
 
 
 def run_experiment(tmp_path, scenario, *extra):
     out = tmp_path / scenario
     subprocess.run([sys.executable, '-m', 'sit_controller.experiment.cli', str(SCENARIOS / f'{scenario}.yaml'),
-                    '--out', str(out), *extra], check=True, capture_output=True, cwd=ROOT)
+                    '--out', str(out), *extra], check=True, capture_output=True, cwd=out.parent)
     return out, json.loads((out / 'summary.json').read_text())
 
 
