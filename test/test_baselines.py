@@ -5,15 +5,19 @@ import pinocchio
 import pytest
 
 from sit_controller.core.baselines import (
-    FRANKA_IMPEDANCE_D_NM_S_RAD, FRANKA_IMPEDANCE_K_NM_RAD, INTEGRAL_CORNER_1_S, ComputedTorqueBaseline,
-    JointImpedanceBaseline, OperationalSpaceBaseline)
+    FRANKA_IMPEDANCE_D_NM_S_RAD,
+    FRANKA_IMPEDANCE_K_NM_RAD,
+    INTEGRAL_CORNER_1_S,
+    ComputedTorqueBaseline,
+    JointImpedanceBaseline,
+    OperationalSpaceBaseline,
+)
 from sit_controller.core.config import ConfigError, ControllerConfig
 from sit_controller.experiment.metrics import summarize
 from sit_controller.experiment.runner import run_in_process
 from sit_controller.experiment.scenario import load_scenario
 from sit_controller.models import FR3_MJCF_PATH, HOME_Q
-
-from test_experiment_joint_space import ROOT
+from sit_controller.paths import config_dir
 
 RNG = np.random.default_rng(5)
 JOINT = {'reference.type': 'hold'}
@@ -115,7 +119,7 @@ def test_integral_action_is_bounded_and_held_while_the_command_is_limited():
 def test_pd_on_case_a_stays_inside_its_limits_and_tracks():
     """Handed the law's path (not a 30 degree step), Franka's pd settles by T in the plant, within
     every limit, unsaturated (it went into a rate-limited limit cycle at 45 rad/s when stepped)."""
-    scenario = load_scenario(ROOT / 'config' / 'experiments' / 'joint_space.yaml')
+    scenario = load_scenario(config_dir() / 'experiments' / 'joint_space.yaml')
     recording, wall_time_s = run_in_process(scenario, 'pd')
     summary = summarize(recording, scenario=scenario.name, controller='pd', tolerance=scenario.tolerance,
                         wall_time_s=wall_time_s)

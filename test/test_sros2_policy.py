@@ -2,14 +2,17 @@
 the nodes create: derived here from the nodes themselves (controller with use_sim_time, bridge,
 command guard), not from a hand-written list. The Fast DDS wheel installed here has no security
 plugins, so enforcement itself cannot be tested on this machine (docs/safety.md)."""
-import xml.etree.ElementTree as ElementTree
+from xml.etree import ElementTree
 
 import pytest
+
 from ros_helpers import ROOT, next_domain_id
 
+pytestmark = pytest.mark.ros          # starts ROS processes / contexts (make test-fast skips)
+
 rclpy = pytest.importorskip('rclpy')
-from rclpy.context import Context  # noqa: E402
-from rclpy.parameter import Parameter  # noqa: E402
+from rclpy.context import Context
+from rclpy.parameter import Parameter
 
 POLICY = ROOT / 'config' / 'sros2' / 'policy.xml'
 RCL_INTERNAL_PUBLISHERS = {'/rosout'}     # rcl's logging publisher: not a Publisher object of the node

@@ -79,14 +79,14 @@ def run_over_ros(scenario: Scenario, work_dir: Path, *, domain_id: int | None = 
     the nodes stopped included. work_dir receives the two parameter files and the two node logs.
     """
     import rclpy
+    from diagnostic_msgs.msg import DiagnosticArray
     from rclpy.context import Context
     from rclpy.executors import SingleThreadedExecutor
     from rclpy.qos import HistoryPolicy, QoSProfile, ReliabilityPolicy
-    from diagnostic_msgs.msg import DiagnosticArray
     from std_msgs.msg import Float64MultiArray
 
     domain_id = processes.domain_id('experiment') if domain_id is None else domain_id
-    ticks = int(round(scenario.duration_s / PLANT_DT_S))
+    ticks = round(scenario.duration_s / PLANT_DT_S)
     timeout_s = scenario.duration_s + BUDGET_OVER_DURATION_S if timeout_s is None else timeout_s
     run_deadline = time.monotonic() + timeout_s - STOP_RESERVE_S
     work_dir = Path(work_dir)

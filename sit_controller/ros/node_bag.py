@@ -55,6 +55,6 @@ class NodeBag:
         try:
             self.log.close()
             self._logger.info(f'bag finalized ({self.log.dropped} messages dropped)')
-        except Exception as err:    # the writer failed during the run (disk full, ...): already reported
+        except Exception as err:  # noqa: BLE001  the writer failed during the run (disk full, ...): already reported
             self._logger.error(f'bag not finalized: {err} ({self.log.dropped} messages dropped); '
                                'sit-bag-repair recovers the complete chunks')
