@@ -120,3 +120,10 @@ def test_case_c_holds_the_flange_through_the_slack_to_tight_transition(load):
     assert np.median(tension[recording.t_s >= summary['T_s']]) == pytest.approx(weight_n, rel=0.2)
     assert summary['max_pos_err_after_T_m'] < 0.005
     assert_within_limits(summary)
+
+
+def test_compare_progress_is_silent_when_stderr_is_not_a_terminal(tmp_path, capsys):
+    assert compare.main([str(SCENARIOS / 'joint_space.yaml'), '--controllers', 'sit', '--no-plots',
+                         '--out', str(tmp_path)]) == 0
+    out, err = capsys.readouterr()
+    assert err == '' and '| joint_space | sit |' in out
