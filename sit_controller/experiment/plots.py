@@ -120,12 +120,12 @@ def _flange_path_m(rec: Recording) -> tuple[np.ndarray, np.ndarray]:
 
 def plot_compare_errors(recs: dict[str, Recording], path: Path, title: str) -> Path:
     """Task errors of every controller on one scenario (the paper's Figs. 3 d, 4 a, 5 a): |e| against
-    the Theorem-1 bound and, in task space, |e_position| (m) and |e_posture| (1); the cable tension
+    the Theorem-1 bound and, in task space, |e_position| (m), |e_posture| (1) and |e_joints| (rad); the cable tension
     when the run has a suspended load."""
     first = next(iter(recs.values()))
     rows = [('|e|', None)]
     if first.task_slices:
-        rows += [('|e position| [m]', 'position'), ('|e posture| [1]', 'posture')]
+        rows += [('|e position| [m]', 'position'), ('|e posture| [1]', 'posture'), ('|e joints| [rad]', 'joints')]
         rows = [row for row in rows if row[1] is None or row[1] in first.task_slices]
     with_cable = 'cable_tension_n' in first.series
     fig, axes = plt.subplots(len(rows) + with_cable, 1, figsize=(8, 2.6 * (len(rows) + with_cable)), sharex=True)
