@@ -43,10 +43,16 @@ BRIDGE_PARAMETERS: tuple[ParamSpec, ...] = (
               read_only_reason=_WIRING),
     ParamSpec('lockstep_timeout_s', 'double', 1.0,
               'lockstep: wall time (s) to wait for the answer to a state before stepping with the held '
-              'command (counted as a miss)', 1e-4, 60.0),
+              'command (counted as a miss)', 1e-4, 60.0, read_only_reason=_WIRING),
+    ParamSpec('on_command_loss', 'string', 'hold',
+              'realtime, when commands stop: hold = what franka_ros2 with the JointGroupEffortController '
+              'forwarder does (the last command is applied forever; make a dead controller safe with '
+              'command_guard); reflex_stop = the bare libfranka link: after comms_loss_ticks the robot stops '
+              '(communication_constraints_violation, zero) until ~/error_recovery',
+              choices=('hold', 'reflex_stop'), read_only_reason=_WIRING),
     ParamSpec('comms_loss_ticks', 'integer', 20,
-              'realtime: consecutive ticks without a new command after which the robot stops '
-              '(communication_constraints_violation)', 1, 100000, read_only_reason=_WIRING),
+              'realtime, on_command_loss reflex_stop: consecutive ticks without a new command after which the '
+              'robot stops (communication_constraints_violation)', 1, 100000, read_only_reason=_WIRING),
     ParamSpec('duration_s', 'double', 0.0, 'simulated time (s) after which stepping stops; 0 = run forever',
               0.0, 1e6, read_only_reason=_BUILT_AT_START),
     ParamSpec('diagnostics_period_s', 'double', 0.5, 'period of /diagnostics (s, wall clock)', 0.05, 60.0,
