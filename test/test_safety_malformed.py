@@ -6,14 +6,16 @@ and every command it sends is finite."""
 import math
 
 import pytest
-from ros_helpers import CONTROLLER_PARAMS, HOME_Q, JOINTS, diagnostics_values, ros_domain, wait_for  # noqa: F401
+from diagnostic_msgs.msg import DiagnosticArray
+from rclpy.serialization import serialize_message
+from sensor_msgs.msg import JointState
+from std_msgs.msg import Float64MultiArray
 
-from diagnostic_msgs.msg import DiagnosticArray  # noqa: E402
-from rclpy.serialization import serialize_message  # noqa: E402
-from sensor_msgs.msg import JointState  # noqa: E402
-from std_msgs.msg import Float64MultiArray  # noqa: E402
+from sit_controller.ros import cdr, telemetry
 
-from sit_controller.ros import cdr, telemetry  # noqa: E402
+from ros_helpers import CONTROLLER_PARAMS, HOME_Q, JOINTS, diagnostics_values, wait_for
+
+pytestmark = pytest.mark.ros          # starts ROS processes / contexts (make test-fast skips)
 
 MODULE = 'sit_controller.ros.controller_node'
 Q = list(HOME_Q)
@@ -62,8 +64,8 @@ def test_malformed_states_are_counted_and_the_node_stays_up(ros_domain, executor
                           '-p', 'reference.type:=hold', '-p', 'tbg.T_s:=[0.05]', '-p', 'state_timeout_s:=5.0',
                           '-p', 'diagnostics_period_s:=0.1'], 'controller')
     assert wait_for(lambda: pub.get_subscription_count() >= 1), node.log()
-    status = lambda: diagnostics_values(diagnostics, 'sit_controller')                          # noqa: E731
-    answered = lambda t: any(abs(telemetry.unpack(r.data)['t_s'] - t) < 1e-7 for r in rows)  # noqa: E731
+    status = lambda: diagnostics_values(diagnostics, 'sit_controller')
+    answered = lambda t: any(abs(telemetry.unpack(r.data)['t_s'] - t) < 1e-7 for r in rows)
     t = 1.0
     good = 0
 
@@ -79,7 +81,7 @@ def test_malformed_states_are_counted_and_the_node_stays_up(ros_domain, executor
     bad = malformed(serialized_state(t + 0.0005))
     for k, raw in enumerate(bad, start=1):
         pub.publish(raw)
-        assert wait_for(lambda: ignored(status()) == k), str((k, status(), node.log()))
+        assert wait_for(lambda k=k: ignored(status()) == k), str((k, status(), node.log()))
         assert node.proc.poll() is None, node.log()
         send_good()
     assert node.proc.poll() is None and 'Traceback' not in node.log()

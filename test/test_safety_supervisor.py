@@ -14,8 +14,8 @@ import signal
 import time
 
 import numpy as np
+import pytest
 from diagnostic_msgs.msg import DiagnosticArray
-from ros_helpers import CONTROLLER_PARAMS, HOME_Q, StateFeeder, diagnostics_values, ros_domain, wait_for  # noqa: F401
 from sensor_msgs.msg import JointState
 from std_msgs.msg import Float64MultiArray
 from std_srvs.srv import Trigger
@@ -23,6 +23,9 @@ from std_srvs.srv import Trigger
 from sit_controller.ros import telemetry
 from sit_controller.ros.supervisor import BREACH_FAULT_S
 
+from ros_helpers import CONTROLLER_PARAMS, HOME_Q, StateFeeder, diagnostics_values, wait_for
+
+pytestmark = pytest.mark.ros          # starts ROS processes / contexts (make test-fast skips)
 ZERO = [0.0] * 7
 Q_MIN = np.array([-2.7437, -1.7837, -2.9007, -3.0421, -2.8065, 0.5445, -3.0159])
 Q_MAX = np.array([2.7437, 1.7837, 2.9007, -0.1518, 2.8065, 4.5169, 3.0159])
@@ -45,8 +48,8 @@ def test_stalled_controller_faults_instead_of_winding_up_and_recovery_does_not_t
     controller = start('sit_controller.ros.controller_node',
                        ['--params-file', str(CONTROLLER_PARAMS), '-p', 'diagnostics_period_s:=0.1',
                         '-p', 'state_timeout_s:=0.2'], 'controller')
-    controller_status = lambda: status(diagnostics, 'sit_controller')    # noqa: E731
-    bridge_status = lambda: status(diagnostics, 'sim_bridge')            # noqa: E731
+    controller_status = lambda: status(diagnostics, 'sit_controller')
+    bridge_status = lambda: status(diagnostics, 'sim_bridge')
     assert wait_for(lambda: len(rows) > 0), controller.log()
     # a loaded machine may already have stopped the robot at start-up (and the controller faulted
     # on it): recover both, as an operator would, until the closed loop runs
@@ -113,7 +116,7 @@ def test_another_commander_blocks_arming_while_it_lasts_and_the_log_names_the_re
                        ['--params-file', str(CONTROLLER_PARAMS), '-p', 'reference.type:=hold', '-p', 'tbg.T_s:=[0.05]',
                         '-p', 'state_timeout_s:=2.0', '-p', 'diagnostics_period_s:=0.1',
                         '-r', '/franka/joint_states:=/left/franka/joint_states'], 'controller')
-    controller_status = lambda: status(diagnostics, 'sit_controller')    # noqa: E731
+    controller_status = lambda: status(diagnostics, 'sit_controller')
     # the check runs every 0.5 s on the graph as discovered: states once the controller has seen it
     # (a commander not yet discovered cannot be seen: docs/safety.md)
     assert wait_for(lambda: 'another publisher' in controller_status().get('_message', '')), controller.log()

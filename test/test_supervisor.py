@@ -14,7 +14,7 @@ MS = 1_000_000                      # ns
 class Log(list):
     """A logger that keeps (level, line)."""
 
-    def warn(self, line):
+    def warning(self, line):
         self.append(('warn', line))
 
     def error(self, line):
@@ -128,7 +128,7 @@ def test_rearm_clears_every_latched_fault_in_one_call():
     assert list(s.faults) == ['position_outside_limits', 'velocity_absurd', sv.TICK_EXCEPTION]
     assert '+ velocity_absurd, tick_exception' in s.status()[1]
     s.state(ZERO, 'fault_latched', '', 1003 * MS)
-    operations, why = s.rearm(1004 * MS, lambda: None)
+    operations, _ = s.rearm(1004 * MS, lambda: None)
     assert operations == (sv.ARM,) and not s.faults and s.counts['faults_cleared'] == 3
 
 
@@ -182,7 +182,7 @@ def test_a_persistent_breach_latches_arm_not_following_reported_at_once():
     assert s.counts['not_following_faults'] == 1 and 'SAFETY FAULT (arm_not_following)' in log[-1][1]
     assert s.status()[0] == 'ERROR' and '|zeta| = 1.2' in s.status()[1] and 't = 1.021 s' in s.status()[1]
     assert s.state(STEP, None, '', 1042 * MS) == (sv.DISARM,)    # zero until ~/rearm
-    operations, why = s.rearm(1042 * MS, lambda: None)
+    operations, _ = s.rearm(1042 * MS, lambda: None)
     assert operations == (sv.ARM,) and s.arm_from_present       # from zero torque and the present posture
     s.arm_done(1.042)
     assert s.breach_since_s is None and s.stepped(True, 1.043, 'x') == ()   # a new arming, a new run

@@ -23,6 +23,7 @@ message of their type (truncated, mutated, random) raise CdrError, never another
 """
 from __future__ import annotations
 
+import itertools
 import struct
 
 import numpy as np
@@ -123,7 +124,7 @@ class JointStateDecoder:
             count, start, offset = _float64_sequence(raw, offset)
             counts.append(count)
             data.append(start)
-        gaps = [b - (a + 4) for a, b in zip(count_at, count_at[1:])]
+        gaps = [b - (a + 4) for a, b in itertools.pairwise(count_at)]
         self._counts_struct = struct.Struct(f'<I{gaps[0]}xI{gaps[1]}xI')
         self._counts, self.data_offsets, self._length = tuple(counts), tuple(data), len(raw)
 

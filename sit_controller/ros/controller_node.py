@@ -113,7 +113,7 @@ class ControllerNode(Node):
         def run(*args):
             try:
                 handler(*args)
-            except Exception as err:       # the loop must outlive any bug or input
+            except Exception as err:  # noqa: BLE001  (the loop must outlive any bug or input)
                 self._on_exception(err)
         return run
 
@@ -121,7 +121,7 @@ class ControllerNode(Node):
         first = self.counts['tick_exceptions'] == 0
         try:
             self._carry_out(self.supervisor.exception(f'{type(err).__name__}: {err}'))
-        except Exception:                  # publishing itself fails: nothing more to send
+        except Exception:  # noqa: BLE001  (publishing itself fails: nothing more can be sent)
             self.counts['zero_failures'] += 1
         detail = ''.join(traceback.format_exception(err)) if first else f'{type(err).__name__}: {err}'
         self.get_logger().error(f'exception in a tick: zero torque, fault latched until ~/rearm: {detail}',

@@ -71,7 +71,7 @@ class Supervisor:
     """State machine of the node; every event method returns the operations to carry out."""
 
     def __init__(self, timeout_s: float, logger, counts: Counter | None = None, step_on_state: bool = True):
-        """logger: has warn(line) and error(line) (the node's rclpy logger)."""
+        """logger: has warning(line) and error(line) (the node's rclpy logger)."""
         self.timeout_s = float(timeout_s)
         self.step_on_state = step_on_state
         self.mode = WAITING
@@ -171,14 +171,14 @@ class Supervisor:
                 return DISARM, REPORT
             return (REPORT,)
         if was and not others:
-            self._logger.warn('the command topic has no other publisher again: arming on the next valid state')
+            self._logger.warning('the command topic has no other publisher again: arming on the next valid state')
         return ()
 
     def arm_done(self, t_s: float) -> None:
         """The law was armed at t_s (after an ARM)."""
         if self.mode == STALE:
             self.counts['rearms_after_stale'] += 1
-            self._logger.warn(f'fresh states again: re-armed at t = {t_s:.3f} s')
+            self._logger.warning(f'fresh states again: re-armed at t = {t_s:.3f} s')
         if self._rearm_requested:
             self.counts['rearms_service'] += 1
             self._rearm_requested = False
@@ -222,7 +222,7 @@ class Supervisor:
             if why is not None:
                 return (), f'fault {names} not cleared: {why}'
             self.counts['faults_cleared'] += len(self.faults)
-            self._logger.warn(f'fault {names} cleared by ~/rearm: re-arming from the present state')
+            self._logger.warning(f'fault {names} cleared by ~/rearm: re-arming from the present state')
             self.faults.clear()
             self.mode, self.held = WAITING, True
         if not self.held:
