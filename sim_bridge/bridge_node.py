@@ -21,8 +21,6 @@ communication_constraints_violation (zero torque, commands refused) until ~/erro
 """
 from __future__ import annotations
 
-import json
-import math
 import sys
 import threading
 import time
@@ -40,18 +38,15 @@ from sensor_msgs.msg import JointState
 from std_msgs.msg import Float64MultiArray
 from std_srvs.srv import Trigger
 
+from sim_bridge.loop_stats import LoopStatistics, wait_for_tick, write_results_json
 from sim_bridge.plant import Fr3Plant, WrenchPulse, build_model
-from sit_controller.ros import cdr, params, rt
-from sit_controller.bench.stats import percentile_summary
 from sit_controller.core.config import ConfigError
 from sit_controller.models import JOINT_NAMES
+from sit_controller.ros import cdr, params, rt
 
 NODE_NAME = 'sim_bridge'
 QOS = QoSProfile(depth=10, reliability=ReliabilityPolicy.RELIABLE)
 FIRST_COMMAND_REPUBLISH_S = 0.01   # lockstep: re-publish the initial state at ~100 Hz until commanded
-SPIN_NS = 30_000                   # realtime: sleep (in rcl_wait) until 30 us before the tick, then spin
-STATS_WARMUP_COMMANDS = 500        # loop statistics start at this accepted command (counted, not timed:
-                                   # a wall-clock warm-up never opens on a fast machine's short lockstep run)
 
 
 def wrench_pulses(p: dict) -> list[WrenchPulse]:
@@ -128,16 +123,9 @@ class BridgeNode(Node):
         self.create_service(Trigger, '~/error_recovery', self._on_error_recovery)
         self.create_timer(p['diagnostics_period_s'], self._publish_diagnostics,
                           clock=Clock(clock_type=ClockType.STEADY_TIME))
-        # loop statistics (the bridge knows when it published state k and when a command came)
-        self.latency = rt.SampleRing()    # publish of state k -> first command after it (ns)
-        self.command_period = rt.SampleRing()   # between accepted commands (ns)
-        self.tick_period = rt.SampleRing()      # between state publishes (ns)
-        self._pending_ns: list[int] = []  # publish times of states no command has followed yet
-        self._last_publish_ns = 0
-        self._last_command_ns = 0
-        self._stats_from_ns = None        # set at accepted command STATS_WARMUP_COMMANDS
-        self.stats = Counter()            # ticks, deadline_misses, commands (inside the statistics window)
-        self._stats_window_ns = [0, 0]
+        # loop statistics (the bridge knows when it published state k and when a command came):
+        # latency, periods, deadline misses, from accepted command STATS_WARMUP_COMMANDS on
+        self.loop_stats = LoopStatistics()
         self.tuning = {}
         self._started_wall = time.monotonic()
         self.get_logger().info(f"{self.mode} FR3 simulation: state on '{p['state_topic']}', commands on "
@@ -170,21 +158,7 @@ class BridgeNode(Node):
         self.held_nm[:] = values
         self.counts['commands_accepted'] += 1
         self.commanded = self.new_command = True
-        self._record_command(now_ns)
-
-    def _record_command(self, now_ns: int) -> None:
-        if self._stats_from_ns is None and self.counts['commands_accepted'] >= STATS_WARMUP_COMMANDS:
-            self._stats_from_ns = now_ns
-        if self._stats_from_ns is not None:
-            if self._last_command_ns >= self._stats_from_ns:
-                self.command_period.add(now_ns - self._last_command_ns)
-            for published_ns in self._pending_ns:
-                if published_ns >= self._stats_from_ns:
-                    self.latency.add(now_ns - published_ns)
-            self.stats['commands'] += 1
-            self._stats_window_ns[1] = now_ns
-        self._pending_ns.clear()
-        self._last_command_ns = now_ns
+        self.loop_stats.command_accepted(now_ns)
 
     def _on_error_recovery(self, request, response):
         with self._lock:
@@ -212,15 +186,7 @@ class BridgeNode(Node):
         np.copyto(state.effort, tau)
         now_ns = time.monotonic_ns()
         self.state_pub.publish(state.to_bytes())
-        if self._stats_from_ns is not None and now_ns >= self._stats_from_ns:
-            if self._last_publish_ns >= self._stats_from_ns:
-                self.tick_period.add(now_ns - self._last_publish_ns)
-            if not self._stats_window_ns[0]:
-                self._stats_window_ns[0] = now_ns
-            self.stats['ticks'] += 1
-        self._last_publish_ns = now_ns
-        if len(self._pending_ns) < 1000:
-            self._pending_ns.append(now_ns)
+        self.loop_stats.state_published(now_ns)
         if self.counts['steps'] % self._clock_every == 0:
             self.clock_pub.publish(self._clock.encode(sec, nanosec))    # after the state: it is not awaited
 
@@ -304,23 +270,16 @@ class BridgeNode(Node):
         dt_ns = round(self.dt_s * 1e9)
         next_tick = time.monotonic_ns()
         self.publish_state()
-        waiter, take = self._waiter, self._take_commands
+        waiter, take, stats = self._waiter, self._take_commands, self.loop_stats
         while self._running():
             next_tick += dt_ns
-            while (remaining := next_tick - time.monotonic_ns()) > SPIN_NS:
-                waiter.wait(remaining - SPIN_NS)             # sleeps in rcl_wait; a command wakes it
-                take()
-            while time.monotonic_ns() < next_tick:          # the last few us: poll
-                take()
-            take()
+            wait_for_tick(waiter, take, next_tick)
             if time.monotonic_ns() - next_tick > 10 * dt_ns:   # fell behind: resynchronise, count it
                 self.counts['overruns'] += 1
                 next_tick = time.monotonic_ns()
             with self._lock:
                 if self.commanded and not self.comms_violation:
-                    if not self.new_command and self._stats_from_ns is not None \
-                            and self._last_publish_ns >= self._stats_from_ns:
-                        self.stats['deadline_misses'] += 1
+                    stats.tick_closed(self.new_command)
                     self.consecutive_missed = 0 if self.new_command else self.consecutive_missed + 1
                     if self.consecutive_missed >= self.p['comms_loss_ticks']:
                         self._enter_comms_violation()
@@ -338,28 +297,19 @@ class BridgeNode(Node):
     # ---------------------------------------------------------------- loop statistics
     def loop_statistics(self) -> dict:
         """Latency (state publish -> first command after it), command rate and period, deadline
-        misses (ticks whose state no command followed before the next tick), CPU use of this process."""
-        window_s = max(self._stats_window_ns[1] - self._stats_window_ns[0], 1) * 1e-9
-        ticks = self.stats['ticks']
-        result = {'mode': self.mode, 'ticks': ticks, 'commands': self.stats['commands'],
-                  'window_s': window_s if self.stats['commands'] else 0.0,
-                  'command_rate_hz': self.stats['commands'] / window_s if self.stats['commands'] > 1 else 0.0,
-                  'deadline_misses': self.stats['deadline_misses'],
-                  'deadline_miss_fraction': self.stats['deadline_misses'] / ticks if ticks else math.nan,
+        misses (ticks whose state no command followed before the next tick): sim_bridge.loop_stats;
+        and the run's counters, CPU time of this process, the process tuning."""
+        result = {'mode': self.mode, **self.loop_stats.summary(),
                   'overruns': self.counts['overruns'], 'lockstep_misses': self.counts['lockstep_misses'],
                   'sim_time_s': self.plant.time_s, 'wall_time_s': time.monotonic() - self._started_wall,
                   'cpu_time_s': time.process_time(), 'tuning': self.tuning}
-        for key, ring in (('latency_us', self.latency), ('command_period_us', self.command_period),
-                          ('tick_period_us', self.tick_period)):
-            values = ring.values()
-            result[key] = percentile_summary(values / 1e3) if values.size else None
         return result
 
     def write_results(self) -> None:
         """The loop statistics as JSON at results_path (if set)."""
         path = self.p['results_path']
         if path:
-            Path(path).write_text(json.dumps(self.loop_statistics(), indent=1))
+            write_results_json(Path(path), self.loop_statistics())
 
     # ---------------------------------------------------------------- diagnostics
     def _publish_diagnostics(self) -> None:
@@ -371,11 +321,11 @@ class BridgeNode(Node):
                   'held_command_nm': [round(v, 6) for v in self.held_nm.tolist()],
                   'clipped_ticks': self.plant.clipped_ticks, 'rate_limited_ticks': self.plant.rate_limited_ticks,
                   'finished': self.finished}
-        latency = self.latency.values()
+        latency = self.loop_stats.latency.values()
         if latency.size:
             values['latency_us_p50'] = round(float(np.percentile(latency, 50)) / 1e3, 1)
             values['latency_us_p99'] = round(float(np.percentile(latency, 99)) / 1e3, 1)
-        values['deadline_misses'] = self.stats['deadline_misses']
+        values['deadline_misses'] = self.loop_stats.counts['deadline_misses']
         for key in ('steps', 'commands_accepted', 'dropped_non_finite', 'rejected_wrong_size',
                     'rejected_while_stopped', 'lockstep_misses', 'comms_violations', 'overruns'):
             values[key] = self.counts[key]

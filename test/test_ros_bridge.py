@@ -98,7 +98,8 @@ def test_loop_statistics_window_opens_after_counted_commands_not_wall_time(ros_d
     import rclpy
     from rclpy.context import Context
 
-    from sim_bridge.bridge_node import STATS_WARMUP_COMMANDS, BridgeNode
+    from sim_bridge.bridge_node import BridgeNode
+    from sim_bridge.loop_stats import STATS_WARMUP_COMMANDS
     domain_id, _, _ = ros_domain
     context = Context()
     rclpy.init(context=context, domain_id=domain_id)

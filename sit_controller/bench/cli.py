@@ -45,13 +45,9 @@ CONFIG = ROOT / 'config'
 KEYS = ('law_joint_us_p50', 'law_joint_us_p99', 'law_task_us_p50', 'law_task_us_p99', 'node_path_us_p50',
         'node_path_us_p99', 'rt_rate_hz', 'rt_period_us_p99', 'rt_deadline_miss_fraction', 'rt_latency_us_p50',
         'rt_latency_us_p99', 'controller_cpu_fraction', 'lockstep_rtf', 'stock_rt_rate_hz',
-        'stock_rt_latency_us_p50', 'speedup_latency_vs_stock')
-
-
-def _cpu_seconds(pid: int) -> float:
-    """utime + stime of a process (s), from /proc/<pid>/stat."""
-    fields = Path(f'/proc/{pid}/stat').read_text().rsplit(')', 1)[1].split()
-    return (int(fields[11]) + int(fields[12])) / os.sysconf('SC_CLK_TCK')
+        'stock_rt_latency_us_p50', 'speedup_latency_vs_stock', 'floor_latency_us_p50', 'floor_latency_us_p99',
+        'rt_latency_over_floor_p50', 'rt_latency_over_floor_p99', 'loaded_rt_rate_hz',
+        'loaded_rt_deadline_miss_fraction', 'loaded_rt_latency_us_p99')
 
 
 def law_figures(ticks: int) -> dict:
@@ -63,44 +59,25 @@ def law_figures(ticks: int) -> dict:
             'law_joint_us': joint, 'law_task_us': task}
 
 
-def realtime_loop(executor: str, duration_s: float, warmup_s: float, work_dir: Path, domain_id: int,
-                  launch_prefix: tuple[str, ...] = ()) -> dict:
-    """The controller (executor fast|stock) against the realtime bridge; the two nodes' statistics."""
-    from sit_controller.experiment.ros_transport import _Process, ros_environment
+def realtime_loop(executor: str, duration_s: float, work_dir: Path, domain_id: int,
+                  launch_prefix: tuple[str, ...] = (), load_processes: int = 0, label: str = '') -> dict:
+    """The controller (executor fast|stock) against the realtime bridge for duration_s of ticks,
+    beside load_processes CPU-bound processes; the two nodes' statistics (bench.pair.run_pair)."""
+    from sit_controller.bench.pair import run_pair
+    from sit_controller.experiment.ros_transport import ros_environment
     work_dir.mkdir(parents=True, exist_ok=True)
     bridge_results, node_results = work_dir / 'bridge_results.json', work_dir / 'controller_results.json'
     bridge_params = work_dir / 'bridge_params.yaml'
     bridge_params.write_text(yaml.safe_dump({'sim_bridge': {'ros__parameters': {
-        'mode': 'realtime', 'duration_s': float(duration_s + warmup_s), 'results_path': str(bridge_results),
+        'mode': 'realtime', 'duration_s': float(duration_s), 'results_path': str(bridge_results),
         'comms_loss_ticks': 100000}}}))
-    env = ros_environment(domain_id)
-    controller_argv = [*launch_prefix, sys.executable, '-m', 'sit_controller.ros.controller_node', '--ros-args', '--params-file',
-                       str(CONFIG / 'controller_joint_space.yaml'), '-p', f'executor:={executor}',
+    controller_argv = [*launch_prefix, sys.executable, '-m', 'sit_controller.ros.controller_node', '--ros-args',
+                       '--params-file', str(CONFIG / 'controller_joint_space.yaml'), '-p', f'executor:={executor}',
                        '-p', f'results_path:={node_results}', '-p', 'state_timeout_s:=1.0']
-    controller = _Process('controller', controller_argv, env, work_dir)
-    bridge = None
-    try:
-        time.sleep(1.5)                           # the controller's subscription exists before the first state
-        bridge = _Process('bridge', [*launch_prefix, sys.executable, '-m', 'sim_bridge.bridge_node', '--ros-args',
-                                     '--params-file', str(bridge_params)], env, work_dir)
-        time.sleep(1.0 + warmup_s)                # discovery, first command, the bridge's statistics warm-up
-        cpu0 = {p.name: _cpu_seconds(p.proc.pid) for p in (controller, bridge)}
-        wall0 = time.monotonic()
-        deadline = wall0 + duration_s + 60.0
-        while not bridge_results.exists():
-            for p in (controller, bridge):
-                if not p.alive():
-                    raise RuntimeError(f'{p.name} exited with {p.proc.returncode}:\n{p.tail()}')
-            if time.monotonic() > deadline:
-                raise RuntimeError(f'the bridge wrote no results in {duration_s + 60:.0f} s:\n{bridge.tail()}')
-            time.sleep(0.1)
-        wall = time.monotonic() - wall0
-        cpu = {p.name: (_cpu_seconds(p.proc.pid) - cpu0[p.name]) / wall for p in (controller, bridge)}
-    finally:
-        codes = {p.name: p.stop() for p in (bridge, controller) if p is not None}
-    bridge_stats = json.loads(bridge_results.read_text())
-    node_stats = json.loads(node_results.read_text()) if node_results.exists() else {}
-    return {'bridge': bridge_stats, 'controller': node_stats, 'cpu_fraction': cpu, 'exit_codes': codes}
+    bridge_argv = [*launch_prefix, sys.executable, '-m', 'sim_bridge.bridge_node', '--ros-args',
+                   '--params-file', str(bridge_params)]
+    return run_pair(label or executor, ('controller', controller_argv), ('bridge', bridge_argv), bridge_results,
+                    duration_s, work_dir, ros_environment(domain_id), load_processes, answering_results=node_results)
 
 
 def lockstep_figures(duration_s: float, work_dir: Path, domain_id: int) -> dict:
@@ -142,14 +119,23 @@ def run(quick: bool, duration_s: float | None, out: Path, fifo_priority: int = R
     prefix, scheduler = realtime_launch_prefix(fifo_priority)
     result['scheduler'] = scheduler             # of both nodes, in every run below
     result.update(law_figures(1000 if quick else 5000))
+    from sit_controller.bench.floor import measure as floor_measure
+    ticks_s = duration_s + warmup_s           # ticks of every 1 kHz run; statistics from accepted command 500 on
+    prefix = tuple(prefix)
+    load_processes = os.cpu_count() or 1
     with tempfile.TemporaryDirectory(prefix='sit-bench-') as tmp:
         tmp = Path(tmp)
-        runs = {}
-        for executor in ('fast', 'stock'):
-            runs[executor] = realtime_loop(executor, duration_s, warmup_s, tmp / executor, domain_id, tuple(prefix))
+        floor = floor_measure(ticks_s, tmp / 'floor', domain_id, prefix)
+        fast = realtime_loop('fast', ticks_s, tmp / 'fast', domain_id, prefix)
+        loaded = realtime_loop('fast', ticks_s, tmp / 'loaded', domain_id, prefix, load_processes,
+                               label=f'fast + {load_processes} CPU hogs')
+        stock = realtime_loop('stock', ticks_s, tmp / 'stock', domain_id, prefix)
         result.update(lockstep_figures(2.0 if quick else 8.0, tmp / 'lockstep', domain_id))
-    fast, stock = runs['fast'], runs['stock']
     result.update({
+        'floor_latency_us_p50': _value(floor, 'ping', 'latency_us', 'p50'),
+        'floor_latency_us_p99': _value(floor, 'ping', 'latency_us', 'p99'),
+        'floor_rate_hz': _value(floor, 'ping', 'command_rate_hz'),
+        'floor_deadline_miss_fraction': _value(floor, 'ping', 'deadline_miss_fraction'),
         'node_path_us_p50': _value(fast, 'controller', 'node_path_us', 'p50'),
         'node_path_us_p99': _value(fast, 'controller', 'node_path_us', 'p99'),
         'rt_rate_hz': _value(fast, 'bridge', 'command_rate_hz'),
@@ -165,13 +151,21 @@ def run(quick: bool, duration_s: float | None, out: Path, fifo_priority: int = R
         'stock_rt_deadline_miss_fraction': _value(stock, 'bridge', 'deadline_miss_fraction'),
         'stock_node_path_us_p50': _value(stock, 'controller', 'node_path_us', 'p50'),
         'stock_controller_cpu_fraction': stock['cpu_fraction']['controller'],
+        'loaded_processes': load_processes,
+        'loaded_rt_rate_hz': _value(loaded, 'bridge', 'command_rate_hz'),
+        'loaded_rt_deadline_miss_fraction': _value(loaded, 'bridge', 'deadline_miss_fraction'),
+        'loaded_rt_latency_us_p50': _value(loaded, 'bridge', 'latency_us', 'p50'),
+        'loaded_rt_latency_us_p99': _value(loaded, 'bridge', 'latency_us', 'p99'),
     })
     result['speedup_latency_vs_stock'] = result['stock_rt_latency_us_p50'] / result['rt_latency_us_p50']
+    for q in ('p50', 'p99'):
+        result[f'rt_latency_over_floor_{q}'] = result[f'rt_latency_us_{q}'] / result[f'floor_latency_us_{q}']
     from sit_controller.bag.overhead import measure_logging_overhead
     logging = measure_logging_overhead(500 if quick else 5000)
     result.update({'logging_us_per_tick_p50': logging['median_us'], 'logging_us_per_tick_p99': logging['p99_us'],
                    'logging_dropped': logging['dropped']})
-    result['details'] = {'realtime_fast': fast, 'realtime_stock': stock, 'logging': logging}
+    result['details'] = {'floor': floor, 'realtime_fast': fast, 'realtime_loaded': loaded, 'realtime_stock': stock,
+                         'logging': logging}
     result['wall_time_s'] = time.time() - started
     result['machine']['load_average_at_end'] = os.getloadavg()
     out.parent.mkdir(parents=True, exist_ok=True)

@@ -1,0 +1,135 @@
+"""Two node processes against each other for one measured run of sit-bench (the controller and the
+bridge, or the two ends of the middleware-floor probe), optionally beside a CPU-bound load.
+
+The answering process (the controller's role) starts first, then the measuring one (the bridge's
+role), which runs a counted number of ticks and writes its loop statistics
+(sim_bridge.loop_stats.LoopStatistics.summary) as JSON. The CPU time of both processes is sampled
+from /proc while they run and read at the measuring side's statistics window (`window_ns`, CLOCK_MONOTONIC,
+from its accepted command 500 on), so the CPU fractions cover the same counted window as the
+latencies, never a wall-clock warm-up.
+"""
+from __future__ import annotations
+
+import json
+import os
+import subprocess
+import sys
+import threading
+import time
+from pathlib import Path
+
+import numpy as np
+from tqdm import tqdm
+
+LOAD_PROGRAM = 'while True: pass'   # one CPU-bound SCHED_OTHER process per core: a camera, a planner
+START_ANSWERING_S = 1.5             # the answering side's subscription exists before the first state
+
+
+def cpu_seconds(pid: int) -> float:
+    """utime + stime of a process (s), from /proc/<pid>/stat."""
+    fields = Path(f'/proc/{pid}/stat').read_text().rsplit(')', 1)[1].split()
+    return (int(fields[11]) + int(fields[12])) / os.sysconf('SC_CLK_TCK')
+
+
+class CpuSampler:
+    """CPU seconds of some processes against time.monotonic_ns(), every period_s, in a thread;
+    `fraction(start_ns, end_ns)` interpolates them: CPU time / wall time over that window."""
+
+    def __init__(self, pids: dict[str, int], period_s: float = 0.05):
+        self.pids = pids
+        self.times_ns: list[int] = []
+        self.cpu_s: dict[str, list[float]] = {name: [] for name in pids}
+        self._stop = threading.Event()
+        self._period_s = period_s
+        self._thread = threading.Thread(target=self._run, name='cpu-sampler', daemon=True)
+
+    def start(self) -> CpuSampler:
+        self._thread.start()
+        return self
+
+    def _run(self) -> None:
+        while not self._stop.is_set():
+            try:
+                values = {name: cpu_seconds(pid) for name, pid in self.pids.items()}
+            except (OSError, IndexError, ValueError):      # a process has exited
+                return
+            self.times_ns.append(time.monotonic_ns())
+            for name, value in values.items():
+                self.cpu_s[name].append(value)
+            self._stop.wait(self._period_s)
+
+    def stop(self) -> None:
+        self._stop.set()
+        self._thread.join(2.0)
+
+    def fraction(self, start_ns: int, end_ns: int) -> dict[str, float]:
+        if len(self.times_ns) < 2 or end_ns <= start_ns:
+            return {name: float('nan') for name in self.pids}
+        t = np.asarray(self.times_ns, dtype=float)
+        return {name: float(np.diff(np.interp([start_ns, end_ns], t, values))[0] / ((end_ns - start_ns) * 1e-9))
+                for name, values in self.cpu_s.items()}
+
+
+def start_load(processes: int) -> list[subprocess.Popen]:
+    """`processes` CPU-bound SCHED_OTHER processes (nice 0), each in its own process group."""
+    return [subprocess.Popen([sys.executable, '-c', LOAD_PROGRAM], start_new_session=True,
+                             preexec_fn=_normal_scheduler) for _ in range(processes)]
+
+
+def _normal_scheduler() -> None:
+    """In the child: SCHED_OTHER even if this process was started under chrt."""
+    if os.sched_getscheduler(0) != os.SCHED_OTHER:
+        os.sched_setscheduler(0, os.SCHED_OTHER, os.sched_param(0))
+
+
+def stop_load(load: list[subprocess.Popen]) -> None:
+    for proc in load:
+        proc.kill()
+        proc.wait()
+
+
+def run_pair(label: str, answering: tuple[str, list[str]], measuring: tuple[str, list[str]], results: Path,
+             expected_s: float, work_dir: Path, env: dict, load_processes: int = 0,
+             answering_results: Path | None = None) -> dict:
+    """Start `answering` (name, argv), then `measuring` (name, argv, which writes `results` when its
+    counted ticks are done, in about expected_s), with `load_processes` CPU-bound processes beside
+    them; stop both (SIGINT). Returns {measuring name: its results, answering name: its results
+    file or {}, 'cpu_fraction': {name: CPU / wall over the statistics window}, 'exit_codes',
+    'load_processes'}."""
+    from sit_controller.experiment.ros_transport import _Process
+    work_dir.mkdir(parents=True, exist_ok=True)
+    (answer_name, answer_argv), (measure_name, measure_argv) = answering, measuring
+    load: list[subprocess.Popen] = []
+    processes: list[_Process] = []
+    sampler = None
+    try:
+        processes.append(_Process(answer_name, answer_argv, env, work_dir))
+        time.sleep(START_ANSWERING_S)
+        load = start_load(load_processes)
+        processes.append(_Process(measure_name, measure_argv, env, work_dir))
+        sampler = CpuSampler({p.name: p.proc.pid for p in processes}).start()
+        started = time.monotonic()
+        limit_s = expected_s + 60.0
+        with tqdm(total=round(expected_s), desc=label, unit='s', disable=None, leave=False) as progress:
+            while not results.exists():
+                for p in processes:
+                    if not p.alive():
+                        raise RuntimeError(f'{p.name} exited with {p.proc.returncode}:\n{p.tail()}')
+                elapsed = time.monotonic() - started
+                if elapsed > limit_s:
+                    raise RuntimeError(f'{measure_name} wrote no results in {limit_s:.0f} s:\n{processes[-1].tail()}')
+                progress.update(min(round(elapsed), progress.total) - progress.n)
+                time.sleep(0.1)
+        sampler.stop()
+    finally:
+        if sampler is not None:
+            sampler.stop()
+        stop_load(load)
+        codes = {p.name: p.stop() for p in reversed(processes)}
+    measured = json.loads(results.read_text())
+    answered = {}
+    if answering_results is not None and answering_results.exists():
+        answered = json.loads(answering_results.read_text())
+    return {measure_name: measured, answer_name: answered,
+            'cpu_fraction': sampler.fraction(*measured['window_ns']), 'exit_codes': codes,
+            'load_processes': load_processes}
