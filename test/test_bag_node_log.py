@@ -10,8 +10,9 @@ import yaml
 from mcap.reader import make_reader
 from mcap_ros2.decoder import DecoderFactory
 
-from ros_helpers import CONTROLLER_PARAMS, ros_domain, wait_for  # noqa: F401  (fixture)
+from ros_helpers import CONTROLLER_PARAMS, diagnostics_values, ros_domain, wait_for  # noqa: F401  (fixture)
 
+from diagnostic_msgs.msg import DiagnosticArray  # noqa: E402
 from std_msgs.msg import Float64MultiArray  # noqa: E402
 
 from sit_controller.bag.reader import BagReader  # noqa: E402
@@ -23,21 +24,20 @@ TELEMETRY = '/sit_controller/telemetry'
 
 def run_logged_loop(ros_domain, bag, sim_time_s: float):
     """Bridge (lockstep, sim_time_s) + controller logging to `bag`; returns the controller process
-    once the run is over (no new telemetry for a second). The bridge steps sim_time_s / 1 ms times,
-    so the controller answers exactly that many states."""
+    once the run is over: the bridge steps sim_time_s / 1 ms times, so the controller answers
+    exactly that many states. Over = the bridge's diagnostics say `finished` (its counted steps are
+    done), not a quiet second of telemetry that a slow machine can produce mid-run."""
     _, start, probe = ros_domain
-    telemetry = probe.collect(Float64MultiArray, TELEMETRY)
+    probe.collect(Float64MultiArray, TELEMETRY)             # matched below: the controller is up
+    diagnostics = probe.collect(DiagnosticArray, '/diagnostics')
     controller = start('sit_controller.ros.controller_node',
                        ['--params-file', str(CONTROLLER_PARAMS), '-p', 'use_sim_time:=true',
                         '-p', 'log.enabled:=true', '-p', f'log.path:={bag}'], 'controller')
     # the probe must be matched before the (2-3 s) run starts: the bridge waits for the controller only
     assert wait_for(lambda: probe.matched(TELEMETRY), 60.0), controller.log()
     start('sim_bridge.bridge_node', ['-p', 'mode:=lockstep', '-p', f'duration_s:={sim_time_s}'], 'bridge')
-    assert wait_for(lambda: len(telemetry) > 0, 60.0), controller.log()
-    count = -1
-    while count != len(telemetry):
-        count = len(telemetry)
-        time.sleep(1.0)
+    assert wait_for(lambda: diagnostics_values(diagnostics, 'sim_bridge').get('finished') == 'True',
+                    60.0 + 30.0 * sim_time_s), controller.log()
     return controller
 
 

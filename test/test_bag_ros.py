@@ -14,8 +14,9 @@ import yaml
 from mcap.reader import make_reader
 from mcap_ros2.decoder import DecoderFactory
 
-from ros_helpers import CONTROLLER_PARAMS, ros_domain, wait_for  # noqa: F401  (fixture)
+from ros_helpers import CONTROLLER_PARAMS, diagnostics_values, ros_domain, wait_for  # noqa: F401  (fixture)
 
+from diagnostic_msgs.msg import DiagnosticArray  # noqa: E402
 from rclpy.serialization import serialize_message  # noqa: E402
 from std_msgs.msg import Float64MultiArray, String  # noqa: E402
 from std_srvs.srv import Trigger  # noqa: E402
@@ -63,6 +64,7 @@ def closed_loop_bag(ros_domain, cli, tmp_path):
     domain_id, start, probe = ros_domain
     bag = tmp_path / 'closed_loop'
     telemetry = probe.collect(Float64MultiArray, TELEMETRY)
+    diagnostics = probe.collect(DiagnosticArray, '/diagnostics')
     recorder = cli('sit_controller.bag.record', [str(bag), '--topics', STATE, COMMAND, TELEMETRY], domain_id)
     start('sim_bridge.bridge_node', ['-p', 'mode:=lockstep', '-p', 'duration_s:=8.0'], 'bridge')
     assert wait_for(lambda: _recording(probe, STATE), 60.0), 'recorder never subscribed to the state'
@@ -73,8 +75,10 @@ def closed_loop_bag(ros_domain, cli, tmp_path):
     assert wait_for(lambda: len(telemetry) > 0, 60.0), 'the loop never started'   # armed, states flowing
     time.sleep(0.3)
     assert probe.call(Trigger, '/sit_controller/rearm', Trigger.Request()).success
+    # the run is over when the bridge says so (its 8000 steps done), not after a quiet second
+    assert wait_for(lambda: diagnostics_values(diagnostics, 'sim_bridge').get('finished') == 'True', 300.0)
     count = -1
-    while count != len(telemetry):               # lockstep run over: no more ticks
+    while count != len(telemetry):               # then the last messages in flight are drained
         count = len(telemetry)
         time.sleep(1.0)
     assert _finish(recorder) == 0

@@ -1,17 +1,25 @@
 """sit-bench --out FILE.json [--quick]: the measured figures of the 1 kHz loop (docs/realtime.md).
 
 Sections, all in one run on this machine (medians and percentiles, with the spread of the
-per-round percentile over 5 equal rounds where the figure is a latency):
+per-round percentile over 5 equal rounds where the figure is a latency). Every 1 kHz run ticks
+--duration-s (60) + a warm-up of counted ticks; its statistics start at accepted command 500
+(sim_bridge.loop_stats), never after a wall-clock delay:
 
     law_*          SitController.step on a closed-loop in-process run (plant not timed, gc off):
                    joint space (config/experiments/joint_space.yaml) and the 7-D task-space stack
                    with Pinocchio (config/experiments/task_space.yaml)
+    floor_*        the middleware floor (bench/floor.py): a bare two-process ping-pong of the same
+                   messages (JointState of 7 joints out, Float64MultiArray of 7 back), QoS, transport,
+                   scheduler and wait-set loops, no work on the path; measured by the bridge's code
     rt_*, node_path_*, controller_cpu_fraction, bridge_cpu_fraction
-                   the controller node (executor: fast) against the bridge in `realtime` mode,
-                   two processes, wall clock, for --duration-s (60 s): the bridge measures
-                   state publish -> first command after it (latency), command rate and period,
-                   deadline misses (ticks no new command followed before the next tick); the
-                   node measures state taken -> command published (node path); CPU from /proc
+                   the controller node (executor: fast) against the bridge in `realtime` mode, two
+                   processes: the bridge measures state publish -> first command after it (latency),
+                   command rate and period, deadline misses (ticks no new command followed before
+                   the next tick); the node measures state taken -> command and telemetry published
+                   (node path); CPU time from /proc over the bridge's statistics window
+    rt_latency_over_floor_p50/_p99   rt_latency_us_pNN / floor_latency_us_pNN
+    loaded_rt_*    the same pair beside one CPU-bound SCHED_OTHER process per core (a camera, a
+                   planner on the robot PC)
     stock_*        the same node with `executor: stock` (rclpy SingleThreadedExecutor callbacks),
                    same bridge, same duration, in the same run; speedup_latency_vs_stock =
                    stock_rt_latency_us_p50 / rt_latency_us_p50
@@ -177,7 +185,7 @@ def main(argv: list[str] | None = None) -> int:
     parser = argparse.ArgumentParser(prog='sit-bench', description=__doc__.split('\n\n')[0])
     parser.add_argument('--out', type=Path, required=True, help='result JSON file')
     parser.add_argument('--quick', action='store_true', help='short durations (smoke test; figures not meaningful)')
-    parser.add_argument('--duration-s', type=float, default=None, help='realtime loop duration per executor (60)')
+    parser.add_argument('--duration-s', type=float, default=None, help='measured ticks of each 1 kHz run, in s (60)')
     parser.add_argument('--fifo-priority', type=int, default=ROBOT_PC_FIFO_PRIORITY,
                         help='start both nodes under chrt -f PRIORITY where permitted (0: SCHED_OTHER); '
                              f'default {ROBOT_PC_FIFO_PRIORITY}')

@@ -21,7 +21,8 @@ from pathlib import Path
 import numpy as np
 from tqdm import tqdm
 
-LOAD_PROGRAM = 'while True: pass'   # one CPU-bound SCHED_OTHER process per core: a camera, a planner
+# one CPU-bound process per core (a camera, a planner): SCHED_OTHER nice 0 even if sit-bench runs under chrt
+LOAD_PROGRAM = 'import os\nos.sched_setscheduler(0, os.SCHED_OTHER, os.sched_param(0))\nwhile True:\n    pass\n'
 START_ANSWERING_S = 1.5             # the answering side's subscription exists before the first state
 
 
@@ -72,14 +73,7 @@ class CpuSampler:
 
 def start_load(processes: int) -> list[subprocess.Popen]:
     """`processes` CPU-bound SCHED_OTHER processes (nice 0), each in its own process group."""
-    return [subprocess.Popen([sys.executable, '-c', LOAD_PROGRAM], start_new_session=True,
-                             preexec_fn=_normal_scheduler) for _ in range(processes)]
-
-
-def _normal_scheduler() -> None:
-    """In the child: SCHED_OTHER even if this process was started under chrt."""
-    if os.sched_getscheduler(0) != os.SCHED_OTHER:
-        os.sched_setscheduler(0, os.SCHED_OTHER, os.sched_param(0))
+    return [subprocess.Popen([sys.executable, '-c', LOAD_PROGRAM], start_new_session=True) for _ in range(processes)]
 
 
 def stop_load(load: list[subprocess.Popen]) -> None:

@@ -4,6 +4,8 @@ with logging on, for N minutes of wall clock, then a report.
     python -m sit_controller.bench.soak --minutes 10 --out results/soak.json
 
 Reported (JSON, also printed):
+  warm-up     until the bridge has accepted --warmup-commands commands (counted from its
+              diagnostics, not a wall-clock wait that a slow start-up overruns); the window starts then
   memory      VmRSS (from /proc/<pid>/status) of each process after the warm-up and at the end,
               the growth, the peak, and the samples themselves (every --sample-s seconds)
   rate        commands the controller sent per second (its `ticks` counter between the first and
@@ -60,6 +62,7 @@ class DiagnosticsWatcher:
         import rclpy
         from diagnostic_msgs.msg import DiagnosticArray
         from rclpy.context import Context
+
         from sit_controller.ros.rt import ExecutorThread
         self._rclpy = rclpy
         self.context = Context()
@@ -128,7 +131,21 @@ def _num(values: dict, key: str, default=0.0) -> float:
         return default
 
 
-def run(minutes: float, out: Path, *, warmup_s: float = 10.0, sample_s: float = 10.0,
+def wait_for_commands(watcher: DiagnosticsWatcher, commands: int, processes, timeout_s: float) -> int:
+    """Until the bridge's diagnostics report `commands` accepted commands (or timeout_s, or a
+    process exits: RuntimeError); returns the count reached."""
+    deadline = time.monotonic() + timeout_s
+    while True:
+        accepted = int(_num(watcher.latest.get('sim_bridge', (0, {}))[1], 'commands_accepted'))
+        if accepted >= commands or time.monotonic() > deadline:
+            return accepted
+        for name, proc in processes:
+            if proc.poll() is not None:
+                raise RuntimeError(f'{name} exited during the warm-up (code {proc.returncode}); see its log')
+        time.sleep(0.1)
+
+
+def run(minutes: float, out: Path, *, warmup_commands: int = 10_000, sample_s: float = 10.0,
         domain_id: int | None = None, keep_bag: bool = False, fifo_priority: int = ROBOT_PC_FIFO_PRIORITY) -> dict:
     out.parent.mkdir(parents=True, exist_ok=True)
     domain_id = domain_id if domain_id is not None else 90 + os.getpid() % 9
@@ -159,10 +176,8 @@ def run(minutes: float, out: Path, *, warmup_s: float = 10.0, sample_s: float = 
                                 platform.machine(), 'load_average_at_start': os.getloadavg()},
                     'minutes': minutes, 'domain_id': domain_id, 'scheduler': scheduler}
     try:
-        time.sleep(warmup_s)
-        for name, proc in (('bridge', bridge), ('controller', controller)):
-            if proc.poll() is not None:
-                raise RuntimeError(f'{name} exited during the warm-up (code {proc.returncode}); see its log')
+        report['warmup_commands'] = wait_for_commands(watcher, warmup_commands, (('bridge', bridge),
+                                                      ('controller', controller)), 60.0 + warmup_commands / 100)
         # a communication_constraints_violation during start-up (first ticks slow): recover once, as
         # an operator would, and count it; violations during the measured window are reported below
         bridge_now = watcher.latest.get('sim_bridge', (0, {}))[1]
@@ -269,14 +284,15 @@ def main(argv: list[str] | None = None) -> int:
     parser = argparse.ArgumentParser(prog='sit-soak', description=__doc__.split('\n\n')[0])
     parser.add_argument('--minutes', type=float, default=10.0)
     parser.add_argument('--out', type=Path, default=Path('results/soak.json'))
-    parser.add_argument('--warmup-s', type=float, default=10.0)
+    parser.add_argument('--warmup-commands', type=int, default=10_000,
+                        help='the measured window starts once the bridge has accepted this many commands')
     parser.add_argument('--sample-s', type=float, default=10.0)
     parser.add_argument('--domain-id', type=int)
     parser.add_argument('--keep-bag', action='store_true')
     parser.add_argument('--fifo-priority', type=int, default=ROBOT_PC_FIFO_PRIORITY,
                         help=f'start both nodes under chrt -f PRIORITY where permitted (0: SCHED_OTHER); default {ROBOT_PC_FIFO_PRIORITY}')
     args = parser.parse_args(argv)
-    report = run(args.minutes, args.out, warmup_s=args.warmup_s, sample_s=args.sample_s,
+    report = run(args.minutes, args.out, warmup_commands=args.warmup_commands, sample_s=args.sample_s,
                  domain_id=args.domain_id, keep_bag=args.keep_bag, fifo_priority=args.fifo_priority)
     print(json.dumps({k: report[k] for k in ('scheduler', 'memory', 'rate', 'deadlines', 'deadlines_during_window', 'log', 'pass')
                       if k in report},

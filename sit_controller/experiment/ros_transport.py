@@ -19,9 +19,9 @@ from pathlib import Path
 import numpy as np
 import yaml
 
-from sit_controller.ros import cdr, telemetry
 from sit_controller.experiment.recording import Recording
 from sit_controller.experiment.scenario import CONTROLLER_NODE_NAME, Scenario
+from sit_controller.ros import cdr, telemetry
 from sit_controller.ros.params import ros_parameters_document
 
 BRIDGE_NODE_NAME = 'sim_bridge'
@@ -121,10 +121,10 @@ def run_over_ros(scenario: Scenario, work_dir: Path, *, domain_id: int | None = 
     work_dir receives the two parameter files and the two node logs. Raises RosTransportError.
     """
     import rclpy
+    from diagnostic_msgs.msg import DiagnosticArray
     from rclpy.context import Context
     from rclpy.executors import SingleThreadedExecutor
     from rclpy.qos import HistoryPolicy, QoSProfile, ReliabilityPolicy
-    from diagnostic_msgs.msg import DiagnosticArray
     from std_msgs.msg import Float64MultiArray
 
     domain_id = default_domain_id() if domain_id is None else domain_id
@@ -181,8 +181,9 @@ def run_over_ros(scenario: Scenario, work_dir: Path, *, domain_id: int | None = 
         processes.append(_Process('bridge', _node_argv('sim_bridge.bridge_node', files['bridge']), env, work_dir))
         spin_until(lambda: len(rows) >= ticks, timeout_s, f'receiving {ticks} telemetry ticks')
         wall_time_s = time.monotonic() - started
-        diagnostics_seen = time.monotonic() + 1.5      # the bridge's last diagnostics (lockstep misses)
-        spin_until(lambda: time.monotonic() > diagnostics_seen, 5.0, 'reading the bridge diagnostics')
+        # the bridge's diagnostics once it has stepped its last tick: the final lockstep_misses
+        # (waited for by what they say, not for a fixed wall time a slow machine may overrun)
+        spin_until(lambda: bridge_status.get('finished') == 'True', 60.0, 'waiting for the bridge to finish')
     finally:
         codes = {p.name: p.stop() for p in reversed(processes)}
         executor.shutdown()
