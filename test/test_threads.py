@@ -1,4 +1,6 @@
-"""Thread priorities: a node started under chrt -f keeps SCHED_FIFO for its loop only."""
+"""Thread priorities: in a node started under chrt -f p the loop keeps SCHED_FIFO p and the
+background threads go to SCHED_FIFO p - 1 (below the loop, above every SCHED_OTHER process: no
+priority inversion through the GIL); without chrt they get a higher nice value."""
 import os
 import subprocess
 import sys
@@ -14,10 +16,12 @@ seen = {}
 def background():
     seen['lowered'] = lower_this_thread_priority()
     seen['policy'] = os.sched_getscheduler(threading.get_native_id())
+    seen['priority'] = os.sched_getparam(threading.get_native_id()).sched_priority
     seen['nice'] = os.getpriority(os.PRIO_PROCESS, threading.get_native_id())
 thread = threading.Thread(target=background)
 thread.start(); thread.join()
-print(os.sched_getscheduler(0) == os.SCHED_FIFO, seen['lowered'], seen['policy'] == os.SCHED_OTHER, seen['nice'])
+print(os.sched_getscheduler(0) == os.SCHED_FIFO, os.sched_getparam(0).sched_priority, seen['lowered'],
+      seen['policy'] == os.SCHED_FIFO, seen['priority'], seen['nice'])
 '''
 
 
@@ -25,13 +29,21 @@ def test_no_prefix_when_not_asked():
     assert realtime_launch_prefix(0) == ([], 'SCHED_OTHER (not asked)')
 
 
-def test_background_thread_leaves_the_inherited_fifo_policy_and_the_loop_keeps_it():
+def test_background_thread_goes_below_the_fifo_loop_and_stays_real_time():
     prefix, scheduler = realtime_launch_prefix(5)
     if not prefix:
         pytest.skip(f'this user cannot use SCHED_FIFO: {scheduler}')
     assert scheduler == 'SCHED_FIFO 5 (chrt)'
     out = subprocess.run([*prefix, sys.executable, '-c', PROBE], capture_output=True, text=True, check=True,
                          env=dict(os.environ))
-    loop_fifo, lowered, background_other, nice = out.stdout.split()
-    assert (loop_fifo, lowered, background_other) == ('True', 'True', 'True')
+    loop_fifo, loop_priority, lowered, background_fifo, background_priority, _ = out.stdout.split()
+    assert (loop_fifo, loop_priority, lowered, background_fifo) == ('True', '5', 'True', 'True')
+    assert background_priority == '4'
+
+
+def test_background_thread_without_fifo_gets_a_higher_nice_value():
+    out = subprocess.run([sys.executable, '-c', PROBE], capture_output=True, text=True, check=True,
+                         env=dict(os.environ))
+    loop_fifo, _, lowered, background_fifo, _, nice = out.stdout.split()
+    assert (loop_fifo, lowered, background_fifo) == ('False', 'True', 'False')
     assert int(nice) >= 10
