@@ -80,6 +80,7 @@ class JointStateDecoder:
         # the layout of the last message: its length, the three counts and one struct that reads
         # them back at their offsets (a message of the same length, names and counts has it too)
         self._length, self._counts, self._counts_struct = -1, (), None
+        self._rows_shape, self._rows_strides = None, None   # three equal, evenly spaced runs: one view
 
     def decode(self, raw: bytes) -> None:
         if len(raw) < 24 or raw[1] != 1:
@@ -92,6 +93,10 @@ class JointStateDecoder:
             self._read_layout(raw, self._position_at if same_names else self._parse_names(raw))
         (count_p, count_v, count_e), (data_p, data_v, data_e) = self._counts, self.data_offsets
         f8 = np.float64
+        if self._rows_shape is not None:     # the usual case: one strided view, three row views of it
+            rows = np.ndarray(self._rows_shape, f8, raw, data_p, self._rows_strides)
+            self.position, self.velocity, self.effort = rows[0], rows[1], rows[2]
+            return
         self.position = np.frombuffer(raw, f8, count_p, data_p)
         self.velocity = np.frombuffer(raw, f8, count_v, data_v)
         self.effort = np.frombuffer(raw, f8, count_e, data_e)
@@ -107,6 +112,13 @@ class JointStateDecoder:
         gaps = [b - (a + 4) for a, b in zip(count_at, count_at[1:])]
         self._counts_struct = struct.Struct(f'<I{gaps[0]}xI{gaps[1]}xI')
         self._counts, self.data_offsets, self._length = tuple(counts), tuple(data), len(raw)
+        # equal counts n > 0 with the runs one stride apart (n doubles + the next count, padded: the
+        # layout of every JointState whose arrays have one length) -> a (3, n) view with that stride
+        stride = data[1] - data[0]
+        if counts[0] > 0 and counts[0] == counts[1] == counts[2] and data[2] - data[1] == stride:
+            self._rows_shape, self._rows_strides = (3, counts[0]), (stride, 8)
+        else:
+            self._rows_shape, self._rows_strides = None, None
 
     def _parse_names(self, raw: bytes) -> int:
         _, offset = _string(raw, 12)                    # frame_id
