@@ -39,6 +39,7 @@ from std_msgs.msg import Float64MultiArray
 from std_srvs.srv import Trigger
 
 from sim_bridge.loop_stats import LoopStatistics, wait_for_tick, write_results_json
+from sim_bridge.params import BRIDGE_PARAMETERS
 from sim_bridge.plant import Fr3Plant, WrenchPulse, build_model
 from sit_controller.core.config import ConfigError
 from sit_controller.models import JOINT_NAMES
@@ -90,9 +91,9 @@ class BridgeNode(Node):
 
     def __init__(self, **node_kwargs):
         super().__init__(NODE_NAME, **node_kwargs)
-        params.declare(self, params.BRIDGE_PARAMETERS)
+        params.declare(self, BRIDGE_PARAMETERS)
         params.check_no_unknown_parameters(self)   # a typo in a parameter file is refused, not ignored
-        p = params.read(self, params.BRIDGE_PARAMETERS)
+        p = params.read(self, BRIDGE_PARAMETERS)
         self.p = p
         self.plant = plant_from_parameters(p)
         self.mode = p['mode']

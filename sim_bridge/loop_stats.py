@@ -22,8 +22,8 @@ import time
 from collections import Counter
 from pathlib import Path
 
-from sit_controller.bench.stats import percentile_summary
 from sit_controller.ros.rt import SampleRing
+from sit_controller.stats import percentile_summary
 
 STATS_WARMUP_COMMANDS = 500        # the statistics start at this accepted command
 SPIN_NS = 30_000                   # wait_for_tick: sleep (in rcl_wait) until 30 us before the tick, then poll

@@ -46,10 +46,11 @@ from pathlib import Path
 
 import yaml
 
+from sit_controller.paths import config_dir
+from sit_controller.ros import processes
 from sit_controller.ros.threads import ROBOT_PC_FIFO_PRIORITY, realtime_launch_prefix
 
-ROOT = Path(__file__).resolve().parents[2]
-CONFIG = ROOT / 'config'
+CONFIG = config_dir()
 KEYS = ('law_joint_us_p50', 'law_joint_us_p99', 'law_task_us_p50', 'law_task_us_p99', 'node_path_us_p50',
         'node_path_us_p99', 'rt_rate_hz', 'rt_period_us_p99', 'rt_deadline_miss_fraction', 'rt_latency_us_p50',
         'rt_latency_us_p99', 'controller_cpu_fraction', 'lockstep_rtf', 'stock_rt_rate_hz',
@@ -72,20 +73,20 @@ def realtime_loop(executor: str, duration_s: float, work_dir: Path, domain_id: i
     """The controller (executor fast|stock) against the realtime bridge for duration_s of ticks,
     beside load_processes CPU-bound processes; the two nodes' statistics (bench.pair.run_pair)."""
     from sit_controller.bench.pair import run_pair
-    from sit_controller.experiment.ros_transport import ros_environment
     work_dir.mkdir(parents=True, exist_ok=True)
     bridge_results, node_results = work_dir / 'bridge_results.json', work_dir / 'controller_results.json'
     bridge_params = work_dir / 'bridge_params.yaml'
     bridge_params.write_text(yaml.safe_dump({'sim_bridge': {'ros__parameters': {
         'mode': 'realtime', 'duration_s': float(duration_s), 'results_path': str(bridge_results),
         'comms_loss_ticks': 100000}}}))
-    controller_argv = [*launch_prefix, sys.executable, '-m', 'sit_controller.ros.controller_node', '--ros-args',
-                       '--params-file', str(CONFIG / 'controller_joint_space.yaml'), '-p', f'executor:={executor}',
-                       '-p', f'results_path:={node_results}', '-p', 'state_timeout_s:=1.0']
-    bridge_argv = [*launch_prefix, sys.executable, '-m', 'sim_bridge.bridge_node', '--ros-args',
-                   '--params-file', str(bridge_params)]
+    controller_argv = processes.node_argv(
+        'sit_controller.ros.controller_node',
+        ['--params-file', str(CONFIG / 'controller_joint_space.yaml'), '-p', f'executor:={executor}',
+         '-p', f'results_path:={node_results}', '-p', 'state_timeout_s:=1.0'], launch_prefix)
+    bridge_argv = processes.node_argv('sim_bridge.bridge_node', ['--params-file', str(bridge_params)], launch_prefix)
     return run_pair(label or executor, ('controller', controller_argv), ('bridge', bridge_argv), bridge_results,
-                    duration_s, work_dir, ros_environment(domain_id), load_processes, answering_results=node_results)
+                    duration_s, work_dir, processes.ros_environment(domain_id), load_processes,
+                    answering_results=node_results)
 
 
 def lockstep_figures(duration_s: float, work_dir: Path, domain_id: int) -> dict:
@@ -116,7 +117,7 @@ def _value(d: dict | None, *path, default=math.nan):
 def run(quick: bool, duration_s: float | None, out: Path, fifo_priority: int = ROBOT_PC_FIFO_PRIORITY) -> dict:
     duration_s = duration_s if duration_s is not None else (3.0 if quick else 60.0)
     warmup_s = 1.0 if quick else 3.0
-    domain_id = int(os.environ.get('SIT_ROS_DOMAIN_ID', 50 + os.getpid() % 50))
+    domain_id = processes.domain_id('bench')
     started = time.time()
     result: dict = {'date_utc': time.strftime('%Y-%m-%dT%H:%M:%SZ', time.gmtime()),
                     'command': ' '.join(shlex.quote(a) for a in ['sit-bench', *sys.argv[1:]]),

@@ -23,7 +23,6 @@ from __future__ import annotations
 
 import argparse
 import json
-import os
 import sys
 import tempfile
 import time
@@ -36,7 +35,7 @@ from std_msgs.msg import Float64MultiArray
 from sim_bridge.bridge_node import QOS as BRIDGE_QOS
 from sim_bridge.loop_stats import LoopStatistics, wait_for_tick, write_results_json
 from sit_controller.models import HOME_Q, JOINT_NAMES
-from sit_controller.ros import cdr, rt
+from sit_controller.ros import cdr, processes, rt
 from sit_controller.ros.controller_node import COMMAND_QOS, STATE_QOS
 
 STATE_TOPIC = '/franka/joint_states'
@@ -144,11 +143,10 @@ def measure(duration_s: float, work_dir: Path, domain_id: int, launch_prefix: tu
             load_processes: int = 0, label: str = 'floor') -> dict:
     """The floor over duration_s of ticks: {'ping': statistics, 'pong': {}, 'cpu_fraction', ...}."""
     from sit_controller.bench.pair import run_pair
-    from sit_controller.experiment.ros_transport import ros_environment
     results = work_dir / 'ping_results.json'
     argv = commands(duration_s, results, launch_prefix)
     return run_pair(label, ('pong', argv['pong']), ('ping', argv['ping']), results, duration_s, work_dir,
-                    ros_environment(domain_id), load_processes)
+                    processes.ros_environment(domain_id), load_processes)
 
 
 def main(argv: list[str] | None = None) -> int:
@@ -166,7 +164,7 @@ def main(argv: list[str] | None = None) -> int:
     from sit_controller.ros.threads import ROBOT_PC_FIFO_PRIORITY, realtime_launch_prefix
     prefix, scheduler = realtime_launch_prefix(ROBOT_PC_FIFO_PRIORITY if args.fifo_priority is None
                                                else args.fifo_priority)
-    domain_id = int(os.environ.get('SIT_ROS_DOMAIN_ID', 50 + os.getpid() % 50))
+    domain_id = processes.domain_id('bench')
     with tempfile.TemporaryDirectory(prefix='sit-floor-') as tmp:
         result = measure(args.duration_s, Path(tmp), domain_id, tuple(prefix))
     result['scheduler'] = scheduler

@@ -21,6 +21,8 @@ from pathlib import Path
 import numpy as np
 from tqdm import tqdm
 
+from sit_controller.ros import processes
+
 # one CPU-bound process per core (a camera, a planner): SCHED_OTHER nice 0 even if sit-bench runs under chrt
 LOAD_PROGRAM = 'import os\nos.sched_setscheduler(0, os.SCHED_OTHER, os.sched_param(0))\nwhile True:\n    pass\n'
 START_ANSWERING_S = 1.5             # the answering side's subscription exists before the first state
@@ -90,28 +92,27 @@ def run_pair(label: str, answering: tuple[str, list[str]], measuring: tuple[str,
     them; stop both (SIGINT). Returns {measuring name: its results, answering name: its results
     file or {}, 'cpu_fraction': {name: CPU / wall over the statistics window}, 'exit_codes',
     'load_processes'}."""
-    from sit_controller.experiment.ros_transport import _Process
     work_dir.mkdir(parents=True, exist_ok=True)
     (answer_name, answer_argv), (measure_name, measure_argv) = answering, measuring
     load: list[subprocess.Popen] = []
-    processes: list[_Process] = []
+    nodes: list[processes.NodeProcess] = []
     sampler = None
     try:
-        processes.append(_Process(answer_name, answer_argv, env, work_dir))
+        nodes.append(processes.NodeProcess(answer_name, answer_argv, env, work_dir / f'{answer_name}.log'))
         time.sleep(START_ANSWERING_S)
         load = start_load(load_processes)
-        processes.append(_Process(measure_name, measure_argv, env, work_dir))
-        sampler = CpuSampler({p.name: p.proc.pid for p in processes}).start()
+        nodes.append(processes.NodeProcess(measure_name, measure_argv, env, work_dir / f'{measure_name}.log'))
+        sampler = CpuSampler({p.name: p.pid for p in nodes}).start()
         started = time.monotonic()
         limit_s = expected_s + 60.0
         with tqdm(total=round(expected_s), desc=label, unit='s', disable=None, leave=False) as progress:
             while not results.exists():
-                for p in processes:
+                for p in nodes:
                     if not p.alive():
-                        raise RuntimeError(f'{p.name} exited with {p.proc.returncode}:\n{p.tail()}')
+                        raise RuntimeError(f'{p.name} exited with {p.returncode}:\n{p.tail()}')
                 elapsed = time.monotonic() - started
                 if elapsed > limit_s:
-                    raise RuntimeError(f'{measure_name} wrote no results in {limit_s:.0f} s:\n{processes[-1].tail()}')
+                    raise RuntimeError(f'{measure_name} wrote no results in {limit_s:.0f} s:\n{nodes[-1].tail()}')
                 progress.update(min(round(elapsed), progress.total) - progress.n)
                 time.sleep(0.1)
         sampler.stop()
@@ -119,7 +120,7 @@ def run_pair(label: str, answering: tuple[str, list[str]], measuring: tuple[str,
         if sampler is not None:
             sampler.stop()
         stop_load(load)
-        codes = {p.name: p.stop() for p in reversed(processes)}
+        codes = {p.name: p.stop() for p in reversed(nodes)}
     measured = json.loads(results.read_text())
     answered = {}
     if answering_results is not None and answering_results.exists():
