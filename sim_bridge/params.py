@@ -13,6 +13,23 @@ from sit_controller.models import HOME_Q, JOINT_NAMES
 _WIRING = 'topics, mode and loop wiring are fixed for the node lifetime; remap or restart'
 _BUILT_AT_START = 'the simulated robot is built at start-up; edit the parameter file and restart'
 
+# What a plant setting may be (inclusive ranges, units in the names): the bridge's parameters below and
+# the scenario files (sit_controller.experiment.scenario) are checked against these tables alike.
+PLANT_SETTING_RANGES = {
+    'payload_mass_kg': (0.0, 20.0),            # FR3 rated payload 3 kg; more for overload tests
+    'payload_attach_time_s': (0.0, 1e6),
+    'q_noise_std_rad': (0.0, 0.01),            # FR3 encoders: ~1e-4 rad
+    'dq_noise_std_rad_s': (0.0, 1.0),
+    'suspended_load_mass_kg': (1e-3, 20.0),    # scenario: leave the key out for no load; bridge: 0 = none
+    'cable_length_m': (0.05, 1.0),
+}
+WRENCH_PULSE_RANGES = {
+    'start_s': (0.0, 1e6),
+    'duration_s': (0.001, 1e6),                # at least one 1 ms tick, else the pulse does nothing
+    'force_n': (-1000.0, 1000.0),              # per world-frame component
+    'torque_nm': (-200.0, 200.0),
+}
+
 BRIDGE_PARAMETERS: tuple[ParamSpec, ...] = (
     ParamSpec('mode', 'string', 'lockstep',
               'lockstep: publish state k, wait for its command (deterministic); realtime: wall-clock 1 kHz, '
@@ -26,10 +43,16 @@ BRIDGE_PARAMETERS: tuple[ParamSpec, ...] = (
               read_only_reason=_WIRING),
     ParamSpec('lockstep_timeout_s', 'double', 1.0,
               'lockstep: wall time (s) to wait for the answer to a state before stepping with the held '
-              'command (counted as a miss)', 1e-4, 60.0),
+              'command (counted as a miss)', 1e-4, 60.0, read_only_reason=_WIRING),
+    ParamSpec('on_command_loss', 'string', 'hold',
+              'realtime, when commands stop: hold = what franka_ros2 with the JointGroupEffortController '
+              'forwarder does (the last command is applied forever; make a dead controller safe with '
+              'command_guard); reflex_stop = the bare libfranka link: after comms_loss_ticks the robot stops '
+              '(communication_constraints_violation, zero) until ~/error_recovery',
+              choices=('hold', 'reflex_stop'), read_only_reason=_WIRING),
     ParamSpec('comms_loss_ticks', 'integer', 20,
-              'realtime: consecutive ticks without a new command after which the robot stops '
-              '(communication_constraints_violation)', 1, 100000, read_only_reason=_WIRING),
+              'realtime, on_command_loss reflex_stop: consecutive ticks without a new command after which the '
+              'robot stops (communication_constraints_violation)', 1, 100000, read_only_reason=_WIRING),
     ParamSpec('duration_s', 'double', 0.0, 'simulated time (s) after which stepping stops; 0 = run forever',
               0.0, 1e6, read_only_reason=_BUILT_AT_START),
     ParamSpec('diagnostics_period_s', 'double', 0.5, 'period of /diagnostics (s, wall clock)', 0.05, 60.0,
@@ -40,28 +63,34 @@ BRIDGE_PARAMETERS: tuple[ParamSpec, ...] = (
               'add gravity compensation like the real robot (commands are torques beyond gravity)',
               read_only_reason=_BUILT_AT_START),
     ParamSpec('payload_mass_kg', 'double', 0.0, 'payload at the flange (kg), unknown to gravity compensation',
-              0.0, 20.0, read_only_reason=_BUILT_AT_START),
+              *PLANT_SETTING_RANGES['payload_mass_kg'], read_only_reason=_BUILT_AT_START),
     ParamSpec('payload_attach_time_s', 'double', 0.0, 'simulated time (s) at which the payload attaches',
-              0.0, 1e6, read_only_reason=_BUILT_AT_START),
-    ParamSpec('q_noise_std_rad', 'double', 0.0, 'std of Gaussian noise on measured positions (rad)', 0.0, 1.0,
+              *PLANT_SETTING_RANGES['payload_attach_time_s'], read_only_reason=_BUILT_AT_START),
+    ParamSpec('q_noise_std_rad', 'double', 0.0, 'std of Gaussian noise on measured positions (rad)',
+              *PLANT_SETTING_RANGES['q_noise_std_rad'],
               read_only_reason=_BUILT_AT_START),
     ParamSpec('dq_noise_std_rad_s', 'double', 0.0, 'std of Gaussian noise on measured velocities (rad/s)',
-              0.0, 10.0, read_only_reason=_BUILT_AT_START),
+              *PLANT_SETTING_RANGES['dq_noise_std_rad_s'], read_only_reason=_BUILT_AT_START),
     ParamSpec('seed', 'integer', 0, 'seed of the measurement noise', 0, 2**31 - 1,
               read_only_reason=_BUILT_AT_START),
-    ParamSpec('wrench_pulses.start_s', 'double_array', [], 'start (s) of each flange wrench pulse', 0.0, 1e6,
+    ParamSpec('wrench_pulses.start_s', 'double_array', [], 'start (s) of each flange wrench pulse',
+              *WRENCH_PULSE_RANGES['start_s'],
               read_only_reason=_BUILT_AT_START),
-    ParamSpec('wrench_pulses.duration_s', 'double_array', [], 'duration (s) of each pulse', 0.0, 1e6,
+    ParamSpec('wrench_pulses.duration_s', 'double_array', [], 'duration (s) of each pulse',
+              *WRENCH_PULSE_RANGES['duration_s'],
               read_only_reason=_BUILT_AT_START),
     ParamSpec('wrench_pulses.force_n', 'double_array', [],
-              'world-frame force (N) of each pulse, 3 values per pulse (empty = no force)', -1e4, 1e4,
+              'world-frame force (N) of each pulse, 3 values per pulse (empty = no force)',
+              *WRENCH_PULSE_RANGES['force_n'],
               read_only_reason=_BUILT_AT_START),
     ParamSpec('wrench_pulses.torque_nm', 'double_array', [],
-              'world-frame torque (Nm) of each pulse, 3 values per pulse (empty = no torque)', -1e4, 1e4,
+              'world-frame torque (Nm) of each pulse, 3 values per pulse (empty = no torque)',
+              *WRENCH_PULSE_RANGES['torque_nm'],
               read_only_reason=_BUILT_AT_START),
     ParamSpec('suspended_load_mass_kg', 'double', 0.0, 'load hanging from the flange on a cable (kg); 0 = none',
-              0.0, 50.0, read_only_reason=_BUILT_AT_START),
-    ParamSpec('cable_length_m', 'double', 0.3, 'length of the suspended load\'s cable (m)', 0.01, 5.0,
+              0.0, PLANT_SETTING_RANGES['suspended_load_mass_kg'][1], read_only_reason=_BUILT_AT_START),
+    ParamSpec('cable_length_m', 'double', 0.3, 'length of the suspended load\'s cable (m)',
+              *PLANT_SETTING_RANGES['cable_length_m'],
               read_only_reason=_BUILT_AT_START),
     ParamSpec('clock_every_ticks', 'integer', 1,
               '/clock is published every this many ticks (1 = every step); a controller on use_sim_time '

@@ -36,9 +36,10 @@ def next_domain_id() -> int:
     return processes.domain_id('test')
 
 
-def start_node(module: str, ros_args: list[str], domain_id: int, log_path: Path) -> NodeProcess:
-    """`python -m module --ros-args ros_args` on domain_id, output to log_path (the caller kills it)."""
-    return NodeProcess(Path(log_path).stem, processes.node_argv(module, ros_args),
+def start_node(module: str, ros_args: list[str], domain_id: int, log_path: Path, prefix=()) -> NodeProcess:
+    """`[prefix] python -m module --ros-args ros_args` on domain_id, output to log_path (the caller kills it);
+    prefix: e.g. threads.realtime_launch_prefix's chrt."""
+    return NodeProcess(Path(log_path).stem, processes.node_argv(module, ros_args, prefix),
                        processes.ros_environment(domain_id), log_path)
 
 
@@ -160,8 +161,8 @@ def ros_domain(tmp_path):
     processes: list[NodeProcess] = []
     probe = Probe(domain_id)
 
-    def start(module: str, ros_args: list[str], name: str) -> NodeProcess:
-        process = start_node(module, ros_args, domain_id, tmp_path / f'{name}.log')
+    def start(module: str, ros_args: list[str], name: str, prefix=()) -> NodeProcess:
+        process = start_node(module, ros_args, domain_id, tmp_path / f'{name}.log', prefix)
         processes.append(process)
         return process
 

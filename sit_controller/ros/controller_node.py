@@ -225,12 +225,12 @@ class ControllerNode(Node):
                     if spec.read_only:
                         raise ConfigError(name, parameter.value, f'no live change ({spec.read_only_reason})')
                     node[name] = spec.coerce(params.from_ros(spec, parameter.value))
+                else:                                    # use_sim_time and anything outside the table
+                    raise params.live_change_refusal(NODE_SPECS, name, parameter.value)
             if core:
                 self.controller.apply_parameters(core)   # all or nothing
         except ConfigError as err:
             return SetParametersResult(successful=False, reason=str(err))
-        if 'state_timeout_s' in node:
-            self.supervisor.timeout_s = self.reader.max_gap_s = node['state_timeout_s']
         if core and self.log:
             self.log.parameters(self.controller.config.parameters)
         if core or node:
