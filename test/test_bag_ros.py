@@ -9,6 +9,7 @@ import time
 import numpy as np
 import pytest
 import yaml
+from diagnostic_msgs.msg import DiagnosticArray
 from mcap.reader import make_reader
 from mcap_ros2.decoder import DecoderFactory
 from rclpy.serialization import serialize_message
@@ -19,7 +20,7 @@ from sit_controller.bag.reader import BagReader
 from sit_controller.bag.writer import BagWriter, TopicSpec
 from sit_controller.ros import processes
 
-from ros_helpers import CONTROLLER_PARAMS, wait_for
+from ros_helpers import CONTROLLER_PARAMS, diagnostics_values, wait_for
 
 pytestmark = pytest.mark.ros          # starts ROS processes / contexts (make test-fast skips)
 
@@ -58,6 +59,7 @@ def closed_loop_bag(ros_domain, cli, tmp_path):
     domain_id, start, probe = ros_domain
     bag = tmp_path / 'closed_loop'
     telemetry = probe.collect(Float64MultiArray, TELEMETRY)
+    diagnostics = probe.collect(DiagnosticArray, '/diagnostics')
     recorder = cli('sit_controller.bag.record', [str(bag), '--topics', STATE, COMMAND, TELEMETRY], domain_id)
     start('sim_bridge.bridge_node', ['-p', 'mode:=lockstep', '-p', 'duration_s:=8.0'], 'bridge')
     assert wait_for(lambda: _recording(probe, STATE), 60.0), 'recorder never subscribed to the state'
@@ -68,8 +70,10 @@ def closed_loop_bag(ros_domain, cli, tmp_path):
     assert wait_for(lambda: len(telemetry) > 0, 60.0), 'the loop never started'   # armed, states flowing
     time.sleep(0.3)
     assert probe.call(Trigger, '/sit_controller/rearm', Trigger.Request()).success
+    # the run is over when the bridge says so (its 8000 steps done), not after a quiet second
+    assert wait_for(lambda: diagnostics_values(diagnostics, 'sim_bridge').get('finished') == 'True', 300.0)
     count = -1
-    while count != len(telemetry):               # lockstep run over: no more ticks
+    while count != len(telemetry):               # then the last messages in flight are drained
         count = len(telemetry)
         time.sleep(1.0)
     assert _finish(recorder) == 0

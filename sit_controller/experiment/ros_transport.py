@@ -150,8 +150,9 @@ def run_over_ros(scenario: Scenario, work_dir: Path, *, domain_id: int | None = 
         nodes.append(_start_node('bridge', 'sim_bridge.bridge_node', files['bridge'], env, work_dir))
         spin_until(lambda: len(rows) >= ticks, timeout_s, receiving)
         wall_time_s = time.monotonic() - started
-        diagnostics_seen = time.monotonic() + 1.5      # the bridge's last diagnostics (lockstep misses)
-        spin_until(lambda: time.monotonic() > diagnostics_seen, 5.0, lambda: 'reading the bridge diagnostics')
+        # the bridge's diagnostics once it has stepped its last tick: the final lockstep_misses
+        # (waited for by what they say, not for a fixed wall time a slow machine may overrun)
+        spin_until(lambda: bridge_status.get('finished') == 'True', 60.0, lambda: 'waiting for the bridge to finish')
     finally:
         codes = {p.name: p.stop(STOP_RESERVE_S / 2 - 1.0) for p in reversed(nodes)}
         executor.shutdown()
