@@ -151,7 +151,9 @@ def _formula_tick(ctrl, t_rel_s, dt_s, q, dq, w, w_dot):
     gamma = 4.0 * max(1.0, np.linalg.norm(eps), np.linalg.norm(eps_dot),
                       np.linalg.norm(eps) * np.linalg.norm(eps_dot))
     margin = max(g.omega - np.linalg.norm(zeta), g.min_margin_fraction * g.omega)
-    tau = -g.rho * (gamma + np.sqrt(2.0) * np.linalg.norm(xi)) / margin * g.joint_scale * (task.W @ zeta)
+    c_max = 0.35 / (ctrl.config.control_period_s * np.max(g.joint_scale / np.array([0.195] * 4 + [0.074] * 3)))
+    coefficient = min(g.rho * (gamma + np.sqrt(2.0) * np.linalg.norm(xi)) / margin, c_max)
+    tau = -coefficient * g.joint_scale * (task.W @ zeta)
     return tau, sigma + s * zeta, g.beta * (g.alpha * s * zeta - xi)
 
 
@@ -166,11 +168,11 @@ def test_compiled_tick_equals_the_law_written_in_numpy(space):
         ctrl = SitController(ControllerConfig.from_parameters(flat))
     else:
         ctrl = make_controller(**{'reference.type': 'quintic', 'reference.goal_rad': list(HOME_Q + 0.2),
-                                  'reference.duration_s': 3.0, 'gains.omega': 2.0})
+                                  'reference.duration_s': 3.0, 'gains.omega': 2.0, 'gains.rho': 30.0})
     rng = np.random.default_rng(11)
     q, dq = HOME_Q + rng.uniform(-0.05, 0.05, 7), rng.uniform(-0.1, 0.1, 7)
     ctrl.arm(0.0, q, dq)
-    checked = 0
+    checked = capped = 0
     for k in range(1, 40):
         t_s = 0.001 * k + (0.5 if k > 20 else 0.0)                      # a dt jump too
         q, dq = q + 0.001 * dq, dq + rng.normal(scale=0.05, size=7)
@@ -187,4 +189,6 @@ def test_compiled_tick_equals_the_law_written_in_numpy(space):
                              previous_u - du, previous_u + du)
         np.testing.assert_allclose(ctrl.u, expected_u, rtol=1e-12, atol=1e-12)
         checked += bool(np.any(ctrl.tau != 0.0))
+        capped += ctrl.gain_capped
     assert checked > 30                        # the ticks commanded something
+    assert capped > 0                          # and the gain bound took part

@@ -19,7 +19,7 @@ import numpy as np
 import yaml
 
 from sit_controller.models import (
-    DQ_MAX_RAD_S, DTAU_MAX_NM_S, JOINT_NAMES, Q_MAX_TIGHT_RAD, Q_MIN_TIGHT_RAD, TAU_MAX_NM)
+    DQ_MAX_RAD_S, DTAU_MAX_NM_S, JOINT_INERTIA_FLOOR_KG_M2, JOINT_NAMES, Q_MAX_TIGHT_RAD, Q_MIN_TIGHT_RAD, TAU_MAX_NM)
 
 N_JOINTS = 7
 
@@ -145,6 +145,9 @@ PARAMETERS: tuple[ParamSpec, ...] = (
     ParamSpec('barrier.min_margin_fraction', 'double', 0.02,
               'floor on (omega - |zeta|) as a fraction of omega; reaching it counts as a barrier breach',
               1e-6, 0.5),
+    ParamSpec('filter.cutoff_hz', 'double', 0.0,
+              'cutoff f_c (Hz) of the first-order low-pass on the measured q and dq the law uses (0 = off); phase lag '
+              'atan(f / f_c) at frequency f (docs/theory.md, noise)', 0.0, 500.0),
     # --- state constraints: x_lo = max(-dq_max, kappa (q_min - q)), x_hi = min(dq_max, kappa (q_max - q))
     _joint_array('constraints.kappa', [5.0] * N_JOINTS,
                  'kappa (1/s): position-to-velocity bound gain of the dynamic velocity bounds', 1e-3, 1e3),
@@ -313,10 +316,24 @@ class ControllerConfig:
         merged.update(changes)
         return ControllerConfig.from_parameters(merged)
 
+    def barrier_gain_max(self) -> float:
+        """Largest a(t) coefficient the sampled loop stays stable with (docs/theory.md, admissible gains)."""
+        return sampled_gain_max(self.gains.joint_scale, self.control_period_s)
+
     def theorem_error_bound(self) -> float:
         """Theorem 1: eps = sqrt((omega / K_min)^2 + omega^2 (1 + K_max / K_min)^2)."""
         k_min, k_max, omega = float(self.gains.K.min()), float(self.gains.K.max()), self.gains.omega
         return math.sqrt((omega / k_min) ** 2 + omega**2 * (1.0 + k_max / k_min) ** 2)
+
+
+LOOP_GAIN_MAX = 0.35   # largest dt d_i / m_i of the sampled velocity loop (docs/theory.md)
+
+
+def sampled_gain_max(joint_scale: np.ndarray, period_s: float) -> float:
+    """c_max = LOOP_GAIN_MAX / (dt max_i G_i / m_i), m_i = JOINT_INERTIA_FLOOR_KG_M2: with the law's
+    coefficient c = rho (gamma + |D| |xi|) / (omega - |zeta|) at most c_max, the joint damping c G
+    gives dt lambda_max(M^-1 c G) <= LOOP_GAIN_MAX for every q (M >= diag(m))."""
+    return LOOP_GAIN_MAX / (period_s * float(np.max(joint_scale / JOINT_INERTIA_FLOOR_KG_M2)))
 
 
 def _check_consistency(p: Mapping[str, Any]) -> None:

@@ -16,34 +16,58 @@ from sit_controller.core.jit import kernel
 
 
 D_NORM = math.sqrt(2.0)   # spectral norm of D = [-I; I]
+# rows of ConstraintLaw.rows (each (n,)): _LO is the -I block of D, _HI the +I block
+XI_LO, XI_HI, W_LO, W_HI, W_DOT_LO, W_DOT_HI, B_LO, B_HI, SIGMA_LO, SIGMA_HI = range(10)
+
+
+def params_dtype(n: int) -> np.dtype:
+    """The constraint law's parameters as one record (fields by name: the kernel cannot mix them up)."""
+    return np.dtype([('kappa', 'f8', (n,)), ('q_min_rad', 'f8', (n,)), ('q_max_rad', 'f8', (n,)),
+                     ('dq_max_rad_s', 'f8', (n,)), ('margin_c', 'f8'), ('alpha', 'f8'), ('beta', 'f8')])
 
 
 class ConstraintLaw:
     """Slack-form constraint law on (2, n) arrays: row 0 is the -I block of D, row 1 the +I block.
 
-    `xi`, `sigma`, `b`, `w`, `w_dot` are (2, n) rows of one buffer; `xi_flat` is the paper's
-    stacked 2n vector; `xi_norm` is |xi|. A tick is one compiled call (`constraint_tick`).
+    `xi`, `sigma`, `b`, `w`, `w_dot` are (2, n) rows of one buffer (row indices XI_LO ... SIGMA_HI);
+    `xi_flat` is the paper's stacked 2n vector; `xi_norm` is |xi|. The parameters live in one record
+    `params` (params_dtype). A tick is one compiled call (`constraint_tick`).
     """
 
     def __init__(self, q_min_rad, q_max_rad, dq_max_rad_s, kappa, margin_c: float, alpha: float,
                  beta: float):
         n = len(q_min_rad)
         self.n = n
-        self.q_min_rad = np.array(q_min_rad, dtype=float)
-        self.q_max_rad = np.array(q_max_rad, dtype=float)
-        self.dq_max_rad_s = np.array(dq_max_rad_s, dtype=float)
+        self.params = np.zeros(1, dtype=params_dtype(n))
+        self.q_min_rad, self.q_max_rad, self.dq_max_rad_s, self.kappa = (
+            self.params[name][0] for name in ('q_min_rad', 'q_max_rad', 'dq_max_rad_s', 'kappa'))
+        self.q_min_rad[:], self.q_max_rad[:], self.dq_max_rad_s[:] = q_min_rad, q_max_rad, dq_max_rad_s
         self.rows = np.zeros((10, n))
-        self.xi, self.w, self.w_dot = self.rows[0:2], self.rows[2:4], self.rows[4:6]
-        self.b, self.sigma = self.rows[6:8], self.rows[8:10]
-        self.xi_flat = self.rows[0:2].reshape(-1)                    # a view: the rows are contiguous
+        self.xi, self.w, self.w_dot = self.rows[XI_LO:XI_HI + 1], self.rows[W_LO:W_HI + 1], \
+            self.rows[W_DOT_LO:W_DOT_HI + 1]
+        self.b, self.sigma = self.rows[B_LO:B_HI + 1], self.rows[SIGMA_LO:SIGMA_HI + 1]
+        self.xi_flat = self.xi.reshape(-1)                          # a view: the rows are contiguous
         self.xi_norm = 0.0
         self.start_outside_margin = False
         self.set_gains(kappa, margin_c, alpha, beta)
 
     def set_gains(self, kappa, margin_c: float, alpha: float, beta: float) -> None:
         """Retune kappa (1/s), c (rad/s), alpha and beta (1/s)."""
-        self.kappa = np.array(kappa, dtype=float)
-        self.margin_c, self.alpha, self.beta = float(margin_c), float(alpha), float(beta)
+        self.kappa[:] = kappa
+        p = self.params[0]
+        p['margin_c'], p['alpha'], p['beta'] = margin_c, alpha, beta
+
+    @property
+    def margin_c(self) -> float:
+        return float(self.params[0]['margin_c'])
+
+    @property
+    def alpha(self) -> float:
+        return float(self.params[0]['alpha'])
+
+    @property
+    def beta(self) -> float:
+        return float(self.params[0]['beta'])
 
     @property
     def x_lo(self) -> np.ndarray:
@@ -61,9 +85,7 @@ class ConstraintLaw:
         return self.sigma == 0.0
 
     def _tick(self, q, dq, zeta, dt_s: float, starting: bool) -> None:
-        self.xi_norm, outside = constraint_tick(q, dq, zeta, dt_s, starting, self.kappa, self.q_min_rad,
-                                                self.q_max_rad, self.dq_max_rad_s, self.margin_c, self.alpha,
-                                                self.beta, self.rows)
+        self.xi_norm, outside = constraint_tick(q, dq, zeta, dt_s, starting, self.params, self.rows)
         if starting:
             self.start_outside_margin = outside
 
@@ -77,9 +99,10 @@ class ConstraintLaw:
 
 
 @kernel
-def constraint_tick(q, dq, zeta, dt_s, starting, kappa, q_min, q_max, dq_max, c, alpha, beta, rows):
+def constraint_tick(q, dq, zeta, dt_s, starting, params, rows):
     """One tick of the law in place on rows = [xi; w; w_dot; b; sigma] (each (2, n), D = [-I; I],
-    row signs s = (-1, +1)); returns (|xi|, whether sigma(0) had to be projected (start only)):
+    row signs s = (-1, +1); row indices XI_LO ... SIGMA_HI), params a record of params_dtype;
+    returns (|xi|, whether sigma(0) had to be projected (start only)):
 
         b = min(dq_max - c, kappa [q - q_min; q_max - q] - c)
         sigma = max(b - s dq, 0)                     at the start
@@ -87,6 +110,9 @@ def constraint_tick(q, dq, zeta, dt_s, starting, kappa, q_min, q_max, dq_max, c,
         xi = s dq + sigma - b,  w = sigma + s zeta,  w_dot = beta alpha s zeta - beta xi
 
     NaN inputs stay NaN (the input limiter turns them into a zero command)."""
+    p = params[0]
+    kappa, q_min, q_max, dq_max = p.kappa, p.q_min_rad, p.q_max_rad, p.dq_max_rad_s
+    c, alpha, beta = p.margin_c, p.alpha, p.beta
     xi_sq, outside = 0.0, False
     for i in range(q.size):
         cap = dq_max[i] - c
@@ -98,17 +124,17 @@ def constraint_tick(q, dq, zeta, dt_s, starting, kappa, q_min, q_max, dq_max, c,
             v0, v1 = b0 + dq[i], b1 - dq[i]
             outside = outside or v0 < 0.0 or v1 < 0.0
         else:
-            v0 = rows[2, i] + dt_s * rows[4, i] + zeta[i]
-            v1 = rows[3, i] + dt_s * rows[5, i] - zeta[i]
+            v0 = rows[W_LO, i] + dt_s * rows[W_DOT_LO, i] + zeta[i]
+            v1 = rows[W_HI, i] + dt_s * rows[W_DOT_HI, i] - zeta[i]
         sigma0 = 0.0 if v0 < 0.0 else v0
         sigma1 = 0.0 if v1 < 0.0 else v1
         xi0 = -dq[i] + sigma0 - b0
         xi1 = dq[i] + sigma1 - b1
-        rows[0, i], rows[1, i] = xi0, xi1
-        rows[2, i], rows[3, i] = sigma0 - zeta[i], sigma1 + zeta[i]
-        rows[4, i] = -beta * (alpha * zeta[i] + xi0)
-        rows[5, i] = beta * (alpha * zeta[i] - xi1)
-        rows[6, i], rows[7, i] = b0, b1
-        rows[8, i], rows[9, i] = sigma0, sigma1
+        rows[XI_LO, i], rows[XI_HI, i] = xi0, xi1
+        rows[W_LO, i], rows[W_HI, i] = sigma0 - zeta[i], sigma1 + zeta[i]
+        rows[W_DOT_LO, i] = -beta * (alpha * zeta[i] + xi0)
+        rows[W_DOT_HI, i] = beta * (alpha * zeta[i] - xi1)
+        rows[B_LO, i], rows[B_HI, i] = b0, b1
+        rows[SIGMA_LO, i], rows[SIGMA_HI, i] = sigma0, sigma1
         xi_sq += xi0 * xi0 + xi1 * xi1
     return math.sqrt(xi_sq), outside

@@ -2,10 +2,12 @@
 
     e = x - x_r,  e_dot = J dq - x_r_dot,  eps = e - r(t),  zeta = eps_dot + K eps
     gamma = 4 max(1, |eps|, |eps_dot|, |eps| |eps_dot|)
-    tau = -rho (gamma + |D| |xi|) / (omega - |zeta|) * G W zeta,   W = J^-1, |D| = sqrt(2)
-    u = rate_limit(clip(tau, -tau_max, tau_max))
-The denominator is floored at min_margin_fraction * omega; a tick on the floor is a barrier
-breach (counted, never a NaN). t = 0 of the generators is the arming instant.
+    c = min(rho (gamma + |D| |xi|) / max(omega - |zeta|, f omega), c_max),   W = J^-1, |D| = sqrt(2)
+    tau = -c G W zeta,   u = rate_limit(clip(tau, -tau_max, tau_max))
+q and dq are first low-passed when filter.cutoff_hz > 0. The denominator is floored at f omega
+(f = min_margin_fraction); a tick on the floor is a barrier breach (counted, never a NaN). c_max is
+the sampled-data gain bound (config.sampled_gain_max): the recovery from a breach (docs/theory.md).
+t = 0 of the generators is the arming instant.
 """
 from __future__ import annotations
 
@@ -23,6 +25,15 @@ from sit_controller.core.references import QuinticJointReference
 from sit_controller.core.saturation import InputLimiter, limit_input
 from sit_controller.core.task_space import build_task_and_reference, check_task_reference
 from sit_controller.core.tasks import JointSpaceTask
+
+# rows of SitController's telemetry buffer (each (n,)), written by sit_tick
+E, E_DOT, EPS, EPS_DOT, ZETA, TAU = range(6)
+
+
+def law_dtype(n: int) -> np.dtype:
+    """The law's gains as one record (fields by name: the kernel cannot mix them up)."""
+    return np.dtype([('K', 'f8', (n,)), ('joint_scale', 'f8', (n,)), ('rho', 'f8'), ('omega', 'f8'),
+                     ('min_margin', 'f8'), ('gain_max', 'f8')])
 
 
 def build_joint_reference(config: ControllerConfig) -> QuinticJointReference:
@@ -90,13 +101,17 @@ class SitController:
                                          config.gains.kappa, config.gains.margin_c,
                                          config.gains.alpha, config.gains.beta)
         self.limiter = InputLimiter(lim.tau_max_nm, lim.dtau_max_nm_s, config.control_period_s)
+        self.gains = np.zeros(1, dtype=law_dtype(n))
+        self.K, self.joint_scale = self.gains['K'][0], self.gains['joint_scale'][0]
+        self.state_filtered = np.zeros((2, n))        # rows q, dq after the measurement low-pass
         self._set_gains(config)
         self.armed = False
         self.t_armed_s = 0.0
         self._t_prev_s = 0.0
         # telemetry, overwritten every tick: rows of one buffer the compiled tick writes
-        self._rows = np.zeros((6, n))
-        self.e, self.e_dot, self.eps, self.eps_dot, self.zeta, self.tau = self._rows
+        self._rows = np.zeros((TAU + 1, n))
+        self.e, self.e_dot, self.eps, self.eps_dot, self.zeta, self.tau = (
+            self._rows[row] for row in (E, E_DOT, EPS, EPS_DOT, ZETA, TAU))
         self.zeta_norm = 0.0
         self.barrier_margin = config.gains.omega
         self.a_gain = 0.0
@@ -104,6 +119,8 @@ class SitController:
         self.in_breach = False
         self.breach_ticks = 0
         self.breach_events = 0
+        self.gain_capped = False
+        self.replans = 0
         self.ticks = 0
 
     def warm_up(self) -> None:
@@ -116,10 +133,15 @@ class SitController:
 
     def _set_gains(self, config: ControllerConfig) -> None:
         g = config.gains
-        self.K = g.K.copy()
         self.rho, self.omega = g.rho, g.omega
-        self.joint_scale = g.joint_scale.copy()
         self.min_margin = g.min_margin_fraction * g.omega
+        self.gain_max = config.barrier_gain_max()
+        record = self.gains[0]
+        record['K'], record['joint_scale'] = g.K, g.joint_scale
+        record['rho'], record['omega'], record['min_margin'], record['gain_max'] = (
+            g.rho, g.omega, self.min_margin, self.gain_max)
+        cutoff_hz = config.parameters['filter.cutoff_hz']
+        self.filter_gain = 1.0 - math.exp(-2.0 * math.pi * cutoff_hz * config.control_period_s) if cutoff_hz else 1.0
         self.constraints.set_gains(g.kappa, g.margin_c, g.alpha, g.beta)
 
     @property
@@ -132,6 +154,7 @@ class SitController:
 
         Raises ConfigError if the reference cannot be followed inside the limits (Assumption 2).
         """
+        self.state_filtered[0], self.state_filtered[1] = q, dq
         bind_reference(self.task, self.reference, self.config, q, dq)
         self.reference.evaluate(0.0)
         np.subtract(self.task.x, self.reference.x, out=self.e)
@@ -140,7 +163,7 @@ class SitController:
         self.t_armed_s = self._t_prev_s = float(t_s)
         self.zeta[:] = 0.0
         self.constraints.start(q, dq, self.zeta)
-        self.in_breach = False
+        self.in_breach = self.gain_capped = False
         self.armed = True
 
     def disarm(self) -> None:
@@ -153,22 +176,25 @@ class SitController:
         t_rel = t_s - self.t_armed_s
         dt_s = max(t_s - self._t_prev_s, 0.0)
         self._t_prev_s = t_s
+        if self.filter_gain < 1.0:
+            low_pass(q, dq, self.filter_gain, self.state_filtered)
+            q, dq = self.state_filtered
         task, tbg, con, lim = self.task, self.tbg, self.constraints, self.limiter
         task.evaluate(q, dq)
         self.reference.evaluate(t_rel)
-        (self.zeta_norm, self.gamma, con.xi_norm, margin, breach, lim.saturated_any,
+        (self.zeta_norm, self.gamma, con.xi_norm, coefficient, breach, capped, lim.saturated_any,
          lim.rate_limited_any) = sit_tick(
             t_rel, dt_s, q, dq, task.stacked, self.reference.stacked, task.W, task.is_identity,
-            tbg.horizon_s, tbg.e0_stacked, tbg.r_stacked, self.K, self.joint_scale, self.rho, self.omega,
-            self.min_margin, con.kappa, con.q_min_rad, con.q_max_rad, con.dq_max_rad_s, con.margin_c,
-            con.alpha, con.beta, con.rows, self._rows, lim.tau_max_nm, lim.du_max_nm, lim.u, lim.saturated,
-            lim.rate_limited)
+            tbg.horizon_s, tbg.e0_stacked, tbg.r_stacked, self.gains, con.params, con.rows, self._rows,
+            lim.limits, lim.state)
         if breach:
             self.breach_ticks += 1
             self.breach_events += not self.in_breach
         self.in_breach = breach
+        self.replans += capped and not self.gain_capped
+        self.gain_capped = capped
         self.barrier_margin = self.omega - self.zeta_norm
-        self.a_gain = self.rho * self.zeta_norm / margin
+        self.a_gain = coefficient * self.zeta_norm / (self.gamma + D_NORM * con.xi_norm)
         self.ticks += 1
         return lim.u
 
@@ -192,13 +218,25 @@ class SitController:
 
 
 @kernel
+def low_pass(q, dq, gain, filtered):
+    """In place, the first-order low-pass y += gain (x - y) of x = [q; dq] into filtered = [q_f; dq_f],
+    gain = 1 - exp(-2 pi f_c dt)."""
+    for i in range(q.size):
+        filtered[0, i] += gain * (q[i] - filtered[0, i])
+        filtered[1, i] += gain * (dq[i] - filtered[1, i])
+
+
+@kernel
 def sit_tick(t_rel_s, dt_s, q, dq, x_stacked, xr_stacked, W, w_is_identity, horizon_s, e0_stacked, r_stacked,
-             K, joint_scale, rho, omega, min_margin, kappa, q_min, q_max, dq_max, margin_c, alpha, beta,
-             constraint_rows, rows, tau_max_nm, du_max_nm, u, saturated, rate_limited):
-    """One tick of the law (module docstring), in place; rows = [e; e_dot; eps; eps_dot; zeta; tau].
-    Returns (|zeta|, gamma, |xi|, the barrier denominator used, whether it was floored (a breach),
-    any joint saturated, any joint rate-limited)."""
+             gains, constraint_params, constraint_rows, rows, limits, limiter_state):
+    """One tick of the law (module docstring), in place; rows [E ... TAU] = [e; e_dot; eps; eps_dot; zeta; tau].
+    gains, constraint_params, limits, limiter_state: records (law_dtype, constraints.params_dtype,
+    saturation.limits_dtype, saturation.state_dtype). Returns (|zeta|, gamma, |xi|, the coefficient c used,
+    whether the denominator was floored (a breach), whether c was capped at c_max, any joint saturated,
+    any joint rate-limited)."""
     tbg_offset(t_rel_s, horizon_s, e0_stacked, r_stacked)
+    g = gains[0]
+    K, joint_scale = g.K, g.joint_scale
     n = q.size
     eps_sq = eps_dot_sq = zeta_sq = 0.0
     for i in range(n):
@@ -207,21 +245,23 @@ def sit_tick(t_rel_s, dt_s, q, dq, x_stacked, xr_stacked, W, w_is_identity, hori
         eps = e - r_stacked[0, i]
         eps_dot = e_dot - r_stacked[1, i]
         zeta = K[i] * eps + eps_dot
-        rows[0, i], rows[1, i], rows[2, i], rows[3, i], rows[4, i] = e, e_dot, eps, eps_dot, zeta
+        rows[E, i], rows[E_DOT, i], rows[EPS, i], rows[EPS_DOT, i], rows[ZETA, i] = e, e_dot, eps, eps_dot, zeta
         eps_sq += eps * eps
         eps_dot_sq += eps_dot * eps_dot
         zeta_sq += zeta * zeta
-    zeta_row = rows[4]
-    xi_norm, _ = constraint_tick(q, dq, zeta_row, dt_s, False, kappa, q_min, q_max, dq_max, margin_c,
-                                 alpha, beta, constraint_rows)
+    zeta_row = rows[ZETA]
+    xi_norm, _ = constraint_tick(q, dq, zeta_row, dt_s, False, constraint_params, constraint_rows)
     zeta_norm = math.sqrt(zeta_sq)
-    margin = omega - zeta_norm
-    breach = margin < min_margin
+    margin = g.omega - zeta_norm
+    breach = margin < g.min_margin
     if breach:
-        margin = min_margin
+        margin = g.min_margin
     eps_norm, eps_dot_norm = math.sqrt(eps_sq), math.sqrt(eps_dot_sq)
     gamma = 4.0 * max(1.0, eps_norm, eps_dot_norm, eps_norm * eps_dot_norm)
-    coefficient = rho * (gamma + D_NORM * xi_norm) / margin
+    coefficient = g.rho * (gamma + D_NORM * xi_norm) / margin
+    capped = coefficient > g.gain_max
+    if capped:
+        coefficient = g.gain_max
     for i in range(n):
         if w_is_identity:
             w_zeta = zeta_row[i]
@@ -229,6 +269,6 @@ def sit_tick(t_rel_s, dt_s, q, dq, x_stacked, xr_stacked, W, w_is_identity, hori
             w_zeta = 0.0
             for j in range(n):
                 w_zeta += W[i, j] * zeta_row[j]
-        rows[5, i] = -coefficient * (joint_scale[i] * w_zeta)
-    any_saturated, any_rate_limited = limit_input(rows[5], tau_max_nm, du_max_nm, u, saturated, rate_limited)
-    return zeta_norm, gamma, xi_norm, margin, breach, any_saturated, any_rate_limited
+        rows[TAU, i] = -coefficient * (joint_scale[i] * w_zeta)
+    any_saturated, any_rate_limited = limit_input(rows[TAU], limits, limiter_state)
+    return zeta_norm, gamma, xi_norm, coefficient, breach, capped, any_saturated, any_rate_limited

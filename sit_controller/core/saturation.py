@@ -28,12 +28,14 @@ class InputLimiter:
     """
 
     def __init__(self, tau_max_nm: np.ndarray, dtau_max_nm_s: np.ndarray, period_s: float):
-        self.tau_max_nm = np.array(tau_max_nm, dtype=float)
-        self.du_max_nm = np.array(dtau_max_nm_s, dtype=float) * period_s
-        n = self.tau_max_nm.size
-        self.u = np.zeros(n)
-        self.saturated = np.zeros(n, dtype=bool)
-        self.rate_limited = np.zeros(n, dtype=bool)
+        n = len(tau_max_nm)
+        self.limits = np.zeros(1, dtype=limits_dtype(n))      # the kernel's parameters, by name
+        self.state = np.zeros(1, dtype=state_dtype(n))        # the kernel's state, by name
+        self.tau_max_nm, self.du_max_nm = self.limits['tau_max_nm'][0], self.limits['du_max_nm'][0]
+        self.tau_max_nm[:] = tau_max_nm
+        self.du_max_nm[:] = np.asarray(dtau_max_nm_s, dtype=float) * period_s
+        self.u = self.state['u'][0]
+        self.saturated, self.rate_limited = (self.state[name][0].view(bool) for name in ('saturated', 'rate_limited'))
         self.saturated_any = self.rate_limited_any = False
 
     @property
@@ -47,16 +49,29 @@ class InputLimiter:
 
     def apply(self, tau: np.ndarray) -> np.ndarray:
         """Limit tau and return u (an internal buffer, overwritten on the next call)."""
-        self.saturated_any, self.rate_limited_any = limit_input(
-            np.asarray(tau, dtype=float), self.tau_max_nm, self.du_max_nm, self.u, self.saturated, self.rate_limited)
+        self.saturated_any, self.rate_limited_any = limit_input(np.asarray(tau, dtype=float), self.limits,
+                                                                self.state)
         return self.u
 
 
+def limits_dtype(n: int) -> np.dtype:
+    """The limiter's parameters as one record: tau_max_nm, du_max_nm (n each)."""
+    return np.dtype([('tau_max_nm', 'f8', (n,)), ('du_max_nm', 'f8', (n,))])
+
+
+def state_dtype(n: int) -> np.dtype:
+    """The limiter's state as one record: the last command u (Nm) and the masks of the last tick (0/1:
+    numba records hold no bool arrays; InputLimiter shows them as bool views)."""
+    return np.dtype([('u', 'f8', (n,)), ('saturated', 'u1', (n,)), ('rate_limited', 'u1', (n,))])
+
+
 @kernel
-def limit_input(tau, tau_max_nm, du_max_nm, u, saturated, rate_limited):
+def limit_input(tau, limits, state):
     """In place, per joint i: c = clip(tau_i, -tau_max_i, tau_max_i) (NaN -> 0, marked saturated),
     u_i = clip(c, u_i - du_max_i, u_i + du_max_i) against the previous u_i; the masks say which acted.
-    Returns (any saturated, any rate-limited)."""
+    `limits`, `state`: records of limits_dtype, state_dtype. Returns (any saturated, any rate-limited)."""
+    tau_max_nm, du_max_nm = limits[0].tau_max_nm, limits[0].du_max_nm
+    u, saturated, rate_limited = state[0].u, state[0].saturated, state[0].rate_limited
     any_saturated = any_rate_limited = False
     for i in range(tau.size):
         value = tau[i]
@@ -67,13 +82,13 @@ def limit_input(tau, tau_max_nm, du_max_nm, u, saturated, rate_limited):
             clipped = -tau_max_nm[i]
         if clipped != clipped:               # NaN
             clipped = 0.0
-            saturated[i] = True
+            saturated[i] = 1
         else:
             saturated[i] = clipped != value
         lo, hi = u[i] - du_max_nm[i], u[i] + du_max_nm[i]
         limited = lo if clipped < lo else (hi if clipped > hi else clipped)
         rate_limited[i] = limited != clipped
         u[i] = limited
-        any_saturated = any_saturated or saturated[i]
-        any_rate_limited = any_rate_limited or rate_limited[i]
+        any_saturated = any_saturated or saturated[i] != 0
+        any_rate_limited = any_rate_limited or rate_limited[i] != 0
     return any_saturated, any_rate_limited

@@ -60,8 +60,35 @@ def summarize(rec: Recording, *, scenario: str, controller: str, tolerance: floa
         'ticks': int(t.size),
     }
     summary.update(task_space_summary(rec))
+    summary.update(recovery_summary(rec, tolerance))
     summary.update(rec.extras)
     return summary
+
+
+FINAL_WINDOW_S = 1.0
+
+
+def disturbance_end_s(plant: dict) -> float | None:
+    """End (s) of the last wrench pulse of a scenario's plant section (None: no pulse)."""
+    pulses = plant.get('wrench_pulses') or []
+    return max((float(p['start_s']) + float(p['duration_s']) for p in pulses), default=None)
+
+
+def recovery_summary(rec: Recording, tolerance: float) -> dict:
+    """final_err: max |e| over the last FINAL_WINDOW_S of the run; recovered_within_s: from the end of
+    the last disturbance (rec.extras['disturbance_end_s']) until |e| stays below tolerance (None:
+    never, or no disturbance); replans: the controller's recovery counter (rec.extras['replans'])."""
+    t = rec.t_s
+    error_norm = np.linalg.norm(rec.series['e'], axis=1)
+    final = t >= t[-1] - FINAL_WINDOW_S if t.size else t.astype(bool)
+    end_s = rec.extras.get('disturbance_end_s')
+    recovered = None
+    if end_s is not None and t.size and t[-1] >= end_s:
+        after = t >= end_s
+        settled = settle_time_s(t[after], error_norm[after], tolerance)
+        recovered = None if settled is None else max(settled - end_s, 0.0)
+    return {'final_err': _max_or_zero(error_norm[final]), 'recovered_within_s': recovered,
+            'replans': rec.extras.get('replans')}
 
 
 def task_space_summary(rec: Recording) -> dict:

@@ -20,6 +20,7 @@ import numpy as np
 import yaml
 
 from sit_controller.ros import cdr, telemetry
+from sit_controller.experiment.metrics import disturbance_end_s
 from sit_controller.experiment.recording import Recording
 from sit_controller.experiment.scenario import CONTROLLER_NODE_NAME, Scenario
 from sit_controller.ros.params import ros_parameters_document
@@ -205,6 +206,6 @@ def run_over_ros(scenario: Scenario, work_dir: Path, *, domain_id: int | None = 
     extras = {'transport': 'ros', 'ros_domain_id': domain_id,
               'real_time_factor': scenario.duration_s / wall_time_s if wall_time_s > 0 else None,
               'lockstep_misses': int(bridge_status['lockstep_misses']) if 'lockstep_misses' in bridge_status else None,
-              'node_exit_codes': codes}
+              'node_exit_codes': codes, 'disturbance_end_s': disturbance_end_s(scenario.plant)}
     recording.extras.update(extras)
     return recording, wall_time_s, extras

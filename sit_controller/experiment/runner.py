@@ -7,6 +7,7 @@ import numpy as np
 
 from sit_controller.core.baselines import BASELINES
 from sit_controller.core.law import SitController
+from sit_controller.experiment.metrics import disturbance_end_s
 from sit_controller.experiment.recording import Recording, RecordingBuffer, cable_summary
 from sit_controller.experiment.scenario import Scenario
 from sim_bridge.plant import Fr3Plant, WrenchPulse, build_model
@@ -62,6 +63,8 @@ def run_in_process(scenario: Scenario, controller_name: str = 'sit') -> tuple[Re
         plant.step(u)
     wall_time_s = time.perf_counter() - started
     recording = recording_from_buffer(buffer, controller, scenario)
+    recording.extras.update(disturbance_end_s=disturbance_end_s(scenario.plant),
+                            replans=getattr(controller, 'replans', None))
     if tension_n is not None:
         recording.series['cable_tension_n'] = tension_n
         recording.extras.update(cable_summary(recording.t_s, tension_n))

@@ -25,8 +25,11 @@ Q_MAX_TIGHT_RAD = np.array([2.7437, 1.7837, 2.9007, -0.1518, 2.8065, 4.5169, 3.0
 DQ_MAX_RAD_S = np.array([2.62, 2.62, 2.62, 2.62, 5.26, 4.18, 5.26])
 TAU_MAX_NM = np.array([87.0, 87.0, 87.0, 87.0, 12.0, 12.0, 12.0])
 DTAU_MAX_NM_S = np.full(7, 1000.0)
+# Lower bound of the joint-space inertia: M(q) >= diag(armature) for every q (the links add a positive
+# semidefinite part). Armature (reflected rotor inertia) of fr3.xml, MuJoCo Menagerie franka_fr3.
+JOINT_INERTIA_FLOOR_KG_M2 = np.array([0.195, 0.195, 0.195, 0.195, 0.074, 0.074, 0.074])
 
 for _table in (HOME_Q, Q_MIN_OFFICIAL_RAD, Q_MAX_OFFICIAL_RAD, Q_MIN_TIGHT_RAD, Q_MAX_TIGHT_RAD,
-               DQ_MAX_RAD_S, TAU_MAX_NM, DTAU_MAX_NM_S):
+               DQ_MAX_RAD_S, TAU_MAX_NM, DTAU_MAX_NM_S, JOINT_INERTIA_FLOOR_KG_M2):
     _table.flags.writeable = False  # shared constants: copy before modifying
 del _table
