@@ -15,6 +15,8 @@ sit_controller:
       joint_scale: [1.0, 1.0, 1.0, 1.0, 0.4, 0.3, 0.15]
     barrier:
       min_margin_fraction: 0.02
+    filter:
+      cutoff_hz: 100.0     # low-pass on q, dq: 1.6 ms group delay, 29 deg lag at the 350 rad/s gain bound (docs/theory.md)
     constraints:
       kappa: [5.0, 5.0, 5.0, 5.0, 5.0, 5.0, 5.0]
       margin_c: 0.05

@@ -75,7 +75,7 @@ def test_velocity_bounds_shrink_near_position_limit():
 
 
 def test_barrier_guard_never_yields_non_finite_and_counts_breaches():
-    ctrl = make_controller(**{'gains.omega': 0.05})
+    ctrl = make_controller(**{'gains.omega': 0.05, 'gains.rho': 0.2})
     ctrl.arm(0.0, HOME_Q, np.zeros(7))
     for k, scale in enumerate([0.0, 1.0, 10.0, 1e3, 1e6, 0.0]):
         q = HOME_Q + scale * 1e-3
@@ -109,7 +109,7 @@ def test_omega_below_current_zeta_is_refused():
 
 def test_reference_outside_limits_is_refused_at_arming():
     goal = HOME_Q.copy()
-    goal[3] = Q_MAX_TIGHT_RAD[3] - 0.01
+    goal[3] = Q_MAX_TIGHT_RAD[3] - 0.05
     ctrl = make_controller(**{'reference.type': 'quintic', 'reference.goal_rad': list(goal),
                               'reference.duration_s': 0.05})
     with pytest.raises(ConfigError, match='reference.duration_s'):
@@ -168,10 +168,13 @@ def test_compiled_tick_equals_the_law_written_in_numpy(space):
         ctrl = SitController(ControllerConfig.from_parameters(flat))
     else:
         ctrl = make_controller(**{'reference.type': 'quintic', 'reference.goal_rad': list(HOME_Q + 0.2),
-                                  'reference.duration_s': 3.0, 'gains.omega': 2.0, 'gains.rho': 30.0})
+                                  'reference.duration_s': 3.0, 'gains.omega': 2.0, 'gains.rho': 12.0})
     rng = np.random.default_rng(11)
     q, dq = HOME_Q + rng.uniform(-0.05, 0.05, 7), rng.uniform(-0.1, 0.1, 7)
     ctrl.arm(0.0, q, dq)
+    cutoff_hz = ctrl.config.parameters['filter.cutoff_hz']           # the measurement low-pass, if on
+    gain = 1.0 - np.exp(-2.0 * np.pi * cutoff_hz * ctrl.config.control_period_s) if cutoff_hz else 1.0
+    filtered = np.stack([q, dq])
     checked = capped = 0
     for k in range(1, 40):
         t_s = 0.001 * k + (0.5 if k > 20 else 0.0)                      # a dt jump too
@@ -179,8 +182,10 @@ def test_compiled_tick_equals_the_law_written_in_numpy(space):
         w, w_dot = ctrl.constraints.w.copy(), ctrl.constraints.w_dot.copy()
         previous_u = ctrl.u.copy()
         dt_s = t_s - ctrl._t_prev_s
+        q_seen, dq_seen = filtered + gain * (np.stack([q, dq]) - filtered) if gain < 1.0 else (q, dq)
+        filtered = np.stack([q_seen, dq_seen])
         ctrl.step(t_s, q, dq)
-        tau, w_next, w_dot_next = _formula_tick(ctrl, t_s - ctrl.t_armed_s, dt_s, q, dq, w, w_dot)
+        tau, w_next, w_dot_next = _formula_tick(ctrl, t_s - ctrl.t_armed_s, dt_s, q_seen, dq_seen, w, w_dot)
         np.testing.assert_allclose(ctrl.tau, tau, rtol=1e-9, atol=1e-12)
         np.testing.assert_allclose(ctrl.constraints.w, w_next, rtol=1e-9, atol=1e-12)
         np.testing.assert_allclose(ctrl.constraints.w_dot, w_dot_next, rtol=1e-9, atol=1e-12)

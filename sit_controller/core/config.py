@@ -130,7 +130,7 @@ PARAMETERS: tuple[ParamSpec, ...] = (
               1e-4, 0.01, read_only_reason='the rate limit per tick is derived from it'),
     # --- the law (9): tau = -rho (gamma + |D| |xi|) / (omega - |zeta|) * G W zeta
     _joint_array('gains.K', [8.0] * N_JOINTS,
-                 'K (1/s): diagonal of the filtered-error gain, zeta = eps_dot + K eps', 0.1, 500.0),
+                 'K (1/s): diagonal of the filtered-error gain, zeta = eps_dot + K eps; K dt <= 0.1', 0.1, 500.0),
     ParamSpec('gains.rho', 'double', 1.0, 'rho (Nm s/rad): barrier gain scale', 1e-6, 1e4),
     ParamSpec('gains.omega', 'double', 1.0,
               'omega (rad/s): barrier radius, |zeta| is kept below it', 1e-4, 1e3),
@@ -153,6 +153,11 @@ PARAMETERS: tuple[ParamSpec, ...] = (
                  'kappa (1/s): position-to-velocity bound gain of the dynamic velocity bounds', 1e-3, 1e3),
     ParamSpec('constraints.margin_c', 'double', 0.05,
               'c (rad/s): safety margin on the dynamic velocity bounds', 0.0, 10.0),
+    ParamSpec('constraints.reference_margin_rad', 'double', 0.03,
+              'm (rad): every reference position must keep this distance from the position limits, the '
+              'deflection the tracking allows under a disturbance (about tau_d / (c_max G_i K_i): 60 N at the flange '
+              '~ 25 mrad with the case-a gains; docs/theory.md, state limits)', 0.0, 0.5,
+              read_only_reason=_ARMING_FIXED),
     _joint_array('limits.q_min_rad', Q_MIN_TIGHT_RAD, 'lower joint position limits (rad)', -2 * math.pi,
                  2 * math.pi, _LIMITS_FIXED),
     _joint_array('limits.q_max_rad', Q_MAX_TIGHT_RAD, 'upper joint position limits (rad)', -2 * math.pi,
@@ -316,6 +321,13 @@ class ControllerConfig:
         merged.update(changes)
         return ControllerConfig.from_parameters(merged)
 
+    def reference_limits(self) -> Limits:
+        """The limits a reference must keep (Assumption 2 with a margin the tracking can honour): the position
+        limits moved inwards by constraints.reference_margin_rad."""
+        margin = self.parameters['constraints.reference_margin_rad']
+        return dataclasses.replace(self.limits, q_min_rad=self.limits.q_min_rad + margin,
+                                   q_max_rad=self.limits.q_max_rad - margin)
+
     def barrier_gain_max(self) -> float:
         """Largest a(t) coefficient the sampled loop stays stable with (docs/theory.md, admissible gains)."""
         return sampled_gain_max(self.gains.joint_scale, self.control_period_s)
@@ -336,21 +348,63 @@ def sampled_gain_max(joint_scale: np.ndarray, period_s: float) -> float:
     return LOOP_GAIN_MAX / (period_s * float(np.max(joint_scale / JOINT_INERTIA_FLOOR_KG_M2)))
 
 
+EPS_SAMPLES_MIN = 10      # K_i dt <= 1 / EPS_SAMPLES_MIN: eps settles over at least 10 samples
+SLACK_STEP_MAX = 1.0      # beta dt <= 1: the explicit Euler step of w is monotone
+
+
+def filter_cutoff_min_hz(period_s: float) -> float:
+    """Lowest measurement low-pass cutoff: 45 deg of lag at the crossover LOOP_GAIN_MAX / dt (rad/s)."""
+    return LOOP_GAIN_MAX / period_s / (2.0 * math.pi)
+
+
+def check_admissible_gains(p: Mapping[str, Any]) -> None:
+    """The gains a sampled FR3 loop is stable with (docs/theory.md, admissible gains); raises ConfigError
+    naming the parameters, the value and the allowed range:
+      dt (4 rho / omega) max_i G_i / m_i <= LOOP_GAIN_MAX   (nominal damping inside the sampled-data bound)
+      K_i dt <= 1 / EPS_SAMPLES_MIN,   beta dt <= SLACK_STEP_MAX,
+      filter.cutoff_hz 0 (off) or >= filter_cutoff_min_hz."""
+    dt = p['control_period_s']
+    scale = float(np.max(p['gains.joint_scale'] / JOINT_INERTIA_FLOOR_KG_M2))
+    rho, omega = p['gains.rho'], p['gains.omega']
+    loop_gain = dt * 4.0 * rho / omega * scale
+    if loop_gain > LOOP_GAIN_MAX:
+        rho_max = LOOP_GAIN_MAX * omega / (4.0 * dt * scale)
+        raise ConfigError('gains.rho', rho, f'rho <= {rho_max:.4g} with gains.omega = {omega:g} and gains.joint_scale '
+                          f'(max G_i / m_i = {scale:.4g} 1/(kg m^2)): the nominal damping 4 rho G / omega must keep '
+                          f'dt d_i / m_i <= {LOOP_GAIN_MAX} (now {loop_gain:.3g}; sampled-data bound, docs/theory.md)')
+    k_max = 1.0 / (EPS_SAMPLES_MIN * dt)
+    for i in np.flatnonzero(p['gains.K'] > k_max):
+        raise ConfigError(f'gains.K[{i}]', float(p['gains.K'][i]),
+                          f'a value in [0.1, {k_max:g}] 1/s at control_period_s = {dt:g} (K dt <= 1/{EPS_SAMPLES_MIN})')
+    cutoff_hz, cutoff_min_hz = p['filter.cutoff_hz'], filter_cutoff_min_hz(dt)
+    if 0.0 < cutoff_hz < cutoff_min_hz:
+        raise ConfigError('filter.cutoff_hz', cutoff_hz,
+                          f'0 (off) or a value in [{cutoff_min_hz:.4g}, 500] Hz at control_period_s = {dt:g}: at most '
+                          f'45 deg of lag at the velocity loop crossover LOOP_GAIN_MAX / dt = {LOOP_GAIN_MAX / dt:g} rad/s')
+    if p['gains.beta'] * dt > SLACK_STEP_MAX:
+        raise ConfigError('gains.beta', p['gains.beta'],
+                          f'a value in [0, {SLACK_STEP_MAX / dt:g}] 1/s at control_period_s = {dt:g} (beta dt <= 1)')
+
+
 def _check_consistency(p: Mapping[str, Any]) -> None:
     q_min, q_max = p['limits.q_min_rad'], p['limits.q_max_rad']
     for i in np.flatnonzero(q_min >= q_max):
         raise ConfigError(f'limits.q_min_rad[{i}]', float(q_min[i]),
                           f'a value below limits.q_max_rad[{i}] = {q_max[i]}')
+    check_admissible_gains(p)
     if len(set(p['joint_names'])) != len(p['joint_names']):
         raise ConfigError('joint_names', list(p['joint_names']), 'distinct names')
     if p['task.space'] == 'task':
         _check_task_stack(p)
+    margin = p['constraints.reference_margin_rad']
     for name in ('reference.start_rad', 'reference.goal_rad'):
         ref = p[name]
-        if ref.size and (np.any(ref < q_min) or np.any(ref > q_max)):
-            i = int(np.flatnonzero((ref < q_min) | (ref > q_max))[0])
+        if ref.size and (np.any(ref < q_min + margin) or np.any(ref > q_max - margin)):
+            i = int(np.flatnonzero((ref < q_min + margin) | (ref > q_max - margin))[0])
             raise ConfigError(f'{name}[{i}]', float(ref[i]),
-                              f'a value inside [limits.q_min_rad, limits.q_max_rad] = [{q_min[i]}, {q_max[i]}]')
+                              f'a value inside [limits.q_min_rad + m, limits.q_max_rad - m] = '
+                              f'[{q_min[i] + margin:.4f}, {q_max[i] - margin:.4f}] '
+                              f'(m = constraints.reference_margin_rad = {margin})')
 
 
 def _check_task_stack(p: Mapping[str, Any]) -> None:

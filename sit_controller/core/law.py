@@ -62,7 +62,8 @@ def check_joint_reference(reference: QuinticJointReference, lim: Limits) -> None
     if bad.size:
         i = int(bad[0])
         raise ConfigError(f'reference (joint {i + 1})', [float(lo[i]), float(hi[i])],
-                          f'positions inside [{lim.q_min_rad[i]}, {lim.q_max_rad[i]}] rad (Assumption 2)')
+                          f'positions inside [{lim.q_min_rad[i]:.4f}, {lim.q_max_rad[i]:.4f}] rad (Assumption 2: '
+                          'the limits less constraints.reference_margin_rad)')
     speed = reference.peak_speed()
     bad = np.flatnonzero(speed > lim.dq_max_rad_s)
     if bad.size:
@@ -74,13 +75,15 @@ def check_joint_reference(reference: QuinticJointReference, lim: Limits) -> None
 
 def bind_reference(task, reference, config: ControllerConfig, q: np.ndarray, dq: np.ndarray) -> None:
     """Evaluate the task at the arming state, bind the reference to it and check that the reference
-    can be followed inside the limits (Assumption 2; raises ConfigError naming what cannot)."""
+    can be followed inside the limits less constraints.reference_margin_rad (Assumption 2 with a margin
+    the tracking can honour; raises ConfigError naming what cannot)."""
     task.evaluate(q, dq)
     reference.arm(task.x)
     if task.is_identity:
-        check_joint_reference(reference, config.limits)
+        check_joint_reference(reference, config.reference_limits())
     else:
-        check_task_reference(task, reference, q, config.limits, config.parameters['reference.check_horizon_s'])
+        check_task_reference(task, reference, q, config.reference_limits(),
+                             config.parameters['reference.check_horizon_s'])
 
 
 class SitController:

@@ -162,7 +162,8 @@ def check_task_reference(task: TaskStack, reference, q_armed: np.ndarray, limits
             if bad.size:
                 i = int(sub.joints[bad[0]])
                 raise ConfigError(f'reference.joints (joint {i + 1})', [float(lo[bad[0]]), float(hi[bad[0]])],
-                                  f'positions inside [{limits.q_min_rad[i]}, {limits.q_max_rad[i]}] rad (Assumption 2)')
+                                  f'positions inside [{limits.q_min_rad[i]}, {limits.q_max_rad[i]}] rad '
+                                  '(Assumption 2, limits less constraints.reference_margin_rad)')
     path = ReferenceIK(task, reference)
     path.start(q_armed)
     for t_s in np.arange(0.0, horizon_s + dt_s / 2, dt_s):
@@ -173,7 +174,8 @@ def check_task_reference(task: TaskStack, reference, q_armed: np.ndarray, limits
             i = int(outside[0])
             raise ConfigError(f'reference (joint {i + 1})', round(float(q[i]), 4),
                               f'a task reference keeping the joint inside [{limits.q_min_rad[i]}, '
-                              f'{limits.q_max_rad[i]}] rad (left at t = {t_s:.3f} s; Assumption 2)')
+                              f'{limits.q_max_rad[i]}] rad (left at t = {t_s:.3f} s; Assumption 2, limits less '
+                              'constraints.reference_margin_rad)')
         fast = np.flatnonzero(np.abs(dq) > limits.dq_max_rad_s)
         if fast.size:
             i = int(fast[0])

@@ -1,0 +1,126 @@
+"""Issue 12 in process: pushes, measurement noise, goals near the limits and any admissible gains keep
+the arm inside its limits; after a push the error is back within tolerance within T."""
+from pathlib import Path
+
+import numpy as np
+import pytest
+from hypothesis import HealthCheck, given, settings
+from strategies import valid_gains
+
+from sit_controller.core.config import ConfigError, ControllerConfig
+from sit_controller.core.law import SitController
+from sit_controller.experiment.metrics import summarize
+from sit_controller.experiment.runner import run_in_process
+from sit_controller.experiment.scenario import load_scenario
+
+SCENARIOS = Path(__file__).resolve().parents[1] / 'config' / 'experiments'
+
+
+def run(name: str, **changes):
+    scenario = load_scenario(SCENARIOS / f'{name}.yaml')
+    if changes:
+        import dataclasses
+        scenario = dataclasses.replace(scenario, **changes)
+    recording, wall_s = run_in_process(scenario)
+    summary = summarize(recording, scenario=scenario.name, controller='sit', tolerance=scenario.tolerance,
+                        wall_time_s=wall_s)
+    return scenario, recording, summary
+
+
+def assert_inside_limits(summary):
+    assert summary['max_pos_violation_rad'] == 0.0
+    assert summary['max_vel_violation_rad_s'] == 0.0
+    assert summary['max_torque_ratio'] <= 1.0
+    assert summary['max_torque_rate_nm_s'] <= 1000.0 + 1e-9
+
+
+@pytest.mark.parametrize('name', ['joint_space_push', 'task_space_push'])
+def test_pushes_after_T_recover_within_T_before_the_next(name):
+    """Each push ends with the error back within tolerance at most T after it ends (and before the next)."""
+    scenario, rec, summary = run(name)
+    assert_inside_limits(summary)
+    error = np.linalg.norm(rec['e'], axis=1)
+    pulses = scenario.plant['wrench_pulses']
+    ends = [p['start_s'] + p['duration_s'] for p in pulses]
+    nexts = [p['start_s'] for p in pulses[1:]] + [scenario.duration_s]
+    checked = 0
+    for end_s, next_s in zip(ends, nexts):
+        if end_s < rec.horizon_s:
+            continue                                     # a push in the transient: checked at the end
+        window = (rec.t_s >= end_s) & (rec.t_s < next_s)
+        above = np.flatnonzero(error[window] >= scenario.tolerance)
+        back_s = rec.t_s[window][above[-1] + 1] - end_s if above.size else 0.0
+        assert above.size == 0 or above[-1] + 1 < window.sum(), f'not back before the push at {next_s} s'
+        assert back_s <= min(rec.horizon_s, next_s - end_s)
+        checked += 1
+    assert checked >= 3
+    assert summary['replans'] >= 3                     # the gain bound acted on the pushes
+    assert summary['recovered_within_s'] is not None and summary['recovered_within_s'] <= rec.horizon_s
+    assert summary['final_err'] < scenario.tolerance
+
+
+def test_pushes_during_the_transient_recover_within_T():
+    _, rec, summary = run('joint_space_push_transient')
+    assert_inside_limits(summary)
+    assert summary['recovered_within_s'] is not None and summary['recovered_within_s'] <= rec.horizon_s
+    assert summary['final_err'] < summary['tolerance']
+
+
+@pytest.mark.parametrize('name, clean', [('joint_space_noise', 'joint_space'), ('task_space_noise', 'task_space'),
+                                         ('task_space_suspended_1kg_noise', 'task_space_suspended_1kg')])
+def test_noise_keeps_the_limiters_quiet_and_the_error_bounded(name, clean):
+    """q noise 2e-4 rad, dq noise 5e-3 rad/s (filter.cutoff_hz = 100): the torque and rate limits act on
+    fewer than 5 % of the ticks after T, the error after T stays within 25 % of the noise-free run's."""
+    _, _, summary = run(name)
+    _, _, reference = run(clean)
+    assert_inside_limits(summary)
+    assert summary['saturation_fraction_after_T'] < 0.05
+    assert summary['rate_limited_fraction_after_T'] < 0.05
+    assert summary['max_err_after_T'] <= 1.25 * reference['max_err_after_T']
+    assert summary['max_err_after_T'] <= summary['eps_bound']
+
+
+def test_goal_near_the_limits_with_payload_and_pushes_never_crosses():
+    """Joints 1 and 6 at the reference margin (+1 mrad) from their limits, 3 kg, 60 N pushes toward them."""
+    _, _, summary = run('joint_space_near_limit')
+    assert_inside_limits(summary)
+    assert summary['final_err'] < summary['tolerance']
+
+
+def test_goal_5_mrad_inside_a_limit_is_refused_naming_the_margin():
+    scenario = load_scenario(SCENARIOS / 'joint_space_near_limit.yaml')
+    params = dict(scenario.controller_parameters)
+    goal = list(params['reference.goal_rad'])
+    goal[5] = ControllerConfig.from_parameters().limits.q_min_rad[5] + 0.005
+    with pytest.raises(ConfigError, match='constraints.reference_margin_rad') as info:
+        ControllerConfig.from_parameters({**params, 'reference.goal_rad': goal})
+    assert info.value.field == 'reference.goal_rad[5]'
+
+
+@pytest.mark.parametrize('changes', [{'gains.omega': 1e-4}, {'gains.omega': 0.01}, {'gains.rho': 1e4},
+                                     {'gains.joint_scale': [1000.0] * 7}, {'gains.K': [400.0] * 7},
+                                     {'gains.beta': 5e4}, {'filter.cutoff_hz': 5.0}])
+def test_gains_outside_the_admissible_set_are_refused_at_start_and_live(changes):
+    scenario = load_scenario(SCENARIOS / 'joint_space.yaml')
+    name = next(iter(changes))
+    with pytest.raises(ConfigError) as info:
+        ControllerConfig.from_parameters({**scenario.controller_parameters, **changes})
+    assert info.value.field.startswith('gains.rho' if name in ('gains.omega', 'gains.joint_scale') else name)
+    assert 'allowed' in str(info.value) and '<=' in str(info.value) or '[' in str(info.value)
+    controller = SitController(scenario.controller_config())
+    with pytest.raises(ConfigError):
+        controller.apply_parameters(changes)
+    assert controller.config is not None and controller.omega == scenario.controller_config().gains.omega
+
+
+@settings(max_examples=20, deadline=None, suppress_health_check=[HealthCheck.too_slow])
+@given(params=valid_gains)
+def test_any_admissible_gains_run_case_a_inside_the_limits(params):
+    """Gains drawn from the admissible set (strategies.valid_gains), case a in the plant for 2 s."""
+    import dataclasses
+    scenario = load_scenario(SCENARIOS / 'joint_space.yaml')
+    flat = {**scenario.controller_parameters, **{k: v for k, v in params.items() if k != 'tbg.T_s'}}
+    scenario = dataclasses.replace(scenario, controller_parameters=flat, duration_s=2.0)
+    recording, wall_s = run_in_process(scenario)
+    summary = summarize(recording, scenario='a', controller='sit', tolerance=0.01, wall_time_s=wall_s)
+    assert_inside_limits(summary)
