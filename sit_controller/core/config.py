@@ -135,7 +135,9 @@ PARAMETERS: tuple[ParamSpec, ...] = (
     ParamSpec('gains.omega', 'double', 1.0,
               'omega (rad/s): barrier radius, |zeta| is kept below it', 1e-4, 1e3),
     ParamSpec('gains.alpha', 'double', 0.01,
-              'alpha (1): coupling of zeta into the constraint law (8); |xi| < c needs alpha < c/(sqrt(2) omega)',
+              'alpha (1): coupling of zeta into the constraint law (8). The paper\'s |xi| < c (alpha < c/(sqrt(2) '
+              'omega)) neglects the reference acceleration that drives xi: measured |xi| up to 0.12 in case c '
+              '(docs/theory.md); the limits are kept by the reference margin and the tracking, not by xi',
               0.0, 1e3),
     ParamSpec('gains.beta', 'double', 50.0, 'beta (1/s): convergence rate of xi in the constraint law (8)',
               0.0, 1e5),
