@@ -36,7 +36,8 @@ CASES = {   # name -> (parameter file text, fragments the refusal line must cont
     'q_min_not_below_q_max': (params(f'    limits:\n      q_min_rad: {Q_MAX}\n'),
                               ["parameter 'limits.q_min_rad[0]' = 2.7437", 'below limits.q_max_rad[0]']),
     'reference_outside_limits': (params('    reference:\n      goal_rad: [0.0, -0.8, 0.0, 0.5, 0.0, 1.6, 0.8]\n'),
-                                 ["parameter 'reference.goal_rad[3]' = 0.5", '[-3.0121, -0.1818]', 'constraints.reference_margin_rad']),
+                                 ["parameter 'reference.goal_rad[3]' = 0.5", '[-3.0121, -0.1818]',
+                                  'constraints.reference_margin_rad']),
     'state_timeout_out_of_range': (params('    state_timeout_s: 0.0\n'),
                                    ["parameter 'state_timeout_s' = 0.0", '[0.001, 10.0]']),
 }

@@ -1,4 +1,4 @@
-"""Baseline controllers with the SitController interface, for like-with-like comparisons.
+"""Baseline controllers (core.controller.Controller, like SitController), for like-with-like comparisons.
 
 All command torques beyond gravity (the robot compensates gravity itself, FR3.md) through the same
 InputLimiter as the SIT law (|u| <= tau_max, |du/dt| <= dtau_max). They track the same reference:
@@ -22,8 +22,7 @@ from __future__ import annotations
 import numpy as np
 
 from sit_controller.core.config import ConfigError, ControllerConfig
-from sit_controller.core.law import bind_reference, build_joint_reference
-from sit_controller.core.saturation import InputLimiter
+from sit_controller.core.controller import TrackingController, build_joint_reference
 from sit_controller.core.task_space import ReferenceIK, build_task_and_reference
 from sit_controller.core.tasks import JointSpaceTask
 
@@ -51,17 +50,15 @@ class NominalDynamics:
         out[:] = self._rnea(self.model, self.data, q, dq, ddq)
 
 
-class _Baseline:
-    """The shared part: the scenario's task and reference, the joint reference to track, the limiter
-    and the telemetry of the SitController interface. Subclasses fill `tau` in `_torque`."""
+class _Baseline(TrackingController):
+    """The shared part of the baselines: the joint reference to track (the scenario's, or the IK path
+    of its task reference) and the SitController telemetry e, e_dot, tau. Subclasses fill `tau` in
+    `_torque`."""
 
     tracks_task_directly = False
 
     def __init__(self, config: ControllerConfig):
         n = len(config.joint_names)
-        self.config = config
-        lim = config.limits
-        self.limiter = InputLimiter(lim.tau_max_nm, lim.dtau_max_nm_s, config.control_period_s)
         if config.parameters['task.space'] == 'task':
             self.task, self.reference = build_task_and_reference(config)
             self.joint_reference = None if self.tracks_task_directly else ReferenceIK(self.task, self.reference)
@@ -70,41 +67,22 @@ class _Baseline:
                 raise ConfigError('task.space', 'joint', 'task (this baseline works on a task stack)')
             self.task, self.reference = JointSpaceTask(n), build_joint_reference(config)
             self.joint_reference = self.reference
-        self.armed = False
-        self.t_armed_s = 0.0
+        super().__init__(config)
         self.e = np.zeros(n)
         self.e_dot = np.zeros(n)
         self.tau = np.zeros(n)
-        self.ticks = 0
 
-    @property
-    def u(self) -> np.ndarray:
-        """The last command (Nm), after saturation and rate limiting."""
-        return self.limiter.u
-
-    def arm(self, t_s: float, q: np.ndarray, dq: np.ndarray) -> None:
-        """Bind the reference to the measured state (and start the IK joint path); Assumption 2 is
-        checked as for the SIT law."""
-        bind_reference(self.task, self.reference, self.config, q, dq)
+    def _on_arm(self, t_s: float, q: np.ndarray, dq: np.ndarray) -> None:
+        """Start the IK joint path of a task reference at the measured state."""
         if not self.task.is_identity and self.joint_reference is not None:
             self.joint_reference.start(q)
-        self.t_armed_s = float(t_s)
-        self.armed = True
-
-    def disarm(self) -> None:
-        """Stop commanding; the limiter forgets its history (the next command starts from zero)."""
-        self.armed = False
-        self.limiter.reset()
 
     def step(self, t_s: float, q: np.ndarray, dq: np.ndarray) -> np.ndarray:
         """One tick: task error telemetry, the baseline's torque, then the shared limits."""
-        t_rel = t_s - self.t_armed_s
-        task, ref = self.task, self.reference
-        task.evaluate(q, dq)
-        ref.evaluate(t_rel)
-        np.subtract(task.x, ref.x, out=self.e)
-        np.subtract(task.x_dot, ref.x_dot, out=self.e_dot)
-        if self.joint_reference is not None and self.joint_reference is not ref:
+        t_rel = self._observe(t_s, q, dq)
+        np.subtract(self.task.x, self.reference.x, out=self.e)
+        np.subtract(self.task.x_dot, self.reference.x_dot, out=self.e_dot)
+        if self.joint_reference is not None and self.joint_reference is not self.reference:
             self.joint_reference.advance(t_rel)
         self._torque(q, dq)
         self.ticks += 1

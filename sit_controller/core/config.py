@@ -381,8 +381,9 @@ def check_admissible_gains(p: Mapping[str, Any]) -> None:
     cutoff_hz, cutoff_min_hz = p['filter.cutoff_hz'], filter_cutoff_min_hz(dt)
     if 0.0 < cutoff_hz < cutoff_min_hz:
         raise ConfigError('filter.cutoff_hz', cutoff_hz,
-                          f'0 (off) or a value in [{cutoff_min_hz:.4g}, 500] Hz at control_period_s = {dt:g}: at most '
-                          f'45 deg of lag at the velocity loop crossover LOOP_GAIN_MAX / dt = {LOOP_GAIN_MAX / dt:g} rad/s')
+                          f'0 (off) or a value in [{cutoff_min_hz:.4g}, 500] Hz at control_period_s = {dt:g}: at '
+                          f'most 45 deg of lag at the velocity loop crossover LOOP_GAIN_MAX / dt = '
+                          f'{LOOP_GAIN_MAX / dt:g} rad/s')
     if p['gains.beta'] * dt > SLACK_STEP_MAX:
         raise ConfigError('gains.beta', p['gains.beta'],
                           f'a value in [0, {SLACK_STEP_MAX / dt:g}] 1/s at control_period_s = {dt:g} (beta dt <= 1)')

@@ -20,10 +20,15 @@ D_NORM = math.sqrt(2.0)   # spectral norm of D = [-I; I]
 XI_LO, XI_HI, W_LO, W_HI, W_DOT_LO, W_DOT_HI, B_LO, B_HI, SIGMA_LO, SIGMA_HI = range(10)
 
 
-def params_dtype(n: int) -> np.dtype:
-    """The constraint law's parameters as one record (fields by name: the kernel cannot mix them up)."""
-    return np.dtype([('kappa', 'f8', (n,)), ('q_min_rad', 'f8', (n,)), ('q_max_rad', 'f8', (n,)),
-                     ('dq_max_rad_s', 'f8', (n,)), ('margin_c', 'f8'), ('alpha', 'f8'), ('beta', 'f8')])
+def param_fields(n: int) -> list:
+    """The constraint law's parameters, record fields read by name (the kernel cannot mix them up)."""
+    return [('kappa', 'f8', (n,)), ('q_min_rad', 'f8', (n,)), ('q_max_rad', 'f8', (n,)),
+            ('dq_max_rad_s', 'f8', (n,)), ('margin_c', 'f8'), ('alpha', 'f8'), ('beta', 'f8')]
+
+
+def state_fields(n: int) -> list:
+    """The constraint law's state, a record field: constraint_rows [xi; w; w_dot; b; sigma] (10, n)."""
+    return [('constraint_rows', 'f8', (10, n))]
 
 
 class ConstraintLaw:
@@ -31,18 +36,21 @@ class ConstraintLaw:
 
     `xi`, `sigma`, `b`, `w`, `w_dot` are (2, n) rows of one buffer (row indices XI_LO ... SIGMA_HI);
     `xi_flat` is the paper's stacked 2n vector; `xi_norm` is |xi|. The parameters live in one record
-    `params` (params_dtype). A tick is one compiled call (`constraint_tick`).
+    `params` (param_fields). A tick is one compiled call (`constraint_tick`).
     """
 
     def __init__(self, q_min_rad, q_max_rad, dq_max_rad_s, kappa, margin_c: float, alpha: float,
-                 beta: float):
+                 beta: float, params: np.ndarray | None = None, state: np.ndarray | None = None):
+        """params, state: records with (at least) the fields of param_fields, state_fields to live in
+        (a controller's one record); default: records of our own."""
         n = len(q_min_rad)
         self.n = n
-        self.params = np.zeros(1, dtype=params_dtype(n))
+        self.params = np.zeros(1, dtype=np.dtype(param_fields(n))) if params is None else params
+        state = np.zeros(1, dtype=np.dtype(state_fields(n))) if state is None else state
         self.q_min_rad, self.q_max_rad, self.dq_max_rad_s, self.kappa = (
             self.params[name][0] for name in ('q_min_rad', 'q_max_rad', 'dq_max_rad_s', 'kappa'))
         self.q_min_rad[:], self.q_max_rad[:], self.dq_max_rad_s[:] = q_min_rad, q_max_rad, dq_max_rad_s
-        self.rows = np.zeros((10, n))
+        self.rows = state['constraint_rows'][0]
         self.xi, self.w, self.w_dot = self.rows[XI_LO:XI_HI + 1], self.rows[W_LO:W_HI + 1], \
             self.rows[W_DOT_LO:W_DOT_HI + 1]
         self.b, self.sigma = self.rows[B_LO:B_HI + 1], self.rows[SIGMA_LO:SIGMA_HI + 1]
@@ -101,7 +109,7 @@ class ConstraintLaw:
 @kernel
 def constraint_tick(q, dq, zeta, dt_s, starting, params, rows):
     """One tick of the law in place on rows = [xi; w; w_dot; b; sigma] (each (2, n), D = [-I; I],
-    row signs s = (-1, +1); row indices XI_LO ... SIGMA_HI), params a record of params_dtype;
+    row signs s = (-1, +1); row indices XI_LO ... SIGMA_HI), params a record with the fields of param_fields;
     returns (|xi|, whether sigma(0) had to be projected (start only)):
 
         b = min(dq_max - c, kappa [q - q_min; q_max - q] - c)

@@ -11,37 +11,41 @@ t = 0 of the generators is the arming instant.
 """
 from __future__ import annotations
 
+import functools
 import math
 from collections.abc import Mapping
 from typing import Any
 
 import numpy as np
 
-from sit_controller.core.config import SPECS, ConfigError, ControllerConfig, Limits
+from sit_controller.core import constraints, saturation
+from sit_controller.core.config import SPECS, ConfigError, ControllerConfig
 from sit_controller.core.constraints import D_NORM, ConstraintLaw, constraint_tick
+from sit_controller.core.controller import TrackingController, build_joint_reference
 from sit_controller.core.generators import TimeBasedGenerator, tbg_offset
 from sit_controller.core.jit import kernel
-from sit_controller.core.references import QuinticJointReference
-from sit_controller.core.saturation import InputLimiter, limit_input
-from sit_controller.core.task_space import build_task_and_reference, check_task_reference
+from sit_controller.core.saturation import limit_input
+from sit_controller.core.task_space import build_task_and_reference
 from sit_controller.core.tasks import JointSpaceTask
 
 # rows of SitController's telemetry buffer (each (n,)), written by sit_tick
 E, E_DOT, EPS, EPS_DOT, ZETA, TAU = range(6)
 
 
-def law_dtype(n: int) -> np.dtype:
-    """The law's gains as one record (fields by name: the kernel cannot mix them up)."""
+@functools.cache
+def params_dtype(n: int) -> np.dtype:
+    """Every parameter of a tick as one record, read by field name (the kernel cannot mix them up):
+    the law's gains, the constraint law's and the limiter's parameters."""
     return np.dtype([('K', 'f8', (n,)), ('joint_scale', 'f8', (n,)), ('rho', 'f8'), ('omega', 'f8'),
-                     ('min_margin', 'f8'), ('gain_max', 'f8')])
+                     ('min_margin', 'f8'), ('gain_max', 'f8'), *constraints.param_fields(n),
+                     *saturation.param_fields(n)])
 
 
-def build_joint_reference(config: ControllerConfig) -> QuinticJointReference:
-    """The joint reference described by the `reference.*` parameters."""
-    p = config.parameters
-    start = p['reference.start_rad'] if p['reference.start_rad'].size else None
-    goal = p['reference.goal_rad'] if p['reference.goal_rad'].size and p['reference.type'] == 'quintic' else None
-    return QuinticJointReference(start, goal, p['reference.duration_s'], len(config.joint_names))
+@functools.cache
+def state_dtype(n: int) -> np.dtype:
+    """Every buffer a tick writes as one record: the telemetry rows [E ... TAU], the constraint law's
+    rows and the limiter's state."""
+    return np.dtype([('rows', 'f8', (TAU + 1, n)), *constraints.state_fields(n), *saturation.state_fields(n)])
 
 
 def horizons_per_component(config: ControllerConfig, task) -> np.ndarray:
@@ -55,64 +59,32 @@ def horizons_per_component(config: ControllerConfig, task) -> np.ndarray:
     return np.repeat(horizons, sizes)
 
 
-def check_joint_reference(reference: QuinticJointReference, lim: Limits) -> None:
-    """Assumption 2 for an armed joint quintic: positions inside the limits, peak speeds below dq_max."""
-    lo, hi = reference.extremes()
-    bad = np.flatnonzero((lo < lim.q_min_rad) | (hi > lim.q_max_rad))
-    if bad.size:
-        i = int(bad[0])
-        raise ConfigError(f'reference (joint {i + 1})', [float(lo[i]), float(hi[i])],
-                          f'positions inside [{lim.q_min_rad[i]:.4f}, {lim.q_max_rad[i]:.4f}] rad (Assumption 2: '
-                          'the limits less constraints.reference_margin_rad)')
-    speed = reference.peak_speed()
-    bad = np.flatnonzero(speed > lim.dq_max_rad_s)
-    if bad.size:
-        i = int(bad[0])
-        raise ConfigError('reference.duration_s', reference.duration_s,
-                          f'a duration giving joint {i + 1} a peak speed below {lim.dq_max_rad_s[i]} rad/s '
-                          f'(now {speed[i]:.3f}; Assumption 2)')
-
-
-def bind_reference(task, reference, config: ControllerConfig, q: np.ndarray, dq: np.ndarray) -> None:
-    """Evaluate the task at the arming state, bind the reference to it and check that the reference
-    can be followed inside the limits less constraints.reference_margin_rad (Assumption 2 with a margin
-    the tracking can honour; raises ConfigError naming what cannot)."""
-    task.evaluate(q, dq)
-    reference.arm(task.x)
-    if task.is_identity:
-        check_joint_reference(reference, config.reference_limits())
-    else:
-        check_task_reference(task, reference, q, config.reference_limits(),
-                             config.parameters['reference.check_horizon_s'])
-
-
-class SitController:
+class SitController(TrackingController):
     """One `step(t, q, dq) -> u` per tick, preallocated; telemetry stays readable after each step."""
 
     def __init__(self, config: ControllerConfig, task=None, reference=None):
         n = len(config.joint_names)
-        self.config = config
         if task is None and config.parameters['task.space'] == 'task':
             task, reference = build_task_and_reference(config)
         self.task = task if task is not None else JointSpaceTask(n)
         self.reference = reference if reference is not None else build_joint_reference(config)
         if self.task.dim != n:
             raise ConfigError('task', self.task.dim, f'a task stack of total dimension {n}')
+        self.params = np.zeros(1, dtype=params_dtype(n))
+        self.state = np.zeros(1, dtype=state_dtype(n))
+        super().__init__(config, self.params, self.state)
         lim = config.limits
         self.tbg = TimeBasedGenerator(horizons_per_component(config, self.task))
         self.constraints = ConstraintLaw(lim.q_min_rad, lim.q_max_rad, lim.dq_max_rad_s,
                                          config.gains.kappa, config.gains.margin_c,
-                                         config.gains.alpha, config.gains.beta)
-        self.limiter = InputLimiter(lim.tau_max_nm, lim.dtau_max_nm_s, config.control_period_s)
-        self.gains = np.zeros(1, dtype=law_dtype(n))
-        self.K, self.joint_scale = self.gains['K'][0], self.gains['joint_scale'][0]
+                                         config.gains.alpha, config.gains.beta, self.params, self.state)
+        self.K, self.joint_scale = self.params['K'][0], self.params['joint_scale'][0]
         self.state_filtered = np.zeros((2, n))        # rows q, dq after the measurement low-pass
+        self._q_filtered, self._dq_filtered = self.state_filtered
         self._set_gains(config)
-        self.armed = False
-        self.t_armed_s = 0.0
         self._t_prev_s = 0.0
         # telemetry, overwritten every tick: rows of one buffer the compiled tick writes
-        self._rows = np.zeros((TAU + 1, n))
+        self._rows = self.state['rows'][0]
         self.e, self.e_dot, self.eps, self.eps_dot, self.zeta, self.tau = (
             self._rows[row] for row in (E, E_DOT, EPS, EPS_DOT, ZETA, TAU))
         self.zeta_norm = 0.0
@@ -124,7 +96,6 @@ class SitController:
         self.breach_events = 0
         self.gain_capped = False
         self.replans = 0
-        self.ticks = 0
 
     def warm_up(self) -> None:
         """One tick of a scratch copy (not armed, this controller untouched), so that the compiled
@@ -139,7 +110,7 @@ class SitController:
         self.rho, self.omega = g.rho, g.omega
         self.min_margin = g.min_margin_fraction * g.omega
         self.gain_max = config.barrier_gain_max()
-        record = self.gains[0]
+        record = self.params[0]
         record['K'], record['joint_scale'] = g.K, g.joint_scale
         record['rho'], record['omega'], record['min_margin'], record['gain_max'] = (
             g.rho, g.omega, self.min_margin, self.gain_max)
@@ -147,49 +118,31 @@ class SitController:
         self.filter_gain = 1.0 - math.exp(-2.0 * math.pi * cutoff_hz * config.control_period_s) if cutoff_hz else 1.0
         self.constraints.set_gains(g.kappa, g.margin_c, g.alpha, g.beta)
 
-    @property
-    def u(self) -> np.ndarray:
-        """The last command (Nm), after saturation and rate limiting."""
-        return self.limiter.u
-
-    def arm(self, t_s: float, q: np.ndarray, dq: np.ndarray) -> None:
-        """Start the generators at t_s from the measured state: e(0), e_dot(0) latched, eps(0) = 0.
-
-        Raises ConfigError if the reference cannot be followed inside the limits (Assumption 2).
-        """
+    def _on_arm(self, t_s: float, q: np.ndarray, dq: np.ndarray) -> None:
+        """The generators start at t_s from the measured state: e(0), e_dot(0) latched, eps(0) = 0."""
         self.state_filtered[0], self.state_filtered[1] = q, dq
-        bind_reference(self.task, self.reference, self.config, q, dq)
         self.reference.evaluate(0.0)
         np.subtract(self.task.x, self.reference.x, out=self.e)
         np.subtract(self.task.x_dot, self.reference.x_dot, out=self.e_dot)
         self.tbg.start(self.e, self.e_dot)
-        self.t_armed_s = self._t_prev_s = float(t_s)
+        self._t_prev_s = float(t_s)
         self.zeta[:] = 0.0
         self.constraints.start(q, dq, self.zeta)
         self.in_breach = self.gain_capped = False
-        self.armed = True
-
-    def disarm(self) -> None:
-        """Stop commanding; the limiter forgets its history (the next command starts from zero)."""
-        self.armed = False
-        self.limiter.reset()
 
     def step(self, t_s: float, q: np.ndarray, dq: np.ndarray) -> np.ndarray:
         """One control tick at time t_s (s) from measured q (rad), dq (rad/s): returns u (Nm)."""
-        t_rel = t_s - self.t_armed_s
         dt_s = max(t_s - self._t_prev_s, 0.0)
         self._t_prev_s = t_s
         if self.filter_gain < 1.0:
             low_pass(q, dq, self.filter_gain, self.state_filtered)
-            q, dq = self.state_filtered
+            q, dq = self._q_filtered, self._dq_filtered
+        t_rel = self._observe(t_s, q, dq)
         task, tbg, con, lim = self.task, self.tbg, self.constraints, self.limiter
-        task.evaluate(q, dq)
-        self.reference.evaluate(t_rel)
         (self.zeta_norm, self.gamma, con.xi_norm, coefficient, breach, capped, lim.saturated_any,
          lim.rate_limited_any) = sit_tick(
             t_rel, dt_s, q, dq, task.stacked, self.reference.stacked, task.W, task.is_identity,
-            tbg.horizon_s, tbg.e0_stacked, tbg.r_stacked, self.gains, con.params, con.rows, self._rows,
-            lim.limits, lim.state)
+            tbg.horizon_s, tbg.e0_stacked, tbg.r_stacked, self.params, self.state)
         if breach:
             self.breach_ticks += 1
             self.breach_events += not self.in_breach
@@ -231,15 +184,14 @@ def low_pass(q, dq, gain, filtered):
 
 @kernel
 def sit_tick(t_rel_s, dt_s, q, dq, x_stacked, xr_stacked, W, w_is_identity, horizon_s, e0_stacked, r_stacked,
-             gains, constraint_params, constraint_rows, rows, limits, limiter_state):
-    """One tick of the law (module docstring), in place; rows [E ... TAU] = [e; e_dot; eps; eps_dot; zeta; tau].
-    gains, constraint_params, limits, limiter_state: records (law_dtype, constraints.params_dtype,
-    saturation.limits_dtype, saturation.state_dtype). Returns (|zeta|, gamma, |xi|, the coefficient c used,
-    whether the denominator was floored (a breach), whether c was capped at c_max, any joint saturated,
-    any joint rate-limited)."""
+             params, state):
+    """One tick of the law (module docstring), in place. params, state: records of params_dtype,
+    state_dtype; state.rows [E ... TAU] = [e; e_dot; eps; eps_dot; zeta; tau]. Returns (|zeta|, gamma,
+    |xi|, the coefficient c used, whether the denominator was floored (a breach), whether c was capped
+    at c_max, any joint saturated, any joint rate-limited)."""
     tbg_offset(t_rel_s, horizon_s, e0_stacked, r_stacked)
-    g = gains[0]
-    K, joint_scale = g.K, g.joint_scale
+    g = params[0]
+    K, joint_scale, rows = g.K, g.joint_scale, state[0].rows
     n = q.size
     eps_sq = eps_dot_sq = zeta_sq = 0.0
     for i in range(n):
@@ -253,7 +205,7 @@ def sit_tick(t_rel_s, dt_s, q, dq, x_stacked, xr_stacked, W, w_is_identity, hori
         eps_dot_sq += eps_dot * eps_dot
         zeta_sq += zeta * zeta
     zeta_row = rows[ZETA]
-    xi_norm, _ = constraint_tick(q, dq, zeta_row, dt_s, False, constraint_params, constraint_rows)
+    xi_norm, _ = constraint_tick(q, dq, zeta_row, dt_s, False, params, state[0].constraint_rows)
     zeta_norm = math.sqrt(zeta_sq)
     margin = g.omega - zeta_norm
     breach = margin < g.min_margin
@@ -273,5 +225,5 @@ def sit_tick(t_rel_s, dt_s, q, dq, x_stacked, xr_stacked, W, w_is_identity, hori
             for j in range(n):
                 w_zeta += W[i, j] * zeta_row[j]
         rows[TAU, i] = -coefficient * (joint_scale[i] * w_zeta)
-    any_saturated, any_rate_limited = limit_input(rows[TAU], limits, limiter_state)
+    any_saturated, any_rate_limited = limit_input(rows[TAU], params, state)
     return zeta_norm, gamma, xi_norm, coefficient, breach, capped, any_saturated, any_rate_limited

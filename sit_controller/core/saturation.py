@@ -27,10 +27,13 @@ class InputLimiter:
     NaN is replaced by 0 and marked saturated, so u is always finite, bounded and rate-limited.
     """
 
-    def __init__(self, tau_max_nm: np.ndarray, dtau_max_nm_s: np.ndarray, period_s: float):
+    def __init__(self, tau_max_nm: np.ndarray, dtau_max_nm_s: np.ndarray, period_s: float,
+                 params: np.ndarray | None = None, state: np.ndarray | None = None):
+        """params, state: records with (at least) the fields of PARAM_FIELDS, STATE_FIELDS to live in
+        (a controller's one record, so that its kernel takes one argument); default: records of our own."""
         n = len(tau_max_nm)
-        self.limits = np.zeros(1, dtype=limits_dtype(n))      # the kernel's parameters, by name
-        self.state = np.zeros(1, dtype=state_dtype(n))        # the kernel's state, by name
+        self.limits = np.zeros(1, dtype=np.dtype(param_fields(n))) if params is None else params
+        self.state = np.zeros(1, dtype=np.dtype(state_fields(n))) if state is None else state
         self.tau_max_nm, self.du_max_nm = self.limits['tau_max_nm'][0], self.limits['du_max_nm'][0]
         self.tau_max_nm[:] = tau_max_nm
         self.du_max_nm[:] = np.asarray(dtau_max_nm_s, dtype=float) * period_s
@@ -54,22 +57,23 @@ class InputLimiter:
         return self.u
 
 
-def limits_dtype(n: int) -> np.dtype:
-    """The limiter's parameters as one record: tau_max_nm, du_max_nm (n each)."""
-    return np.dtype([('tau_max_nm', 'f8', (n,)), ('du_max_nm', 'f8', (n,))])
+def param_fields(n: int) -> list:
+    """The limiter's parameters, record fields read by name: tau_max_nm, du_max_nm (n each)."""
+    return [('tau_max_nm', 'f8', (n,)), ('du_max_nm', 'f8', (n,))]
 
 
-def state_dtype(n: int) -> np.dtype:
-    """The limiter's state as one record: the last command u (Nm) and the masks of the last tick (0/1:
-    numba records hold no bool arrays; InputLimiter shows them as bool views)."""
-    return np.dtype([('u', 'f8', (n,)), ('saturated', 'u1', (n,)), ('rate_limited', 'u1', (n,))])
+def state_fields(n: int) -> list:
+    """The limiter's state, record fields read by name: the last command u (Nm) and the masks of the
+    last tick (0/1: numba records hold no bool arrays; InputLimiter shows them as bool views)."""
+    return [('u', 'f8', (n,)), ('saturated', 'u1', (n,)), ('rate_limited', 'u1', (n,))]
 
 
 @kernel
 def limit_input(tau, limits, state):
     """In place, per joint i: c = clip(tau_i, -tau_max_i, tau_max_i) (NaN -> 0, marked saturated),
     u_i = clip(c, u_i - du_max_i, u_i + du_max_i) against the previous u_i; the masks say which acted.
-    `limits`, `state`: records of limits_dtype, state_dtype. Returns (any saturated, any rate-limited)."""
+    `limits`, `state`: records with the fields of param_fields, state_fields.
+    Returns (any saturated, any rate-limited)."""
     tau_max_nm, du_max_nm = limits[0].tau_max_nm, limits[0].du_max_nm
     u, saturated, rate_limited = state[0].u, state[0].saturated, state[0].rate_limited
     any_saturated = any_rate_limited = False

@@ -1,0 +1,115 @@
+"""The controller protocol of the core (arm / step / disarm / u / armed) and the part every controller
+shares: the scenario's task and reference bound at arming (Assumption 2 checked), the input limiter,
+the tick's task evaluation. SitController (core.law) and the baselines (core.baselines) are
+TrackingControllers; the ROS node, the experiment runner and the replay only use the protocol.
+"""
+from __future__ import annotations
+
+from typing import Protocol, runtime_checkable
+
+import numpy as np
+
+from sit_controller.core.config import ConfigError, ControllerConfig, Limits
+from sit_controller.core.references import QuinticJointReference
+from sit_controller.core.saturation import InputLimiter
+from sit_controller.core.task_space import check_task_reference
+
+
+@runtime_checkable
+class Controller(Protocol):
+    """arm(t, q, dq) once at the first valid state, then step(t, q, dq) -> u (Nm) every tick until
+    disarm(); `u` is the last command (after saturation and rate limiting), `armed` whether it commands."""
+
+    armed: bool
+    t_armed_s: float
+
+    @property
+    def u(self) -> np.ndarray: ...
+
+    def arm(self, t_s: float, q: np.ndarray, dq: np.ndarray) -> None: ...
+
+    def step(self, t_s: float, q: np.ndarray, dq: np.ndarray) -> np.ndarray: ...
+
+    def disarm(self) -> None: ...
+
+
+def build_joint_reference(config: ControllerConfig) -> QuinticJointReference:
+    """The joint reference described by the `reference.*` parameters."""
+    p = config.parameters
+    start = p['reference.start_rad'] if p['reference.start_rad'].size else None
+    goal = p['reference.goal_rad'] if p['reference.goal_rad'].size and p['reference.type'] == 'quintic' else None
+    return QuinticJointReference(start, goal, p['reference.duration_s'], len(config.joint_names))
+
+
+def check_joint_reference(reference: QuinticJointReference, lim: Limits) -> None:
+    """Assumption 2 for an armed joint quintic: positions inside the limits, peak speeds below dq_max."""
+    lo, hi = reference.extremes()
+    bad = np.flatnonzero((lo < lim.q_min_rad) | (hi > lim.q_max_rad))
+    if bad.size:
+        i = int(bad[0])
+        raise ConfigError(f'reference (joint {i + 1})', [float(lo[i]), float(hi[i])],
+                          f'positions inside [{lim.q_min_rad[i]:.4f}, {lim.q_max_rad[i]:.4f}] rad (Assumption 2: '
+                          'the limits less constraints.reference_margin_rad)')
+    speed = reference.peak_speed()
+    bad = np.flatnonzero(speed > lim.dq_max_rad_s)
+    if bad.size:
+        i = int(bad[0])
+        raise ConfigError('reference.duration_s', reference.duration_s,
+                          f'a duration giving joint {i + 1} a peak speed below {lim.dq_max_rad_s[i]} rad/s '
+                          f'(now {speed[i]:.3f}; Assumption 2)')
+
+
+def bind_reference(task, reference, config: ControllerConfig, q: np.ndarray, dq: np.ndarray) -> None:
+    """Evaluate the task at the arming state, bind the reference to it and check that the reference
+    can be followed inside the limits less constraints.reference_margin_rad (Assumption 2 with a margin
+    the tracking can honour; raises ConfigError naming what cannot)."""
+    task.evaluate(q, dq)
+    reference.arm(task.x)
+    if task.is_identity:
+        check_joint_reference(reference, config.reference_limits())
+    else:
+        check_task_reference(task, reference, q, config.reference_limits(),
+                             config.parameters['reference.check_horizon_s'])
+
+
+class TrackingController:
+    """The shared part of the Controller protocol. Subclasses set `task` and `reference` before calling
+    __init__, start their own state in `_on_arm` and compute their command in `step`, which begins with
+    `t_rel = self._observe(t_s, q, dq)`."""
+
+    def __init__(self, config: ControllerConfig, params: np.ndarray | None = None, state: np.ndarray | None = None):
+        """params, state: records for the limiter to live in (InputLimiter), if the subclass has them."""
+        self.config = config
+        lim = config.limits
+        self.limiter = InputLimiter(lim.tau_max_nm, lim.dtau_max_nm_s, config.control_period_s, params, state)
+        self.armed = False
+        self.t_armed_s = 0.0
+        self.ticks = 0
+
+    @property
+    def u(self) -> np.ndarray:
+        """The last command (Nm), after saturation and rate limiting."""
+        return self.limiter.u
+
+    def arm(self, t_s: float, q: np.ndarray, dq: np.ndarray) -> None:
+        """Bind the reference to the measured state at t_s (raises ConfigError if it cannot be followed
+        inside the limits, Assumption 2), then start the controller's own state."""
+        bind_reference(self.task, self.reference, self.config, q, dq)
+        self.t_armed_s = float(t_s)
+        self._on_arm(t_s, q, dq)
+        self.armed = True
+
+    def disarm(self) -> None:
+        """Stop commanding; the limiter forgets its history (the next command starts from zero)."""
+        self.armed = False
+        self.limiter.reset()
+
+    def _observe(self, t_s: float, q: np.ndarray, dq: np.ndarray) -> float:
+        """Evaluate the task at (q, dq) and the reference at t_s - t_armed_s; returns that time (s)."""
+        t_rel = t_s - self.t_armed_s
+        self.task.evaluate(q, dq)
+        self.reference.evaluate(t_rel)
+        return t_rel
+
+    def _on_arm(self, t_s: float, q: np.ndarray, dq: np.ndarray) -> None:
+        raise NotImplementedError
