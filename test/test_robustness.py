@@ -9,7 +9,7 @@ from strategies import valid_gains
 
 from sit_controller.core.config import ConfigError, ControllerConfig
 from sit_controller.core.law import SitController
-from sit_controller.experiment.metrics import summarize
+from sit_controller.experiment.metrics import summarize, within_tolerance
 from sit_controller.experiment.runner import run_in_process
 from sit_controller.experiment.scenario import load_scenario
 
@@ -39,7 +39,7 @@ def test_pushes_after_T_recover_within_T_before_the_next(name):
     """Each push ends with the error back within tolerance at most T after it ends (and before the next)."""
     scenario, rec, summary = run(name)
     assert_inside_limits(summary)
-    error = np.linalg.norm(rec['e'], axis=1)
+    inside = within_tolerance(rec, scenario.tolerance)            # every task within its own tolerance
     pulses = scenario.plant['wrench_pulses']
     ends = [p['start_s'] + p['duration_s'] for p in pulses]
     nexts = [p['start_s'] for p in pulses[1:]] + [scenario.duration_s]
@@ -48,7 +48,7 @@ def test_pushes_after_T_recover_within_T_before_the_next(name):
         if end_s < rec.horizon_s:
             continue                                     # a push in the transient: checked at the end
         window = (rec.t_s >= end_s) & (rec.t_s < next_s)
-        above = np.flatnonzero(error[window] >= scenario.tolerance)
+        above = np.flatnonzero(~inside[window])
         back_s = rec.t_s[window][above[-1] + 1] - end_s if above.size else 0.0
         assert above.size == 0 or above[-1] + 1 < window.sum(), f'not back before the push at {next_s} s'
         assert back_s <= min(rec.horizon_s, next_s - end_s)
@@ -56,7 +56,7 @@ def test_pushes_after_T_recover_within_T_before_the_next(name):
     assert checked >= 3
     assert summary['replans'] >= 3                     # the gain bound acted on the pushes
     assert summary['recovered_within_s'] is not None and summary['recovered_within_s'] <= rec.horizon_s
-    assert summary['final_err'] < scenario.tolerance
+    assert within_tolerance(rec, scenario.tolerance)[rec.t_s >= rec.t_s[-1] - 1.0].all()
 
 
 def test_pushes_during_the_transient_recover_within_T():

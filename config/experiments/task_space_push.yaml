@@ -1,11 +1,10 @@
 # Case b (T = 1.5 s) with flange pushes: 70 N during the transient, then 100 N and 150 N for 0.3 s and
 # 40 N held for 2 s after T. The 150 N push is along (1, 0, -1) / sqrt 2, where the static joint torque
 # J^T F stays below half of tau_max (along x it would need 16 Nm on joint 6, whose limit is 12 Nm).
-# Tolerance 5 mm: the hypotrochoid is tracked to about 2-3 mm (the stacked error norm).
 scenario:
   name: task_space_push
   duration_s: 9.5
-  tolerance: 0.005
+  tolerance: {position_m: 0.002, posture: 0.002, joints_rad: 0.002}   # per task, each in its own unit (as case b)
   initial_position_offset_m: [0.0, 0.0, 0.26]
   seed: 0
 controller:

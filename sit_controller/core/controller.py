@@ -75,13 +75,15 @@ def bind_reference(task, reference, config: ControllerConfig, q: np.ndarray, dq:
 class TrackingController:
     """The shared part of the Controller protocol. Subclasses set `task` and `reference` before calling
     __init__, start their own state in `_on_arm` and compute their command in `step`, which begins with
-    `t_rel = self._observe(t_s, q, dq)`."""
+    `t_rel = self._observe(t_s, q, dq)`. `tracked` is the reference object evaluated on every tick
+    (`reference`, or a wrapper that evaluates it)."""
 
     def __init__(self, config: ControllerConfig, params: np.ndarray | None = None, state: np.ndarray | None = None):
         """params, state: records for the limiter to live in (InputLimiter), if the subclass has them."""
         self.config = config
         lim = config.limits
         self.limiter = InputLimiter(lim.tau_max_nm, lim.dtau_max_nm_s, config.control_period_s, params, state)
+        self.tracked = self.reference
         self.armed = False
         self.t_armed_s = 0.0
         self.ticks = 0
@@ -105,10 +107,10 @@ class TrackingController:
         self.limiter.reset()
 
     def _observe(self, t_s: float, q: np.ndarray, dq: np.ndarray) -> float:
-        """Evaluate the task at (q, dq) and the reference at t_s - t_armed_s; returns that time (s)."""
+        """Evaluate the task at (q, dq) and the tracked reference at t_s - t_armed_s; returns that time (s)."""
         t_rel = t_s - self.t_armed_s
         self.task.evaluate(q, dq)
-        self.reference.evaluate(t_rel)
+        self.tracked.evaluate(t_rel)
         return t_rel
 
     def _on_arm(self, t_s: float, q: np.ndarray, dq: np.ndarray) -> None:

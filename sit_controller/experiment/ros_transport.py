@@ -9,45 +9,26 @@ in-process run (noise off: same numbers up to float rounding of the stamps).
 """
 from __future__ import annotations
 
-import os
-import signal
-import subprocess
-import sys
 import time
 from pathlib import Path
 
 import numpy as np
 import yaml
 
-from sit_controller.ros import cdr, telemetry
+from sit_controller.core.config import CONTROLLER_NODE_NAME
 from sit_controller.experiment.metrics import disturbance_end_s
-from sit_controller.experiment.recording import Recording
-from sit_controller.experiment.scenario import CONTROLLER_NODE_NAME, Scenario
+from sit_controller.experiment.recording import Recording, recording_for
+from sit_controller.experiment.scenario import Scenario
+from sit_controller.ros import cdr, processes, telemetry
 from sit_controller.ros.params import ros_parameters_document
 
 BRIDGE_NODE_NAME = 'sim_bridge'
 TELEMETRY_TOPIC = f'/{CONTROLLER_NODE_NAME}/telemetry'
 PLANT_DT_S = 0.001
-DOMAIN_ENV = 'SIT_ROS_DOMAIN_ID'
 
 
 class RosTransportError(RuntimeError):
     """The ROS run could not start or did not deliver a complete, contiguous run."""
-
-
-def ros_environment(domain_id: int) -> dict[str, str]:
-    """The environment of a node process: its domain, localhost-only discovery."""
-    env = dict(os.environ)
-    env['ROS_DOMAIN_ID'] = str(domain_id)
-    env['ROS_AUTOMATIC_DISCOVERY_RANGE'] = 'LOCALHOST'
-    env.pop('ROS_LOCALHOST_ONLY', None)       # deprecated in Jazzy; the range above replaces it
-    env['PYTHONUNBUFFERED'] = '1'
-    return env
-
-
-def default_domain_id() -> int:
-    """$SIT_ROS_DOMAIN_ID, else one of 50..99 from the pid (tests use 1..49)."""
-    return int(os.environ.get(DOMAIN_ENV, 50 + os.getpid() % 50))
 
 
 def controller_parameters(scenario: Scenario) -> dict:
@@ -81,45 +62,22 @@ def bridge_parameters(scenario: Scenario, results_path: Path | None = None) -> d
     return ros_parameters_document(BRIDGE_NODE_NAME, flat)
 
 
-class _Process:
-    """A node subprocess in its own process group, logging to a file; stop() always cleans up."""
-
-    def __init__(self, name: str, argv: list[str], env: dict, log_dir: Path):
-        self.name = name
-        self.log_path = log_dir / f'{name}.log'
-        self._log = self.log_path.open('w')
-        self.proc = subprocess.Popen(argv, env=env, stdout=self._log, stderr=subprocess.STDOUT,
-                                     start_new_session=True)
-
-    def alive(self) -> bool:
-        return self.proc.poll() is None
-
-    def stop(self, timeout_s: float = 10.0) -> int | None:
-        """SIGINT, then SIGKILL of the process group after timeout_s; returns the exit code."""
-        if self.alive():
-            self.proc.send_signal(signal.SIGINT)
-            try:
-                self.proc.wait(timeout_s)
-            except subprocess.TimeoutExpired:
-                os.killpg(self.proc.pid, signal.SIGKILL)
-                self.proc.wait()
-        self._log.close()
-        return self.proc.returncode
-
-    def tail(self, lines: int = 15) -> str:
-        self._log.flush()
-        return '\n'.join(self.log_path.read_text(errors='replace').splitlines()[-lines:])
+def _start_node(name: str, module: str, params_file: Path, env: dict, work_dir: Path) -> processes.NodeProcess:
+    return processes.NodeProcess(name, processes.node_argv(module, ['--params-file', str(params_file)]), env,
+                                 work_dir / f'{name}.log')
 
 
-def _node_argv(module: str, params_file: Path) -> list[str]:
-    return [sys.executable, '-m', module, '--ros-args', '--params-file', str(params_file)]
+BUDGET_OVER_DURATION_S = 60.0     # the whole run, start-up to stopped nodes, ends within duration + this
+STOP_RESERVE_S = 10.0             # of which kept for stopping the two nodes (SIGINT, then SIGKILL)
 
 
 def run_over_ros(scenario: Scenario, work_dir: Path, *, domain_id: int | None = None,
                  timeout_s: float | None = None, bridge_results: Path | None = None) -> tuple[Recording, float, dict]:
     """Run the scenario over ROS; returns (recording, wall time of the loop (s), extras).
 
-    work_dir receives the two parameter files and the two node logs. Raises RosTransportError.
+    Every wait is bounded by one deadline: the run ends (complete, or RosTransportError naming what
+    it was waiting for and how far it got) within timeout_s (default duration + 60 s) of wall time,
+    the nodes stopped included. work_dir receives the two parameter files and the two node logs.
     """
     import rclpy
     from rclpy.context import Context
@@ -128,9 +86,10 @@ def run_over_ros(scenario: Scenario, work_dir: Path, *, domain_id: int | None = 
     from diagnostic_msgs.msg import DiagnosticArray
     from std_msgs.msg import Float64MultiArray
 
-    domain_id = default_domain_id() if domain_id is None else domain_id
+    domain_id = processes.domain_id('experiment') if domain_id is None else domain_id
     ticks = int(round(scenario.duration_s / PLANT_DT_S))
-    timeout_s = 120.0 + 20.0 * scenario.duration_s if timeout_s is None else timeout_s
+    timeout_s = scenario.duration_s + BUDGET_OVER_DURATION_S if timeout_s is None else timeout_s
+    run_deadline = time.monotonic() + timeout_s - STOP_RESERVE_S
     work_dir = Path(work_dir)
     work_dir.mkdir(parents=True, exist_ok=True)
     files = {}
@@ -138,9 +97,8 @@ def run_over_ros(scenario: Scenario, work_dir: Path, *, domain_id: int | None = 
                            ('bridge', bridge_parameters(scenario, bridge_results))):
         files[name] = work_dir / f'{name}_params.yaml'
         files[name].write_text(yaml.safe_dump(document, sort_keys=False))
-    env = ros_environment(domain_id)
-    os.environ['ROS_AUTOMATIC_DISCOVERY_RANGE'] = 'LOCALHOST'    # this process's participant too
-    os.environ.pop('ROS_LOCALHOST_ONLY', None)
+    env = processes.ros_environment(domain_id)
+    processes.use_localhost_discovery()          # this process's participant too
 
     context = Context()
     rclpy.init(context=context, domain_id=domain_id)
@@ -159,33 +117,44 @@ def run_over_ros(scenario: Scenario, work_dir: Path, *, domain_id: int | None = 
     node.create_subscription(DiagnosticArray, '/diagnostics', on_diagnostics, 10)
     executor = SingleThreadedExecutor(context=context)
     executor.add_node(node)
-    processes: list[_Process] = []
+    nodes: list[processes.NodeProcess] = []
 
-    def spin_until(condition, limit_s: float, what: str) -> None:
-        deadline = time.monotonic() + limit_s
+    def spin_until(condition, limit_s: float, what) -> None:
+        """Spin until condition(), a node exits, limit_s or the run's deadline; `what()` says what and how far."""
+        entered = time.monotonic()
+        deadline = min(entered + limit_s, run_deadline)
         while not condition():
-            for p in processes:
+            for p in nodes:
                 if not p.alive():
-                    raise RosTransportError(f'{p.name} exited with {p.proc.returncode} while {what}:\n{p.tail()}')
+                    raise RosTransportError(f'{p.name} exited with {p.returncode} while {what()}:\n{p.tail()}')
             if time.monotonic() > deadline:
-                raise RosTransportError(f'timed out after {limit_s:.0f} s {what}')
+                budget = '' if deadline < run_deadline else \
+                    f' (the run is bounded by duration + {BUDGET_OVER_DURATION_S:.0f} s = {timeout_s:.0f} s)'
+                raise RosTransportError(f'timed out after {time.monotonic() - entered:.0f} s {what()}{budget}')
             executor.spin_once(timeout_sec=0.05)
 
+    def receiving() -> str:
+        elapsed_s = time.monotonic() - started
+        rtf = len(rows) * PLANT_DT_S / elapsed_s if elapsed_s > 0 else 0.0
+        return (f'receiving {ticks} telemetry ticks: {len(rows)} received, real-time factor {rtf:.2f}, bridge '
+                f"at sim time {bridge_status.get('sim_time_s', '?')} s (a loaded machine runs lockstep slower "
+                'than real time)')
+
     try:
-        processes.append(_Process('controller', _node_argv('sit_controller.ros.controller_node', files['controller']),
-                                  env, work_dir))
+        nodes.append(_start_node('controller', 'sit_controller.ros.controller_node', files['controller'], env,
+                                 work_dir))
         # the telemetry must be matched before the first state exists: start the bridge after
-        spin_until(lambda: subscription.get_publisher_count() >= 1, 60.0, 'waiting for the controller')
+        spin_until(lambda: subscription.get_publisher_count() >= 1, timeout_s, lambda: 'waiting for the controller')
         settle = time.monotonic() + 0.3
-        spin_until(lambda: time.monotonic() > settle, 5.0, 'letting discovery settle')
+        spin_until(lambda: time.monotonic() > settle, 5.0, lambda: 'letting discovery settle')
         started = time.monotonic()
-        processes.append(_Process('bridge', _node_argv('sim_bridge.bridge_node', files['bridge']), env, work_dir))
-        spin_until(lambda: len(rows) >= ticks, timeout_s, f'receiving {ticks} telemetry ticks')
+        nodes.append(_start_node('bridge', 'sim_bridge.bridge_node', files['bridge'], env, work_dir))
+        spin_until(lambda: len(rows) >= ticks, timeout_s, receiving)
         wall_time_s = time.monotonic() - started
         diagnostics_seen = time.monotonic() + 1.5      # the bridge's last diagnostics (lockstep misses)
-        spin_until(lambda: time.monotonic() > diagnostics_seen, 5.0, 'reading the bridge diagnostics')
+        spin_until(lambda: time.monotonic() > diagnostics_seen, 5.0, lambda: 'reading the bridge diagnostics')
     finally:
-        codes = {p.name: p.stop() for p in reversed(processes)}
+        codes = {p.name: p.stop(STOP_RESERVE_S / 2 - 1.0) for p in reversed(nodes)}
         executor.shutdown()
         node.destroy_node()
         rclpy.shutdown(context=context)
@@ -199,10 +168,7 @@ def run_over_ros(scenario: Scenario, work_dir: Path, *, domain_id: int | None = 
                                 f't = {t_state[first_bad]:.6f} s); a state or its telemetry was lost')
     t_s, series = telemetry.recording_series(data)
     config = scenario.controller_config()
-    recording = Recording(t_s=t_s, series=series, q_min_rad=config.limits.q_min_rad,
-                          q_max_rad=config.limits.q_max_rad, dq_max_rad_s=config.limits.dq_max_rad_s,
-                          tau_max_nm=config.limits.tau_max_nm, omega=config.gains.omega,
-                          horizon_s=float(config.horizons_s.max()), eps_bound=config.theorem_error_bound())
+    recording = recording_for(config, t_s, series)
     extras = {'transport': 'ros', 'ros_domain_id': domain_id,
               'real_time_factor': scenario.duration_s / wall_time_s if wall_time_s > 0 else None,
               'lockstep_misses': int(bridge_status['lockstep_misses']) if 'lockstep_misses' in bridge_status else None,
