@@ -64,12 +64,15 @@ def test_set_parameters_live_refused_out_of_range_and_read_only(ros_domain):
         assert rho_seen(rows[-1].data) == pytest.approx(6.0)
         u_before = commands[-1].data[1]
 
-        result, = probe.set_parameters('sit_controller', {'gains.rho': 12.0})
+        result, = probe.set_parameters('sit_controller', {'gains.rho': 3.0})   # (a larger rho puts a(t) on its bound)
         assert result.successful, result.reason
         n = len(rows)
         assert wait_for(lambda: len(rows) > n + 30)
-        assert rho_seen(rows[n].data) == pytest.approx(12.0)     # the very next tick
-        assert abs(commands[-1].data[1]) > 1.5 * abs(u_before)
+        assert rho_seen(rows[n].data) == pytest.approx(3.0)      # the very next tick
+        assert abs(commands[-1].data[1]) < 0.8 * abs(u_before)
+        # outside the admissible set (the nominal damping beyond the sampled-data bound)
+        result, = probe.set_parameters('sit_controller', {'gains.rho': 12.0})
+        assert not result.successful and 'gains.rho' in result.reason and 'sampled-data' in result.reason
 
         # out of range, scalar (rclpy checks the FloatingPointRange) and array (our ConfigError)
         result, = probe.set_parameters('sit_controller', {'gains.rho': 1e9})
@@ -79,17 +82,17 @@ def test_set_parameters_live_refused_out_of_range_and_read_only(ros_domain):
         assert 'gains.K' in result.reason and '[0.1, 500.0]' in result.reason
         # a batch with one bad value changes nothing
         # an atomic batch with one bad value (omega below the current |zeta|) changes nothing
-        result = probe.set_parameters_atomically('sit_controller', {'gains.rho': 3.0, 'gains.omega': 0.01})
+        result = probe.set_parameters_atomically('sit_controller', {'gains.rho': 0.01, 'gains.omega': 0.01})
         assert not result.successful and 'gains.omega' in result.reason and 'zeta' in result.reason
         # read-only
         result, = probe.set_parameters('sit_controller', {'limits.tau_max_nm': [10.0] * 7})
         assert not result.successful and 'read-only' in result.reason
         values = probe.get_parameters('sit_controller', ['gains.rho', 'gains.K', 'limits.tau_max_nm'])
-        assert values['gains.rho'] == 12.0 and list(values['gains.K']) == [25.0] * 7
+        assert values['gains.rho'] == 3.0 and list(values['gains.K']) == [25.0] * 7
         assert list(values['limits.tau_max_nm'])[0] == 87.0
         n = len(rows)
         assert wait_for(lambda: len(rows) > n + 5)
-        assert rho_seen(rows[-1].data) == pytest.approx(12.0)
+        assert rho_seen(rows[-1].data) == pytest.approx(3.0)
     finally:
         feeder.stop()
 
