@@ -9,7 +9,7 @@ from hypothesis import HealthCheck, given, settings
 from hypothesis import strategies as st
 from strategies import valid_gains
 
-from sit_controller.core.config import ControllerConfig
+from sit_controller.core.config import ConfigError, ControllerConfig
 from sit_controller.core.law import SitController
 from sit_controller.ros.state_input import (
     ACCEPTED, FAULT, IGNORE, RESTART, STEP, VERDICTS, ZERO, Reporter, StateInput, stamp_s)
@@ -274,6 +274,10 @@ def test_node_handling_with_the_core_commands_finite_bounded_rate_limited(params
             if verdict.action != RESTART:
                 continue
         if not controller.armed:
-            controller.arm(r.t_s, r.q, r.dq)
+            try:
+                controller.arm(r.t_s, r.q, r.dq)
+            except ConfigError:        # e.g. a hold reference within the reference margin of a limit:
+                send(np.zeros(7), reaction_zero=True)   # the node sends zero and waits (supervisor)
+                continue
         with np.errstate(all='ignore'):
             send(controller.step(r.t_s, r.q, r.dq))
