@@ -7,7 +7,6 @@ node does (docs/safety.md): ignored states are not answered, a fault disarms and
 from pathlib import Path
 
 import numpy as np
-from rclpy.qos import QoSProfile
 from sensor_msgs.msg import JointState
 
 from sit_controller.bag.controller_log import ControllerLog, parameters_file
@@ -15,10 +14,11 @@ from sit_controller.bag.replay import offline_replay
 from sit_controller.core.config import ControllerConfig
 from sit_controller.core.law import SitController
 from sit_controller.models import HOME_Q, JOINT_NAMES
+from sit_controller.paths import config_dir
 from sit_controller.ros import telemetry
 from sit_controller.ros.state_input import IGNORE, STEP, StateInput
 
-CONTROLLER_PARAMS = Path(__file__).resolve().parents[1] / 'config' / 'controller_joint_space.yaml'
+CONTROLLER_PARAMS = config_dir() / 'controller_joint_space.yaml'
 
 
 def joint_state(k: int, q, dq, names=JOINT_NAMES) -> JointState:
@@ -64,7 +64,7 @@ def write_run(bag: Path) -> tuple[dict, int]:
             controller.disarm()
             if judge.t_s >= 0.2 and judge.clear_fault() is None:      # ~/rearm once the arm is safe again
                 counts['faults_cleared'] = counts.get('faults_cleared', 0) + 1
-                controller.arm(judge.t_s, judge.q, judge.dq)
+                controller.arm(judge.t_s, judge.q, judge.dq, from_present=True)   # as the node re-arms
             continue
         if not controller.armed:
             controller.arm(judge.t_s, judge.q, judge.dq)

@@ -8,11 +8,11 @@ from hypothesis import given, settings
 from hypothesis import strategies as st
 
 pytest.importorskip('rclpy')
-from rclpy.serialization import deserialize_message, serialize_message  # noqa: E402
-from sensor_msgs.msg import JointState  # noqa: E402
-from std_msgs.msg import Float64MultiArray, MultiArrayDimension  # noqa: E402
+from rclpy.serialization import deserialize_message, serialize_message
+from sensor_msgs.msg import JointState
+from std_msgs.msg import Float64MultiArray, MultiArrayDimension
 
-from sit_controller.ros import cdr  # noqa: E402
+from sit_controller.ros import cdr
 
 NAMES = [f'fr3_joint{i}' for i in range(1, 8)]
 
@@ -37,7 +37,7 @@ LIVE = cdr.JointStateDecoder()           # one decoder across examples, as in th
 def _rclpy(raw: bytes, msg_type):
     try:
         return deserialize_message(raw, msg_type)
-    except Exception:                    # rclpy's deserializer refuses it too
+    except Exception:  # noqa: BLE001  rclpy's deserializer refuses it too (its exception types vary)
         return None
 
 

@@ -1,11 +1,11 @@
 """Issue 12 in process: pushes, measurement noise, goals near the limits and any admissible gains keep
 the arm inside its limits; after a push the error is back within tolerance within T."""
+import dataclasses
 from pathlib import Path
 
 import numpy as np
 import pytest
 from hypothesis import HealthCheck, given, settings
-from strategies import valid_gains
 
 from sit_controller.core.config import ConfigError, ControllerConfig
 from sit_controller.core.law import SitController
@@ -13,13 +13,14 @@ from sit_controller.experiment.metrics import summarize, within_tolerance
 from sit_controller.experiment.runner import run_in_process
 from sit_controller.experiment.scenario import load_scenario
 
+from strategies import valid_gains
+
 SCENARIOS = Path(__file__).resolve().parents[1] / 'config' / 'experiments'
 
 
 def run(name: str, **changes):
     scenario = load_scenario(SCENARIOS / f'{name}.yaml')
     if changes:
-        import dataclasses
         scenario = dataclasses.replace(scenario, **changes)
     recording, wall_s = run_in_process(scenario)
     summary = summarize(recording, scenario=scenario.name, controller='sit', tolerance=scenario.tolerance,
@@ -117,7 +118,6 @@ def test_gains_outside_the_admissible_set_are_refused_at_start_and_live(changes)
 @given(params=valid_gains)
 def test_any_admissible_gains_run_case_a_inside_the_limits(params):
     """Gains drawn from the admissible set (strategies.valid_gains), case a in the plant for 2 s."""
-    import dataclasses
     scenario = load_scenario(SCENARIOS / 'joint_space.yaml')
     flat = {**scenario.controller_parameters, **{k: v for k, v in params.items() if k != 'tbg.T_s'}}
     scenario = dataclasses.replace(scenario, controller_parameters=flat, duration_s=2.0)

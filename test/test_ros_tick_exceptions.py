@@ -7,13 +7,15 @@ import threading
 import pytest
 import rclpy
 from rclpy.context import Context
-from ros_helpers import CONTROLLER_PARAMS, HOME_Q, JOINTS, Probe, next_domain_id, wait_for
 from sensor_msgs.msg import JointState
 from std_msgs.msg import Float64MultiArray
 from std_srvs.srv import Trigger
 
 from sit_controller.ros import controller_node, rt
 
+from ros_helpers import CONTROLLER_PARAMS, HOME_Q, JOINTS, Probe, next_domain_id, wait_for
+
+pytestmark = pytest.mark.ros          # starts ROS processes / contexts (make test-fast skips)
 Q_OFF = list(HOME_Q)
 Q_OFF[1] += 0.005
 ZERO = [0.0] * 7
@@ -21,7 +23,7 @@ ZERO = [0.0] * 7
 
 @pytest.mark.parametrize('executor', ['fast', 'stock'])
 def test_exception_in_a_tick_commands_zero_is_latched_and_the_loop_goes_on(executor, monkeypatch):
-    monkeypatch.setattr(rt, 'tune_process', lambda: {})      # no gc.freeze / switch interval in pytest
+    monkeypatch.setattr(rt, 'tune_process', dict)      # no gc.freeze / switch interval in pytest
     domain_id = next_domain_id()
     probe = Probe(domain_id)
     context = Context()

@@ -3,16 +3,20 @@ reports it); the controller killed (the bridge stops like the robot, recovers th
 ~/error_recovery); the controller restarted while the bridge runs (re-arms cleanly from the current
 state: first command 0, then rate-limited, no torque jump). The controller runs on the wall clock,
 like on the real robot (stamps are the robot's, staleness is judged on the node clock)."""
+import itertools
 import signal
 
-from ros_helpers import CONTROLLER_PARAMS, diagnostics_values, ros_domain, wait_for  # noqa: F401
+import pytest
+from diagnostic_msgs.msg import DiagnosticArray
+from std_msgs.msg import Float64MultiArray
+from std_srvs.srv import Trigger
 
-from diagnostic_msgs.msg import DiagnosticArray  # noqa: E402
-from std_msgs.msg import Float64MultiArray  # noqa: E402
-from std_srvs.srv import Trigger  # noqa: E402
+from sit_controller.bag.reader import BagReader
+from sit_controller.ros import telemetry
 
-from sit_controller.ros import telemetry  # noqa: E402
-from sit_controller.bag.reader import BagReader  # noqa: E402
+from ros_helpers import CONTROLLER_PARAMS, diagnostics_values, wait_for
+
+pytestmark = pytest.mark.ros          # starts ROS processes / contexts (make test-fast skips)
 
 ZERO = [0.0] * 7
 DU_MAX_NM = 10.0 * 0.001            # the torque-rate limit per 1 ms tick (limits.dtau_max_nm_s below)
@@ -23,9 +27,10 @@ BRIDGE = ['-p', 'mode:=realtime', '-p', 'diagnostics_period_s:=0.1', '-p', 'on_c
 # closed loop on the stock executor path has been seen to drive the arm into its limits on this
 # machine (docs/safety.md, "Not done"). So the torque is kept below every joint's friction
 # (0.2 Nm < 0.248 Nm): the arm does not move. The rate limit is 10 Nm/s, so that "rate-limited" is
-# visible within 0.2 Nm. The controller holds a posture 0.1 rad away on joint 2, so its command is
-# non-zero (saturated).
-HOLD = [0.0, -0.6853981633974483, 0.0, -2.356194490192345, 0.0, 1.5707963267948966, 0.7853981633974483]
+# visible within 0.2 Nm. The controller holds a posture 0.01 rad away on joint 2, so its command is
+# non-zero (saturated), and |zeta| stays inside the barrier (<= K 0.01 + the TBG's peak rate < omega):
+# a posture the arm cannot reach would be a persistent breach, the fault arm_not_following.
+HOLD = [0.0, -0.7753981633974483, 0.0, -2.356194490192345, 0.0, 1.5707963267948966, 0.7853981633974483]
 CONTROLLER = ['--params-file', str(CONTROLLER_PARAMS), '-p', 'state_timeout_s:=0.2', '-p', 'diagnostics_period_s:=0.1',
               '-p', 'reference.type:=hold', '-p', f'reference.start_rad:={HOLD}', '-p', 'tbg.T_s:=[0.5]',
               '-p', f'limits.tau_max_nm:={[0.2] * 7}', '-p', f'limits.dtau_max_nm_s:={[10.0] * 7}']
@@ -66,7 +71,6 @@ def test_bridge_killed_controller_goes_stale_commands_zero_and_reports(ros_domai
 
 def test_controller_killed_bridge_stops_recovers_and_a_restarted_controller_rearms_without_jump(ros_domain, tmp_path):
     _, start, probe = ros_domain
-    commands = probe.collect(Float64MultiArray, '/effort_controller/commands')
     rows = probe.collect(Float64MultiArray, '/sit_controller/telemetry')
     diagnostics = probe.collect(DiagnosticArray, '/diagnostics')
     bridge = start('sim_bridge.bridge_node', BRIDGE, 'bridge')
@@ -109,5 +113,5 @@ def test_controller_killed_bridge_stops_recovers_and_a_restarted_controller_rear
     assert max(abs(v) for c in new for v in c) > 0.05 and 'SAFETY FAULT' not in second.log()   # controlling
     assert all(v == 0.0 for v in new[-1])                              # the shutdown zero (SIGINT)
     new = new[:-1]
-    for previous, current in zip(new, new[1:]):                        # in between, rate-limited
+    for previous, current in itertools.pairwise(new):                        # in between, rate-limited
         assert all(abs(a - b) <= DU_MAX_NM + 1e-9 for a, b in zip(previous, current)), (previous, current)

@@ -26,7 +26,7 @@ class Controller(Protocol):
     @property
     def u(self) -> np.ndarray: ...
 
-    def arm(self, t_s: float, q: np.ndarray, dq: np.ndarray) -> None: ...
+    def arm(self, t_s: float, q: np.ndarray, dq: np.ndarray, from_present: bool = False) -> None: ...
 
     def step(self, t_s: float, q: np.ndarray, dq: np.ndarray) -> np.ndarray: ...
 
@@ -59,12 +59,29 @@ def check_joint_reference(reference: QuinticJointReference, lim: Limits) -> None
                           f'(now {speed[i]:.3f}; Assumption 2)')
 
 
-def bind_reference(task, reference, config: ControllerConfig, q: np.ndarray, dq: np.ndarray) -> None:
-    """Evaluate the task at the arming state, bind the reference to it and check that the reference
-    can be followed inside the limits less constraints.reference_margin_rad (Assumption 2 with a margin
-    the tracking can honour; raises ConfigError naming what cannot)."""
+def start_at(reference, x: np.ndarray) -> None:
+    """Point-to-point parts (quintics) of an armed reference start at x, their goal kept; periodic
+    parts keep their configured path. A re-arming so does not send the arm back along its path."""
+    if hasattr(reference, 'parts'):
+        bounds = np.cumsum((0, *reference.sizes))
+        for part, a, b in zip(reference.parts, bounds, bounds[1:]):
+            start_at(part, x[a:b])
+    elif hasattr(reference, 'delta'):
+        goal = reference.start + reference.delta
+        reference.start[:] = x
+        np.subtract(goal, x, out=reference.delta)
+
+
+def bind_reference(task, reference, config: ControllerConfig, q: np.ndarray, dq: np.ndarray,
+                   from_present: bool = False) -> None:
+    """Evaluate the task at the arming state, bind the reference to it (from_present: start_at the
+    measured x) and check that the reference can be followed inside the limits less
+    constraints.reference_margin_rad (Assumption 2 with a margin the tracking can honour; raises
+    ConfigError naming what cannot)."""
     task.evaluate(q, dq)
     reference.arm(task.x)
+    if from_present:
+        start_at(reference, task.x)
     if task.is_identity:
         check_joint_reference(reference, config.reference_limits())
     else:
@@ -93,10 +110,11 @@ class TrackingController:
         """The last command (Nm), after saturation and rate limiting."""
         return self.limiter.u
 
-    def arm(self, t_s: float, q: np.ndarray, dq: np.ndarray) -> None:
-        """Bind the reference to the measured state at t_s (raises ConfigError if it cannot be followed
-        inside the limits, Assumption 2), then start the controller's own state."""
-        bind_reference(self.task, self.reference, self.config, q, dq)
+    def arm(self, t_s: float, q: np.ndarray, dq: np.ndarray, from_present: bool = False) -> None:
+        """Bind the reference to the measured state at t_s (from_present, a re-arming: its point-to-point
+        parts start at the present posture, not their configured start; raises ConfigError if it cannot
+        be followed inside the limits, Assumption 2), then start the controller's own state."""
+        bind_reference(self.task, self.reference, self.config, q, dq, from_present)
         self.t_armed_s = float(t_s)
         self._on_arm(t_s, q, dq)
         self.armed = True

@@ -21,6 +21,7 @@ from __future__ import annotations
 
 import ctypes
 import gc
+import itertools
 import os
 import signal
 import sys
@@ -190,7 +191,7 @@ def params_file_problem(argv: list[str]) -> str:
     """Why rclpy.init could not take the --params-file arguments: the first file that is missing or
     is not valid YAML, named with line and column (rcl's own error says neither clearly)."""
     from sit_controller.core.config import ConfigError, read_yaml
-    for flag, path in zip(argv, argv[1:]):
+    for flag, path in itertools.pairwise(argv):
         if flag == '--params-file':
             try:
                 read_yaml(path)
@@ -216,7 +217,7 @@ def run_node(node_name: str, node_factory: Callable, args: list[str] | None = No
         return 2
     try:
         rclpy.init(args=args, signal_handler_options=SignalHandlerOptions.NO)
-    except Exception as err:    # rclpy's RCLError: e.g. a --params-file that is not valid YAML
+    except Exception as err:  # noqa: BLE001  (rclpy's RCLError, not public: e.g. a --params-file that is not YAML)
         problem = params_file_problem(list(sys.argv if args is None else args))
         print(f'[FATAL] [{node_name}]: refusing to start: {problem or err}', file=sys.stderr, flush=True)
         return 2
