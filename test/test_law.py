@@ -75,7 +75,7 @@ def test_velocity_bounds_shrink_near_position_limit():
 
 
 def test_barrier_guard_never_yields_non_finite_and_counts_breaches():
-    ctrl = make_controller(**{'gains.omega': 0.05})
+    ctrl = make_controller(**{'gains.omega': 0.05, 'gains.rho': 0.2})
     ctrl.arm(0.0, HOME_Q, np.zeros(7))
     for k, scale in enumerate([0.0, 1.0, 10.0, 1e3, 1e6, 0.0]):
         q = HOME_Q + scale * 1e-3
@@ -109,7 +109,7 @@ def test_omega_below_current_zeta_is_refused():
 
 def test_reference_outside_limits_is_refused_at_arming():
     goal = HOME_Q.copy()
-    goal[3] = Q_MAX_TIGHT_RAD[3] - 0.01
+    goal[3] = Q_MAX_TIGHT_RAD[3] - 0.05
     ctrl = make_controller(**{'reference.type': 'quintic', 'reference.goal_rad': list(goal),
                               'reference.duration_s': 0.05})
     with pytest.raises(ConfigError, match='reference.duration_s'):
@@ -151,7 +151,9 @@ def _formula_tick(ctrl, t_rel_s, dt_s, q, dq, w, w_dot):
     gamma = 4.0 * max(1.0, np.linalg.norm(eps), np.linalg.norm(eps_dot),
                       np.linalg.norm(eps) * np.linalg.norm(eps_dot))
     margin = max(g.omega - np.linalg.norm(zeta), g.min_margin_fraction * g.omega)
-    tau = -g.rho * (gamma + np.sqrt(2.0) * np.linalg.norm(xi)) / margin * g.joint_scale * (task.W @ zeta)
+    c_max = 0.35 / (ctrl.config.control_period_s * np.max(g.joint_scale / np.array([0.195] * 4 + [0.074] * 3)))
+    coefficient = min(g.rho * (gamma + np.sqrt(2.0) * np.linalg.norm(xi)) / margin, c_max)
+    tau = -coefficient * g.joint_scale * (task.W @ zeta)
     return tau, sigma + s * zeta, g.beta * (g.alpha * s * zeta - xi)
 
 
@@ -166,19 +168,24 @@ def test_compiled_tick_equals_the_law_written_in_numpy(space):
         ctrl = SitController(ControllerConfig.from_parameters(flat))
     else:
         ctrl = make_controller(**{'reference.type': 'quintic', 'reference.goal_rad': list(HOME_Q + 0.2),
-                                  'reference.duration_s': 3.0, 'gains.omega': 2.0})
+                                  'reference.duration_s': 3.0, 'gains.omega': 2.0, 'gains.rho': 12.0})
     rng = np.random.default_rng(11)
     q, dq = HOME_Q + rng.uniform(-0.05, 0.05, 7), rng.uniform(-0.1, 0.1, 7)
     ctrl.arm(0.0, q, dq)
-    checked = 0
+    cutoff_hz = ctrl.config.parameters['filter.cutoff_hz']           # the measurement low-pass, if on
+    gain = 1.0 - np.exp(-2.0 * np.pi * cutoff_hz * ctrl.config.control_period_s) if cutoff_hz else 1.0
+    filtered = np.stack([q, dq])
+    checked = capped = 0
     for k in range(1, 40):
         t_s = 0.001 * k + (0.5 if k > 20 else 0.0)                      # a dt jump too
         q, dq = q + 0.001 * dq, dq + rng.normal(scale=0.05, size=7)
         w, w_dot = ctrl.constraints.w.copy(), ctrl.constraints.w_dot.copy()
         previous_u = ctrl.u.copy()
         dt_s = t_s - ctrl._t_prev_s
+        q_seen, dq_seen = filtered + gain * (np.stack([q, dq]) - filtered) if gain < 1.0 else (q, dq)
+        filtered = np.stack([q_seen, dq_seen])
         ctrl.step(t_s, q, dq)
-        tau, w_next, w_dot_next = _formula_tick(ctrl, t_s - ctrl.t_armed_s, dt_s, q, dq, w, w_dot)
+        tau, w_next, w_dot_next = _formula_tick(ctrl, t_s - ctrl.t_armed_s, dt_s, q_seen, dq_seen, w, w_dot)
         np.testing.assert_allclose(ctrl.tau, tau, rtol=1e-9, atol=1e-12)
         np.testing.assert_allclose(ctrl.constraints.w, w_next, rtol=1e-9, atol=1e-12)
         np.testing.assert_allclose(ctrl.constraints.w_dot, w_dot_next, rtol=1e-9, atol=1e-12)
@@ -187,4 +194,6 @@ def test_compiled_tick_equals_the_law_written_in_numpy(space):
                              previous_u - du, previous_u + du)
         np.testing.assert_allclose(ctrl.u, expected_u, rtol=1e-12, atol=1e-12)
         checked += bool(np.any(ctrl.tau != 0.0))
+        capped += ctrl.gain_capped
     assert checked > 30                        # the ticks commanded something
+    assert capped > 0                          # and the gain bound took part
