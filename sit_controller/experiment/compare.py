@@ -47,9 +47,12 @@ _MISSING = object()
 
 
 def _value(summary: dict, key: str):
-    """A column's value (max_joints_err_after_T_rad: the joints task's entry of max_err_after_T_per_task)."""
+    """A column's value (max_joints_err_after_T_rad: the joints task's entry of max_err_after_T_per_task;
+    recovered_within_s: '-' without a disturbance)."""
     if key == 'max_joints_err_after_T_rad':
         return summary.get('max_err_after_T_per_task', {}).get('joints', _MISSING)
+    if key == 'recovered_within_s' and summary.get('disturbance_end_s') is None:
+        return _MISSING                     # no disturbance: nothing to recover from
     return summary.get(key, _MISSING)
 
 
