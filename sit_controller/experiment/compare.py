@@ -75,7 +75,7 @@ def markdown_table(results: dict) -> str:
     return '\n'.join(lines) + '\n'
 
 
-def provenance(argv: list[str]) -> dict:
+def provenance(argv: list[str], prog: str = 'sit-compare') -> dict:
     """Where the numbers come from: the command line, the commit (and whether the tree was dirty)."""
     root = Path(__file__).resolve().parents[2]
 
@@ -85,7 +85,7 @@ def provenance(argv: list[str]) -> dict:
         except (OSError, subprocess.CalledProcessError):
             return None
     status = git('status', '--porcelain', '--untracked-files=no')
-    return {'command': 'sit-compare ' + ' '.join(argv), 'commit': git('rev-parse', 'HEAD'),
+    return {'command': f'{prog} ' + ' '.join(argv), 'commit': git('rev-parse', 'HEAD'),
             'tree_dirty': bool(status) if status is not None else None, 'python': platform.python_version(),
             'date_utc': time.strftime('%Y-%m-%dT%H:%M:%SZ', time.gmtime())}
 

@@ -1,6 +1,7 @@
 """Closed loop in one process: the control core against the MuJoCo plant, tick by tick."""
 from __future__ import annotations
 
+import functools
 import time
 
 import numpy as np
@@ -21,10 +22,16 @@ def applicable_controllers(scenario: Scenario) -> list[str]:
     return [name for name in CONTROLLER_FACTORIES if task_space or name not in TASK_SPACE_ONLY]
 
 
+@functools.lru_cache(maxsize=8)
+def cached_model(suspended_load_mass_kg: float | None = None, cable_length_m: float = 0.3):
+    """build_model, compiled once per process and argument set (Fr3Plant works on its own copy)."""
+    return build_model(suspended_load_mass_kg, cable_length_m)
+
+
 def build_plant(scenario: Scenario) -> Fr3Plant:
     """The plant a scenario describes, reset to its initial state."""
     p = dict(scenario.plant)
-    model = build_model(p.pop('suspended_load_mass_kg', None), p.pop('cable_length_m', 0.3))
+    model = cached_model(p.pop('suspended_load_mass_kg', None), p.pop('cable_length_m', 0.3))
     pulses = [WrenchPulse(**pulse) for pulse in p.pop('wrench_pulses', []) or []]
     plant = Fr3Plant(model=model, seed=scenario.seed, wrench_pulses=pulses, **p)
     plant.reset(scenario.initial_q_rad)

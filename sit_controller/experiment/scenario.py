@@ -82,9 +82,13 @@ def initial_offset_state(reference_start_rad: np.ndarray, offset_rad: float, q_m
 
 def load_scenario(path: str | Path) -> Scenario:
     """Read and validate a scenario file (errors name the file and the key)."""
+    return scenario_from_document(read_yaml(path), path)
+
+
+def scenario_from_document(document: Any, path: str | Path) -> Scenario:
+    """Validate a parsed scenario document; `path` names it in errors and anchors a relative params_file."""
     path = Path(path)
     source = str(path)
-    document = read_yaml(path)
     if not isinstance(document, Mapping):
         raise ConfigError(source, document, 'a mapping with scenario, controller and plant sections')
     for key in document:

@@ -1,0 +1,242 @@
+"""sit-sweep: sweep files, the verdict, the Parquet store, a real 2-process LocalCluster, SIGKILL and resume."""
+import math
+import os
+import signal
+import subprocess
+import sys
+import time
+from pathlib import Path
+
+import numpy as np
+import pyarrow.parquet as pq
+import pytest
+import yaml
+
+from sit_controller.core.config import ConfigError
+from sit_controller.experiment.metrics import summarize
+from sit_controller.experiment.runner import run_in_process
+from sit_controller.experiment.sweep import Verdict, load_sweep
+from sit_controller.experiment.sweep_cli import main
+from sit_controller.experiment.sweep_store import ResultStore
+
+ROOT = Path(__file__).resolve().parents[1]
+BASE = ROOT / 'config' / 'experiments' / 'joint_space.yaml'
+# case a, shortened: 10 degrees off, T = 0.4 s, 0.6 s long (a run is a few hundredths of a second)
+SHORT = {'scenario': {'duration_s': 0.6, 'initial_offset_deg': 10.0}, 'controller': {'parameters': {'tbg': {'T_s': [0.4]}}}}
+VERDICT = {'settle_by_s': 'T', 'max_err_after_T': 'tolerance', 'max_pos_violation_rad': 0.0,
+           'max_vel_violation_rad_s': 0.0}
+
+
+def write_sweep(tmp_path: Path, axes: list, *, name='small', overrides=SHORT, verdict=VERDICT, **settings) -> Path:
+    document = {'sweep': {'base': str(BASE), 'scaling_runs': 0, **settings}, 'overrides': overrides,
+                'axes': axes, 'verdict': verdict}
+    path = tmp_path / f'{name}.yaml'
+    path.write_text(yaml.safe_dump(document, sort_keys=False))
+    return path
+
+
+def stored(out: Path) -> list[dict]:
+    return ResultStore(out / 'results.parquet').rows()
+
+
+# --- the sweep file
+
+
+def test_runs_are_the_grid_times_samples_times_repeats_and_each_sets_its_values(tmp_path):
+    path = write_sweep(tmp_path, [
+        {'key': 'controller.gains.K[6]', 'values': [10.0, 20.0]},
+        {'key': 'plant.wrench_pulses[0].force_n[2]', 'values': [-5.0, 5.0]},
+        {'key': 'controller.gains.rho', 'range': [1.0, 100.0], 'log': True},
+        {'key': 'plant.dq_noise_std_rad_s', 'range': [0.0, 0.01]}],
+        overrides={**SHORT, 'plant': {'wrench_pulses': [{'start_s': 0.1, 'duration_s': 0.1, 'force_n': [1, 2, 3]}]}},
+        sampling='latin_hypercube', samples=5, seed=3, repeats=2)
+    sweep = load_sweep(path)
+    assert len(sweep.runs) == 2 * 2 * 5 * 2
+    assert len({run.key for run in sweep.runs}) == len(sweep.runs)
+    assert sorted({run.seed for run in sweep.runs}) == [0, 1]
+    for run in sweep.runs:
+        params, sc = run.params, run.scenario
+        k = np.asarray(sc.controller_parameters['gains.K'], dtype=float)
+        assert k[6] == params['controller.gains.K[6]'] and np.all(k[:6] == 25.0)   # one element, the rest as based
+        assert sc.plant['wrench_pulses'][0]['force_n'] == [1, 2, params['plant.wrench_pulses[0].force_n[2]']]
+        assert sc.controller_parameters['gains.rho'] == params['controller.gains.rho']
+        assert sc.plant['dq_noise_std_rad_s'] == params['plant.dq_noise_std_rad_s']
+        assert sc.seed == run.seed and sc.duration_s == 0.6
+    # Latin hypercube: each of the 5 strata of each sampled axis holds exactly one sample point
+    rho = sorted({run.params['controller.gains.rho'] for run in sweep.runs})
+    noise = sorted({run.params['plant.dq_noise_std_rad_s'] for run in sweep.runs})
+    assert len(rho) == len(noise) == 5
+    assert sorted(np.floor(5 * np.log(rho) / np.log(100.0)).astype(int)) == [0, 1, 2, 3, 4]
+    assert sorted(np.floor(np.array(noise) / 0.002).astype(int)) == [0, 1, 2, 3, 4]
+    assert [r.key for r in load_sweep(path).runs] == [r.key for r in sweep.runs]   # the seed fixes the samples
+
+
+def test_a_scalar_sets_every_element_of_an_array_parameter(tmp_path):
+    sweep = load_sweep(write_sweep(tmp_path, [{'key': 'controller.gains.K', 'values': [12.0]}]))
+    assert np.asarray(sweep.runs[0].scenario.controller_parameters['gains.K']).tolist() == [12.0] * 7
+
+
+@pytest.mark.parametrize('change, named', [
+    ({'axes': [{'key': 'controller.gains.rhoo', 'values': [1.0]}]}, "axes[0].key' = 'controller.gains.rhoo'"),
+    ({'axes': [{'key': 'controller.gains.rho', 'values': [6.0, 1e9]}]}, 'axes[0].values[1]'),
+    ({'axes': [{'key': 'plant.wrench_pulses[0].force_n[0]', 'values': [1.0]}]}, "axes[0].key' = 'plant.wrench_pulses"),
+    ({'axes': [{'key': 'controller.gains.rho', 'range': [1.0, 2.0]}]}, "axes[0].range' = [1.0, 2.0]"),
+    ({'axes': [{'key': 'plant.payload_mass_kg', 'values': [0.0, 0.0]}]}, 'axes[0].values'),
+    ({'axes': [{'key': 'scenario.seed', 'values': [1, 2]}]}, "axes[0].key' = 'scenario.seed'"),
+    ({'verdict': {'settle_by': 'T'}}, "verdict.settle_by' = 'T'"),
+    ({'verdict': {'max_err_after_T': -1.0}}, "verdict.max_err_after_T' = -1.0"),
+    ({'sweep': {'base': str(BASE), 'sampling': 'sobol'}}, "sweep.sampling' = 'sobol'"),
+    ({'sweep': {'base': str(BASE), 'repeat': 2}}, "sweep.repeat' = 2"),
+    ({'overrides': {'scenario': {'duration_s': -1.0}}}, 'overrides on'),
+])
+def test_a_bad_sweep_file_exits_2_with_one_line_naming_the_key(tmp_path, capsys, change, named):
+    document = {'sweep': {'base': str(BASE)}, 'overrides': SHORT,
+                'axes': [{'key': 'plant.payload_mass_kg', 'values': [0.0]}], 'verdict': VERDICT, **change}
+    path = tmp_path / 'bad.yaml'
+    path.write_text(yaml.safe_dump(document))
+    assert main([str(path), '--out', str(tmp_path / 'out')]) == 2
+    err = capsys.readouterr().err.strip()
+    assert len(err.splitlines()) == 1 and str(path) in err and named in err and 'allowed' in err, err
+    assert not (tmp_path / 'out').exists()                          # refused before anything ran
+
+
+def test_the_verdict_passes_only_inside_every_bound_and_its_margin_is_the_tightest_ratio():
+    verdict = Verdict({'settle_by_s': 'T', 'max_err_after_T': 0.01, 'max_pos_violation_rad': 0.0})
+    good = {'settle_time_s': 3.0, 'T_s': 4.0, 'max_err_after_T': 0.002, 'max_pos_violation_rad': 0.0}
+    assert verdict.judge(good) == (True, pytest.approx(0.25), 'settle_by_s')
+    assert verdict.judge({**good, 'max_err_after_T': 0.009}) == (True, pytest.approx(0.1), 'max_err_after_T')
+    assert verdict.judge({**good, 'max_pos_violation_rad': 1e-6})[::2] == (False, 'max_pos_violation_rad')
+    never = verdict.judge({**good, 'settle_time_s': None})
+    assert never[0] is False and never[1] == -math.inf and never[2] == 'settle_by_s'
+
+
+# --- on a real LocalCluster of 2 worker processes
+
+
+@pytest.fixture(scope='module')
+def small_sweep(tmp_path_factory):
+    """rho x payload on case a (shortened), on 2 worker processes, with the scaling pass (2 runs)."""
+    tmp_path = tmp_path_factory.mktemp('sweep')
+    path = write_sweep(tmp_path, [{'key': 'controller.gains.rho', 'values': [2.0, 6.0, 12.0]},
+                                  {'key': 'plant.payload_mass_kg', 'values': [0.0, 1.0]}], scaling_runs=2)
+    out = tmp_path / 'out'
+    assert main([str(path), '--out', str(out), '--workers', '2']) == 0
+    return load_sweep(path), out, yaml.safe_load((out / 'summary.json').read_text())
+
+
+def test_a_sweep_on_two_worker_processes_stores_every_run_once_as_run_in_process(small_sweep):
+    sweep, out, summary = small_sweep
+    rows = {row['run_key']: row for row in stored(out)}
+    assert len(rows) == len(sweep.runs) == summary['runs'] == 6 and summary['failed_runs'] == 0
+    assert summary['workers'] == 2 and summary['scaling']['runs'] == 2 and summary['scaling']['identical_results']
+    assert summary['scaling_vs_one_worker'] > 0 and summary['runs_per_s'] > 0
+    assert len({row['worker'].split(':')[1] for row in rows.values()} - {str(os.getpid())}) >= 1   # not this process
+    for run in sweep.runs:
+        row = rows[run.key]
+        assert (row['controller.gains.rho'], row['plant.payload_mass_kg']) == tuple(run.params.values())
+        recording, _ = run_in_process(run.scenario)                # the same run here gives the same figures
+        local = summarize(recording, scenario=run.scenario.name, controller='sit', tolerance=run.scenario.tolerance,
+                          wall_time_s=0.0)
+        for key in ('settle_time_s', 'max_err_after_T', 'max_torque_ratio', 'ticks'):
+            assert row[key] == local[key], key
+        assert (row['passed'], row['binding_rule']) == sweep.verdict.judge(local)[::2]
+    passed = [row['passed'] for row in rows.values()]
+    assert summary['pass_fraction'] == pytest.approx(sum(passed) / len(passed))
+    assert 0 < summary['pass_fraction'] < 1                         # rho = 2 with 1 kg settles late
+    assert (out / 'heatmap_controller_gains_rho__plant_payload_mass_kg.png').stat().st_size > 0
+    assert [p.name for p in (out / 'results.parquet').iterdir()] == [p.name for p in (out / 'results.parquet').glob(
+        'table-*.parquet')] and pq.read_table(out / 'results.parquet').num_rows == 6   # one table, readable as a dataset
+
+
+def test_the_best_gain_set_is_the_largest_passing_every_run(small_sweep):
+    sweep, out, summary = small_sweep
+    rows = stored(out)
+    passing = [rho for rho in (2.0, 6.0, 12.0)
+               if all(r['passed'] for r in rows if r['controller.gains.rho'] == rho)]
+    assert passing and passing != [2.0, 6.0, 12.0]
+    assert summary['best_gain_set']['params'] == {'controller.gains.rho': max(passing)}
+    document = yaml.safe_load((out / 'best_gains.yaml').read_text())
+    parameters = document['sit_controller']['ros__parameters']
+    assert parameters['gains']['rho'] == max(passing)
+    assert parameters['gains']['K'] == [25.0] * 7 and parameters['tbg']['T_s'] == [0.4]   # the run's, not defaults
+
+
+def test_the_node_starts_with_the_best_gain_file_and_refuses_it_out_of_range(small_sweep, tmp_path):
+    rclpy = pytest.importorskip('rclpy')
+    from ros_helpers import next_domain_id
+    from rclpy.context import Context
+
+    from sit_controller.ros.controller_node import ControllerNode
+
+    _, out, _ = small_sweep
+    bad = yaml.safe_load((out / 'best_gains.yaml').read_text())
+    bad['sit_controller']['ros__parameters']['gains']['rho'] = 1e9
+    (tmp_path / 'bad.yaml').write_text(yaml.safe_dump(bad))
+    context = Context()
+    rclpy.init(context=context, domain_id=next_domain_id())
+    try:
+        node = ControllerNode(context=context, cli_args=['--ros-args', '--params-file', str(out / 'best_gains.yaml')])
+        assert node.get_parameter('gains.rho').value == yaml.safe_load(
+            (out / 'best_gains.yaml').read_text())['sit_controller']['ros__parameters']['gains']['rho']
+        node.destroy_node()
+        with pytest.raises(ConfigError, match='gains.rho'):
+            ControllerNode(context=context, cli_args=['--ros-args', '--params-file', str(tmp_path / 'bad.yaml')])
+    finally:
+        rclpy.shutdown(context=context)
+
+
+# --- SIGKILL and resume
+
+
+def _group_alive(pgid: int) -> bool:
+    """A live (not zombie) process in process group pgid."""
+    for stat in Path('/proc').glob('[0-9]*/stat'):
+        try:
+            fields = stat.read_text().rsplit(')', 1)[1].split()
+        except OSError:
+            continue
+        if int(fields[2]) == pgid and fields[0] != 'Z':
+            return True
+    return False
+
+
+def test_a_sweep_killed_with_sigkill_and_rerun_loses_no_finished_run_and_repeats_none(tmp_path, capsys):
+    path = write_sweep(tmp_path, [{'key': 'controller.gains.rho', 'values': [4.0, 6.0, 8.0, 10.0]},
+                                  {'key': 'plant.payload_mass_kg', 'values': [0.0, 0.5, 1.0, 1.5]}],
+                       overrides={**SHORT, 'scenario': {'duration_s': 3.0, 'initial_offset_deg': 10.0}})
+    out = tmp_path / 'out'
+    parts = out / 'results.parquet'
+    log = (tmp_path / 'killed.log').open('w')
+    proc = subprocess.Popen([sys.executable, '-m', 'sit_controller.experiment.sweep_cli', str(path), '--out', str(out),
+                             '--workers', '2'], stdout=log, stderr=subprocess.STDOUT, start_new_session=True)
+    try:
+        deadline = time.monotonic() + 120
+        while len(list(parts.glob('run-*.parquet'))) < 3 and proc.poll() is None and time.monotonic() < deadline:
+            time.sleep(0.01)
+        os.killpg(proc.pid, signal.SIGKILL)
+        proc.wait(10)
+    finally:
+        if proc.poll() is None:
+            os.killpg(proc.pid, signal.SIGKILL)
+        log.close()
+    deadline = time.monotonic() + 20
+    while _group_alive(proc.pid) and time.monotonic() < deadline:
+        time.sleep(0.05)
+    assert not _group_alive(proc.pid)                                 # no worker left behind
+    before = {row['run_key']: row for row in stored(out)}
+    assert 3 <= len(before) < 16, (tmp_path / 'killed.log').read_text()   # killed mid-way
+    assert not (out / 'summary.json').exists()
+    (parts / 'run-torn.parquet.tmp').write_bytes(b'PAR1 cut short')   # a write the kill interrupted
+
+    capsys.readouterr()
+    assert main([str(path), '--out', str(out), '--workers', '2']) == 0
+    assert f'{len(before)} already in' in capsys.readouterr().err
+    summary = yaml.safe_load((out / 'summary.json').read_text())
+    after = stored(out)
+    assert sorted(row['run_key'] for row in after) == sorted(run.key for run in load_sweep(path).runs)   # each once
+    assert summary['finished_before'] == len(before) and summary['ran_now'] == 16 - len(before)
+    for row in after:                     # the runs finished before the kill are the stored ones, not re-run
+        if row['run_key'] in before:
+            assert (row['worker'], row['wall_time_s']) == (before[row['run_key']]['worker'],
+                                                           before[row['run_key']]['wall_time_s'])
+    assert not list(parts.glob('*.tmp'))
