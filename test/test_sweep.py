@@ -22,7 +22,8 @@ from sit_controller.experiment.sweep_store import ResultStore
 ROOT = Path(__file__).resolve().parents[1]
 BASE = ROOT / 'config' / 'experiments' / 'joint_space.yaml'
 # case a, shortened: 10 degrees off, T = 0.4 s, 0.6 s long (a run is a few hundredths of a second)
-SHORT = {'scenario': {'duration_s': 0.6, 'initial_offset_deg': 10.0}, 'controller': {'parameters': {'tbg': {'T_s': [0.4]}}}}
+SHORT = {'scenario': {'duration_s': 0.6, 'initial_offset_deg': 10.0},
+         'controller': {'parameters': {'tbg': {'T_s': [0.4]}}}}
 VERDICT = {'settle_by_s': 'T', 'max_err_after_T': 'tolerance', 'max_pos_violation_rad': 0.0,
            'max_vel_violation_rad_s': 0.0}
 
@@ -144,8 +145,9 @@ def test_a_sweep_on_two_worker_processes_stores_every_run_once_as_run_in_process
     assert summary['pass_fraction'] == pytest.approx(sum(passed) / len(passed))
     assert 0 < summary['pass_fraction'] < 1                         # rho = 2 with 1 kg settles late
     assert (out / 'heatmap_controller_gains_rho__plant_payload_mass_kg.png').stat().st_size > 0
-    assert [p.name for p in (out / 'results.parquet').iterdir()] == [p.name for p in (out / 'results.parquet').glob(
-        'table-*.parquet')] and pq.read_table(out / 'results.parquet').num_rows == 6   # one table, readable as a dataset
+    files = [p.name for p in (out / 'results.parquet').iterdir()]
+    assert len(files) == 1 and files[0].startswith('table-')            # folded into one table at the end
+    assert pq.read_table(out / 'results.parquet').num_rows == 6         # the directory reads as one dataset
 
 
 def test_the_best_gain_set_is_the_largest_passing_every_run(small_sweep):
@@ -163,8 +165,8 @@ def test_the_best_gain_set_is_the_largest_passing_every_run(small_sweep):
 
 def test_the_node_starts_with_the_best_gain_file_and_refuses_it_out_of_range(small_sweep, tmp_path):
     rclpy = pytest.importorskip('rclpy')
-    from ros_helpers import next_domain_id
     from rclpy.context import Context
+    from ros_helpers import next_domain_id
 
     from sit_controller.ros.controller_node import ControllerNode
 
@@ -240,3 +242,48 @@ def test_a_sweep_killed_with_sigkill_and_rerun_loses_no_finished_run_and_repeats
             assert (row['worker'], row['wall_time_s']) == (before[row['run_key']]['worker'],
                                                            before[row['run_key']]['wall_time_s'])
     assert not list(parts.glob('*.tmp'))
+
+
+def test_a_sweep_runs_on_an_existing_scheduler_and_its_workers(tmp_path):
+    """`dask scheduler` and `dask worker` as the README starts them on other machines, here on localhost."""
+    bin_dir = Path(sys.executable).parent
+    scheduler_file = tmp_path / 'scheduler.json'
+    logs = [(tmp_path / f'{name}.log').open('w') for name in ('scheduler', 'worker')]
+    processes = [subprocess.Popen([str(bin_dir / 'dask'), 'scheduler', '--scheduler-file', str(scheduler_file),
+                                   '--host', '127.0.0.1', '--port', '0', '--no-dashboard'],
+                                  stdout=logs[0], stderr=subprocess.STDOUT, start_new_session=True)]
+    try:
+        deadline = time.monotonic() + 60
+        while not scheduler_file.exists() and time.monotonic() < deadline:
+            time.sleep(0.1)
+        processes.append(subprocess.Popen([str(bin_dir / 'dask'), 'worker', '--scheduler-file', str(scheduler_file),
+                                           '--nworkers', '2', '--nthreads', '1', '--no-dashboard'],
+                                          stdout=logs[1], stderr=subprocess.STDOUT, start_new_session=True))
+        address = yaml.safe_load(scheduler_file.read_text())['address']
+        path = write_sweep(tmp_path, [{'key': 'plant.payload_mass_kg', 'values': [0.0, 1.0, 2.0]}])
+        out = tmp_path / 'out'
+        assert main([str(path), '--out', str(out), '--scheduler', address, '--workers', '2', '--no-plots']) == 0
+        summary = yaml.safe_load((out / 'summary.json').read_text())
+        assert summary['workers'] == 2 and summary['runs'] == 3 and summary['failed_runs'] == 0
+        workers = {row['worker'] for row in stored(out)}
+        assert all(pid.split(':')[1] != str(os.getpid()) for pid in workers)
+    finally:
+        for process in processes:
+            os.killpg(process.pid, signal.SIGTERM)
+        for process in processes:
+            try:
+                process.wait(20)
+            except subprocess.TimeoutExpired:
+                os.killpg(process.pid, signal.SIGKILL)
+                process.wait(5)
+        for log in logs:
+            log.close()
+
+
+def test_the_shipped_sweeps_load_and_the_robustness_map_has_at_least_100_runs():
+    robustness = load_sweep(ROOT / 'config' / 'sweeps' / 'case_a_robustness.yaml')
+    gains = load_sweep(ROOT / 'config' / 'sweeps' / 'case_a_gains.yaml')
+    assert len(robustness.runs) >= 100 and {a.key for a in robustness.axes} == {
+        'plant.payload_mass_kg', 'plant.wrench_pulses[0].force_n[0]', 'plant.dq_noise_std_rad_s'}
+    assert all(run.scenario.duration_s <= 5.0 for run in robustness.runs)
+    assert [a.is_gain for a in gains.axes] == [True, True, False]

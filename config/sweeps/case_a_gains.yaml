@@ -1,0 +1,37 @@
+# Which gains keep case a within its bounds under a 60 N push and velocity noise? K and rho drawn
+# by Latin hypercube; best_gains.yaml is the largest set that passed every run it was tried in,
+# ready for `controller_node --ros-args --params-file results/gains/best_gains.yaml`.
+#   sit-sweep config/sweeps/case_a_gains.yaml --out results/gains           (24 x 2 x 2 = 96 runs)
+sweep:
+  name: case_a_gains
+  base: ../experiments/joint_space.yaml
+  sampling: latin_hypercube
+  samples: 24
+  seed: 1
+  repeats: 2             # two noise seeds per point
+  heatmap_bins: 6
+overrides:
+  scenario:
+    duration_s: 5.0
+  plant:
+    dq_noise_std_rad_s: 0.002
+    wrench_pulses: [{start_s: 2.0, duration_s: 0.3, force_n: [0.0, 0.0, 0.0]}]
+axes:
+  - key: controller.gains.K
+    label: K [1/s] (every joint)
+    range: [8.0, 60.0]
+    log: true
+  - key: controller.gains.rho
+    label: rho [Nm s/rad]
+    range: [2.0, 16.0]
+    log: true
+  - key: plant.wrench_pulses[0].force_n[0]
+    label: push along x [N]
+    values: [0.0, 60.0]
+verdict:
+  settle_by_s: T
+  max_err_after_T: tolerance
+  max_pos_violation_rad: 0.0
+  max_vel_violation_rad_s: 0.0
+  max_saturation_fraction_after_T: 0.05
+  max_rate_limited_fraction_after_T: 0.05
