@@ -287,3 +287,18 @@ def test_the_shipped_sweeps_load_and_the_robustness_map_has_at_least_100_runs():
         'plant.payload_mass_kg', 'plant.wrench_pulses[0].force_n[0]', 'plant.dq_noise_std_rad_s'}
     assert all(run.scenario.duration_s <= 5.0 for run in robustness.runs)
     assert [a.is_gain for a in gains.axes] == [True, True, False]
+
+
+def test_the_store_reads_each_run_once_whatever_a_kill_left_between_folding_and_removing(tmp_path):
+    store = ResultStore(tmp_path / 'results.parquet')
+    store.append({'run_key': 'a', 'x': 1.0, 'settle_time_s': None, 'error': None})
+    store.append({'run_key': 'b', 'x': 2.0, 'settle_time_s': 3.5, 'error': 'ValueError: non-finite torque'})
+    rows = store.rows()
+    table = store.compact([{**row, 'passed': row['run_key'] == 'b'} for row in rows])
+    store.append({'run_key': 'a', 'x': 1.0, 'settle_time_s': None, 'error': None})   # as if its removal was cut short
+    assert store.finished() == {'a', 'b'}
+    by_key = {row['run_key']: row for row in store.rows()}
+    assert len(store.rows()) == 2 and by_key['b']['passed'] is True and by_key['b']['settle_time_s'] == 3.5
+    assert by_key['b']['error'].startswith('ValueError') and by_key['a']['settle_time_s'] is None
+    store.compact(store.rows())
+    assert not table.exists() and len(list(store.path.iterdir())) == 1 and len(store.rows()) == 2

@@ -80,7 +80,7 @@ def open_client(workers: int | None, scheduler: str | None) -> tuple[Client, Loc
             client.wait_for_workers(workers, timeout=120)
         cluster = None
     else:
-        cluster = LocalCluster(n_workers=workers or os.cpu_count() or 1, threads_per_worker=1, processes=True,
+        cluster = LocalCluster(n_workers=workers or len(os.sched_getaffinity(0)), threads_per_worker=1, processes=True,
                                dashboard_address=None, silence_logs=logging.ERROR)
         client = Client(cluster)
     client.register_plugin(WarmUpPlugin())
