@@ -151,7 +151,7 @@ def test_a_sweep_on_two_worker_processes_stores_every_run_once_as_run_in_process
 
 
 def test_the_best_gain_set_is_the_largest_passing_every_run(small_sweep):
-    sweep, out, summary = small_sweep
+    _, out, summary = small_sweep
     rows = stored(out)
     passing = [rho for rho in (2.0, 6.0, 12.0)
                if all(r['passed'] for r in rows if r['controller.gains.rho'] == rho)]

@@ -15,7 +15,7 @@ import matplotlib.pyplot as plt  # noqa: E402
 import numpy as np  # noqa: E402
 import yaml  # noqa: E402
 
-from sit_controller.experiment.scenario import CONTROLLER_NODE_NAME  # noqa: E402
+from sit_controller.core.config import CONTROLLER_NODE_NAME  # noqa: E402
 from sit_controller.experiment.sweep import Axis, Run  # noqa: E402
 
 
