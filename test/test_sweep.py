@@ -59,7 +59,7 @@ def test_runs_are_the_grid_times_samples_times_repeats_and_each_sets_its_values(
         params, sc = run.params, run.scenario
         k = np.asarray(sc.controller_parameters['gains.K'], dtype=float)
         assert k[6] == params['controller.gains.K[6]'] and np.all(k[:6] == 25.0)   # one element, the rest as based
-        assert sc.plant['wrench_pulses'][0]['force_n'] == [1, 2, params['plant.wrench_pulses[0].force_n[2]']]
+        assert list(sc.plant['wrench_pulses'][0]['force_n']) == [1, 2, params['plant.wrench_pulses[0].force_n[2]']]
         assert sc.controller_parameters['gains.rho'] == params['controller.gains.rho']
         assert sc.plant['dq_noise_std_rad_s'] == params['plant.dq_noise_std_rad_s']
         assert sc.seed == run.seed and sc.duration_s == 0.6

@@ -369,6 +369,9 @@ def load_sweep(path: str | Path) -> Sweep:
             apply_axis_value(trial, axis, value, f'{source}: axes[{i}].key')
             _scenario(trial, base_path, f'{at} ({axis.key} = {value!r})')
     verdict = _load_verdict(document.get('verdict'), f'{source}: verdict')
+    if verdict.bounds.get('max_err_after_T') == 'tolerance' and isinstance(base.tolerance, Mapping):
+        raise ConfigError(f'{source}: verdict.max_err_after_T', 'tolerance',
+                          'a number (the base scenario has one tolerance per task)')
 
     grid_axes = [a for a in axes if a.values is not None]
     points = _sample_points(range_axes, sampling, samples, seed)
