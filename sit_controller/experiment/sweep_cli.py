@@ -107,7 +107,8 @@ def run_batch(client: Client, sweep: Sweep, runs: Sequence[Run], tag: str, on_re
             on_result(run, future.result())
         else:
             lost += 1
-            tqdm.write(f'sit-sweep: run {run.params} seed {run.seed} lost: {future.exception()!r}', file=sys.stderr)
+            reason = repr(future.exception()) if future.status == 'error' else future.status   # a dead worker
+            tqdm.write(f'sit-sweep: run {run.params} seed {run.seed} lost: {reason}', file=sys.stderr)
         if bar is not None:
             bar.update(1)
         future.release()
