@@ -131,7 +131,8 @@ def test_a_sweep_on_two_worker_processes_stores_every_run_once_as_run_in_process
     assert len(rows) == len(sweep.runs) == summary['runs'] == 6 and summary['failed_runs'] == 0
     assert summary['workers'] == 2 and summary['scaling']['runs'] == 2 and summary['scaling']['identical_results']
     assert summary['scaling_vs_one_worker'] > 0 and summary['runs_per_s'] > 0
-    assert len({row['worker'].split(':')[1] for row in rows.values()} - {str(os.getpid())}) >= 1   # not this process
+    assert all(row['worker'].split(':')[1] != str(os.getpid()) for row in rows.values())   # on the workers
+    assert {row['worker_model_builds'] for row in rows.values()} == {1}   # the model compiled once per worker
     for run in sweep.runs:
         row = rows[run.key]
         assert (row['controller.gains.rho'], row['plant.payload_mass_kg']) == tuple(run.params.values())

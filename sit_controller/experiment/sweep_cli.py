@@ -30,7 +30,7 @@ from tqdm import tqdm
 from sit_controller.core.config import ConfigError
 from sit_controller.experiment.compare import provenance
 from sit_controller.experiment.metrics import summarize
-from sit_controller.experiment.runner import cached_model, run_in_process
+from sit_controller.experiment.runner import build_plant, cached_model, run_in_process
 from sit_controller.experiment.scenario import Scenario
 from sit_controller.experiment.sweep import Run, Sweep, load_sweep
 from sit_controller.experiment.sweep_report import best_gain_set, plot_heatmaps, write_parameter_file
@@ -38,31 +38,38 @@ from sit_controller.experiment.sweep_store import KEY_COLUMN, ResultStore
 
 
 class WarmUpPlugin(WorkerPlugin):
-    """On each worker, once: the core's compiled kernels loaded and the plant's model compiled."""
+    """On each worker, once: the core's compiled kernels loaded and the base scenario's plant model
+    compiled (runner.cached_model keeps it for every run of that process)."""
 
     name = 'sit-sweep-warm-up'
+
+    def __init__(self, base: Scenario):
+        self.base = base
 
     def setup(self, worker=None):
         from sit_controller.core.warmup import warm_up
         warm_up()
-        cached_model()
+        build_plant(self.base)
 
 
 def execute_run(scenario: Scenario, controller: str) -> dict:
     """One run on a worker: its summary, or the exception it raised (a crashed run is a result too)."""
-    worker = f'{socket.gethostname()}:{os.getpid()}'
     try:
         recording, wall_time_s = run_in_process(scenario, controller)
-        return {'summary': summarize(recording, scenario=scenario.name, controller=controller,
-                                     tolerance=scenario.tolerance, wall_time_s=wall_time_s), 'worker': worker}
+        outcome = {'summary': summarize(recording, scenario=scenario.name, controller=controller,
+                                        tolerance=scenario.tolerance, wall_time_s=wall_time_s)}
     except Exception as err:   # noqa: BLE001  (the run's failure is recorded, the sweep goes on)
-        return {'error': f'{type(err).__name__}: {err}', 'worker': worker}
+        outcome = {'error': f'{type(err).__name__}: {err}'}
+    # where it ran, and how often that process has compiled a plant model so far (1: once per worker)
+    return {**outcome, 'worker': f'{socket.gethostname()}:{os.getpid()}',
+            'worker_model_builds': cached_model.cache_info().misses}
 
 
 def result_row(sweep: Sweep, run: Run, outcome: dict) -> dict:
     """The stored row: key, axis values, seed, verdict (passed, margin, binding rule), summary keys."""
     row = {KEY_COLUMN: run.key, 'controller': sweep.controller, **run.params, 'seed': run.seed,
-           'error': outcome.get('error'), 'worker': outcome.get('worker')}
+           'error': outcome.get('error'), 'worker': outcome.get('worker'),
+           'worker_model_builds': outcome.get('worker_model_builds')}
     if 'summary' in outcome:
         passed, margin, rule = sweep.verdict.judge(outcome['summary'])
         row.update(passed=passed, margin=margin, binding_rule=rule, **outcome['summary'])
@@ -71,7 +78,7 @@ def result_row(sweep: Sweep, run: Run, outcome: dict) -> dict:
     return row
 
 
-def open_client(workers: int | None, scheduler: str | None) -> tuple[Client, LocalCluster | None]:
+def open_client(workers: int | None, scheduler: str | None, base: Scenario) -> tuple[Client, LocalCluster | None]:
     """A client of the given scheduler (waiting for `workers` workers if given), or of an embedded
     LocalCluster of `workers` single-threaded worker processes (default: one per core)."""
     if scheduler:
@@ -83,7 +90,7 @@ def open_client(workers: int | None, scheduler: str | None) -> tuple[Client, Loc
         cluster = LocalCluster(n_workers=workers or len(os.sched_getaffinity(0)), threads_per_worker=1, processes=True,
                                dashboard_address=None, silence_logs=logging.ERROR)
         client = Client(cluster)
-    client.register_plugin(WarmUpPlugin())
+    client.register_plugin(WarmUpPlugin(base))
     return client, cluster
 
 
@@ -230,7 +237,7 @@ def main(argv: list[str] | None = None) -> int:
     def store_result(run, outcome):
         store.append(result_row(sweep, run, outcome))
 
-    client, cluster = open_client(args.workers, args.scheduler)
+    client, cluster = open_client(args.workers, args.scheduler, sweep.base)
     try:
         slots = worker_slots(client)
         count = sweep.scaling_runs if args.scaling_runs is None else args.scaling_runs
