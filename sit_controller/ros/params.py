@@ -12,13 +12,16 @@ from `[]`); reading it back gives the empty default.
 from __future__ import annotations
 
 import difflib
+import os
+import re
 from collections.abc import Iterable, Mapping
 from typing import Any
 
-from rcl_interfaces.msg import FloatingPointRange, IntegerRange, ParameterDescriptor, ParameterType
+from rcl_interfaces.msg import FloatingPointRange, IntegerRange, ParameterDescriptor, ParameterType, SetParametersResult
 from rclpy.parameter import Parameter
 
-from sit_controller.core.config import ConfigError, ParamSpec
+from sit_controller.core.config import ConfigError, ParamSpec, read_yaml
+from sit_controller.models import JOINT_NAMES
 
 _ROS_TYPES = {
     'double': ParameterType.PARAMETER_DOUBLE,
@@ -30,6 +33,7 @@ _ROS_TYPES = {
     'bool': ParameterType.PARAMETER_BOOL,
 }
 _WIRING = 'topics and loop wiring are fixed for the node lifetime; remap or restart'
+_WATCHDOG = 'the stale-state watchdog is fixed for the node lifetime; edit the parameter file and restart'
 
 # --- controller node: ROS wiring, not control law
 CONTROLLER_NODE_PARAMETERS: tuple[ParamSpec, ...] = (
@@ -47,7 +51,8 @@ CONTROLLER_NODE_PARAMETERS: tuple[ParamSpec, ...] = (
               choices=('on_state', 'timer'), read_only_reason=_WIRING),
     ParamSpec('state_timeout_s', 'double', 0.02,
               'state age (s, node clock: sim time under use_sim_time) after which the controller '
-              'commands zero and disarms; it re-arms on the next fresh valid state', 1e-3, 10.0),
+              'commands zero and disarms; it re-arms on the next fresh valid state', 1e-3, 10.0,
+              read_only_reason=_WATCHDOG),
     ParamSpec('diagnostics_period_s', 'double', 0.5, 'period of /diagnostics (s, wall clock)', 0.05, 60.0,
               read_only_reason=_WIRING),
     ParamSpec('log.enabled', 'bool', False,
@@ -64,6 +69,22 @@ CONTROLLER_NODE_PARAMETERS: tuple[ParamSpec, ...] = (
               "JSON file written at exit with the node path timing (state taken -> command published); '' = none",
               read_only_reason=_WIRING),
 )
+
+# --- command guard node: zero on the forwarder's topic when the controller's commands stop
+GUARD_PARAMETERS: tuple[ParamSpec, ...] = (
+    ParamSpec('command_topic', 'string', '/effort_controller/commands',
+              "the forwarder's std_msgs/Float64MultiArray effort topic (the controller's command_topic)",
+              read_only_reason=_WIRING),
+    ParamSpec('command_timeout_s', 'double', 0.01,
+              'wall time (s) after the last non-zero command the forwarder would apply after which zero is '
+              'commanded (the forwarder holds the last command for ever)', 0.002, 1.0, read_only_reason=_WATCHDOG),
+    ParamSpec('joint_count', 'integer', len(JOINT_NAMES),
+              'number of efforts in a command the forwarder applies (its joints parameter)', 1, 64,
+              read_only_reason=_WIRING),
+    ParamSpec('diagnostics_period_s', 'double', 0.5, 'period of /diagnostics (s, wall clock)', 0.05, 60.0,
+              read_only_reason=_WIRING),
+)
+
 
 def descriptor(spec: ParamSpec) -> ParameterDescriptor:
     """The ParameterDescriptor of a spec: type, description (with units and allowed values), range
@@ -144,6 +165,35 @@ def ros_parameters_document(node_name: str, flat: Mapping[str, Any]) -> dict:
     return {node_name: {'ros__parameters': nested}}
 
 
+# rclpy's own parameters of every node: fixed once the node runs (use_sim_time switches the clock the
+# stale-state watchdog and the stamps are judged on: set live without a /clock it would read -1.8e9 s)
+RCLPY_PARAMETERS = {'use_sim_time': 'the node clock (and the stale-state watchdog on it) is fixed for the node '
+                                    'lifetime; restart with -p use_sim_time:=...',
+                    'start_type_description_service': 'fixed by rclpy at start-up'}
+
+
+def live_change_refusal(specs: Mapping[str, ParamSpec], name: str, value: Any) -> ConfigError | None:
+    """Why a live set of `name` is refused (None: allowed): a read-only parameter of the table, one of
+    rclpy's own (RCLPY_PARAMETERS), or a name outside the table. Type and range are checked by the caller."""
+    spec = specs.get(name)
+    if spec is None:
+        reason = RCLPY_PARAMETERS.get(name, "a parameter of this node's table (see 'ros2 param list')")
+        return ConfigError(name, value, f'no live change ({reason})')
+    if spec.read_only:
+        return ConfigError(name, value, f'no live change ({spec.read_only_reason})')
+    return None
+
+
+def refuse_live_changes(specs: Mapping[str, ParamSpec], parameters) -> SetParametersResult:
+    """An on-set-parameters callback for a node none of whose parameters may change live: the first
+    parameter's refusal (live_change_refusal), or success for an empty set."""
+    for parameter in parameters:
+        refusal = live_change_refusal(specs, parameter.name, parameter.value) or ConfigError(
+            parameter.name, parameter.value, 'no live change (fixed for the node lifetime)')
+        return SetParametersResult(successful=False, reason=str(refusal))
+    return SetParametersResult(successful=True)
+
+
 def check_no_unknown_parameters(node) -> None:
     """Refuse parameter overrides (--params-file, -p) naming no declared parameter: rclpy ignores
     them silently, so a typo ('gains.rhoo') would run with the default. ConfigError names the
@@ -155,3 +205,85 @@ def check_no_unknown_parameters(node) -> None:
         close = difflib.get_close_matches(name, sorted(declared), n=1)
         hint = f"did you mean '{close[0]}'?" if close else f"see 'ros2 param list /{node.get_name()}'"
         raise ConfigError(name, parameter.value, f'a declared parameter name ({hint})')
+
+
+MAX_PARAMETER_FILE_BYTES = 1 << 20     # 1 MiB: a parameter file of these nodes is a few kB
+
+
+def _ros_arguments(argv: list[str]) -> list[str]:
+    """The arguments between each --ros-args and the next '--' (or the end)."""
+    ros, inside = [], False
+    for arg in argv:
+        if arg == '--ros-args':
+            inside = True
+        elif arg == '--':
+            inside = False
+        elif inside:
+            ros.append(arg)
+    return ros
+
+
+def node_fully_qualified_name(argv: list[str], node_name: str) -> str:
+    """The node's name after the command line's `-r [node:]__ns:=` / `__node:=` remaps (as rcl applies
+    them: a rule with a node prefix applies only to that node)."""
+    namespace, name = '/', node_name
+    ros = _ros_arguments(argv)
+    for flag, rule in zip(ros, ros[1:]):
+        if flag not in ('-r', '--remap') or ':=' not in rule:
+            continue
+        source, target = rule.split(':=', 1)
+        node, _, source = source.rpartition(':')
+        if node and node != node_name:
+            continue
+        if source == '__ns':
+            namespace = target if target.startswith('/') else '/' + target
+        elif source in ('__node', '__name'):
+            name = target
+    return namespace.rstrip('/') + '/' + name
+
+
+def section_matches(key: str, fully_qualified_name: str) -> bool:
+    """Whether a parameter file's top-level key applies to the node, as rcl/rclpy match it: a leading
+    '/' is implied, '/*' is one name token and '/**' any number of them."""
+    key = key if key.startswith('/') else '/' + key
+    pattern = re.escape(key).replace(r'/\*\*', r'(/\w+)*').replace(r'/\*', r'(/\w+)')
+    return re.fullmatch(pattern, fully_qualified_name) is not None
+
+
+def check_parameter_files(argv: list[str], node_name: str) -> None:
+    """Refuse, before rcl reads them, the --params-file files that would start the node on its
+    defaults without a word: over MAX_PARAMETER_FILE_BYTES, not UTF-8 text, not YAML, not a mapping
+    (empty, a scalar), or with no section for this node (its name, its namespaced name, a wildcard
+    such as '/**'). ConfigError names the file and the sections found."""
+    ros = _ros_arguments(argv)
+    fully_qualified_name = node_fully_qualified_name(argv, node_name)
+    for flag, path in zip(ros, ros[1:]):
+        if flag != '--params-file':
+            continue
+        try:
+            size = os.stat(path).st_size
+        except OSError as err:
+            raise ConfigError(path, None, f'a readable YAML file ({err.strerror})') from err
+        if size > MAX_PARAMETER_FILE_BYTES:
+            raise ConfigError(path, f'{size} bytes',
+                              f'at most {MAX_PARAMETER_FILE_BYTES} bytes (a parameter file of this node is a few kB)')
+        document = read_yaml(path)
+        expected = (f"a section for this node: a top-level key '{node_name}', '{fully_qualified_name}' or '/**' "
+                    "with a 'ros__parameters' mapping")
+        if not isinstance(document, Mapping):
+            found = 'an empty file' if document is None else f'a {type(document).__name__}, not a mapping'
+            raise ConfigError(path, found, expected)
+        sections = [key for key in document if isinstance(key, str) and section_matches(key, fully_qualified_name)]
+        if not sections:
+            raise ConfigError(path, f'the sections {sorted(map(str, document))}', expected)
+        for key in sections:
+            section = document[key]
+            if not isinstance(section, Mapping) or not isinstance(section.get('ros__parameters'), Mapping):
+                raise ConfigError(f'{path}: {key}', repr(section), "a mapping with a 'ros__parameters' mapping")
+
+
+def parameter_file_problem(err: ConfigError) -> str:
+    """The refusal line of a parameter file (ConfigError of check_parameter_files or read_yaml)."""
+    if err.value is None:
+        return f'cannot read the parameter file {err.field}: expected {err.allowed}'
+    return f'the parameter file {err.field} has {err.value}: expected {err.allowed}'

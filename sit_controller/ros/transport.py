@@ -22,6 +22,7 @@ from collections.abc import Callable
 import numpy as np
 from rclpy.executors import SingleThreadedExecutor
 from rclpy.qos import QoSProfile
+from rclpy.serialization import deserialize_message
 from sensor_msgs.msg import JointState
 from std_msgs.msg import Float64MultiArray, MultiArrayDimension
 
@@ -162,7 +163,7 @@ class FastTransport(Transport):
 
 
 class StockTransport(Transport):
-    """rclpy's executor: deserialized JointState callbacks, message objects published."""
+    """rclpy's executor: JointState callbacks (deserialized by rclpy's serializer), message objects published."""
 
     executor_name = 'stock'
 
@@ -176,10 +177,16 @@ class StockTransport(Transport):
         self._telemetry = np.zeros(telemetry.SIZE)
 
     def _subscribe(self) -> None:
-        self.node.create_subscription(JointState, self._state_topic, self._deliver, self._state_qos)
+        # the serialized bytes, deserialized in contents(): bytes rclpy refuses are a malformed state, counted
+        # (an rclpy subscription of message objects drops them in rmw without a word)
+        self.node.create_subscription(JointState, self._state_topic, self._deliver, self._state_qos, raw=True)
         self.node.create_timer(self.check_period_s(), self.locked(lambda: self._check_timeout()))
 
-    def contents(self, msg: JointState) -> tuple:
+    def contents(self, raw: bytes) -> tuple:
+        try:
+            msg = deserialize_message(raw, JointState)
+        except RuntimeError as err:        # rclpy's RMWError: Fast CDR refused the bytes
+            raise cdr.CdrError(f'not a JointState for rclpy ({err})') from err
         return msg.name, stamp_s(msg.header.stamp), msg.position, msg.velocity
 
     def publish_command(self, u: np.ndarray) -> None:
