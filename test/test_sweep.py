@@ -80,6 +80,7 @@ def test_a_scalar_sets_every_element_of_an_array_parameter(tmp_path):
 @pytest.mark.parametrize('change, named', [
     ({'axes': [{'key': 'controller.gains.rhoo', 'values': [1.0]}]}, "axes[0].key' = 'controller.gains.rhoo'"),
     ({'axes': [{'key': 'controller.gains.rho', 'values': [6.0, 1e9]}]}, 'axes[0].values[1]'),
+    ({'axes': [{'key': 'plant.payload_mass_kg', 'values': [0.0, -2.0]}]}, 'axes[0].values[1] (plant.payload_mass_kg'),
     ({'axes': [{'key': 'plant.wrench_pulses[0].force_n[0]', 'values': [1.0]}]}, "axes[0].key' = 'plant.wrench_pulses"),
     ({'axes': [{'key': 'controller.gains.rho', 'range': [1.0, 2.0]}]}, "axes[0].range' = [1.0, 2.0]"),
     ({'axes': [{'key': 'plant.payload_mass_kg', 'values': [0.0, 0.0]}]}, 'axes[0].values'),
