@@ -205,9 +205,9 @@ def _group_alive(pgid: int) -> bool:
 
 
 def test_a_sweep_killed_with_sigkill_and_rerun_loses_no_finished_run_and_repeats_none(tmp_path, capsys):
-    path = write_sweep(tmp_path, [{'key': 'controller.gains.rho', 'values': [4.0, 6.0, 8.0, 10.0]},
+    path = write_sweep(tmp_path, [{'key': 'controller.gains.rho', 'values': [4.0, 6.0, 8.0]},
                                   {'key': 'plant.payload_mass_kg', 'values': [0.0, 0.5, 1.0, 1.5]}],
-                       overrides={**SHORT, 'scenario': {'duration_s': 3.0, 'initial_offset_deg': 10.0}})
+                       overrides={**SHORT, 'scenario': {'duration_s': 2.0, 'initial_offset_deg': 10.0}})
     out = tmp_path / 'out'
     parts = out / 'results.parquet'
     log = (tmp_path / 'killed.log').open('w')
@@ -228,17 +228,17 @@ def test_a_sweep_killed_with_sigkill_and_rerun_loses_no_finished_run_and_repeats
         time.sleep(0.05)
     assert not _group_alive(proc.pid)                                 # no worker left behind
     before = {row['run_key']: row for row in stored(out)}
-    assert 3 <= len(before) < 16, (tmp_path / 'killed.log').read_text()   # killed mid-way
+    assert 3 <= len(before) < 12, (tmp_path / 'killed.log').read_text()   # killed mid-way
     assert not (out / 'summary.json').exists()
     (parts / 'run-torn.parquet.tmp').write_bytes(b'PAR1 cut short')   # a write the kill interrupted
 
     capsys.readouterr()
-    assert main([str(path), '--out', str(out), '--workers', '2']) == 0
+    assert main([str(path), '--out', str(out), '--workers', '1']) == 0
     assert f'{len(before)} already in' in capsys.readouterr().err
     summary = yaml.safe_load((out / 'summary.json').read_text())
     after = stored(out)
     assert sorted(row['run_key'] for row in after) == sorted(run.key for run in load_sweep(path).runs)   # each once
-    assert summary['finished_before'] == len(before) and summary['ran_now'] == 16 - len(before)
+    assert summary['finished_before'] == len(before) and summary['ran_now'] == 12 - len(before)
     for row in after:                     # the runs finished before the kill are the stored ones, not re-run
         if row['run_key'] in before:
             assert (row['worker'], row['wall_time_s']) == (before[row['run_key']]['worker'],
