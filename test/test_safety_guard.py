@@ -6,14 +6,16 @@ the bridge: held_nonzero_ticks_last, the run the guard's zero ended) and the arm
 import signal
 
 import pytest
-from ros_helpers import CONTROLLER_PARAMS, diagnostics_values, ros_domain, wait_for  # noqa: F401
+from diagnostic_msgs.msg import DiagnosticArray
+from sensor_msgs.msg import JointState
+from std_msgs.msg import Float64MultiArray
 
-from diagnostic_msgs.msg import DiagnosticArray  # noqa: E402
-from sensor_msgs.msg import JointState  # noqa: E402
-from std_msgs.msg import Float64MultiArray  # noqa: E402
+from sit_controller.ros import telemetry
+from sit_controller.ros.threads import ROBOT_PC_FIFO_PRIORITY, realtime_launch_prefix
 
-from sit_controller.ros import telemetry  # noqa: E402
-from sit_controller.ros.threads import ROBOT_PC_FIFO_PRIORITY, realtime_launch_prefix  # noqa: E402
+from ros_helpers import CONTROLLER_PARAMS, diagnostics_values, wait_for
+
+pytestmark = pytest.mark.ros          # starts ROS processes / contexts (make test-fast skips)
 
 HOLD = [0.0, -0.6853981633974483, 0.0, -2.356194490192345, 0.0, 1.5707963267948966, 0.7853981633974483]
 BRIDGE = ['-p', 'mode:=realtime', '-p', 'diagnostics_period_s:=0.1']          # on_command_loss: hold (default)
@@ -40,9 +42,9 @@ def test_command_guard_zeroes_a_dead_or_stalled_controllers_held_torque(ros_doma
     guard = start('sit_controller.ros.command_guard', ['-p', 'diagnostics_period_s:=0.1'], 'guard',
                   realtime_launch_prefix(ROBOT_PC_FIFO_PRIORITY + 1)[0])
     controller = start('sit_controller.ros.controller_node', CONTROLLER, 'controller')
-    bridge_status = lambda: diagnostics_values(diagnostics, 'sim_bridge')          # noqa: E731
-    guard_status = lambda: diagnostics_values(diagnostics, 'command_guard')        # noqa: E731
-    settled = lambda: rows and telemetry.unpack(rows[-1].data)['t_since_arming_s'] > 1.0   # noqa: E731
+    bridge_status = lambda: diagnostics_values(diagnostics, 'sim_bridge')
+    guard_status = lambda: diagnostics_values(diagnostics, 'command_guard')
+    settled = lambda: rows and telemetry.unpack(rows[-1].data)['t_since_arming_s'] > 1.0
     assert wait_for(settled, 60.0), controller.log() + guard.log()
     assert 'SAFETY FAULT' not in controller.log()
 

@@ -1,9 +1,12 @@
 """Live parameter changes (`ros2 param set`, any node on the domain): the safety-relevant ones
 (use_sim_time, state_timeout_s, limits, topics) and every name outside the node's table are
 refused on both nodes, nothing changes; a gain is still retuned live (the refusal is selective)."""
-from ros_helpers import CONTROLLER_PARAMS, ros_domain, wait_for  # noqa: F401
+import pytest
+from rcl_interfaces.srv import ListParameters
 
-from rcl_interfaces.srv import ListParameters  # noqa: E402
+from ros_helpers import CONTROLLER_PARAMS
+
+pytestmark = pytest.mark.ros          # starts ROS processes / contexts (make test-fast skips)
 
 REFUSED_CONTROLLER = {'use_sim_time': True, 'state_timeout_s': 10.0, 'limits.tau_max_nm': [87.0] * 7,
                       'command_topic': '/elsewhere', 'state_topic': '/elsewhere', 'no_such_parameter': 1.0}

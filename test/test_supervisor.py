@@ -123,7 +123,7 @@ def test_rearm_clears_every_latched_fault_in_one_call():
     assert list(s.faults) == ['position_outside_limits', 'velocity_absurd', sv.TICK_EXCEPTION]
     assert '+ velocity_absurd, tick_exception' in s.status()[1]
     s.state(ZERO, 'fault_latched', '', 1003 * MS)
-    operations, why = s.rearm(1004 * MS, lambda: None)
+    operations, _ = s.rearm(1004 * MS, lambda: None)
     assert operations == (sv.ARM,) and not s.faults and s.counts['faults_cleared'] == 3
 
 

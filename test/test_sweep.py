@@ -165,12 +165,14 @@ def test_the_best_gain_set_is_the_largest_passing_every_run(small_sweep):
     assert parameters['gains']['K'] == [25.0] * 7 and parameters['tbg']['T_s'] == [0.4]   # the run's, not defaults
 
 
+@pytest.mark.ros
 def test_the_node_starts_with_the_best_gain_file_and_refuses_it_out_of_range(small_sweep, tmp_path):
     rclpy = pytest.importorskip('rclpy')
     from rclpy.context import Context
-    from ros_helpers import next_domain_id
 
     from sit_controller.ros.controller_node import ControllerNode
+
+    from ros_helpers import next_domain_id
 
     _, out, _ = small_sweep
     bad = yaml.safe_load((out / 'best_gains.yaml').read_text())

@@ -25,11 +25,17 @@ from typing import Any
 
 import numpy as np
 
+from sim_bridge.params import PLANT_SETTING_RANGES, WRENCH_PULSE_RANGES
 from sit_controller.core.config import (
-    CONTROLLER_NODE_NAME, ConfigError, ControllerConfig, flatten_parameters, read_yaml, ros_parameters_from_yaml)
+    CONTROLLER_NODE_NAME,
+    ConfigError,
+    ControllerConfig,
+    flatten_parameters,
+    read_yaml,
+    ros_parameters_from_yaml,
+)
 from sit_controller.core.task_space import task_offset_start
 from sit_controller.models import HOME_Q
-from sim_bridge.params import PLANT_SETTING_RANGES, WRENCH_PULSE_RANGES
 
 _SECTIONS = ('scenario', 'controller', 'plant')
 _SCENARIO_KEYS = ('name', 'duration_s', 'tolerance', 'initial_offset_deg', 'seed', 'initial_q_rad',

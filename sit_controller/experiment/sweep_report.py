@@ -11,12 +11,12 @@ from pathlib import Path
 import matplotlib
 
 matplotlib.use('Agg')
-import matplotlib.pyplot as plt  # noqa: E402
-import numpy as np  # noqa: E402
-import yaml  # noqa: E402
+import matplotlib.pyplot as plt
+import numpy as np
+import yaml
 
-from sit_controller.core.config import CONTROLLER_NODE_NAME  # noqa: E402
-from sit_controller.experiment.sweep import Axis, Run  # noqa: E402
+from sit_controller.core.config import CONTROLLER_NODE_NAME
+from sit_controller.experiment.sweep import Axis, Run
 
 
 def _slug(text: str) -> str:
@@ -33,7 +33,7 @@ def axis_cells(axis: Axis, values: Sequence, bins: int) -> tuple[list[str], np.n
     low, high = axis.range
     edges = np.geomspace(low, high, bins + 1) if axis.log else np.linspace(low, high, bins + 1)
     cells = np.clip(np.searchsorted(edges, np.asarray(values, dtype=float), side='right') - 1, 0, bins - 1)
-    return [f'{0.5 * (a + b):.3g}' for a, b in zip(edges[:-1], edges[1:])], cells
+    return [f'{0.5 * (a + b):.3g}' for a, b in itertools.pairwise(edges)], cells
 
 
 def plot_heatmaps(axes: Sequence[Axis], runs: Sequence[Run], results: Mapping[str, Mapping], out: Path,
