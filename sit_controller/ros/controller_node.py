@@ -7,22 +7,19 @@
     pub  /diagnostics   diagnostic_msgs/DiagnosticArray every diagnostics_period_s (ros.diagnostics)
     srv  ~/rearm        std_srvs/Trigger: clear every latched fault, re-arm from the present state
 
-The life cycle (waiting, armed, stale, stamp gap, fault latched, re-arm) is ros.supervisor's state
-machine: the node feeds it the judged states (ros.state_input), the ticks, the stale checks and
-the service calls, and carries out the operations it returns. How states arrive and commands leave
-is the transport (ros.transport: the fast dedicated loop or rclpy's executor). Any exception in a
-tick commands zero first, is counted (`tick_exceptions`), logged, and latched until ~/rearm.
-Parameters: every core.config.PARAMETERS entry plus params.CONTROLLER_NODE_PARAMETERS; a set
-is validated as a whole by SitController.apply_parameters and takes effect at the next tick.
+The life cycle is ros.supervisor's state machine: the node feeds it the judged states
+(ros.state_input), ticks, stale checks and service calls, and carries out the operations it
+returns; states come in and commands go out through ros.transport (fast or stock). An exception
+in a tick commands zero first, is counted (`tick_exceptions`), logged and latched until ~/rearm.
+Parameters: core.config.PARAMETERS plus params.CONTROLLER_NODE_PARAMETERS; a set is validated as
+a whole by SitController.apply_parameters and takes effect at the next tick.
 """
 from __future__ import annotations
 
-import json
 import sys
 import time
 import traceback
 from collections import Counter
-from pathlib import Path
 
 from diagnostic_msgs.msg import DiagnosticArray
 from rcl_interfaces.msg import SetParametersResult
@@ -33,19 +30,19 @@ from rclpy.qos import QoSProfile, ReliabilityPolicy
 from std_srvs.srv import Trigger
 
 from sit_controller.core.config import CONTROLLER_NODE_NAME as NODE_NAME
-from sit_controller.core.config import PARAMETERS, SPECS, ConfigError, ControllerConfig
+from sit_controller.core.config import PARAMETERS, ConfigError, ControllerConfig
 from sit_controller.core.law import SitController
-from sit_controller.ros import cdr, diagnostics, params, rt, supervisor
+from sit_controller.ros import cdr, diagnostics, live_parameters, params, rt, supervisor
+from sit_controller.ros.command_guard import NODE_NAME as GUARD
 from sit_controller.ros.node_bag import NodeBag
 from sit_controller.ros.state_input import IGNORE, Reporter, StateInput
 from sit_controller.ros.transport import TRANSPORTS
-from sit_controller.stats import percentile_summary
 
-NODE_SPECS = {spec.name: spec for spec in params.CONTROLLER_NODE_PARAMETERS}
 COMMAND_QOS = QoSProfile(depth=10, reliability=ReliabilityPolicy.RELIABLE)   # SystemDefaults-compatible
 STATE_QOS = QoSProfile(depth=1, reliability=ReliabilityPolicy.RELIABLE)    # keep last 1: no stale queue
 TELEMETRY_QOS = QoSProfile(depth=100, reliability=ReliabilityPolicy.RELIABLE)
 QOS = {'state': STATE_QOS, 'command': COMMAND_QOS, 'telemetry': TELEMETRY_QOS}
+COMMANDERS_CHECK_PERIOD_S = 0.5    # steady clock; a graph query, not per tick
 
 
 class ControllerNode(Node):
@@ -67,7 +64,7 @@ class ControllerNode(Node):
                                  max_gap_s=wiring['state_timeout_s'])   # all state judgement: state_input.py
         self._reporter = Reporter(period_s=1.0)                          # one log line per reason per second
         self.counts = Counter()           # invalid_<reason>, not_newer, ticks, zero_commands, ... + the supervisor's
-        self.supervisor = supervisor.Supervisor(wiring['state_timeout_s'], self._log_line, self.counts,
+        self.supervisor = supervisor.Supervisor(wiring['state_timeout_s'], self.get_logger(), self.counts,
                                                 step_on_state=wiring['loop_mode'] == 'on_state')
         self.transport = TRANSPORTS[wiring['executor']](self, wiring['state_topic'], wiring['command_topic'],
                                                         len(config.joint_names), QOS)
@@ -81,36 +78,30 @@ class ControllerNode(Node):
         self.log = self.transport.log = self.bag.log
 
         locked = self.transport.locked
-        self.transport.start(self._guarded(self._on_state), self._guarded(self._check_timeout),
+        self.transport.start(self._guarded(self._on_state),
+                             self._guarded(lambda: self._carry_out(self.supervisor.timeout(self._now_ns()))),
                              lambda: self.supervisor.timeout_s / 2.0)
         self.create_service(Trigger, '~/rearm', locked(self._on_rearm))
         self.add_on_set_parameters_callback(locked(self._on_set_parameters))
         if wiring['loop_mode'] == 'timer':
-            self.create_timer(config.control_period_s, locked(self._guarded(self._tick)))
-        self.create_timer(wiring['diagnostics_period_s'], locked(self._publish_diagnostics),
-                          clock=Clock(clock_type=ClockType.STEADY_TIME))
-        state_topic = self.resolve_topic_name(wiring['state_topic'])
+            self.create_timer(config.control_period_s,
+                              locked(self._guarded(lambda: self._carry_out(self.supervisor.tick()))))
+        steady = Clock(clock_type=ClockType.STEADY_TIME)
+        self.create_timer(wiring['diagnostics_period_s'], locked(self._publish_diagnostics), clock=steady)
+        self._command_topic = self.resolve_topic_name(wiring['command_topic'])
+        self.create_timer(COMMANDERS_CHECK_PERIOD_S, locked(self._guarded(self._check_commanders)), clock=steady)
+        topics = [self.resolve_topic_name(wiring[key]) for key in ('state_topic', 'command_topic')]
         self.get_logger().info(
-            f"armed on the first valid state on '{state_topic}' (joints {prefixed[0]}..), commanding "
-            f"'{self.resolve_topic_name(wiring['command_topic'])}', loop_mode={wiring['loop_mode']}, "
+            f"armed on the first valid state on '{topics[0]}' (joints {prefixed[0]}..), commanding "
+            f"'{topics[1]}', loop_mode={wiring['loop_mode']}, "
             f"executor={wiring['executor']}, state_timeout_s={wiring['state_timeout_s']}")
-
-    def _log_line(self, level: str, line: str) -> None:
-        logger = self.get_logger()         # one call site per severity (rclpy keys its loggers on the caller)
-        if level == 'error':
-            logger.error(line)
-        elif level == 'warn':
-            logger.warn(line)
-        else:
-            logger.info(line)
 
     def _now_ns(self) -> int:
         return self.get_clock().now().nanoseconds
 
     def _rx_now_ns(self, t_s: float) -> int:
-        """Reception time of a state on the node clock. Under sim time the /clock that goes with a
-        state is handled by the executor (on the fast path: another thread) and can lag it; the state's
-        own stamp is sim time too, so the later of the two is when it was received."""
+        """Reception time of a state on the node clock. Under sim time the /clock that goes with a state
+        can lag it (another thread spins it); its stamp is sim time too: the later of the two."""
         clock = self.get_clock()
         if clock.ros_time_is_active:
             return max(clock.now().nanoseconds, int(t_s * 1e9))
@@ -122,7 +113,7 @@ class ControllerNode(Node):
         def run(*args):
             try:
                 handler(*args)
-            except Exception as err:       # the loop must outlive any bug or input
+            except Exception as err:  # noqa: BLE001  (the loop must outlive any bug or input)
                 self._on_exception(err)
         return run
 
@@ -130,7 +121,7 @@ class ControllerNode(Node):
         first = self.counts['tick_exceptions'] == 0
         try:
             self._carry_out(self.supervisor.exception(f'{type(err).__name__}: {err}'))
-        except Exception:                  # publishing itself fails: nothing more to send
+        except Exception:  # noqa: BLE001  (publishing itself fails: nothing more can be sent)
             self.counts['zero_failures'] += 1
         detail = ''.join(traceback.format_exception(err)) if first else f'{type(err).__name__}: {err}'
         self.get_logger().error(f'exception in a tick: zero torque, fault latched until ~/rearm: {detail}',
@@ -152,16 +143,12 @@ class ControllerNode(Node):
         if verdict.reason is not None:
             self.counts[verdict.counter] += 1
             line = self._reporter.line(verdict, reader.detail, time.monotonic())
-            if line:
-                self._log_line('warn' if verdict.action == IGNORE else 'error', line)
+            if line and verdict.action == IGNORE:
+                self.get_logger().warn(line)
+            elif line:
+                self.get_logger().error(line)
         self._carry_out(self.supervisor.state(verdict.action, verdict.reason, reader.detail,
                                               self._rx_now_ns(reader.t_s)))
-
-    def _tick(self) -> None:
-        self._carry_out(self.supervisor.tick())
-
-    def _check_timeout(self) -> None:
-        self._carry_out(self.supervisor.timeout(self._now_ns()))
 
     def _carry_out(self, operations) -> bool:
         """The supervisor's operations, in order; False if an arming was refused."""
@@ -169,9 +156,11 @@ class ControllerNode(Node):
         for op in operations:
             if op == supervisor.STEP:
                 self._step()
+                self._carry_out(self.supervisor.stepped(controller.in_breach, reader.t_s, f'|zeta| = '
+                                                        f'{controller.zeta_norm:.4g}, omega = {controller.omega:.4g}'))
             elif op == supervisor.ARM:
                 try:
-                    controller.arm(reader.t_s, reader.q, reader.dq)
+                    controller.arm(reader.t_s, reader.q, reader.dq, from_present=self.supervisor.arm_from_present)
                 except ConfigError as err:
                     self.get_logger().error(f'cannot arm: {err}', throttle_duration_sec=1.0)
                     self._carry_out(self.supervisor.arm_failed())
@@ -184,6 +173,8 @@ class ControllerNode(Node):
                 self.publish_zero()
             elif op == supervisor.FORGET:
                 reader.forget_time()
+            elif op == supervisor.REPORT:
+                self._publish_diagnostics()
         return True
 
     def _step(self) -> None:
@@ -199,6 +190,14 @@ class ControllerNode(Node):
         self.counts['zero_commands'] += 1
         self.transport.publish_zero()
 
+    def _check_commanders(self) -> None:
+        """Other publishers on the command topic (a second controller, any node): not while they last."""
+        names = sorted(f'{p.node_namespace.rstrip("/")}/{p.node_name}'   # the guard publishes zero there by design
+                       for p in self.get_publishers_info_by_topic(self._command_topic) if p.node_name != GUARD)
+        if self.get_fully_qualified_name() in names:   # ours, once (a namesake elsewhere still counts)
+            names.remove(self.get_fully_qualified_name())
+        self._carry_out(self.supervisor.commanders_seen(', '.join(names)))
+
     # ---------------------------------------------------------------- services and parameters
     def _on_rearm(self, request, response):
         operations, refusal = self.supervisor.rearm(self._now_ns(), self.reader.clear_fault)
@@ -206,36 +205,19 @@ class ControllerNode(Node):
             response.success, response.message = False, refusal
             self.get_logger().warn(f'~/rearm refused: {refusal}')
             return response
-        # re-armed without resetting the limiter: u stays continuous (zeta(0) = 0); the arming state is
-        # answered again at t = 0 (its command is 0 + rate limit)
+        # armed: the limiter is not reset (u continuous, zeta(0) = 0); the next state steps at t = 0
         response.success = self._carry_out(operations)
         response.message = (f're-armed at t = {self.reader.t_s:.6f} s' if response.success
                             else 'arming refused (see the log)')
         return response
 
     def _on_set_parameters(self, parameters) -> SetParametersResult:
-        core, node = {}, {}
-        try:
-            for parameter in parameters:
-                name = parameter.name
-                if name in SPECS:
-                    core[name] = params.from_ros(SPECS[name], parameter.value)
-                elif name in NODE_SPECS:
-                    spec = NODE_SPECS[name]
-                    if spec.read_only:
-                        raise ConfigError(name, parameter.value, f'no live change ({spec.read_only_reason})')
-                    node[name] = spec.coerce(params.from_ros(spec, parameter.value))
-                else:                                    # use_sim_time and anything outside the table
-                    raise params.live_change_refusal(NODE_SPECS, name, parameter.value)
-            if core:
-                self.controller.apply_parameters(core)   # all or nothing
-        except ConfigError as err:
-            return SetParametersResult(successful=False, reason=str(err))
+        result, core, node = live_parameters.apply(self.controller, parameters)
         if core and self.log:
             self.log.parameters(self.controller.config.parameters)
         if core or node:
             self.get_logger().info(f'parameters set: {sorted(core) + sorted(node)}')
-        return SetParametersResult(successful=True)
+        return result
 
     # ---------------------------------------------------------------- diagnostics and the safe stop
     def _publish_diagnostics(self) -> None:
@@ -254,21 +236,10 @@ class ControllerNode(Node):
         the results, the bag finalized (or its failure reported)."""
         self.transport.spin(lambda: self.stop_requested)
         self.publish_zero()
-        self.write_results()
+        self.transport.write_results(self._results_path, self.counts)
         self.transport.command_pub.wait_for_all_acked(Duration(seconds=1.0))
         self.get_logger().info('stopped: zero torque commanded')
         self.bag.close()
-
-    def write_results(self) -> None:
-        """results_path (if set): the node path timing (us) and counters, as JSON."""
-        if not self._results_path:
-            return
-        values = self.transport.node_path.values() / 1e3
-        result = {'executor': self.transport.executor_name, 'tuning': self.transport.tuning,
-                  'node_path_us': percentile_summary(values) if values.size else None,
-                  'counts': dict(self.counts)}
-        Path(self._results_path).write_text(json.dumps(result, indent=1))
-
 
 def main(args: list[str] | None = None) -> int:
     return rt.run_node(NODE_NAME, ControllerNode, args)

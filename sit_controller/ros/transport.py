@@ -15,9 +15,11 @@ command published (ns), for the ticks that published a command.
 """
 from __future__ import annotations
 
+import json
 import threading
 import time
 from collections.abc import Callable
+from pathlib import Path
 
 import numpy as np
 from rclpy.executors import SingleThreadedExecutor
@@ -28,6 +30,7 @@ from std_msgs.msg import Float64MultiArray, MultiArrayDimension
 
 from sit_controller.ros import cdr, rt, telemetry
 from sit_controller.ros.state_input import stamp_s
+from sit_controller.stats import percentile_summary
 
 MIN_CHECK_PERIOD_S = 0.005
 
@@ -71,6 +74,15 @@ class Transport:
             self._on_state(message)
         if self.commands_published != published:
             self.node_path.add(time.perf_counter_ns() - started)
+
+    def write_results(self, path: str, counts: dict) -> None:
+        """path (if set): the node path timing (us), the loop's tuning and the node's counters, as JSON."""
+        if not path:
+            return
+        values = self.node_path.values() / 1e3
+        result = {'executor': self.executor_name, 'tuning': self.tuning,
+                  'node_path_us': percentile_summary(values) if values.size else None, 'counts': dict(counts)}
+        Path(path).write_text(json.dumps(result, indent=1))
 
     def check_period_s(self) -> float:
         return max(self._check_period_s(), MIN_CHECK_PERIOD_S)
