@@ -7,7 +7,8 @@ from pathlib import Path
 import numpy as np
 
 from sit_controller.core.config import ControllerConfig
-from sit_controller.core.law import SitController, start_at
+from sit_controller.core.controller import start_at
+from sit_controller.core.law import SitController
 from sit_controller.core.references import QuinticJointReference, SineReference, StackedReference
 from sit_controller.experiment.runner import build_plant
 from sit_controller.experiment.scenario import load_scenario

@@ -1,4 +1,4 @@
-"""Baseline controllers with the SitController interface, for like-with-like comparisons.
+"""Baseline controllers (core.controller.Controller, like SitController), for like-with-like comparisons.
 
 All command torques beyond gravity (the robot compensates gravity itself, FR3.md) through the same
 InputLimiter as the SIT law (|u| <= tau_max, |du/dt| <= dtau_max). They track the same path as the
@@ -42,9 +42,9 @@ from __future__ import annotations
 import numpy as np
 
 from sit_controller.core.config import ConfigError, ControllerConfig
+from sit_controller.core.controller import TrackingController, build_joint_reference
 from sit_controller.core.generators import h1_h2
-from sit_controller.core.law import bind_reference, build_joint_reference, horizons_per_component
-from sit_controller.core.saturation import InputLimiter
+from sit_controller.core.law import horizons_per_component
 from sit_controller.core.task_space import ReferenceIK, build_task_and_reference
 from sit_controller.core.tasks import JointSpaceTask
 
@@ -110,32 +110,30 @@ class NominalDynamics:
         return np.diag(self._crba(self.model, self.data, q)).copy()
 
 
-class _Baseline:
+class _Baseline(TrackingController):
     """The shared part: the scenario's task and reference, the blended path x_d to track (and its IK
-    joint path), the integral action, the limiter and the telemetry of the SitController interface.
-    Subclasses fill `tau` (without tau_I) in `_torque` and give their joint stiffness."""
+    joint path), the integral action and the telemetry of the SitController interface (the limiter,
+    arm / disarm / u: TrackingController). Subclasses fill `tau` (without tau_I) in `_torque` and give
+    their joint stiffness."""
 
     tracks_task_directly = False
 
     def __init__(self, config: ControllerConfig):
         n = len(config.joint_names)
-        self.config = config
-        lim = config.limits
-        self.limiter = InputLimiter(lim.tau_max_nm, lim.dtau_max_nm_s, config.control_period_s)
         if config.parameters['task.space'] == 'task':
             self.task, self.reference = build_task_and_reference(config)
         else:
             if self.tracks_task_directly:
                 raise ConfigError('task.space', 'joint', 'task (this baseline works on a task stack)')
             self.task, self.reference = JointSpaceTask(n), build_joint_reference(config)
+        super().__init__(config)
         self.desired = TbgBlendedReference(self.reference, horizons_per_component(config, self.task))
+        self.tracked = self.desired           # evaluates x_r too
         use_ik = not (self.task.is_identity or self.tracks_task_directly)
         self.joint_reference = ReferenceIK(self.task, self.desired) if use_ik else self.desired
         self.integral_gain_nm_rad_s = np.zeros(n)
-        self.integral_max_nm = INTEGRAL_TORQUE_FRACTION * lim.tau_max_nm
+        self.integral_max_nm = INTEGRAL_TORQUE_FRACTION * config.limits.tau_max_nm
         self.tau_integral = np.zeros(n)
-        self.armed = False
-        self.t_armed_s = 0.0
         self._t_prev_s = 0.0
         self.e = np.zeros(n)
         self.e_dot = np.zeros(n)
@@ -143,39 +141,23 @@ class _Baseline:
         self.dq_joint_desired = np.zeros(n)
         self.tau = np.zeros(n)
         self.dynamics = NominalDynamics()
-        self.ticks = 0
 
-    @property
-    def u(self) -> np.ndarray:
-        """The last command (Nm), after saturation and rate limiting."""
-        return self.limiter.u
-
-    def arm(self, t_s: float, q: np.ndarray, dq: np.ndarray) -> None:
-        """Bind the reference to the measured state (Assumption 2 is checked as for the SIT law),
-        start x_d there (and its IK joint path), reset the integrator."""
-        bind_reference(self.task, self.reference, self.config, q, dq)
+    def _on_arm(self, t_s: float, q: np.ndarray, dq: np.ndarray) -> None:
+        """Start x_d at the measured state (and its IK joint path), reset the integrator."""
         self.reference.evaluate(0.0)
         self.desired.start(self.task.x - self.reference.x, self.task.x_dot - self.reference.x_dot)
         if isinstance(self.joint_reference, ReferenceIK):
             self.joint_reference.start(q)
         self.integral_gain_nm_rad_s[:] = INTEGRAL_CORNER_1_S * self._joint_stiffness_nm_rad(q)
         self.tau_integral[:] = 0.0
-        self.t_armed_s = self._t_prev_s = float(t_s)
-        self.armed = True
-
-    def disarm(self) -> None:
-        """Stop commanding; the limiter forgets its history (the next command starts from zero)."""
-        self.armed = False
-        self.limiter.reset()
+        self._t_prev_s = float(t_s)
 
     def step(self, t_s: float, q: np.ndarray, dq: np.ndarray) -> np.ndarray:
         """One tick: task error telemetry, x_d, the baseline's torque plus tau_I, then the shared limits."""
-        t_rel = t_s - self.t_armed_s
         dt_s = max(t_s - self._t_prev_s, 0.0)
         self._t_prev_s = t_s
+        t_rel = self._observe(t_s, q, dq)
         task, ref = self.task, self.reference
-        task.evaluate(q, dq)
-        self.desired.evaluate(t_rel)          # evaluates x_r too
         np.subtract(task.x, ref.x, out=self.e)
         np.subtract(task.x_dot, ref.x_dot, out=self.e_dot)
         if isinstance(self.joint_reference, ReferenceIK):
