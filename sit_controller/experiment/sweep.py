@@ -55,6 +55,9 @@ VERDICT_RULES = {
     'max_vel_violation_rad_s': ('max_vel_violation_rad_s', None, None),
     'max_saturation_fraction_after_T': ('saturation_fraction_after_T', None, None),
     'max_rate_limited_fraction_after_T': ('rate_limited_fraction_after_T', None, None),
+    'max_final_err': ('final_err', 'tolerance', 'tolerance'),
+    'recover_within_s': ('recovered_within_s', 'T', 'T_s'),    # a run without a disturbance passes it
+    'max_replans': ('replans', None, None),
 }
 _SEGMENT = re.compile(r'([A-Za-z_][A-Za-z0-9_]*)((?:\[\d+\])*)')
 
@@ -104,6 +107,8 @@ class Verdict:
         for rule in self.bounds:
             bound = self.bound(rule, summary)
             value = summary.get(VERDICT_RULES[rule][0])
+            if rule == 'recover_within_s' and summary.get('disturbance_end_s') is None:
+                continue                                   # nothing to recover from
             if value is None or value > bound:
                 failed.append(rule)
             if bound > 0:
@@ -369,9 +374,10 @@ def load_sweep(path: str | Path) -> Sweep:
             apply_axis_value(trial, axis, value, f'{source}: axes[{i}].key')
             _scenario(trial, base_path, f'{at} ({axis.key} = {value!r})')
     verdict = _load_verdict(document.get('verdict'), f'{source}: verdict')
-    if verdict.bounds.get('max_err_after_T') == 'tolerance' and isinstance(base.tolerance, Mapping):
-        raise ConfigError(f'{source}: verdict.max_err_after_T', 'tolerance',
-                          'a number (the base scenario has one tolerance per task)')
+    for rule in ('max_err_after_T', 'max_final_err'):
+        if verdict.bounds.get(rule) == 'tolerance' and isinstance(base.tolerance, Mapping):
+            raise ConfigError(f'{source}: verdict.{rule}', 'tolerance',
+                              'a number (the base scenario has one tolerance per task)')
 
     grid_axes = [a for a in axes if a.values is not None]
     points = _sample_points(range_axes, sampling, samples, seed)
