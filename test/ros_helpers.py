@@ -17,6 +17,7 @@ import time
 from pathlib import Path
 
 import pytest
+import yaml
 
 ROOT = Path(__file__).resolve().parents[1]
 CONTROLLER_PARAMS = ROOT / 'config' / 'controller_joint_space.yaml'
@@ -130,6 +131,23 @@ class Probe:
         from rcl_interfaces.srv import GetParameters
         response = self.call(GetParameters, f'/{node_name}/get_parameters', GetParameters.Request(names=names))
         return {name: parameter_value_to_python(value) for name, value in zip(names, response.values)}
+
+    def dump_parameters(self, node_name: str) -> str:
+        """What `ros2 param dump /node_name` prints (ros2param's dump verb, Jazzy): ListParameters, one
+        GetParameters call for all names sorted, the values nested at the dots under
+        {/node_name: {ros__parameters: ...}}, yaml.dump(default_flow_style=False)."""
+        from rcl_interfaces.srv import GetParameters, ListParameters
+        names = sorted(self.call(ListParameters, f'/{node_name}/list_parameters',
+                                 ListParameters.Request()).result.names)
+        values = self.call(GetParameters, f'/{node_name}/get_parameters', GetParameters.Request(names=names)).values
+        nested: dict = {}
+        for name, value in zip(names, values):
+            *parents, leaf = name.split('.')
+            section = nested
+            for key in parents:
+                section = section.setdefault(key, {})
+            section[leaf] = parameter_value_to_python(value)
+        return yaml.dump({f'/{node_name}': {'ros__parameters': nested}}, default_flow_style=False)
 
     def close(self) -> None:
         self._spinner.stop()

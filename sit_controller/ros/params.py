@@ -6,8 +6,10 @@ here with the same `ParamSpec` class, so every validation message reads the same
 
 ROS 2 cannot express a range on an array parameter (FloatingPointRange applies to scalars), so
 array ranges are stated in the description and enforced by `ParamSpec.coerce` (ConfigError).
-An array whose default is empty is declared statically typed but unset (rclpy cannot infer a type
-from `[]`); reading it back gives the empty default.
+Every parameter has a value, so `ros2 param get` / `ros2 param dump` (one GetParameters call for all
+names, answered with nothing if any of them is unset) see them all. An empty array (an empty default,
+or `[]` in a parameter file, which rcl reads as "not set") is given its typed empty value: `[]`
+means "not set" to the core (e.g. reference.start_rad: the measured position at arming).
 """
 from __future__ import annotations
 
@@ -151,24 +153,28 @@ def descriptor(spec: ParamSpec) -> ParameterDescriptor:
 
 def _default_for_declare(spec: ParamSpec) -> Any:
     if spec.kind.endswith('_array') and len(spec.default) == 0:
-        return {'string_array': Parameter.Type.STRING_ARRAY,
-                'integer_array': Parameter.Type.INTEGER_ARRAY}.get(spec.kind, Parameter.Type.DOUBLE_ARRAY)
+        return Parameter.Type(_ROS_TYPES[spec.kind])     # typed; the empty value is set after declaring
     return list(spec.default) if spec.kind.endswith('_array') else spec.default
 
 
 def declare(node, specs: Iterable[ParamSpec]) -> None:
-    """Declare every spec on the node (a --params-file override wins over the default).
+    """Declare every spec on the node (a --params-file override wins over the default); an array left
+    unset (empty default, or `[]` in the file) gets its typed empty value.
 
     Raises ConfigError naming the parameter when an override has the wrong type or is out of the
     declared range (rclpy's exceptions carry no allowed set).
     """
     for spec in specs:
         try:
-            node.declare_parameter(spec.name, _default_for_declare(spec), descriptor(spec))
+            parameter = node.declare_parameter(spec.name, _default_for_declare(spec), descriptor(spec))
         except Exception as err:  # rclpy: InvalidParameterTypeException / InvalidParameterValueException
             override = getattr(node, '_parameter_overrides', {}).get(spec.name)
             value = override.value if override is not None else spec.default
             raise ConfigError(spec.name, value, f'{spec.allowed()} ({type(err).__name__})') from err
+        if spec.kind.endswith('_array') and parameter.type_ == Parameter.Type.NOT_SET:
+            # rclpy infers a value's type, and [] has none (it would become a byte array): the
+            # typed empty array goes in directly, as declare_parameter would store it
+            node._parameters[spec.name] = Parameter(spec.name, Parameter.Type(_ROS_TYPES[spec.kind]), [])
 
 
 def from_ros(spec: ParamSpec, value: Any) -> Any:
