@@ -72,6 +72,8 @@ def bind_reference(task, reference, config: ControllerConfig, q: np.ndarray, dq:
         check_task_reference(task, reference, q, config.limits, config.parameters['reference.check_horizon_s'])
 
 
+BARRIER_PARAMETERS = ('gains.omega', 'gains.K', 'barrier.min_margin_fraction')   # what draws the barrier
+
 class SitController:
     """One `step(t, q, dq) -> u` per tick, preallocated; telemetry stays readable after each step."""
 
@@ -175,20 +177,35 @@ class SitController:
     def apply_parameters(self, changes: Mapping[str, Any]) -> None:
         """Retune live: all changes are validated together and applied at once, or none is.
 
-        Read-only parameters and an omega at or below the current |zeta| (it would put the state
-        outside the barrier) are refused with ConfigError.
+        Read-only parameters are refused with ConfigError, and so is a change of the barrier
+        (gains.omega, gains.K, barrier.min_margin_fraction) that leaves the present state outside it
+        and closer to it than before: headroom = omega (1 - m) - |K eps + eps_dot| (this tick's eps,
+        eps_dot) < 0 and smaller than the present headroom. Other gains (e.g. gains.rho) change
+        even while the barrier is breached: they do not move the state against it.
         """
         for name, value in changes.items():
             spec = SPECS.get(name)
             if spec is not None and spec.read_only:
                 raise ConfigError(name, value, f'no live change ({spec.read_only_reason})')
         new_config = self.config.with_changes(changes)
-        omega_floor = self.zeta_norm / (1.0 - new_config.gains.min_margin_fraction)
-        if self.armed and new_config.gains.omega <= omega_floor:
-            raise ConfigError('gains.omega', new_config.gains.omega,
-                              f'a value above {omega_floor:.6g} (the current |zeta| with the breach margin)')
+        headroom = self._barrier_headroom(new_config)
+        if self.armed and headroom < 0.0 and headroom < self._barrier_headroom(self.config):
+            touched = [name for name in BARRIER_PARAMETERS if name in changes]
+            zeta_norm = new_config.gains.omega * (1.0 - new_config.gains.min_margin_fraction) - headroom
+            raise ConfigError(' + '.join(touched), changes[touched[0]] if len(touched) == 1 else
+                              {name: changes[name] for name in touched},
+                              f'a value that keeps the present state inside the barrier: |zeta| = |K eps + eps_dot| = '
+                              f'{zeta_norm:.6g} must stay below omega (1 - barrier.min_margin_fraction) = '
+                              f'{zeta_norm + headroom:.6g}')
         self.config = new_config
         self._set_gains(new_config)
+
+    def _barrier_headroom(self, config: ControllerConfig) -> float:
+        """omega (1 - m) - |K eps + eps_dot| with config's gains and this tick's eps, eps_dot: how far
+        the present state is inside the barrier config draws (< 0: outside, a breach)."""
+        g = config.gains
+        zeta_norm = float(np.linalg.norm(g.K * self.eps + self.eps_dot))
+        return g.omega * (1.0 - g.min_margin_fraction) - zeta_norm
 
 
 @kernel
