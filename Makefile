@@ -5,7 +5,7 @@ BIN := $(VENV)/bin
 STAMP := $(VENV)/.installed
 RESULTS ?= results
 
-.PHONY: demo test bench soak clean
+.PHONY: demo test bench soak ws clean
 
 $(STAMP): requirements.txt setup.py
 	test -x $(BIN)/python || $(PYTHON) -m venv $(VENV)
@@ -33,5 +33,27 @@ soak: $(STAMP)
 bench: $(STAMP)
 	$(BIN)/sit-bench --out $(RESULTS)/bench.json
 
+# `make ws`: the package built by colcon into ws/ as a ROS 2 workspace (`. ws/install/setup.sh`, then
+# `ros2 run sit_controller controller_node ...`). Its executables start the Python of a venv that has
+# the project's dependencies (shebang), so MuJoCo, Pinocchio (a .pth file) and numba resolve.
+# With a ROS 2 distribution sourced (ROS_DISTRO set) that venv is ws/venv: the pinned requirements but
+# the ros-jazzy-* wheels, over the system Python, so rclpy and the messages come from the sourced
+# workspace (PYTHONPATH); otherwise it is the project's .venv (rclpy from its PyPI wheels).
+WS := ws
+WS_VENV := $(if $(ROS_DISTRO),$(WS)/venv,$(VENV))
+
+$(WS)/venv/.installed: requirements.txt
+	test -x $(WS)/venv/bin/python || $(PYTHON) -m venv --system-site-packages $(WS)/venv
+	touch $(WS)/venv/COLCON_IGNORE
+	grep -v '^ros-jazzy-' requirements.txt > $(WS)/venv/requirements-without-ros.txt
+	$(WS)/venv/bin/python -m pip install --quiet -r $(WS)/venv/requirements-without-ros.txt
+	touch $@
+
+ws: $(WS_VENV)/.installed
+	mkdir -p $(WS)
+	cd $(WS) && $(abspath $(WS_VENV))/bin/python -m colcon --log-base log build --paths $(CURDIR) \
+		--build-base build --install-base install
+	@echo "Workspace: . $(WS)/install/setup.sh && ros2 run sit_controller controller_node --ros-args ..."
+
 clean:
-	rm -rf $(VENV) $(RESULTS) build *.egg-info
+	rm -rf $(VENV) $(RESULTS) $(WS) build *.egg-info

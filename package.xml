@@ -19,14 +19,17 @@
   <exec_depend>std_srvs</exec_depend>
   <exec_depend>diagnostic_msgs</exec_depend>
   <exec_depend>trajectory_msgs</exec_depend>
+  <!-- rosdep keys of requirements.txt's Python dependencies (rosdistro rosdep/python.yaml; *-pip keys
+       install from PyPI; mcap-ros2-support brings mcap). test_ros_package.py keeps the two in step. -->
   <exec_depend>python3-numpy</exec_depend>
   <exec_depend>python3-numba</exec_depend>
   <exec_depend>python3-scipy</exec_depend>
   <exec_depend>python3-yaml</exec_depend>
   <exec_depend>python3-matplotlib</exec_depend>
+  <exec_depend>python3-tqdm</exec_depend>
   <exec_depend>pinocchio</exec_depend>
-  <exec_depend>mcap_vendor</exec_depend>
-  <!-- Not in rosdep: installed with pip (see requirements.txt): mujoco, mcap, mcap-ros2-support. -->
+  <exec_depend>python3-mujoco-pip</exec_depend>
+  <exec_depend>mcap-ros2-support</exec_depend>
 
   <test_depend>python3-pytest</test_depend>
   <test_depend>python3-hypothesis</test_depend>

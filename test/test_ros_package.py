@@ -6,7 +6,7 @@ import sys
 import xml.etree.ElementTree as ET
 from configparser import ConfigParser
 
-from ros_helpers import ROOT
+from ros_helpers import ROOT, next_domain_id
 
 EXECUTABLES = ('controller_node', 'sim_bridge', 'sit-controller', 'sit-sim-bridge', 'sit-experiment')
 
@@ -29,7 +29,7 @@ def test_package_xml_setup_cfg_and_resource_marker():
 def _copy_package(tmp_path):
     src = tmp_path / 'src' / 'sit_controller'
     shutil.copytree(ROOT, src, ignore=shutil.ignore_patterns(
-        '.venv', '.git', 'build', 'install', 'log', 'results', '*.egg-info', '__pycache__', '.pytest_cache'))
+        '.venv', '.git', 'build', 'install', 'log', 'results', 'ws', '*.egg-info', '__pycache__', '.pytest_cache'))
     return src
 
 
@@ -61,3 +61,51 @@ def test_colcon_build(tmp_path):
     subprocess.run([colcon, 'build', '--base-paths', str(src.parent)], cwd=tmp_path, check=True,
                    capture_output=True, timeout=300)
     _assert_ros2_run_layout(tmp_path / 'install' / 'sit_controller')
+
+
+def test_make_ws_builds_a_workspace_whose_executables_resolve_the_project_dependencies(tmp_path):
+    """`make ws` in a fresh copy (its .venv: the project's): after `. ws/install/setup.sh` in an
+    environment with nothing of the venv in it, ros2 run's lookup finds the workspace's package and
+    its controller_node imports everything (it refuses an out-of-range file with exit code 2)."""
+    src = _copy_package(tmp_path)
+    (src / '.venv').symlink_to(ROOT / '.venv')
+    env = {'PATH': '/usr/bin:/bin', 'HOME': os.environ.get('HOME', str(tmp_path)),
+           'ROS_DOMAIN_ID': str(next_domain_id()), 'ROS_AUTOMATIC_DISCOVERY_RANGE': 'LOCALHOST'}
+    subprocess.run(['make', 'ws'], cwd=src, env=env, check=True, capture_output=True, timeout=300)
+    (tmp_path / 'bad.yaml').write_text('sit_controller:\n  ros__parameters:\n    gains:\n      rho: 1.0e9\n')
+    installed = src / 'ws' / 'install' / 'sit_controller' / 'lib' / 'sit_controller' / 'controller_node'
+    interpreter = installed.read_text().splitlines()[0][2:]
+    setup = src / 'ws' / 'install' / 'setup.sh'
+    where = subprocess.run(['sh', '-c', f'. {setup} && {interpreter} -c "import sit_controller; '
+                            'from ament_index_python.packages import get_package_prefix as prefix; '
+                            'print(sit_controller.__file__); print(prefix(\'sit_controller\'))"'],
+                           cwd=tmp_path, env=env, capture_output=True, text=True, check=True).stdout.split()
+    assert where[0].startswith(str(src / 'ws' / 'install' / 'sit_controller'))   # the workspace's copy
+    assert where[1] == str(src / 'ws' / 'install' / 'sit_controller')           # where ros2 run looks
+    run = subprocess.run(['sh', '-c', f'. {setup} && {installed} --ros-args --params-file bad.yaml'],
+                         cwd=tmp_path, env=env, capture_output=True, text=True, timeout=120)
+    assert run.returncode == 2, run.stdout + run.stderr
+    assert "parameter 'gains.rho' = 1000000000.0" in run.stdout + run.stderr
+
+
+# requirements.txt name -> the rosdep key that provides it (None: comes with another key, or not a
+# runtime dependency of the package)
+ROSDEP_KEYS = {
+    'ros-jazzy-rclpy': 'rclpy', 'ros-jazzy-common-interfaces': 'sensor_msgs', 'ros-jazzy-rmw-fastrtps-cpp': None,
+    'pin': 'pinocchio', 'mujoco': 'python3-mujoco-pip', 'mcap': 'mcap-ros2-support',
+    'mcap-ros2-support': 'mcap-ros2-support', 'numpy': 'python3-numpy', 'numba': 'python3-numba', 'llvmlite': None,
+    'scipy': 'python3-scipy', 'PyYAML': 'python3-yaml', 'matplotlib': 'python3-matplotlib', 'tqdm': 'python3-tqdm',
+    'pytest': 'python3-pytest', 'hypothesis': 'python3-hypothesis', 'ruff': None, 'colcon-common-extensions': None,
+}
+
+
+def test_package_xml_declares_a_rosdep_key_for_every_requirement():
+    """rosdep install --from-paths installs what requirements.txt pins (a new requirement needs its key)."""
+    root = ET.parse(ROOT / 'package.xml').getroot()
+    declared = {e.text for e in root if e.tag in ('exec_depend', 'depend', 'test_depend')}
+    names = [line.split('==')[0].strip() for line in (ROOT / 'requirements.txt').read_text().splitlines()
+             if line.strip() and not line.startswith('#')]
+    unknown = [name for name in names if name not in ROSDEP_KEYS]
+    assert not unknown, f'requirements.txt: no rosdep key known for {unknown}: add it to package.xml and here'
+    missing = sorted({ROSDEP_KEYS[name] for name in names if ROSDEP_KEYS[name]} - declared)
+    assert not missing, f'package.xml lacks {missing}'
