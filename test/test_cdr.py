@@ -87,3 +87,19 @@ def test_encoders_round_trip_through_rclpy():
 
     clock = deserialize_message(cdr.ClockEncoder().encode(3, 4), Clock)
     assert (clock.clock.sec, clock.clock.nanosec) == (3, 4)
+
+
+def test_telemetry_layout_is_a_standard_multiarray_layout_that_locates_every_block():
+    """std_msgs/MultiArrayLayout: dim[i].stride = dim[i].size * dim[i+1].stride (the last: its size),
+    data_offset elements before the data; our one dimension's label names the blocks in order."""
+    tele = cdr.Float64ArrayEncoder(telemetry.SIZE, telemetry.layout_dims())
+    tele.data[:] = np.arange(telemetry.SIZE)
+    decoded = deserialize_message(tele.to_bytes(), Float64MultiArray)
+    dims, offset = decoded.layout.dim, decoded.layout.data_offset
+    assert all(d.stride == d.size * (dims[i + 1].stride if i + 1 < len(dims) else 1) for i, d in enumerate(dims))
+    assert offset + dims[0].stride == len(decoded.data)
+    start = offset
+    for name, width in telemetry.blocks_of_label(dims[0].label):
+        assert list(decoded.data[start:start + width]) == list(range(telemetry.SIZE))[telemetry.SLICES[name]]
+        start += width
+    assert start == len(decoded.data)

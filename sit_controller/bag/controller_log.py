@@ -5,7 +5,7 @@ Topics (names as the node uses them; `<node>` is the node's fully qualified name
     <command_topic>        std_msgs/msg/Float64MultiArray    each command as sent (Nm)
     <node>/telemetry       std_msgs/msg/Float64MultiArray    per tick, layout sit_controller.ros.telemetry
                            (t_s, t_since_arming_s, q, dq, e, e_dot, eps, eps_dot, zeta, x_ref, tau, u,
-                           |zeta|, omega - |zeta|, a(t), |xi|, flags; self-describing layout.dim)
+                           |zeta|, omega - |zeta|, a(t), |xi|, flags; layout: one dim labelled with the blocks)
     <node>/parameters      std_msgs/msg/String               all core parameters (ROS params-file
                            YAML), at start and after every accepted change
 The bag's custom_data names these roles (ROLE_KEYS), so tools find them without guessing.

@@ -1,10 +1,11 @@
 """The controller's per-tick telemetry as one flat float64 vector: the block layout, defined once.
 
 Published by the controller node on `~/telemetry` (std_msgs/Float64MultiArray) every tick, read
-back by the ROS experiment (to build a Recording) and by bag readers. The message's layout is
-self-describing: `layout.dim[i]` describes block i with label = block name, size = block width and
-stride = the block's start offset in `data` (not the multi-dimensional-array meaning of stride).
-n = 7 (joints = task components). Flags are 0.0 / 1.0.
+back by the ROS experiment (to build a Recording) and by bag readers. The layout is a standard
+std_msgs/MultiArrayLayout of a one-dimensional array: one dim with size = stride = SIZE, data_offset
+0, and as its label the blocks in order, `name` or `name[width]` separated by spaces
+(LAYOUT_LABEL: 't_s t_since_arming_s q[7] dq[7] ...'), so that a reader can locate a block from
+the message alone. n = 7 (joints = task components). Flags are 0.0 / 1.0.
 
     t_s               stamp of the state the tick used (s, node clock / sim time)
     t_since_arming_s  t_s - arming instant (s): the generators' time
@@ -49,9 +50,22 @@ RECORDING_FIELDS = {'q': 'q', 'dq': 'dq', 'u': 'u', 'tau': 'tau', 'e': 'e', 'e_d
 _FLAGS = ('saturated', 'rate_limited', 'breach')
 
 
+LAYOUT_LABEL = ' '.join(name if width == 1 else f'{name}[{width}]' for name, width in BLOCKS)
+
+
 def layout_dims() -> list[tuple[str, int, int]]:
-    """(label, size, stride = start offset) per block, for std_msgs/MultiArrayLayout.dim."""
-    return [(name, width, SLICES[name].start) for name, width in BLOCKS]
+    """(label, size, stride) of the one dimension of std_msgs/MultiArrayLayout.dim (stride = size:
+    the number of elements from one index of this dimension to the next, times the inner sizes)."""
+    return [(LAYOUT_LABEL, SIZE, SIZE)]
+
+
+def blocks_of_label(label: str) -> tuple[tuple[str, int], ...]:
+    """The (block, width) sequence a LAYOUT_LABEL-style label describes."""
+    blocks = []
+    for token in label.split():
+        name, _, width = token.partition('[')
+        blocks.append((name, int(width.rstrip(']')) if width else 1))
+    return tuple(blocks)
 
 
 _VECTOR_BLOCKS = ('q', 'dq', 'e', 'e_dot', 'eps', 'eps_dot', 'zeta', 'x_ref', 'tau', 'u')   # contiguous, in order
