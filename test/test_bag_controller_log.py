@@ -1,14 +1,17 @@
 """ControllerLog (the node's bag) without a ROS graph: roles, parameters YAML, overhead figure."""
 from __future__ import annotations
 
+import numpy as np
 import yaml
 from sensor_msgs.msg import JointState
 from std_msgs.msg import Float64MultiArray
 
 from sit_controller.bag import measure_logging_overhead
 from sit_controller.bag.controller_log import ROLE_KEYS, ControllerLog
+from sit_controller.bag.plot import recording_from_bag
 from sit_controller.bag.reader import BagReader
 from sit_controller.core.config import ControllerConfig
+from sit_controller.ros import telemetry
 
 
 def test_controller_log_topics_roles_and_parameters(tmp_path):
@@ -35,3 +38,29 @@ def test_measure_logging_overhead_reports_figures():
     figures = measure_logging_overhead(200)
     assert figures['dropped'] == 0 and figures['messages_written'] == 600
     assert 0.0 < figures['median_us'] <= figures['p99_us'] <= figures['max_us']
+
+
+def test_sit_plot_breaks_lines_between_two_armings(tmp_path):
+    """A log with two armings 80 s apart (e.g. stale, then fresh states): the Recording has a gap
+    (NaN) between them, so no line joins the last tick of the first to the first of the second."""
+    clock = iter(range(1_000_000_000, 9_000_000_000, 1_000_000))
+    log = ControllerLog(tmp_path / 'log', node_name='sit_controller', fully_qualified_name='/sit_controller',
+                        state_topic='/franka/joint_states', command_topic='/effort_controller/commands',
+                        qos={}, clock_ns=lambda: next(clock))
+    log.parameters(ControllerConfig.from_parameters({}).parameters)
+    row = np.zeros(telemetry.SIZE)
+    ticks = [(10.0 + 0.001 * k, 0.001 * k, 0.0) for k in range(50)] + \
+            [(90.0 + 0.001 * k, 0.001 * k, 5.0) for k in range(50)]       # (t_s, t since arming, dq_4)
+    for t_s, t_since_s, dq4 in ticks:
+        row[telemetry.SLICES['t_s']], row[telemetry.SLICES['t_since_arming_s']] = t_s, t_since_s
+        row[telemetry.SLICES['dq'].start + 3] = dq4
+        log.telemetry(row.copy())
+    log.close()
+    recording, source = recording_from_bag(tmp_path / 'log')
+    assert source == 'recorded'
+    t_s, dq4 = recording.t_s, recording['dq'][:, 3]
+    gaps = np.flatnonzero(np.isnan(t_s))
+    assert gaps.tolist() == [50] and np.isnan(dq4[50]) and not recording['breach'][50]
+    assert np.all(np.diff(t_s[:50]) > 0) and np.all(np.diff(t_s[51:]) > 0)
+    assert t_s[51] == 0.0 and abs(t_s[49] - (10.049 - 90.0)) < 1e-9      # t = 0 at the last arming
+    assert np.nanmax(dq4[:50]) == 0.0 and np.nanmin(dq4[51:]) == 5.0

@@ -1,7 +1,9 @@
 """`sit-plot BAG --out DIR`: the paper's figures (experiment.plots.plot_recording, as sit-experiment
 draws them) from a controller log or any bag holding the controller's telemetry topic.
 
-The Recording's series come from the telemetry ticks (layout sit_controller.ros.telemetry); limits,
+The Recording's series come from the telemetry ticks (layout sit_controller.ros.telemetry), on one
+time axis with t = 0 at the last arming; a bag with several armings has a gap (a NaN row) before each
+later arming, so that no line joins two armings. Limits,
 omega, the horizon and the Theorem-1 bound from the recorded parameters (the first parameters
 message), else from --params-file, else the defaults (said in the figure title).
 """
@@ -20,9 +22,8 @@ from sit_controller.experiment.recording import Recording
 
 def recording_from_bag(bag: str | Path, params_file: str | Path | None = None) -> tuple[Recording, str]:
     """(Recording with t = 0 at the last arming, where its parameters came from)."""
-    from sit_controller.ros import telemetry
-    from sit_controller.ros.controller_node import NODE_NAME
     from sit_controller.core.config import ControllerConfig, read_yaml, ros_parameters_from_yaml
+    from sit_controller.ros.controller_node import NODE_NAME
 
     reader = BagReader(bag)
     roles = _controller_topics(reader)
@@ -38,7 +39,7 @@ def recording_from_bag(bag: str | Path, params_file: str | Path | None = None) -
             parameters, source = _core_parameters(yaml_parameters(msg.data)), 'recorded'
     if not rows:
         raise BagError(f"{reader.path}: telemetry topic '{roles['telemetry']}' has no messages")
-    t_s, series = telemetry.recording_series(np.array(rows))
+    t_s, series = armings_apart(np.array(rows))
     config = ControllerConfig.from_parameters(parameters or {})
     lim = config.limits
     recording = Recording(t_s=t_s, series=series, q_min_rad=lim.q_min_rad, q_max_rad=lim.q_max_rad,
@@ -46,6 +47,22 @@ def recording_from_bag(bag: str | Path, params_file: str | Path | None = None) -
                           horizon_s=float(config.horizons_s.max()), eps_bound=config.theorem_error_bound(),
                           extras={'bag': str(reader.path), 'parameters': source})
     return recording, source
+
+
+def armings_apart(rows: np.ndarray) -> tuple[np.ndarray, dict[str, np.ndarray]]:
+    """(t_s - the last arming's instant, Recording series) of telemetry rows, with a NaN row (False
+    for flags) inserted before every arming but the first."""
+    from sit_controller.ros import telemetry
+
+    t_since_s, series = telemetry.recording_series(rows)
+    t_state_s = telemetry.unpack_rows(rows)['t_s']
+    starts = telemetry.arming_starts(t_since_s)
+    last = starts[-1] if starts.size else 0
+    t_s = t_state_s - (t_state_s[last] - t_since_s[last])
+    gaps = starts[starts > 0]
+    series = {name: np.insert(values, gaps, False if values.dtype == bool else np.nan, axis=0)
+              for name, values in series.items()}
+    return np.insert(t_s, gaps, np.nan), series
 
 
 def main(argv: list[str] | None = None) -> int:

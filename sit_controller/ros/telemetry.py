@@ -126,3 +126,10 @@ def recording_series(rows) -> tuple[np.ndarray, dict[str, np.ndarray]]:
     for flag in _FLAGS:
         series[flag] = series[flag] > 0.5
     return blocks['t_since_arming_s'].copy(), series
+
+
+def arming_starts(t_since_arming_s) -> np.ndarray:
+    """Indices of the ticks that start an arming: t_since_arming_s is 0 there or drops (a re-arm)."""
+    t_since = np.asarray(t_since_arming_s, dtype=float)
+    starts = (t_since == 0.0) | np.r_[True, np.diff(t_since) < 0.0]
+    return np.flatnonzero(starts)
