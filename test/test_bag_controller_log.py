@@ -1,13 +1,15 @@
 """ControllerLog (the node's bag) without a ROS graph: roles, parameters YAML, overhead figure."""
 from __future__ import annotations
 
+import time
+
 import numpy as np
 import yaml
 from sensor_msgs.msg import JointState
 from std_msgs.msg import Float64MultiArray
 
 from sit_controller.bag import measure_logging_overhead
-from sit_controller.bag.controller_log import ROLE_KEYS, ControllerLog
+from sit_controller.bag.controller_log import LOG_TIME_OFFSET_KEY, ROLE_KEYS, ControllerLog
 from sit_controller.bag.plot import recording_from_bag
 from sit_controller.bag.reader import BagReader
 from sit_controller.core.config import ControllerConfig
@@ -64,3 +66,27 @@ def test_sit_plot_breaks_lines_between_two_armings(tmp_path):
     assert np.all(np.diff(t_s[:50]) > 0) and np.all(np.diff(t_s[51:]) > 0)
     assert t_s[51] == 0.0 and abs(t_s[49] - (10.049 - 90.0)) < 1e-9      # t = 0 at the last arming
     assert np.nanmax(dq4[:50]) == 0.0 and np.nanmin(dq4[51:]) == 5.0
+
+
+def test_sim_time_log_is_dated_by_the_wall_clock_and_keeps_the_node_timeline(tmp_path):
+    """Under sim time (node clock from 0): metadata starting_time and log times are today's date (not
+    1970), consistent with each other (ros2 bag play starts its clock at starting_time), spaced as the
+    node clock, and custom_data gives the shift back."""
+    sim_ns = iter(range(0, 1_000_000_000, 1_000_000))          # sim clock: 0, 1 ms, 2 ms, ...
+    before_ns = time.time_ns()
+    log = ControllerLog(tmp_path / 'log', node_name='sit_controller', fully_qualified_name='/sit_controller',
+                        state_topic='/franka/joint_states', command_topic='/effort_controller/commands',
+                        qos={}, clock_ns=lambda: next(sim_ns), sim_time=True)
+    for _ in range(5):
+        log.telemetry(np.zeros(telemetry.SIZE))
+    log.state(JointState(name=['a'], position=[0.0], velocity=[0.0]), log_time_ns=7_000_000)
+    metadata = log.close()
+    after_ns = time.time_ns()
+    reader = BagReader(tmp_path / 'log')
+    offset_ns = int(reader.custom_data[LOG_TIME_OFFSET_KEY])
+    log_times = [m.log_time_ns for m in reader.messages()]
+    start_ns = metadata['starting_time']['nanoseconds_since_epoch']
+    assert before_ns <= start_ns <= after_ns and start_ns == min(log_times)
+    assert reader.metadata['starting_time']['nanoseconds_since_epoch'] == start_ns
+    assert sorted(t - offset_ns for t in log_times) == [1_000_000, 2_000_000, 3_000_000, 4_000_000, 5_000_000,
+                                                       7_000_000]                # the node's (sim) times

@@ -11,14 +11,19 @@ Topics (names as the node uses them; `<node>` is the node's fully qualified name
 The bag's custom_data names these roles (ROLE_KEYS), so tools find them without guessing.
 
 On the control path each call appends serialized bytes to the writer's queue (no disk, no lock
-shared with the writer thread's I/O); log time is the caller's clock (the node clock: sim time
-under use_sim_time), so the bag's timeline is the controller's. The per-tick calls take what the
+shared with the writer thread's I/O); log time is the caller's clock (the node clock), so the bag's
+timeline is the controller's. Under sim time (`sim_time=True`) that clock starts near 0, which every
+bag tool shows as 1970 (rosbag2 records so with --use-sim-time too): log time is then the wall clock
+when the log was opened plus the node time since, and custom_data `sit_controller.log_time_offset_ns`
+holds the shift (log time - node time; 0 on the system clock) for tools that want the node's time
+back (`sit-replay --clock`). Header stamps and telemetry keep the node's time. The per-tick calls take what the
 node has at hand, cheapest first: the serialized bytes it received or published (the fast path:
 enqueue only), a numpy array (command, telemetry: written into a preallocated CDR buffer,
 sit_controller.ros.cdr, ~1 us), or a message object (rclpy serialize_message, ~20 us).
 """
 from __future__ import annotations
 
+import time
 from collections.abc import Callable, Mapping
 from pathlib import Path
 from typing import Any
@@ -34,6 +39,7 @@ from sit_controller.bag.writer import BagWriter, TopicSpec
 
 ROLE_KEYS = {'state': 'sit_controller.state_topic', 'command': 'sit_controller.command_topic',
              'telemetry': 'sit_controller.telemetry_topic', 'parameters': 'sit_controller.parameters_topic'}
+LOG_TIME_OFFSET_KEY = 'sit_controller.log_time_offset_ns'
 
 
 def parameters_yaml(node_name: str, flat: Mapping[str, Any]) -> str:
@@ -57,7 +63,7 @@ class ControllerLog:
 
     def __init__(self, path: str | Path, *, node_name: str, fully_qualified_name: str, state_topic: str,
                  command_topic: str, qos: Mapping[str, QoSProfile], clock_ns: Callable[[], int],
-                 arm_prefix: str = '', queue_capacity: int = 50_000):
+                 arm_prefix: str = '', queue_capacity: int = 50_000, sim_time: bool = False):
         base = fully_qualified_name.rstrip('/')
         self.topics = {'state': state_topic, 'command': command_topic,
                        'telemetry': f'{base}/telemetry', 'parameters': f'{base}/parameters'}
@@ -68,9 +74,12 @@ class ControllerLog:
         custom = {ROLE_KEYS[role]: topic for role, topic in self.topics.items()}
         custom['sit_controller.node'] = fully_qualified_name
         custom['sit_controller.arm_prefix'] = arm_prefix
+        self.log_time_offset_ns = time.time_ns() - clock_ns() if sim_time else 0
+        custom[LOG_TIME_OFFSET_KEY] = str(self.log_time_offset_ns)
         self.node_name = node_name
         self.writer = BagWriter(path, specs, queue_capacity=queue_capacity, custom_data=custom)
-        self._clock_ns = clock_ns
+        offset_ns = self.log_time_offset_ns
+        self._clock_ns = (lambda: clock_ns() + offset_ns) if offset_ns else clock_ns
         self._state_topic, self._command_topic = self.topics['state'], self.topics['command']
         self._telemetry_topic = self.topics['telemetry']
         self._parameters_msg = String()
@@ -78,9 +87,10 @@ class ControllerLog:
         self._telemetry_cdr = cdr.Float64ArrayEncoder(telemetry.SIZE, telemetry.layout_dims())
 
     def state(self, msg, log_time_ns: int | None = None) -> bool:
-        """A JointState as received (message or its serialized bytes)."""
+        """A JointState as received (message or its serialized bytes); log_time_ns on the node clock."""
         data = msg if isinstance(msg, bytes) else serialize_message(msg)
-        return self.writer.write(self._state_topic, data, self._clock_ns() if log_time_ns is None else log_time_ns)
+        return self.writer.write(self._state_topic, data, self._clock_ns() if log_time_ns is None
+                                 else log_time_ns + self.log_time_offset_ns)
 
     def command(self, msg) -> bool:
         """The command as sent: its serialized bytes, the (n,) array of efforts, or the message."""

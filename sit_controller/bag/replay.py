@@ -3,7 +3,8 @@
 
 Online: messages go out serialized (rclpy publishes bytes directly) in log-time order, message k at
 wall time start + (log_k - log_first - start_offset) / rate. `--clock` also publishes
-rosgraph_msgs/Clock with the bag time (at --clock-hz and before every message). Reads our bags and
+rosgraph_msgs/Clock with the bag time (at --clock-hz and before every message); for a controller log
+recorded under sim time, the recorded node (sim) time (custom_data sit_controller.log_time_offset_ns). Reads our bags and
 bags written by rosbag2 (storage mcap).
 
 Offline (see `offline_replay`): every recorded telemetry tick is recomputed by SitController from
@@ -45,6 +46,7 @@ def play(reader: BagReader, *, rate: float = 1.0, start_offset_s: float = 0.0, l
     from rclpy.node import Node
     from rosgraph_msgs.msg import Clock
 
+    from sit_controller.bag.controller_log import LOG_TIME_OFFSET_KEY
     from sit_controller.bag.qos import playback_qos
 
     if rate <= 0.0:
@@ -69,8 +71,10 @@ def play(reader: BagReader, *, rate: float = 1.0, start_offset_s: float = 0.0, l
     begin_ns = first_ns + int(start_offset_s * 1e9)
     clock_period_s = 1.0 / clock_hz if clock_hz else None
 
+    node_minus_bag_ns = -int(reader.custom_data.get(LOG_TIME_OFFSET_KEY, 0))   # a sim-time log: its sim clock
+
     def publish_clock(bag_ns: int) -> None:
-        clock_msg.clock.sec, clock_msg.clock.nanosec = divmod(bag_ns, 1_000_000_000)
+        clock_msg.clock.sec, clock_msg.clock.nanosec = divmod(bag_ns + node_minus_bag_ns, 1_000_000_000)
         clock_pub.publish(clock_msg)
 
     try:

@@ -135,7 +135,8 @@ class ControllerNode(Node):
                                 state_topic=wiring['state_topic'], command_topic=wiring['command_topic'],
                                 arm_prefix=wiring['arm_prefix'],
                                 qos={'state': STATE_QOS, 'command': COMMAND_QOS, 'telemetry': TELEMETRY_QOS},
-                                clock_ns=lambda: self.get_clock().now().nanoseconds)
+                                clock_ns=lambda: self.get_clock().now().nanoseconds,
+                                sim_time=self.get_parameter('use_sim_time').value)
         except OSError as err:
             self.counts['log_open_failures'] += 1
             self._log_open_error = f"cannot open the bag at '{path}': {type(err).__name__}: {err}"
