@@ -33,9 +33,9 @@ from rclpy.qos import QoSProfile
 from rclpy.serialization import serialize_message
 from std_msgs.msg import String
 
-from sit_controller.ros import cdr, telemetry
 from sit_controller.bag.qos import dump_yaml, qos_to_dict
 from sit_controller.bag.writer import BagWriter, TopicSpec
+from sit_controller.ros import cdr, telemetry
 
 ROLE_KEYS = {'state': 'sit_controller.state_topic', 'command': 'sit_controller.command_topic',
              'telemetry': 'sit_controller.telemetry_topic', 'parameters': 'sit_controller.parameters_topic'}

@@ -3,8 +3,8 @@
 
 Online: messages go out serialized (rclpy publishes bytes directly) in log-time order, message k at
 wall time start + (log_k - log_first - start_offset) / rate. `--clock` also publishes
-rosgraph_msgs/Clock with the bag time (at --clock-hz and before every message); for a controller log
-recorded under sim time, the recorded node (sim) time (custom_data sit_controller.log_time_offset_ns). Reads our bags and
+rosgraph_msgs/Clock with the bag time (at --clock-hz and before every message); for a controller
+log recorded under sim time, the recorded node (sim) time (custom_data sit_controller.log_time_offset_ns). Reads our bags and
 bags written by rosbag2 (storage mcap).
 
 Offline (see `offline_replay`): every recorded telemetry tick is recomputed by SitController from
@@ -144,10 +144,10 @@ def offline_replay(bag: str | Path, out_dir: str | Path, params_file: str | Path
     limiter starts from zero after unanswered states (the node's stale disarm) or at the start of
     the log, else from the previous recorded command (the node's ~/rearm keeps u continuous).
     """
-    from sit_controller.ros import telemetry
-    from sit_controller.ros.controller_node import NODE_NAME
     from sit_controller.core.config import ControllerConfig, read_yaml, ros_parameters_from_yaml
     from sit_controller.core.law import SitController
+    from sit_controller.ros import telemetry
+    from sit_controller.ros.controller_node import NODE_NAME
 
     reader = BagReader(bag)
     roles = _controller_topics(reader)
@@ -253,8 +253,8 @@ def _arming_state_time(states: dict, t_armed_estimate_s: float) -> float:
 
 def yaml_parameters(text: str) -> dict:
     """The flat core parameters of a recorded parameters message (ROS params-file YAML)."""
-    from sit_controller.ros.controller_node import NODE_NAME
     from sit_controller.core.config import ros_parameters_from_yaml
+    from sit_controller.ros.controller_node import NODE_NAME
     return ros_parameters_from_yaml(yaml.safe_load(text), NODE_NAME, 'recorded parameters')
 
 
