@@ -4,8 +4,8 @@
 Online: messages go out serialized (rclpy publishes bytes directly) in log-time order, message k at
 wall time start + (log_k - log_first - start_offset) / rate. `--clock` also publishes
 rosgraph_msgs/Clock with the bag time (at --clock-hz and before every message); for a controller
-log recorded under sim time, the recorded node (sim) time (custom_data sit_controller.log_time_offset_ns). Reads our bags and
-bags written by rosbag2 (storage mcap).
+log recorded under sim time, the recorded node (sim) time (custom_data sit_controller.log_time_offset_ns).
+Reads our bags and bags written by rosbag2 (storage mcap).
 
 Offline (see `offline_replay`): every recorded telemetry tick is recomputed by SitController from
 the recorded JointState decoded exactly as the node does (its StateReader and header-stamp time),
