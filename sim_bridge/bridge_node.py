@@ -15,8 +15,9 @@ compensation, clips to tau_max and rate-limits (1000 Nm/s). No physics here: all
 Modes: `lockstep` publishes state k, waits (lockstep_timeout_s, wall clock) for the command that
 answers it, then steps: deterministic. Until the first command arrives the initial state is
 re-published at ~100 Hz without stepping; after that a timeout steps with the held command and
-counts a miss. `realtime` steps at 1 kHz of wall clock with zero-order hold; once commands have
-started, comms_loss_ticks consecutive ticks without a new one stop the robot like
+counts a miss (diagnostics WARN; from LOCKSTEP_MISSES_ERROR consecutive misses on, ERROR and an
+error line: the controller is gone, and like the forwarder the bridge holds its last command).
+`realtime` steps at 1 kHz of wall clock with zero-order hold; once commands have started, comms_loss_ticks consecutive ticks without a new one stop the robot like
 communication_constraints_violation (zero torque, commands refused) until ~/error_recovery.
 """
 from __future__ import annotations
@@ -48,6 +49,7 @@ from sit_controller.models import JOINT_NAMES
 
 NODE_NAME = 'sim_bridge'
 QOS = QoSProfile(depth=10, reliability=ReliabilityPolicy.RELIABLE)
+LOCKSTEP_MISSES_ERROR = 3          # lockstep: consecutive unanswered states reported as the controller gone
 FIRST_COMMAND_REPUBLISH_S = 0.01   # lockstep: re-publish the initial state at ~100 Hz until commanded
 SPIN_NS = 30_000                   # realtime: sleep (in rcl_wait) until 30 us before the tick, then spin
 STATS_WARMUP_COMMANDS = 500        # loop statistics start at this accepted command (counted, not timed:
@@ -294,11 +296,27 @@ class BridgeNode(Node):
                     break
                 self._waiter.wait(remaining)
                 self._take_commands()
+            self._count_lockstep_answer(self.new_command)
             with self._lock:
                 self.new_command = False
                 self._step()
             if not self.finished:
                 self.publish_state()
+
+    def _count_lockstep_answer(self, answered: bool) -> None:
+        """Lockstep: count consecutive unanswered states (in consecutive_missed); an ERROR line once
+        they reach LOCKSTEP_MISSES_ERROR (the controller is gone or stuck), an INFO line when answers resume."""
+        if answered:
+            if self.consecutive_missed >= LOCKSTEP_MISSES_ERROR:
+                self.get_logger().info(f'commands resumed after {self.consecutive_missed} unanswered states')
+            self.consecutive_missed = 0
+            return
+        self.consecutive_missed += 1
+        if self.consecutive_missed == LOCKSTEP_MISSES_ERROR:
+            self.get_logger().error(
+                f'no command answered the last {self.consecutive_missed} states (controller gone?): stepping once '
+                f'every lockstep_timeout_s = {self.lockstep_timeout_s} s with the held command '
+                f'{[round(v, 3) for v in self.held_nm.tolist()]} Nm')
 
     def _run_realtime(self) -> None:
         dt_ns = round(self.dt_s * 1e9)
@@ -382,6 +400,13 @@ class BridgeNode(Node):
         status.values = [KeyValue(key=k, value=str(v)) for k, v in values.items()]
         if self.comms_violation:
             status.level, status.message = DiagnosticStatus.ERROR, 'communication_constraints_violation'
+        elif self.mode == 'lockstep' and self.consecutive_missed >= LOCKSTEP_MISSES_ERROR:
+            status.level, status.message = DiagnosticStatus.ERROR, (
+                f'no command for the last {self.consecutive_missed} states: stepping with the held command '
+                'once every lockstep_timeout_s')
+        elif self.mode == 'lockstep' and self.consecutive_missed:
+            status.level, status.message = DiagnosticStatus.WARN, (
+                f'{self.consecutive_missed} states unanswered: stepped with the held command')
         elif self.counts['dropped_non_finite'] or self.counts['rejected_wrong_size']:
             status.level, status.message = DiagnosticStatus.WARN, 'bad commands were dropped or rejected'
         else:

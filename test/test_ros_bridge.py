@@ -116,3 +116,33 @@ def test_loop_statistics_window_opens_after_counted_commands_not_wall_time(ros_d
     assert stats['commands'] == extra + 1
     assert stats['window_s'] > 0.0 and stats['latency_us'] is not None
     assert stats['latency_us']['n'] == extra
+
+
+def test_lockstep_says_so_when_the_controller_stops_answering(ros_domain):
+    """The forwarder holds the last command, so a dead controller's bridge keeps stepping with it;
+    it must not look healthy: WARN from the first unanswered state, ERROR and an error line once
+    three pile up, an info line and OK again when commands resume."""
+    _, start, probe = ros_domain
+    diagnostics = probe.collect(DiagnosticArray, '/diagnostics')
+    pub = probe.publisher(Float64MultiArray, '/effort_controller/commands')
+    answering = [True]
+    answered = []
+
+    def answer(state):
+        if answering[0]:
+            pub.publish(command([1.0] + [0.0] * 6))
+            answered.append(stamp_s(state))
+
+    probe.node.create_subscription(JointState, '/franka/joint_states', answer, 10)
+    bridge = start_bridge(start, 'lockstep', '-p', 'lockstep_timeout_s:=0.05')
+    assert wait_for(lambda: len(answered) > 50), bridge.log()
+    assert wait_for(lambda: status(diagnostics).get('_message') == 'running')
+    answering[0] = False                                               # the controller dies
+    assert wait_for(lambda: status(diagnostics).get('_level') == 2), bridge.log()
+    assert 'no command for the last' in status(diagnostics)['_message']
+    assert wait_for(lambda: 'no command answered the last 3 states' in bridge.log()), bridge.log()
+    answering[0] = True                                                # a new controller answers
+    n = len(answered)
+    pub.publish(command([1.0] + [0.0] * 6))
+    assert wait_for(lambda: len(answered) > n + 20 and status(diagnostics).get('_level') == 0), bridge.log()
+    assert 'commands resumed after' in bridge.log()
