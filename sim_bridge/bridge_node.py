@@ -17,7 +17,8 @@ answers it, then steps: deterministic. Until the first command arrives the initi
 re-published at ~100 Hz without stepping; after that a timeout steps with the held command and
 counts a miss (diagnostics WARN; from LOCKSTEP_MISSES_ERROR consecutive misses on, ERROR and an
 error line: the controller is gone, and like the forwarder the bridge holds its last command).
-`realtime` steps at 1 kHz of wall clock with zero-order hold; once commands have started, comms_loss_ticks consecutive ticks without a new one stop the robot like
+`realtime` steps at 1 kHz of wall clock with zero-order hold; once commands have started,
+comms_loss_ticks consecutive ticks without a new one stop the robot like
 communication_constraints_violation (zero torque, commands refused) until ~/error_recovery.
 """
 from __future__ import annotations
