@@ -34,6 +34,7 @@ from pathlib import Path
 
 import yaml
 
+from sit_controller.progress import progress
 from sit_controller.ros.threads import ROBOT_PC_FIFO_PRIORITY, realtime_launch_prefix
 
 ROOT = Path(__file__).resolve().parents[2]
@@ -60,6 +61,7 @@ class DiagnosticsWatcher:
         import rclpy
         from diagnostic_msgs.msg import DiagnosticArray
         from rclpy.context import Context
+
         from sit_controller.ros.rt import ExecutorThread
         self._rclpy = rclpy
         self.context = Context()
@@ -174,15 +176,21 @@ def run(minutes: float, out: Path, *, warmup_s: float = 10.0, sample_s: float = 
         rss_start = {name: rss_kb(pid) for name, pid in pids.items()}
         t_start = time.monotonic()
         deadline = t_start + minutes * 60.0
-        while time.monotonic() < deadline:
-            time.sleep(min(sample_s, max(deadline - time.monotonic(), 0.0)))
-            for name, pid in pids.items():
-                value = rss_kb(pid)
-                if value is not None:
-                    samples[name].append(value)
-            if bridge.poll() is not None or controller.poll() is not None:
-                report['aborted'] = 'a node exited during the run'
-                break
+        with progress(total=round(minutes * 60.0), desc='soak', unit='s',
+                      bar_format='{desc}: {percentage:3.0f}%|{bar}| {n:.0f}/{total:.0f} s [{elapsed}<{remaining}]'
+                                 '{postfix}') as bar:
+            while time.monotonic() < deadline:
+                time.sleep(min(sample_s, max(deadline - time.monotonic(), 0.0)))
+                for name, pid in pids.items():
+                    value = rss_kb(pid)
+                    if value is not None:
+                        samples[name].append(value)
+                bar.update(min(time.monotonic(), deadline) - t_start - bar.n)
+                bar.set_postfix({f'{name}_MB': round(values[-1] / 1024, 1) for name, values in samples.items()
+                                 if values})
+                if bridge.poll() is not None or controller.poll() is not None:
+                    report['aborted'] = 'a node exited during the run'
+                    break
         rss_end = {name: rss_kb(pid) for name, pid in pids.items()}
         time.sleep(1.5)                               # one more diagnostics round
         report['load_average_at_end'] = os.getloadavg()
