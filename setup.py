@@ -21,6 +21,7 @@ setup(
         ('share/' + PACKAGE_NAME, ['package.xml']),
         ('share/' + PACKAGE_NAME + '/config', _files('config', '*.yaml')),
         ('share/' + PACKAGE_NAME + '/config/experiments', _files('config/experiments', '*.yaml')),
+        ('share/' + PACKAGE_NAME + '/config/foxglove', _files('config/foxglove', '*.json')),
         ('share/' + PACKAGE_NAME + '/models', _files('sit_controller/models', '*.xml')),
     ],
     install_requires=['setuptools'],

@@ -2,6 +2,8 @@
 with the parameters it recorded, and repairable after SIGKILL."""
 from __future__ import annotations
 
+import json
+import re
 import signal
 import time
 
@@ -10,7 +12,7 @@ import yaml
 from mcap.reader import make_reader
 from mcap_ros2.decoder import DecoderFactory
 
-from ros_helpers import CONTROLLER_PARAMS, ros_domain, wait_for  # noqa: F401  (fixture)
+from ros_helpers import CONTROLLER_PARAMS, ROOT, ros_domain, wait_for  # noqa: F401  (fixture)
 
 from std_msgs.msg import Float64MultiArray  # noqa: E402
 
@@ -81,3 +83,52 @@ def test_sigkill_leaves_a_repairable_bag(ros_domain, tmp_path):
     assert report['repaired'], report
     reader = BagReader(bag)
     assert sum(1 for m in reader.messages() if m.topic == TELEMETRY) == 3000
+
+
+def _resolve(message, path: str):
+    """A Foxglove message path's field part ('data[5]', 'header.stamp.sec') on a decoded message."""
+    value = message
+    for part in path.split('.'):
+        name, _, index = part.partition('[')
+        value = getattr(value, name)
+        if index:
+            value = value[int(index.rstrip(']'))]
+    return value
+
+
+def test_foxglove_layout_is_generated_and_plots_what_a_node_bag_holds(ros_domain, tmp_path):
+    """config/foxglove/sit_controller.json is the generator's output (indices follow the telemetry
+    layout), and every path it plots exists in a bag the node writes: telemetry fields resolve in the
+    recorded messages, the user script's inputs are recorded topics (the parameters with every limit
+    the script reads), its plotted outputs are fields it publishes. The sim-time bag is dated today."""
+    from sit_controller.bag import foxglove
+
+    committed = json.loads((ROOT / 'config' / 'foxglove' / 'sit_controller.json').read_text())
+    assert committed == foxglove.layout(), 'regenerate: python -m sit_controller.bag.foxglove > config/foxglove/...'
+    bag = tmp_path / 'run'
+    started_ns = time.time_ns()
+    controller = run_logged_loop(ros_domain, bag, 1.0)
+    controller.signal(signal.SIGINT)
+    assert controller.wait(30) == 0, controller.log()
+    reader = BagReader(bag)
+    assert reader.metadata['starting_time']['nanoseconds_since_epoch'] >= started_ns   # not 1970
+    last = {}
+    for message, decoded in reader.decoded():
+        last[message.topic] = decoded
+    script = committed['userNodes']['sit_controller_figures']['sourceCode']
+    inputs = json.loads(re.search(r'export const inputs = (\[.*?\]);', script).group(1))
+    assert set(inputs) <= set(last), inputs
+    for key in ('K', *foxglove.LIMIT_NAMES):
+        assert re.search(rf'^\s*{key}:\s*\n\s*- ', last[foxglove.PARAMETERS_TOPIC].data, re.M), key
+    assert re.search(r'export const output = "(.*?)";', script).group(1) == foxglove.SCRIPT_TOPIC
+    paths = foxglove.plotted_paths(committed)
+    assert paths
+    for path in paths:
+        topic = next(t for t in (*last, foxglove.SCRIPT_TOPIC) if path.startswith(t + '.'))
+        field = path[len(topic) + 1:]
+        if topic == foxglove.SCRIPT_TOPIC:
+            name, _, index = field.partition('[')
+            assert name in foxglove.SCRIPT_FIELDS and (not index or int(index.rstrip(']')) < 7), path
+            assert f'{name}:' in script, path
+        else:
+            assert isinstance(_resolve(last[topic], field), float), path
