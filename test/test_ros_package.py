@@ -71,7 +71,9 @@ def test_make_ws_builds_a_workspace_whose_executables_resolve_the_project_depend
     (src / '.venv').symlink_to(ROOT / '.venv')
     env = {'PATH': '/usr/bin:/bin', 'HOME': os.environ.get('HOME', str(tmp_path)),
            'ROS_DOMAIN_ID': str(next_domain_id()), 'ROS_AUTOMATIC_DISCOVERY_RANGE': 'LOCALHOST'}
-    subprocess.run(['make', 'ws'], cwd=src, env=env, check=True, capture_output=True, timeout=300)
+    # -o: the linked .venv is up to date (make must not reinstall it from the copy, whose mtimes differ)
+    subprocess.run(['make', '-o', '.venv/.installed', 'ws'], cwd=src, env=env, check=True, capture_output=True,
+                   timeout=300)
     (tmp_path / 'bad.yaml').write_text('sit_controller:\n  ros__parameters:\n    gains:\n      rho: 1.0e9\n')
     installed = src / 'ws' / 'install' / 'sit_controller' / 'lib' / 'sit_controller' / 'controller_node'
     interpreter = installed.read_text().splitlines()[0][2:]
