@@ -48,8 +48,9 @@ def test_param_dump_has_every_parameter_and_is_accepted_back(ros_domain, tmp_pat
         value = probe.call(GetParameters, f'/{node_name}/get_parameters',
                            GetParameters.Request(names=['reference.joints.start_rad'])).values[0]
         assert value.type == ParameterType.PARAMETER_DOUBLE_ARRAY and list(value.double_array_value) == []
-        assert values['gains.rho'] == yaml.safe_load(params_file.read_text())['sit_controller'][
-            'ros__parameters']['gains']['rho']
+        document = yaml.safe_load(params_file.read_text())
+        section = next(v for k, v in document.items() if k in ('/**', 'sit_controller', '/sit_controller'))
+        assert values['gains.rho'] == section['ros__parameters']['gains']['rho']
     first.signal(2)
     assert first.wait() == 0
     assert wait_for(lambda: not _has_node(probe, node_name))

@@ -373,12 +373,17 @@ def read_yaml(path: str | Path) -> Any:
         text = path.read_text()
     except OSError as err:
         raise ConfigError(str(path), None, f'a readable YAML file ({err.strerror})') from err
+    except UnicodeDecodeError as err:
+        raise ConfigError(str(path), None, f'a YAML text file (byte {err.start} is not UTF-8)') from err
     try:
         return yaml.safe_load(text)
     except yaml.YAMLError as err:
         mark = getattr(err, 'problem_mark', None)
         where = f'{path}:{mark.line + 1}:{mark.column + 1}' if mark else str(path)
         raise ConfigError(where, None, f'valid YAML ({getattr(err, "problem", err)})') from err
+
+
+CONTROLLER_NODE_NAME = 'sit_controller'    # the controller node's name: the key of its parameter files
 
 
 def ros_parameters_from_yaml(document: Any, node_name: str, source: str = 'YAML') -> dict[str, Any]:
