@@ -14,11 +14,11 @@
   <exec_depend>rclpy</exec_depend>
   <exec_depend>sensor_msgs</exec_depend>
   <exec_depend>std_msgs</exec_depend>
+  <exec_depend>builtin_interfaces</exec_depend>
   <exec_depend>rosgraph_msgs</exec_depend>
   <exec_depend>rcl_interfaces</exec_depend>
   <exec_depend>std_srvs</exec_depend>
   <exec_depend>diagnostic_msgs</exec_depend>
-  <exec_depend>trajectory_msgs</exec_depend>
   <!-- rosdep keys of requirements.txt's Python dependencies (rosdistro rosdep/python.yaml; *-pip keys
        install from PyPI; mcap-ros2-support brings mcap). test_ros_package.py keeps the two in step. -->
   <exec_depend>python3-numpy</exec_depend>

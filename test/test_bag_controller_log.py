@@ -8,8 +8,8 @@ import yaml
 from sensor_msgs.msg import JointState
 from std_msgs.msg import Float64MultiArray
 
-from sit_controller.bag import measure_logging_overhead
 from sit_controller.bag.controller_log import LOG_TIME_OFFSET_KEY, ROLE_KEYS, ControllerLog
+from sit_controller.bag.overhead import measure_logging_overhead
 from sit_controller.bag.plot import recording_from_bag
 from sit_controller.bag.reader import BagReader
 from sit_controller.core.config import ControllerConfig

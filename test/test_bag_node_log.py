@@ -11,14 +11,15 @@ import pytest
 import yaml
 from mcap.reader import make_reader
 from mcap_ros2.decoder import DecoderFactory
+from std_msgs.msg import Float64MultiArray
 
-from ros_helpers import CONTROLLER_PARAMS, ROOT, ros_domain, wait_for  # noqa: F401  (fixture)
+from sit_controller.bag.reader import BagReader
+from sit_controller.bag.repair import repair
+from sit_controller.bag.replay import offline_replay
 
-from std_msgs.msg import Float64MultiArray  # noqa: E402
+from ros_helpers import CONTROLLER_PARAMS, ROOT, wait_for
 
-from sit_controller.bag.reader import BagReader  # noqa: E402
-from sit_controller.bag.repair import repair  # noqa: E402
-from sit_controller.bag.replay import offline_replay  # noqa: E402
+pytestmark = pytest.mark.ros          # starts ROS processes / contexts (make test-fast skips)
 
 TELEMETRY = '/sit_controller/telemetry'
 
@@ -119,7 +120,7 @@ def test_foxglove_layout_is_generated_and_plots_what_a_node_bag_holds(ros_domain
     inputs = json.loads(re.search(r'export const inputs = (\[.*?\]);', script).group(1))
     assert set(inputs) <= set(last), inputs
     for key in ('K', *foxglove.LIMIT_NAMES):
-        assert re.search(rf'^\s*{key}:\s*\n\s*- ', last[foxglove.PARAMETERS_TOPIC].data, re.M), key
+        assert re.search(rf'^\s*{key}:\s*\n\s*- ', last[foxglove.PARAMETERS_TOPIC].data, re.MULTILINE), key
     assert re.search(r'export const output = "(.*?)";', script).group(1) == foxglove.SCRIPT_TOPIC
     paths = foxglove.plotted_paths(committed)
     assert paths

@@ -6,11 +6,14 @@ import shlex
 
 import pytest
 import yaml
-from rcl_interfaces.msg import Parameter as ParameterMsg  # noqa: E402
-from rcl_interfaces.msg import ParameterType  # noqa: E402
-from rcl_interfaces.srv import GetParameters, ListParameters, SetParameters  # noqa: E402
-from rclpy.parameter import get_parameter_value  # noqa: E402
-from ros_helpers import CONTROLLER_PARAMS, ROOT, ros_domain, wait_for  # noqa: F401
+from rcl_interfaces.msg import Parameter as ParameterMsg
+from rcl_interfaces.msg import ParameterType
+from rcl_interfaces.srv import GetParameters, ListParameters, SetParameters
+from rclpy.parameter import get_parameter_value
+
+from ros_helpers import CONTROLLER_PARAMS, ROOT, wait_for
+
+pytestmark = pytest.mark.ros          # starts ROS processes / contexts (make test-fast skips)
 
 NODES = {
     'sit_controller': ('sit_controller.ros.controller_node', ROOT / 'config' / 'controller_task_space.yaml'),

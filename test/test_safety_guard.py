@@ -1,19 +1,21 @@
 """A dead or stalled controller on the real stack: the forwarder (the bridge's default
 on_command_loss hold) applies its last torque for ever. With command_guard running, SIGKILL or
 SIGSTOP of the controller gives a zero command within 20 bridge ticks (20 ms of sim time, counted by
-the bridge: held_nonzero_ticks_last, the run the guard's zero ended) and the arm drifts less than 0.02 rad over the next 2 s of sim
-time (measured on the bridge's published state)."""
+the bridge: held_nonzero_ticks_last, the run the guard's zero ended) and the arm drifts less than
+0.02 rad over the next 2 s of sim time (measured on the bridge's published state)."""
 import signal
 
 import pytest
-from ros_helpers import CONTROLLER_PARAMS, diagnostics_values, ros_domain, wait_for  # noqa: F401
+from diagnostic_msgs.msg import DiagnosticArray
+from sensor_msgs.msg import JointState
+from std_msgs.msg import Float64MultiArray
 
-from diagnostic_msgs.msg import DiagnosticArray  # noqa: E402
-from sensor_msgs.msg import JointState  # noqa: E402
-from std_msgs.msg import Float64MultiArray  # noqa: E402
+from sit_controller.ros import telemetry
+from sit_controller.ros.threads import ROBOT_PC_FIFO_PRIORITY, realtime_launch_prefix
 
-from sit_controller.ros import telemetry  # noqa: E402
-from sit_controller.ros.threads import ROBOT_PC_FIFO_PRIORITY, realtime_launch_prefix  # noqa: E402
+from ros_helpers import CONTROLLER_PARAMS, diagnostics_values, wait_for
+
+pytestmark = pytest.mark.ros          # starts ROS processes / contexts (make test-fast skips)
 
 HOLD = [0.0, -0.6853981633974483, 0.0, -2.356194490192345, 0.0, 1.5707963267948966, 0.7853981633974483]
 BRIDGE = ['-p', 'mode:=realtime', '-p', 'diagnostics_period_s:=0.1']          # on_command_loss: hold (default)
@@ -40,9 +42,9 @@ def test_command_guard_zeroes_a_dead_or_stalled_controllers_held_torque(ros_doma
     guard = start('sit_controller.ros.command_guard', ['-p', 'diagnostics_period_s:=0.1'], 'guard',
                   realtime_launch_prefix(ROBOT_PC_FIFO_PRIORITY + 1)[0])
     controller = start('sit_controller.ros.controller_node', CONTROLLER, 'controller')
-    bridge_status = lambda: diagnostics_values(diagnostics, 'sim_bridge')          # noqa: E731
-    guard_status = lambda: diagnostics_values(diagnostics, 'command_guard')        # noqa: E731
-    settled = lambda: rows and telemetry.unpack(rows[-1].data)['t_since_arming_s'] > 1.0   # noqa: E731
+    bridge_status = lambda: diagnostics_values(diagnostics, 'sim_bridge')
+    guard_status = lambda: diagnostics_values(diagnostics, 'command_guard')
+    settled = lambda: rows and telemetry.unpack(rows[-1].data)['t_since_arming_s'] > 1.0
     assert wait_for(settled, 60.0), controller.log() + guard.log()
     assert 'SAFETY FAULT' not in controller.log()
 
@@ -55,10 +57,12 @@ def test_command_guard_zeroes_a_dead_or_stalled_controllers_held_torque(ros_doma
     assert status['comms_violation'] == 'False' and status['on_command_loss'] == 'hold'
     # the run of ticks the dead controller's torque was applied, ended by the guard's zero: within 20 ms
     assert status['held_nonzero_ticks'] == '0' and int(status['held_nonzero_ticks_last']) <= 20, status
-    after = [s for s in states if t_fault_s <= stamp_s(s) <= t_fault_s + 2.0]
-    # the probe saw the 2 s (a loaded probe may drop some of the 1 kHz states: a drift shows in any sample)
-    assert stamp_s(after[0]) < t_fault_s + 0.01 and stamp_s(after[-1]) > t_fault_s + 1.99 and len(after) > 100
-    q0 = after[0].position
+    # drift from the last state seen at or before the fault, over every state seen in the next 2 s (a
+    # loaded probe may drop some of the 1 kHz states: a drift shows in any sample, and the end is seen)
+    before = [s for s in states if stamp_s(s) <= t_fault_s]
+    after = [s for s in states if t_fault_s < stamp_s(s) <= t_fault_s + 2.0]
+    assert before and after and any(stamp_s(s) > t_fault_s + 1.9 for s in after) and len(after) > 100
+    q0 = before[-1].position
     drift = max(abs(a - b) for s in after for a, b in zip(s.position, q0))
     assert drift < 0.02, drift
     assert 'zero commanded' in guard.log() and guard.proc.poll() is None

@@ -14,6 +14,7 @@ means "not set" to the core (e.g. reference.start_rad: the measured position at 
 from __future__ import annotations
 
 import difflib
+import itertools
 import os
 import re
 from collections.abc import Iterable, Mapping
@@ -22,7 +23,7 @@ from typing import Any
 from rcl_interfaces.msg import FloatingPointRange, IntegerRange, ParameterDescriptor, ParameterType, SetParametersResult
 from rclpy.parameter import Parameter
 
-from sit_controller.core.config import ConfigError, ParamSpec, read_yaml
+from sit_controller.core.config import ConfigError, ParamSpec, parameters_document, read_yaml
 from sit_controller.models import JOINT_NAMES
 
 _ROS_TYPES = {
@@ -153,22 +154,11 @@ def read(node, specs: Iterable[ParamSpec]) -> dict[str, Any]:
 
 
 def ros_parameters_document(node_name: str, flat: Mapping[str, Any]) -> dict:
-    """{node_name: {ros__parameters: nested}} from flat dotted names; numpy arrays become lists,
-    empty arrays are left out (ROS parameter files cannot type them; the defaults are empty)."""
-    nested: dict[str, Any] = {}
-    for name, value in flat.items():
-        if hasattr(value, 'tolist'):
-            value = value.tolist()
-        if isinstance(value, tuple):
-            value = list(value)
-        if isinstance(value, list) and not value:
-            continue
-        *parents, leaf = name.split('.')
-        section = nested
-        for key in parents:
-            section = section.setdefault(key, {})
-        section[leaf] = value
-    return {node_name: {'ros__parameters': nested}}
+    """The --params-file document of flat dotted parameters (core.config.parameters_document) without
+    the empty arrays: a ROS parameter file cannot type them (the nodes' defaults are empty)."""
+    def empty(value) -> bool:
+        return not isinstance(value, str) and hasattr(value, '__len__') and len(value) == 0
+    return parameters_document(node_name, {name: value for name, value in flat.items() if not empty(value)})
 
 
 # rclpy's own parameters of every node: fixed once the node runs (use_sim_time switches the clock the
@@ -234,7 +224,7 @@ def node_fully_qualified_name(argv: list[str], node_name: str) -> str:
     them: a rule with a node prefix applies only to that node)."""
     namespace, name = '/', node_name
     ros = _ros_arguments(argv)
-    for flag, rule in zip(ros, ros[1:]):
+    for flag, rule in itertools.pairwise(ros):
         if flag not in ('-r', '--remap') or ':=' not in rule:
             continue
         source, target = rule.split(':=', 1)
@@ -263,7 +253,7 @@ def check_parameter_files(argv: list[str], node_name: str) -> None:
     such as '/**'). ConfigError names the file and the sections found."""
     ros = _ros_arguments(argv)
     fully_qualified_name = node_fully_qualified_name(argv, node_name)
-    for flag, path in zip(ros, ros[1:]):
+    for flag, path in itertools.pairwise(ros):
         if flag != '--params-file':
             continue
         try:
