@@ -22,6 +22,7 @@ setup(
         ('share/' + PACKAGE_NAME + '/config', _files('config', '*.yaml')),
         ('share/' + PACKAGE_NAME + '/config/experiments', _files('config/experiments', '*.yaml')),
         ('share/' + PACKAGE_NAME + '/config/sweeps', _files('config/sweeps', '*.yaml')),
+        ('share/' + PACKAGE_NAME + '/config/foxglove', _files('config/foxglove', '*.json')),
         ('share/' + PACKAGE_NAME + '/models', _files('sit_controller/models', '*.xml')),
     ],
     install_requires=['setuptools'],

@@ -14,6 +14,7 @@ from pathlib import Path
 
 import pytest
 import rclpy
+import yaml
 from rclpy.context import Context
 from rclpy.parameter import Parameter, parameter_value_to_python
 from rclpy.qos import QoSProfile, ReliabilityPolicy
@@ -101,6 +102,23 @@ class Probe:
         from rcl_interfaces.srv import GetParameters
         response = self.call(GetParameters, f'/{node_name}/get_parameters', GetParameters.Request(names=names))
         return {name: parameter_value_to_python(value) for name, value in zip(names, response.values)}
+
+    def dump_parameters(self, node_name: str) -> str:
+        """What `ros2 param dump /node_name` prints (ros2param's dump verb, Jazzy): ListParameters, one
+        GetParameters call for all names sorted, the values nested at the dots under
+        {/node_name: {ros__parameters: ...}}, yaml.dump(default_flow_style=False)."""
+        from rcl_interfaces.srv import GetParameters, ListParameters
+        names = sorted(self.call(ListParameters, f'/{node_name}/list_parameters',
+                                 ListParameters.Request()).result.names)
+        values = self.call(GetParameters, f'/{node_name}/get_parameters', GetParameters.Request(names=names)).values
+        nested: dict = {}
+        for name, value in zip(names, values):
+            *parents, leaf = name.split('.')
+            section = nested
+            for key in parents:
+                section = section.setdefault(key, {})
+            section[leaf] = parameter_value_to_python(value)
+        return yaml.dump({f'/{node_name}': {'ros__parameters': nested}}, default_flow_style=False)
 
     def close(self) -> None:
         self._spinner.stop()
