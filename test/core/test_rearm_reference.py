@@ -2,7 +2,6 @@
 reached the goal of its quintic and stalled 100 ms (the plant holding the last command, as the
 forwarder does), a re-arming keeps it at the goal; re-arming from the configured start replays the
 path (the defect: the arm moves back toward the start and returns). In process, MuJoCo plant."""
-from pathlib import Path
 
 import numpy as np
 
@@ -12,8 +11,7 @@ from sit_controller.core.law import SitController
 from sit_controller.core.references import QuinticJointReference, SineReference, StackedReference
 from sit_controller.experiment.runner import build_plant
 from sit_controller.experiment.scenario import load_scenario
-
-ROOT = Path(__file__).resolve().parents[1]
+from sit_controller.paths import config_dir
 
 START = [0.0, -0.7853981633974483, 0.0, -2.356194490192345, 0.0, 1.5707963267948966, 0.7853981633974483]
 GOAL = [0.2, -0.6, -0.2, -2.1, 0.2, 1.7, 0.9]
@@ -21,7 +19,7 @@ GOAL = [0.2, -0.6, -0.2, -2.1, 0.2, 1.7, 0.9]
 
 def rearmed_motion(from_present: bool) -> tuple[float, float]:
     """(max |q - q_rearm| after the re-arming, max over time of the move toward the start)."""
-    scenario = load_scenario(ROOT / 'config' / 'experiments' / 'joint_space.yaml')
+    scenario = load_scenario(config_dir() / 'experiments' / 'joint_space.yaml')
     parameters = dict(scenario.controller_config().parameters)
     parameters.update({'reference.start_rad': np.array(START), 'reference.goal_rad': np.array(GOAL),
                        'reference.duration_s': 1.0, 'tbg.T_s': np.array([0.5])})

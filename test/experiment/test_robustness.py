@@ -1,7 +1,6 @@
 """Issue 12 in process: pushes, measurement noise, goals near the limits and any admissible gains keep
 the arm inside its limits; after a push the error is back within tolerance within T."""
 import dataclasses
-from pathlib import Path
 
 import numpy as np
 import pytest
@@ -12,10 +11,11 @@ from sit_controller.core.law import SitController
 from sit_controller.experiment.metrics import summarize, within_tolerance
 from sit_controller.experiment.runner import run_in_process
 from sit_controller.experiment.scenario import load_scenario
+from sit_controller.paths import config_dir
 
 from strategies import valid_gains
 
-SCENARIOS = Path(__file__).resolve().parents[1] / 'config' / 'experiments'
+SCENARIOS = config_dir() / 'experiments'
 
 
 def run(name: str, **changes):

@@ -4,13 +4,14 @@ import copy
 
 import pytest
 import yaml
-from test_experiment_joint_space import SCENARIOS
 
 from sit_controller.core.config import ConfigError
 from sit_controller.experiment import cli
 from sit_controller.experiment.runner import applicable_controllers
 from sit_controller.experiment.scenario import load_scenario
+from sit_controller.paths import config_dir
 
+SCENARIOS = config_dir() / 'experiments'
 JOINT = yaml.safe_load((SCENARIOS / 'joint_space.yaml').read_text())
 TASK = yaml.safe_load((SCENARIOS / 'task_space.yaml').read_text())
 PULSE = {'start_s': 5.0, 'duration_s': 0.3, 'force_n': [50.0, 0.0, -50.0]}
