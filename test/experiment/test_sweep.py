@@ -19,7 +19,7 @@ from sit_controller.experiment.sweep import Verdict, load_sweep
 from sit_controller.experiment.sweep_cli import main
 from sit_controller.experiment.sweep_store import ResultStore
 
-ROOT = Path(__file__).resolve().parents[1]
+ROOT = Path(__file__).resolve().parents[2]
 BASE = ROOT / 'config' / 'experiments' / 'joint_space.yaml'
 # case a, shortened: 10 degrees off, T = 0.4 s, 0.6 s long (a run is a few hundredths of a second)
 SHORT = {'scenario': {'duration_s': 0.6, 'initial_offset_deg': 10.0},
