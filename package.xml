@@ -30,6 +30,8 @@
   <exec_depend>pinocchio</exec_depend>
   <exec_depend>python3-mujoco-pip</exec_depend>
   <exec_depend>mcap-ros2-support</exec_depend>
+  <!-- sit-sweep (offline gain maps on Dask) needs dask, distributed and pyarrow from pip:
+       pip install -r requirements.txt; the nodes do not. -->
 
   <test_depend>python3-pytest</test_depend>
   <test_depend>python3-hypothesis</test_depend>
