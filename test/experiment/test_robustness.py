@@ -6,11 +6,11 @@ import numpy as np
 import pytest
 from hypothesis import HealthCheck, given, settings
 
-from sit_controller.core.config import ConfigError, ControllerConfig
+from sit_controller.core.config import ConfigError, ControllerConfig, read_yaml
 from sit_controller.core.law import SitController
 from sit_controller.experiment.metrics import summarize, within_tolerance
 from sit_controller.experiment.runner import run_in_process
-from sit_controller.experiment.scenario import load_scenario
+from sit_controller.experiment.scenario import load_scenario, scenario_from_document
 from sit_controller.paths import config_dir
 
 from strategies import valid_gains
@@ -35,12 +35,10 @@ def assert_inside_limits(summary):
     assert summary['max_torque_rate_nm_s'] <= 1000.0 + 1e-9
 
 
-@pytest.mark.parametrize('name', ['joint_space_push', 'task_space_push'])
-def test_pushes_after_T_recover_within_T_before_the_next(name):
-    """Each push ends with the error back within tolerance at most T after it ends (and before the next)."""
-    scenario, rec, summary = run(name)
-    assert_inside_limits(summary)
-    inside = within_tolerance(rec, scenario.tolerance)            # every task within its own tolerance
+def assert_back_within_T_after_each_push(scenario, rec) -> int:
+    """Every push ending after T is followed by the error back within tolerance (each task in its own)
+    at most T after it ends and before the next; returns how many pushes were checked."""
+    inside = within_tolerance(rec, scenario.tolerance)
     pulses = scenario.plant['wrench_pulses']
     ends = [p['start_s'] + p['duration_s'] for p in pulses]
     nexts = [p['start_s'] for p in pulses[1:]] + [scenario.duration_s]
@@ -54,7 +52,15 @@ def test_pushes_after_T_recover_within_T_before_the_next(name):
         assert above.size == 0 or above[-1] + 1 < window.sum(), f'not back before the push at {next_s} s'
         assert back_s <= min(rec.horizon_s, next_s - end_s)
         checked += 1
-    assert checked >= 3
+    return checked
+
+
+@pytest.mark.parametrize('name', ['joint_space_push', 'task_space_push'])
+def test_pushes_after_T_recover_within_T_before_the_next(name):
+    """Each push ends with the error back within tolerance at most T after it ends (and before the next)."""
+    scenario, rec, summary = run(name)
+    assert_inside_limits(summary)
+    assert assert_back_within_T_after_each_push(scenario, rec) >= 3
     assert summary['replans'] >= 3                     # the gain bound acted on the pushes
     assert summary['recovered_within_s'] is not None and summary['recovered_within_s'] <= rec.horizon_s
     assert within_tolerance(rec, scenario.tolerance)[rec.t_s >= rec.t_s[-1] - 1.0].all()
@@ -96,6 +102,30 @@ def test_goal_5_mrad_inside_a_limit_is_refused_naming_the_margin():
     with pytest.raises(ConfigError, match='constraints.reference_margin_rad') as info:
         ControllerConfig.from_parameters({**params, 'reference.goal_rad': goal})
     assert info.value.field == 'reference.goal_rad[5]'
+
+
+def test_task_path_at_the_margin_with_payload_and_pushes_never_crosses():
+    """Case b's curve moved until its IK joint path folds joint 4 to the reference margin (+1 mrad) of its
+    limit, 3 kg, 60 N pushes toward the limit at the closest approaches: the pushes take joint 4 past the
+    margin, never past the limit, and each time the error is back within tolerance within T."""
+    scenario, rec, summary = run('task_space_near_limit')
+    assert_inside_limits(summary)
+    margin_rad = scenario.controller_config().parameters['constraints.reference_margin_rad']
+    assert 0.0 < summary['min_pos_margin_rad'] < margin_rad       # the pushes used the margin, not more
+    assert assert_back_within_T_after_each_push(scenario, rec) == 3
+    assert within_tolerance(rec, scenario.tolerance)[rec.t_s >= rec.t_s[-1] - 1.0].all()
+
+
+@pytest.mark.parametrize('centre_x_m', [0.2706, 0.2840])      # joint 4's IK path 5 and 29 mrad from its limit
+def test_task_path_inside_the_margin_is_refused_at_arming_naming_the_margin(centre_x_m):
+    document = read_yaml(SCENARIOS / 'task_space_near_limit.yaml')
+    document['controller']['parameters']['reference']['position']['centre_m'][0] = centre_x_m
+    scenario = scenario_from_document(document, SCENARIOS / 'task_space_near_limit.yaml')
+    controller = SitController(scenario.controller_config())
+    with pytest.raises(ConfigError, match='constraints.reference_margin_rad') as info:
+        controller.arm(0.0, scenario.initial_q_rad, np.zeros(7))
+    assert info.value.field == 'reference (joint 4)' and '\n' not in str(info.value)
+    assert not controller.armed
 
 
 @pytest.mark.parametrize('changes', [{'gains.omega': 1e-4}, {'gains.omega': 0.01}, {'gains.rho': 1e4},
