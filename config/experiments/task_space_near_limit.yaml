@@ -1,10 +1,10 @@
 # Case b with its hypotrochoid moved toward the base (centre x 0.37 -> 0.2851 m) until the joint path
-# that realises it (the inverse kinematics the reference check follows) folds joint 4 to 31 mrad of its
-# lower limit, constraints.reference_margin_rad (+ 1 mrad): the closest the controller accepts. A 3 kg
-# payload the robot's gravity model does not know, and 60 N flange pushes after T toward that limit
-# (along -dp/dq4 = (-0.27, 0.05, -0.96) at the folded pose, -z and -x; 0.3 s each at the curve's
-# closest approaches, then along -dp/dq4 held for 1 s). The same curve 5 mrad from the limit is refused
-# at start-up; this one must never cross a limit.
+# that realises it (the inverse kinematics the reference check follows) folds joint 4 to 30.96 mrad of
+# its lower limit at the curve's closest approaches (2.25, 9.75, 14.25 s): constraints.reference_margin_rad
+# (+ 1 mrad), the closest the controller accepts. A 3 kg payload the robot's gravity model does not know,
+# and 60 N flange pushes toward that limit at those approaches (along -dp/dq4 = (-0.27, 0.05, -0.96) at
+# the folded pose, then -z, then along -dp/dq4 held for 1 s). The same curve 5 mrad from the limit is
+# refused at arming; this one must never cross a limit.
 scenario:
   name: task_space_near_limit
   duration_s: 16.5
