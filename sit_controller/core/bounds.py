@@ -11,3 +11,13 @@ def all_inside(values, lo, hi):
             if not lo[i, j] <= values[i, j] <= hi[i, j]:
                 return False
     return True
+
+
+@kernel
+def gather_inside(position, velocity, index, out, lo, hi):
+    """out = [position[index]; velocity[index]] in place, then all_inside(out, lo, hi): a state's
+    configured joints taken from a message and tested in one call."""
+    for k in range(index.size):
+        out[0, k] = position[index[k]]
+        out[1, k] = velocity[index[k]]
+    return all_inside(out, lo, hi)

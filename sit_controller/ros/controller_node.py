@@ -23,7 +23,7 @@ from collections import Counter
 
 from diagnostic_msgs.msg import DiagnosticArray
 from rcl_interfaces.msg import SetParametersResult
-from rclpy.clock import Clock, ClockType
+from rclpy.clock import Clock, ClockChange, ClockType, JumpThreshold
 from rclpy.duration import Duration
 from rclpy.node import Node
 from rclpy.qos import QoSProfile, ReliabilityPolicy
@@ -50,6 +50,12 @@ class ControllerNode(Node):
 
     def __init__(self, **node_kwargs):
         super().__init__(NODE_NAME, **node_kwargs)
+        # whether ROS time (use_sim_time) is active, kept by a clock-change callback: the clock's own
+        # query takes its handle lock (~2 us per state here)
+        self._ros_time_active = self.get_clock().ros_time_is_active
+        self._clock_change = self.get_clock().create_jump_callback(
+            JumpThreshold(min_forward=None, min_backward=None, on_clock_change=True),
+            post_callback=self._on_clock_change)
         params.declare(self, PARAMETERS)
         params.declare(self, params.CONTROLLER_NODE_PARAMETERS)
         params.check_no_unknown_parameters(self)   # a typo in a parameter file is refused, not ignored
@@ -99,12 +105,14 @@ class ControllerNode(Node):
     def _now_ns(self) -> int:
         return self.get_clock().now().nanoseconds
 
+    def _on_clock_change(self, jump) -> None:
+        self._ros_time_active = jump.clock_change == ClockChange.ROS_TIME_ACTIVATED
+
     def _rx_now_ns(self, t_s: float) -> int:
         """Reception time of a state on the node clock. Under sim time the /clock that goes with a state
         can lag it (another thread spins it); its stamp is sim time too: the later of the two."""
-        clock = self.get_clock()
-        if clock.ros_time_is_active:
-            return max(clock.now().nanoseconds, int(t_s * 1e9))
+        if self._ros_time_active:
+            return max(self.get_clock().now().nanoseconds, int(t_s * 1e9))
         return time.time_ns()
 
     # ---------------------------------------------------------------- loop
@@ -156,8 +164,9 @@ class ControllerNode(Node):
         for op in operations:
             if op == supervisor.STEP:
                 self._step()
-                self._carry_out(self.supervisor.stepped(controller.in_breach, reader.t_s, f'|zeta| = '
-                                                        f'{controller.zeta_norm:.4g}, omega = {controller.omega:.4g}'))
+                detail = (f'|zeta| = {controller.zeta_norm:.4g}, omega = {controller.omega:.4g}'
+                          if controller.in_breach else '')      # read only in a breach: not formatted per tick
+                self._carry_out(self.supervisor.stepped(controller.in_breach, reader.t_s, detail))
             elif op == supervisor.ARM:
                 try:
                     controller.arm(reader.t_s, reader.q, reader.dq, from_present=self.supervisor.arm_from_present)

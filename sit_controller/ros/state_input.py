@@ -43,7 +43,7 @@ from collections.abc import Sequence
 
 import numpy as np
 
-from sit_controller.core.bounds import all_inside
+from sit_controller.core.bounds import all_inside, gather_inside
 
 STEP, IGNORE, RESTART, FAULT, ZERO = 'step', 'ignore', 'restart', 'fault', 'zero'
 VELOCITY_FACTOR = 2.0          # |dq| above this multiple of dq_max is not a speed the robot can have
@@ -135,7 +135,11 @@ class StateInput:
         self._name_problem: tuple[str, str] | None = None
         self._new = np.zeros((2, n))          # the message's q, dq before judgement
         self._q_new, self._dq_new = self._new
-        self._inside = all_inside(self._new, self._lo, self._hi)   # loads the compiled test now
+        self._inside = all_inside(self._new, self._lo, self._hi)   # loads the compiled tests now
+        for writeable in (True, False):       # decoded views into message bytes are read-only
+            values = np.zeros(n)
+            values.flags.writeable = writeable
+            gather_inside(values, values, self._index_arr, self._new, self._lo, self._hi)
 
     # ------------------------------------------------------------------ names
     def _map_names(self, names) -> None:
@@ -200,12 +204,15 @@ class StateInput:
         if len(velocity) != n_names:
             return self._reject('velocity_length', f'{len(velocity)} velocities for {n_names} names')
         q_new, dq_new = self._q_new, self._dq_new
-        try:
-            self._extract(position, q_new)
-            self._extract(velocity, dq_new)
-        except (TypeError, ValueError, OverflowError) as err:    # not numbers at all
-            return self._reject('non_finite', f'values are not numbers ({type(err).__name__}: {err})')
-        self._inside = all_inside(self._new, self._lo, self._hi)      # the one fast test (compiled)
+        if _is_float64_vector(position) and _is_float64_vector(velocity):    # a decoded message: one call
+            self._inside = gather_inside(position, velocity, self._index_arr, self._new, self._lo, self._hi)
+        else:
+            try:
+                self._extract(position, q_new)
+                self._extract(velocity, dq_new)
+            except (TypeError, ValueError, OverflowError) as err:    # not numbers at all
+                return self._reject('non_finite', f'values are not numbers ({type(err).__name__}: {err})')
+            self._inside = all_inside(self._new, self._lo, self._hi)      # the one fast test (compiled)
         if self._inside:
             return None
         bad = [f'{self.joint_names[i]} q={float(q_new[i])!r} dq={float(dq_new[i])!r}'
@@ -288,6 +295,14 @@ class StateInput:
     def forget_time(self) -> None:
         """After a stale gap (the node disarmed): the next valid state arms, whatever its stamp."""
         self.t_s = -math.inf
+
+
+_F8 = np.dtype(np.float64)
+
+
+def _is_float64_vector(values) -> bool:
+    """A plain float64 numpy vector (the fast path's decoded views): gathered by the compiled call."""
+    return type(values) is np.ndarray and values.dtype == _F8 and values.ndim == 1
 
 
 def stamp_s(stamp) -> float:
