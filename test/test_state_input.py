@@ -133,6 +133,30 @@ def test_numpy_arrays_in_are_the_same_as_lists():
     assert np.array_equal(r_list.q, r_array.q) and np.array_equal(r_list.q, HOME)
 
 
+def read_only_view(values) -> np.ndarray:
+    """values as the fast path's decoder gives them: a read-only float64 view into message bytes."""
+    return np.frombuffer(np.asarray(values, dtype=float).tobytes(), np.float64)
+
+
+@pytest.mark.parametrize('reason', [None, *sorted(BAD)])
+def test_lists_arrays_and_read_only_views_are_judged_alike(reason):
+    """The compiled gather of float64 vectors (bounds.gather_inside) gives the verdict, detail and
+    q, dq of the list path, for the good state and every bad one, with reordered joints."""
+    order = [6, 2, 0, 5, 1, 4, 3]
+    names, offset, position, velocity = BAD[reason] if reason else (NAMES, 0.001, HOME, DQ)
+    if len(names) == len(NAMES):
+        names, position, velocity = ([v[i] for i in order] if len(v) == len(NAMES) else v
+                                     for v in (names, position, velocity))
+    seen = []
+    for form in (list, np.array, read_only_view):
+        r = reader()
+        assert r.check([NAMES[i] for i in order], 1.0, form([HOME[i] for i in order]),
+                       form([DQ[i] for i in order])).accepted
+        verdict = r.check(names, 1.0 + offset, form(position), form(velocity))
+        seen.append((verdict.reason, r.detail, r.q.tolist(), r.dq.tolist(), r.t_s))
+    assert seen[0][0] == reason and seen[1] == seen[0] and seen[2] == seen[0]
+
+
 def test_fault_latches_until_cleared_from_a_safe_state():
     r = reader()
     assert r.check(NAMES, 1.0, HOME, DQ).accepted
