@@ -36,6 +36,7 @@ from pathlib import Path
 import yaml
 
 from sit_controller.paths import config_dir
+from sit_controller.progress import progress
 from sit_controller.ros import processes
 from sit_controller.ros.threads import ROBOT_PC_FIFO_PRIORITY, realtime_launch_prefix
 
@@ -172,15 +173,21 @@ def run(minutes: float, out: Path, *, warmup_commands: int = 10_000, sample_s: f
         rss_start = {name: rss_kb(pid) for name, pid in pids.items()}
         t_start = time.monotonic()
         deadline = t_start + minutes * 60.0
-        while time.monotonic() < deadline:
-            time.sleep(min(sample_s, max(deadline - time.monotonic(), 0.0)))
-            for name, pid in pids.items():
-                value = rss_kb(pid)
-                if value is not None:
-                    samples[name].append(value)
-            if not (bridge.alive() and controller.alive()):
-                report['aborted'] = 'a node exited during the run'
-                break
+        with progress(total=round(minutes * 60.0), desc='soak', unit='s',
+                      bar_format='{desc}: {percentage:3.0f}%|{bar}| {n:.0f}/{total:.0f} s [{elapsed}<{remaining}]'
+                                 '{postfix}') as bar:
+            while time.monotonic() < deadline:
+                time.sleep(min(sample_s, max(deadline - time.monotonic(), 0.0)))
+                for name, pid in pids.items():
+                    value = rss_kb(pid)
+                    if value is not None:
+                        samples[name].append(value)
+                bar.update(min(time.monotonic(), deadline) - t_start - bar.n)
+                bar.set_postfix({f'{name}_MB': round(values[-1] / 1024, 1) for name, values in samples.items()
+                                 if values})
+                if not (bridge.alive() and controller.alive()):
+                    report['aborted'] = 'a node exited during the run'
+                    break
         rss_end = {name: rss_kb(pid) for name, pid in pids.items()}
         time.sleep(1.5)                               # one more diagnostics round
         report['load_average_at_end'] = os.getloadavg()

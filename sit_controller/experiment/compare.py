@@ -47,9 +47,12 @@ _MISSING = object()
 
 
 def _value(summary: dict, key: str):
-    """A column's value (max_joints_err_after_T_rad: the joints task's entry of max_err_after_T_per_task)."""
+    """A column's value (max_joints_err_after_T_rad: the joints task's entry of max_err_after_T_per_task;
+    recovered_within_s: '-' without a disturbance)."""
     if key == 'max_joints_err_after_T_rad':
         return summary.get('max_err_after_T_per_task', {}).get('joints', _MISSING)
+    if key == 'recovered_within_s' and summary.get('disturbance_end_s') is None:
+        return _MISSING                     # no disturbance: nothing to recover from
     return summary.get(key, _MISSING)
 
 
@@ -83,7 +86,7 @@ def markdown_table(results: dict) -> str:
     return '\n'.join(lines) + '\n'
 
 
-def provenance(argv: list[str]) -> dict:
+def provenance(argv: list[str], prog: str = 'sit-compare') -> dict:
     """Where the numbers come from: the command line, the commit (and whether the tree was dirty)."""
     root = Path(__file__).resolve().parents[2]
 
@@ -93,7 +96,7 @@ def provenance(argv: list[str]) -> dict:
         except (OSError, subprocess.CalledProcessError):
             return None
     status = git('status', '--porcelain', '--untracked-files=no')
-    return {'command': 'sit-compare ' + ' '.join(argv), 'commit': git('rev-parse', 'HEAD'),
+    return {'command': f'{prog} ' + ' '.join(argv), 'commit': git('rev-parse', 'HEAD'),
             'tree_dirty': bool(status) if status is not None else None, 'python': platform.python_version(),
             'date_utc': time.strftime('%Y-%m-%dT%H:%M:%SZ', time.gmtime())}
 

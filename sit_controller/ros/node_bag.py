@@ -15,7 +15,7 @@ class NodeBag:
     """`log`: the open ControllerLog or None; `error()`: '' or why nothing is being written."""
 
     def __init__(self, wiring: dict, *, node_name: str, fully_qualified_name: str, qos: dict, clock_ns: Callable,
-                 parameters: dict, logger, counts: Counter):
+                 parameters: dict, logger, counts: Counter, sim_time: bool = False):
         self._logger, self._counts = logger, counts
         self._open_error, self._error_reported = '', False
         self.log: ControllerLog | None = None
@@ -25,7 +25,8 @@ class NodeBag:
         try:
             self.log = ControllerLog(path, node_name=node_name, fully_qualified_name=fully_qualified_name,
                                      state_topic=wiring['state_topic'], command_topic=wiring['command_topic'],
-                                     arm_prefix=wiring['arm_prefix'], qos=qos, clock_ns=clock_ns)
+                                     arm_prefix=wiring['arm_prefix'], qos=qos, clock_ns=clock_ns,
+                                     sim_time=sim_time)
         except OSError as err:
             counts['log_open_failures'] += 1
             self._open_error = f"cannot open the bag at '{path}': {type(err).__name__}: {err}"
