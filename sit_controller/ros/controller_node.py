@@ -23,7 +23,7 @@ from collections import Counter
 
 from diagnostic_msgs.msg import DiagnosticArray
 from rcl_interfaces.msg import SetParametersResult
-from rclpy.clock import Clock, ClockChange, ClockType, JumpThreshold
+from rclpy.clock import Clock, ClockType
 from rclpy.duration import Duration
 from rclpy.node import Node
 from rclpy.qos import QoSProfile, ReliabilityPolicy
@@ -50,12 +50,9 @@ class ControllerNode(Node):
 
     def __init__(self, **node_kwargs):
         super().__init__(NODE_NAME, **node_kwargs)
-        # whether ROS time (use_sim_time) is active, kept by a clock-change callback: the clock's own
-        # query takes its handle lock (~2 us per state here)
+        # use_sim_time is fixed for the node's lifetime (params.RCLPY_PARAMETERS): read once, not per
+        # state (the clock's query takes its handle lock, ~2 us)
         self._ros_time_active = self.get_clock().ros_time_is_active
-        self._clock_change = self.get_clock().create_jump_callback(
-            JumpThreshold(min_forward=None, min_backward=None, on_clock_change=True),
-            post_callback=self._on_clock_change)
         params.declare(self, PARAMETERS)
         params.declare(self, params.CONTROLLER_NODE_PARAMETERS)
         params.check_no_unknown_parameters(self)   # a typo in a parameter file is refused, not ignored
@@ -104,9 +101,6 @@ class ControllerNode(Node):
 
     def _now_ns(self) -> int:
         return self.get_clock().now().nanoseconds
-
-    def _on_clock_change(self, jump) -> None:
-        self._ros_time_active = jump.clock_change == ClockChange.ROS_TIME_ACTIVATED
 
     def _rx_now_ns(self, t_s: float) -> int:
         """Reception time of a state on the node clock. Under sim time the /clock that goes with a state
