@@ -50,6 +50,9 @@ class ControllerNode(Node):
 
     def __init__(self, **node_kwargs):
         super().__init__(NODE_NAME, **node_kwargs)
+        # use_sim_time is fixed for the node's lifetime (params.RCLPY_PARAMETERS): read once, not per
+        # state (the clock's query takes its handle lock, ~2 us)
+        self._ros_time_active = self.get_clock().ros_time_is_active
         params.declare(self, PARAMETERS)
         params.declare(self, params.CONTROLLER_NODE_PARAMETERS)
         params.check_no_unknown_parameters(self)   # a typo in a parameter file is refused, not ignored
@@ -102,9 +105,8 @@ class ControllerNode(Node):
     def _rx_now_ns(self, t_s: float) -> int:
         """Reception time of a state on the node clock. Under sim time the /clock that goes with a state
         can lag it (another thread spins it); its stamp is sim time too: the later of the two."""
-        clock = self.get_clock()
-        if clock.ros_time_is_active:
-            return max(clock.now().nanoseconds, int(t_s * 1e9))
+        if self._ros_time_active:
+            return max(self.get_clock().now().nanoseconds, int(t_s * 1e9))
         return time.time_ns()
 
     # ---------------------------------------------------------------- loop
@@ -156,8 +158,9 @@ class ControllerNode(Node):
         for op in operations:
             if op == supervisor.STEP:
                 self._step()
-                self._carry_out(self.supervisor.stepped(controller.in_breach, reader.t_s, f'|zeta| = '
-                                                        f'{controller.zeta_norm:.4g}, omega = {controller.omega:.4g}'))
+                detail = (f'|zeta| = {controller.zeta_norm:.4g}, omega = {controller.omega:.4g}'
+                          if controller.in_breach else '')      # read only in a breach: not formatted per tick
+                self._carry_out(self.supervisor.stepped(controller.in_breach, reader.t_s, detail))
             elif op == supervisor.ARM:
                 try:
                     controller.arm(reader.t_s, reader.q, reader.dq, from_present=self.supervisor.arm_from_present)
