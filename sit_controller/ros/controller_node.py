@@ -50,9 +50,7 @@ class ControllerNode(Node):
 
     def __init__(self, **node_kwargs):
         super().__init__(NODE_NAME, **node_kwargs)
-        # use_sim_time is fixed for the node's lifetime (params.RCLPY_PARAMETERS): read once, not per
-        # state (the clock's query takes its handle lock, ~2 us)
-        self._ros_time_active = self.get_clock().ros_time_is_active
+        self._ros_time_active = self.get_clock().ros_time_is_active   # use_sim_time is read-only: read once
         params.declare(self, PARAMETERS)
         params.declare(self, params.CONTROLLER_NODE_PARAMETERS)
         params.check_no_unknown_parameters(self)   # a typo in a parameter file is refused, not ignored
@@ -158,8 +156,7 @@ class ControllerNode(Node):
         for op in operations:
             if op == supervisor.STEP:
                 self._step()
-                detail = (f'|zeta| = {controller.zeta_norm:.4g}, omega = {controller.omega:.4g}'
-                          if controller.in_breach else '')      # read only in a breach: not formatted per tick
+                detail = f'|zeta| = {controller.zeta_norm:.4g}, omega = {controller.omega:.4g}' if controller.in_breach else ''
                 self._carry_out(self.supervisor.stepped(controller.in_breach, reader.t_s, detail))
             elif op == supervisor.ARM:
                 try:
