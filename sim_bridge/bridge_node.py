@@ -22,7 +22,10 @@ forwarder, which applies the last command forever (a dead controller's torque st
 link: comms_loss_ticks consecutive ticks without a new command stop the robot like
 communication_constraints_violation (zero torque, commands refused) until ~/error_recovery.
 Either way the bridge counts the runs of ticks a non-zero command was applied without a new one
-(`held_nonzero_ticks` now, `_last` the last run a new command ended, `_max` the longest).
+(`held_nonzero_ticks` now, `_last` the last run a new command ended, `_max` the longest), and how
+far the arm moved since the last new non-zero command (`drift_since_nonzero_command_rad`, the largest
+|q_i - q_i(k0)| over the `ticks_since_nonzero_command` steps since the step k0 that applied it: true
+positions, every tick, in sim time).
 Every parameter is fixed while the node runs (live sets are refused).
 """
 from __future__ import annotations
@@ -122,6 +125,10 @@ class BridgeNode(Node):
         self.held_nonzero_ticks = 0       # ticks since a new command, while the held one is not zero
         self.held_nonzero_ticks_max = 0
         self.held_nonzero_ticks_last = 0  # the length of the last such run that a new command ended
+        self._q_nonzero_command_rad = self.plant.position_rad.copy()   # q where the last non-zero command began
+        self._drift_rad = np.zeros(n)
+        self.ticks_since_nonzero_command = 0
+        self.drift_since_nonzero_command_rad = 0.0
         self.counts = Counter()           # commands_accepted, dropped_non_finite, rejected_wrong_size,
         self.stop_requested = False       # rejected_while_stopped, lockstep_misses, comms_violations, overruns
 
@@ -239,16 +246,29 @@ class BridgeNode(Node):
 
     def _step(self, new_command: bool) -> None:
         """One plant step with the held command; counts the run of ticks a non-zero command is applied
-        without a new one (what a dead or stalled controller leaves on the arm)."""
-        if new_command or not self.held_nm.any():
+        without a new one (what a dead or stalled controller leaves on the arm), and the arm's drift
+        since the last new non-zero command (computed only on steps without one: free at 1 kHz of commands)."""
+        nonzero = self.held_nm.any()
+        if new_command or not nonzero:
             if self.held_nonzero_ticks:
                 self.held_nonzero_ticks_last = self.held_nonzero_ticks
             self.held_nonzero_ticks = 0
         else:
             self.held_nonzero_ticks += 1
             self.held_nonzero_ticks_max = max(self.held_nonzero_ticks_max, self.held_nonzero_ticks)
+        if new_command and nonzero:
+            np.copyto(self._q_nonzero_command_rad, self.plant.position_rad)
+            self.ticks_since_nonzero_command = 0
+            self.drift_since_nonzero_command_rad = 0.0
+        else:
+            self.ticks_since_nonzero_command += 1
         self.plant.step(self.held_nm)
         self.counts['steps'] += 1
+        if self.ticks_since_nonzero_command:
+            drift = self._drift_rad
+            np.subtract(self.plant.position_rad, self._q_nonzero_command_rad, out=drift)
+            self.drift_since_nonzero_command_rad = max(self.drift_since_nonzero_command_rad,
+                                                       float(np.abs(drift, out=drift).max()))
 
     @property
     def finished(self) -> bool:
@@ -395,6 +415,8 @@ class BridgeNode(Node):
                   'comms_violation': self.comms_violation, 'consecutive_missed_ticks': self.consecutive_missed,
                   'held_nonzero_ticks': self.held_nonzero_ticks, 'held_nonzero_ticks_max': self.held_nonzero_ticks_max,
                   'held_nonzero_ticks_last': self.held_nonzero_ticks_last,
+                  'ticks_since_nonzero_command': self.ticks_since_nonzero_command,
+                  'drift_since_nonzero_command_rad': self.drift_since_nonzero_command_rad,
                   'held_command_nm': [round(v, 6) for v in self.held_nm.tolist()],
                   'clipped_ticks': self.plant.clipped_ticks, 'rate_limited_ticks': self.plant.rate_limited_ticks,
                   'finished': self.finished}

@@ -208,6 +208,11 @@ class Fr3Plant:
         return self._tick * self.dt_s
 
     @property
+    def position_rad(self):
+        """True joint positions (no measurement noise); a view, overwritten by step: copy to keep."""
+        return self._qpos
+
+    @property
     def last_applied_torque_nm(self):
         """Torque applied on the last tick, after clip and rate limit (overwritten by step)."""
         return self._applied_nm

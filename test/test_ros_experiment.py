@@ -20,10 +20,12 @@ SCENARIO = ROOT / 'config' / 'experiments' / 'joint_space.yaml'
 
 @pytest.fixture(scope='module')
 def ros_run(tmp_path_factory):
+    """The run with a budget of its own (--timeout-s): these tests check what it computes; the bound
+    of the default budget (duration + 60 s) is the last test's."""
     out = tmp_path_factory.mktemp('ros_case_a')
     env = dict(os.environ, SIT_ROS_DOMAIN_ID=str(next_domain_id()))
     done = subprocess.run([sys.executable, '-m', 'sit_controller.experiment.cli', str(SCENARIO),
-                           '--transport', 'ros', '--out', str(out)],
+                           '--transport', 'ros', '--out', str(out), '--timeout-s', '300'],
                           capture_output=True, text=True, cwd=ROOT, env=env, timeout=400, check=False)
     assert done.returncode == 0, done.stderr[-3000:]
     return out, json.loads((out / 'summary.json').read_text())

@@ -2,12 +2,14 @@
 on_command_loss hold) applies its last torque for ever. With command_guard running, SIGKILL or
 SIGSTOP of the controller gives a zero command within 20 bridge ticks (20 ms of sim time, counted by
 the bridge: held_nonzero_ticks_last, the run the guard's zero ended) and the arm drifts less than
-0.02 rad over the next 2 s of sim time (measured on the bridge's published state)."""
+0.02 rad over the next 2 s of sim time. Both are what the bridge itself counts over its sim-time
+ticks (drift_since_nonzero_command_rad: every tick's true q since the controller's last command, over
+ticks_since_nonzero_command >= 2000), not samples of the 1 kHz state topic, which a loaded test
+process drops (the bridge's state writer keeps 10)."""
 import signal
 
 import pytest
 from diagnostic_msgs.msg import DiagnosticArray
-from sensor_msgs.msg import JointState
 from std_msgs.msg import Float64MultiArray
 
 from sit_controller.ros import telemetry
@@ -29,14 +31,9 @@ CONTROLLER = ['--params-file', str(CONTROLLER_PARAMS), '-p', 'state_timeout_s:=0
               '-p', f'limits.dtau_max_nm_s:={[10.0] * 7}']
 
 
-def stamp_s(msg) -> float:
-    return msg.header.stamp.sec + msg.header.stamp.nanosec * 1e-9
-
-
 @pytest.mark.parametrize('fault', [signal.SIGKILL, signal.SIGSTOP], ids=['SIGKILL', 'SIGSTOP'])
 def test_command_guard_zeroes_a_dead_or_stalled_controllers_held_torque(ros_domain, fault):
     _, start, probe = ros_domain
-    states = probe.collect(JointState, '/franka/joint_states')
     rows = probe.collect(Float64MultiArray, '/sit_controller/telemetry')
     diagnostics = probe.collect(DiagnosticArray, '/diagnostics')
     start('sim_bridge.bridge_node', BRIDGE, 'bridge')
@@ -51,20 +48,15 @@ def test_command_guard_zeroes_a_dead_or_stalled_controllers_held_torque(ros_doma
     assert 'SAFETY FAULT' not in controller.log()
 
     controller.signal(fault)
-    t_fault_s = telemetry.unpack(rows[-1].data)['t_s']        # the last state the controller answered
-    assert wait_for(lambda: stamp_s(states[-1]) > t_fault_s + 2.1 and int(guard_status().get('zeros_commanded', 0)) >= 1
-                    and float(bridge_status().get('sim_time_s', 0.0)) > t_fault_s + 2.1, 60.0), guard.log()
+    # 2 s of sim time (2000 bridge ticks) since the controller's last command, and the guard's zero seen
+    assert wait_for(lambda: int(bridge_status().get('ticks_since_nonzero_command', 0)) >= 2000
+                    and int(guard_status().get('zeros_commanded', 0)) >= 1, 60.0), (bridge_status(), guard.log())
     assert wait_for(lambda: bridge_status().get('held_command_nm') == str([0.0] * 7)), bridge_status()
     status = bridge_status()
     assert status['comms_violation'] == 'False' and status['on_command_loss'] == 'hold'
     # the run of ticks the dead controller's torque was applied, ended by the guard's zero: within 20 ms
     assert status['held_nonzero_ticks'] == '0' and int(status['held_nonzero_ticks_last']) <= 20, status
-    # drift from the last state seen at or before the fault, over every state seen in the next 2 s (a
-    # loaded probe may drop some of the 1 kHz states: a drift shows in any sample, and the end is seen)
-    before = [s for s in states if stamp_s(s) <= t_fault_s]
-    after = [s for s in states if t_fault_s < stamp_s(s) <= t_fault_s + 2.0]
-    assert before and after and any(stamp_s(s) > t_fault_s + 1.9 for s in after) and len(after) > 100
-    q0 = before[-1].position
-    drift = max(abs(a - b) for s in after for a, b in zip(s.position, q0))
-    assert drift < 0.02, drift
+    # the largest joint excursion over every tick since the controller's last command (>= 2 s of sim time)
+    assert int(status['ticks_since_nonzero_command']) >= 2000, status
+    assert float(status['drift_since_nonzero_command_rad']) < 0.02, status
     assert 'zero commanded' in guard.log() and guard.proc.poll() is None

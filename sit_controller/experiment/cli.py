@@ -26,7 +26,12 @@ def main(argv: list[str] | None = None) -> int:
     parser.add_argument('--transport', default='inprocess', choices=('inprocess', 'ros'),
                         help='inprocess: core and plant in this process; ros: the controller and bridge '
                              'nodes as two processes in lockstep (node logs and params in OUT/ros/)')
+    parser.add_argument('--timeout-s', type=float, default=None,
+                        help='ros: wall-time budget of the whole run, start-up to stopped nodes (default: the '
+                             'duration + 60 s); past it the run exits 3 naming what it waited for')
     args = parser.parse_args(argv)
+    if args.timeout_s is not None and not (math.isfinite(args.timeout_s) and args.timeout_s > 0):
+        parser.error(f'--timeout-s {args.timeout_s}: a positive number of seconds')
     try:
         scenario = load_scenario(args.scenario)
         if args.initial_offset_deg is not None:
@@ -39,7 +44,7 @@ def main(argv: list[str] | None = None) -> int:
                 parser.error('--transport ros runs the sit_controller node (--controller sit)')
             from sit_controller.experiment.ros_transport import RosTransportError, run_over_ros
             try:
-                recording, wall_time_s, _ = run_over_ros(scenario, args.out / 'ros')
+                recording, wall_time_s, _ = run_over_ros(scenario, args.out / 'ros', timeout_s=args.timeout_s)
             except RosTransportError as err:
                 print(f'sit-experiment: ROS transport failed: {err}', file=sys.stderr)
                 return 3

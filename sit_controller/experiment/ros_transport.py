@@ -18,7 +18,7 @@ import yaml
 from sit_controller.core.config import CONTROLLER_NODE_NAME
 from sit_controller.experiment.recording import Recording, recording_for
 from sit_controller.experiment.scenario import Scenario
-from sit_controller.ros import cdr, processes, telemetry
+from sit_controller.ros import cdr, processes, rt, telemetry
 from sit_controller.ros.params import ros_parameters_document
 
 BRIDGE_NODE_NAME = 'sim_bridge'
@@ -87,7 +87,11 @@ def run_over_ros(scenario: Scenario, work_dir: Path, *, domain_id: int | None = 
 
     domain_id = processes.domain_id('experiment') if domain_id is None else domain_id
     ticks = round(scenario.duration_s / PLANT_DT_S)
-    timeout_s = scenario.duration_s + BUDGET_OVER_DURATION_S if timeout_s is None else timeout_s
+    default_budget = timeout_s is None
+    timeout_s = scenario.duration_s + BUDGET_OVER_DURATION_S if default_budget else timeout_s
+    if not timeout_s > STOP_RESERVE_S:
+        raise RosTransportError(f'timeout_s {timeout_s}: more than the {STOP_RESERVE_S:.0f} s kept for stopping '
+                                'the nodes')
     run_deadline = time.monotonic() + timeout_s - STOP_RESERVE_S
     work_dir = Path(work_dir)
     work_dir.mkdir(parents=True, exist_ok=True)
@@ -104,9 +108,11 @@ def run_over_ros(scenario: Scenario, work_dir: Path, *, domain_id: int | None = 
     rows: list[np.ndarray] = []
     node = rclpy.create_node('sit_experiment', context=context)
     qos = QoSProfile(history=HistoryPolicy.KEEP_ALL, reliability=ReliabilityPolicy.RELIABLE)
-    subscription = node.create_subscription(      # serialized: decoding 1000 messages/s costs a core otherwise
-        Float64MultiArray, TELEMETRY_TOPIC, lambda raw: rows.append(cdr.float64_array_data(raw).copy()), qos,
-        raw=True)
+    # serialized, and drained by our own wait set: decoding 1000 messages/s, or an executor pass per
+    # message, costs more than a loaded core gives this process (rows then arrive slower than lockstep runs)
+    subscription = node.create_subscription(Float64MultiArray, TELEMETRY_TOPIC, lambda raw: None, qos, raw=True,
+                                            callback_group=rt.DedicatedGroup())
+    telemetry_waiter = rt.RawSubscriptionWaiter(subscription, context)
     bridge_status: dict[str, str] = {}
 
     def on_diagnostics(msg) -> None:
@@ -117,9 +123,11 @@ def run_over_ros(scenario: Scenario, work_dir: Path, *, domain_id: int | None = 
     executor = SingleThreadedExecutor(context=context)
     executor.add_node(node)
     nodes: list[processes.NodeProcess] = []
+    next_executor_pass_s = 0.0
 
     def spin_until(condition, limit_s: float, what) -> None:
         """Spin until condition(), a node exits, limit_s or the run's deadline; `what()` says what and how far."""
+        nonlocal next_executor_pass_s
         entered = time.monotonic()
         deadline = min(entered + limit_s, run_deadline)
         while not condition():
@@ -127,10 +135,15 @@ def run_over_ros(scenario: Scenario, work_dir: Path, *, domain_id: int | None = 
                 if not p.alive():
                     raise RosTransportError(f'{p.name} exited with {p.returncode} while {what()}:\n{p.tail()}')
             if time.monotonic() > deadline:
-                budget = '' if deadline < run_deadline else \
-                    f' (the run is bounded by duration + {BUDGET_OVER_DURATION_S:.0f} s = {timeout_s:.0f} s)'
+                default = f'duration + {BUDGET_OVER_DURATION_S:.0f} s = ' if default_budget else ''
+                budget = '' if deadline < run_deadline else f' (the run is bounded by {default}{timeout_s:.0f} s)'
                 raise RosTransportError(f'timed out after {time.monotonic() - entered:.0f} s {what()}{budget}')
-            executor.spin_once(timeout_sec=0.05)
+            telemetry_waiter.wait(50_000_000)
+            while (raw := telemetry_waiter.take()) is not None:
+                rows.append(cdr.float64_array_data(raw).copy())
+            if time.monotonic() >= next_executor_pass_s:     # diagnostics: 20 passes a second are plenty
+                executor.spin_once(timeout_sec=0.0)
+                next_executor_pass_s = time.monotonic() + 0.05
 
     def receiving() -> str:
         elapsed_s = time.monotonic() - started
