@@ -46,16 +46,22 @@ def test_command_guard_zeroes_a_dead_or_stalled_controllers_held_torque(ros_doma
     settled = lambda: rows and telemetry.unpack(rows[-1].data)['t_since_arming_s'] > 1.0
     assert wait_for(settled, 60.0), controller.log() + guard.log()
     assert 'SAFETY FAULT' not in controller.log()
+    # the guard watches the controller's commands before the fault (its reader discovered the controller's
+    # writer: on a loaded machine discovery can take longer than the controller takes to settle)
+    watching = lambda: guard_status().get('watching') == 'True' and int(guard_status().get('commands', 0)) > 0
+    assert wait_for(watching, 60.0), (guard_status(), guard.log())
 
     controller.signal(fault)
     # 2 s of sim time (2000 bridge ticks) since the controller's last command, and the guard's zero seen
     assert wait_for(lambda: int(bridge_status().get('ticks_since_nonzero_command', 0)) >= 2000
-                    and int(guard_status().get('zeros_commanded', 0)) >= 1, 60.0), (bridge_status(), guard.log())
+                    and int(guard_status().get('zeros_commanded', 0)) >= 1, 60.0), \
+        (bridge_status(), guard_status(), guard.log())
     assert wait_for(lambda: bridge_status().get('held_command_nm') == str([0.0] * 7)), bridge_status()
     status = bridge_status()
     assert status['comms_violation'] == 'False' and status['on_command_loss'] == 'hold'
     # the run of ticks the dead controller's torque was applied, ended by the guard's zero: within 20 ms
-    assert status['held_nonzero_ticks'] == '0' and int(status['held_nonzero_ticks_last']) <= 20, status
+    assert status['held_nonzero_ticks'] == '0' and int(status['held_nonzero_ticks_last']) <= 20, \
+        (status, guard_status(), guard.log())
     # the largest joint excursion over every tick since the controller's last command (>= 2 s of sim time)
     assert int(status['ticks_since_nonzero_command']) >= 2000, status
     assert float(status['drift_since_nonzero_command_rad']) < 0.02, status
