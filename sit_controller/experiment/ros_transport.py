@@ -16,6 +16,7 @@ import numpy as np
 import yaml
 
 from sit_controller.core.config import CONTROLLER_NODE_NAME
+from sit_controller.experiment.metrics import disturbance_end_s
 from sit_controller.experiment.recording import Recording, recording_for
 from sit_controller.experiment.scenario import Scenario
 from sit_controller.ros import cdr, processes, rt, telemetry
@@ -163,8 +164,9 @@ def run_over_ros(scenario: Scenario, work_dir: Path, *, domain_id: int | None = 
         nodes.append(_start_node('bridge', 'sim_bridge.bridge_node', files['bridge'], env, work_dir))
         spin_until(lambda: len(rows) >= ticks, timeout_s, receiving)
         wall_time_s = time.monotonic() - started
-        diagnostics_seen = time.monotonic() + 1.5      # the bridge's last diagnostics (lockstep misses)
-        spin_until(lambda: time.monotonic() > diagnostics_seen, 5.0, lambda: 'reading the bridge diagnostics')
+        # the bridge's diagnostics once it has stepped its last tick: the final lockstep_misses
+        # (waited for by what they say, not for a fixed wall time a slow machine may overrun)
+        spin_until(lambda: bridge_status.get('finished') == 'True', 60.0, lambda: 'waiting for the bridge to finish')
     finally:
         codes = {p.name: p.stop(STOP_RESERVE_S / 2 - 1.0) for p in reversed(nodes)}
         executor.shutdown()
@@ -184,6 +186,6 @@ def run_over_ros(scenario: Scenario, work_dir: Path, *, domain_id: int | None = 
     extras = {'transport': 'ros', 'ros_domain_id': domain_id,
               'real_time_factor': scenario.duration_s / wall_time_s if wall_time_s > 0 else None,
               'lockstep_misses': int(bridge_status['lockstep_misses']) if 'lockstep_misses' in bridge_status else None,
-              'node_exit_codes': codes}
+              'node_exit_codes': codes, 'disturbance_end_s': disturbance_end_s(scenario.plant)}
     recording.extras.update(extras)
     return recording, wall_time_s, extras

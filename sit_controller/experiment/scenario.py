@@ -233,9 +233,13 @@ def _initial_state(run: Mapping, config: ControllerConfig, where: str) -> np.nda
 
 def load_scenario(path: str | Path) -> Scenario:
     """Read and validate a scenario file (errors name the file and the key)."""
+    return scenario_from_document(read_yaml(path), path)
+
+
+def scenario_from_document(document: Any, path: str | Path) -> Scenario:
+    """Validate a parsed scenario document; `path` names it in errors and anchors a relative params_file."""
     path = Path(path)
     source = str(path)
-    document = read_yaml(path)
     if not isinstance(document, Mapping):
         raise ConfigError(source, document, 'a mapping with scenario, controller and plant sections')
     _check_keys(document, _SECTIONS, source)

@@ -96,7 +96,10 @@ class CommandGuard(Node):
                                 'held: zero commanded (the forwarder holds the last command for ever)')
 
     def run(self) -> None:
-        spinner = rt.ExecutorThread(self).start()
+        # the executor (diagnostics, parameter services) keeps the process's priority: lowered below the
+        # machine's load, it is preempted while it holds the GIL and the watchdog loop waits for it
+        # (priority inversion: a zero 2.3 s late under load, where the loop's own priority gives it 10 ms)
+        spinner = rt.ExecutorThread(self, background=False).start()
         rt.tune_process()
         waiter = self._waiter
         try:

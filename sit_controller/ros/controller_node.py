@@ -74,7 +74,7 @@ class ControllerNode(Node):
         self.stop_requested = False
         self.bag = NodeBag(wiring, node_name=NODE_NAME, fully_qualified_name=self.get_fully_qualified_name(),
                            qos=QOS, clock_ns=self._now_ns, parameters=config.parameters, logger=self.get_logger(),
-                           counts=self.counts)
+                           counts=self.counts, sim_time=self.get_parameter('use_sim_time').value)
         self.log = self.transport.log = self.bag.log
 
         locked = self.transport.locked

@@ -2,11 +2,14 @@
 with the parameters it recorded, and repairable after SIGKILL."""
 from __future__ import annotations
 
+import json
+import re
 import signal
 import time
 
 import pytest
 import yaml
+from diagnostic_msgs.msg import DiagnosticArray
 from mcap.reader import make_reader
 from mcap_ros2.decoder import DecoderFactory
 from std_msgs.msg import Float64MultiArray
@@ -15,7 +18,7 @@ from sit_controller.bag.reader import BagReader
 from sit_controller.bag.repair import repair
 from sit_controller.bag.replay import offline_replay
 
-from ros_helpers import CONTROLLER_PARAMS, wait_for
+from ros_helpers import CONTROLLER_PARAMS, ROOT, diagnostics_values, wait_for
 
 pytestmark = pytest.mark.ros          # starts ROS processes / contexts (make test-fast skips)
 
@@ -24,21 +27,20 @@ TELEMETRY = '/sit_controller/telemetry'
 
 def run_logged_loop(ros_domain, bag, sim_time_s: float):
     """Bridge (lockstep, sim_time_s) + controller logging to `bag`; returns the controller process
-    once the run is over (no new telemetry for a second). The bridge steps sim_time_s / 1 ms times,
-    so the controller answers exactly that many states."""
+    once the run is over: the bridge steps sim_time_s / 1 ms times, so the controller answers
+    exactly that many states. Over = the bridge's diagnostics say `finished` (its counted steps are
+    done), not a quiet second of telemetry that a slow machine can produce mid-run."""
     _, start, probe = ros_domain
-    telemetry = probe.collect(Float64MultiArray, TELEMETRY)
+    probe.collect(Float64MultiArray, TELEMETRY)             # matched below: the controller is up
+    diagnostics = probe.collect(DiagnosticArray, '/diagnostics')
     controller = start('sit_controller.ros.controller_node',
                        ['--params-file', str(CONTROLLER_PARAMS), '-p', 'use_sim_time:=true',
                         '-p', 'log.enabled:=true', '-p', f'log.path:={bag}'], 'controller')
     # the probe must be matched before the (2-3 s) run starts: the bridge waits for the controller only
     assert wait_for(lambda: probe.matched(TELEMETRY), 60.0), controller.log()
     start('sim_bridge.bridge_node', ['-p', 'mode:=lockstep', '-p', f'duration_s:={sim_time_s}'], 'bridge')
-    assert wait_for(lambda: len(telemetry) > 0, 60.0), controller.log()
-    count = -1
-    while count != len(telemetry):
-        count = len(telemetry)
-        time.sleep(1.0)
+    assert wait_for(lambda: diagnostics_values(diagnostics, 'sim_bridge').get('finished') == 'True',
+                    60.0 + 30.0 * sim_time_s), controller.log()
     return controller
 
 
@@ -66,7 +68,7 @@ def test_signal_finalizes_the_node_bag_and_replay_is_exact(ros_domain, tmp_path,
     result = offline_replay(bag, tmp_path / 'replay')       # recorded parameters, no params file
     assert result['ticks_compared'] == 2000 and result['max_abs_diff_nm'] == 0.0
     changed = yaml.safe_load(CONTROLLER_PARAMS.read_text())
-    changed['/**']['ros__parameters']['gains']['rho'] *= 1.5
+    changed['/**']['ros__parameters']['gains']['rho'] *= 1.25           # 7.5: inside the admissible set (rho <= 8.09 at omega = 0.5)
     changed_file = tmp_path / 'changed.yaml'
     changed_file.write_text(yaml.safe_dump(changed))
     assert offline_replay(bag, tmp_path / 'changed', changed_file)['max_abs_diff_nm'] > 0.0
@@ -82,3 +84,52 @@ def test_sigkill_leaves_a_repairable_bag(ros_domain, tmp_path):
     assert report['repaired'], report
     reader = BagReader(bag)
     assert sum(1 for m in reader.messages() if m.topic == TELEMETRY) == 3000
+
+
+def _resolve(message, path: str):
+    """A Foxglove message path's field part ('data[5]', 'header.stamp.sec') on a decoded message."""
+    value = message
+    for part in path.split('.'):
+        name, _, index = part.partition('[')
+        value = getattr(value, name)
+        if index:
+            value = value[int(index.rstrip(']'))]
+    return value
+
+
+def test_foxglove_layout_is_generated_and_plots_what_a_node_bag_holds(ros_domain, tmp_path):
+    """config/foxglove/sit_controller.json is the generator's output (indices follow the telemetry
+    layout), and every path it plots exists in a bag the node writes: telemetry fields resolve in the
+    recorded messages, the user script's inputs are recorded topics (the parameters with every limit
+    the script reads), its plotted outputs are fields it publishes. The sim-time bag is dated today."""
+    from sit_controller.bag import foxglove
+
+    committed = json.loads((ROOT / 'config' / 'foxglove' / 'sit_controller.json').read_text())
+    assert committed == foxglove.layout(), 'regenerate: python -m sit_controller.bag.foxglove > config/foxglove/...'
+    bag = tmp_path / 'run'
+    started_ns = time.time_ns()
+    controller = run_logged_loop(ros_domain, bag, 1.0)
+    controller.signal(signal.SIGINT)
+    assert controller.wait(30) == 0, controller.log()
+    reader = BagReader(bag)
+    assert reader.metadata['starting_time']['nanoseconds_since_epoch'] >= started_ns   # not 1970
+    last = {}
+    for message, decoded in reader.decoded():
+        last[message.topic] = decoded
+    script = committed['userNodes']['sit_controller_figures']['sourceCode']
+    inputs = json.loads(re.search(r'export const inputs = (\[.*?\]);', script).group(1))
+    assert set(inputs) <= set(last), inputs
+    for key in ('K', *foxglove.LIMIT_NAMES):
+        assert re.search(rf'^\s*{key}:\s*\n\s*- ', last[foxglove.PARAMETERS_TOPIC].data, re.MULTILINE), key
+    assert re.search(r'export const output = "(.*?)";', script).group(1) == foxglove.SCRIPT_TOPIC
+    paths = foxglove.plotted_paths(committed)
+    assert paths
+    for path in paths:
+        topic = next(t for t in (*last, foxglove.SCRIPT_TOPIC) if path.startswith(t + '.'))
+        field = path[len(topic) + 1:]
+        if topic == foxglove.SCRIPT_TOPIC:
+            name, _, index = field.partition('[')
+            assert name in foxglove.SCRIPT_FIELDS and (not index or int(index.rstrip(']')) < 7), path
+            assert f'{name}:' in script, path
+        else:
+            assert isinstance(_resolve(last[topic], field), float), path
