@@ -4,10 +4,12 @@ On the real FR3 the JointGroupEffortController forwarder applies the last comman
 ever, and libfranka's watchdog sees only its own network link: a controller that dies (SIGKILL, a
 crash) or stalls (SIGSTOP, a swap storm, a debugger) leaves its last torque on the arm. This node
 watches the command topic and, when no command the forwarder would apply has come for
-command_timeout_s (wall clock) while the last one was not zero, publishes one zero command there.
+command_timeout_s (wall clock) while the last one was not zero, publishes a zero command there, and
+repeats it every command_timeout_s, ZERO_REPEATS times, unless a non-zero command comes first (a
+safety stop is not a single sample: one zero lost on the way would leave the torque held).
 
     sub  command_topic  std_msgs/Float64MultiArray (default /effort_controller/commands), raw bytes
-    pub  command_topic  the same topic: a zero of joint_count efforts, once per loss of commands
+    pub  command_topic  the same topic: a zero of joint_count efforts, ZERO_REPEATS times per loss of commands
     pub  /diagnostics   diagnostic_msgs/DiagnosticArray every diagnostics_period_s
 
 Which messages count as a command is what the forwarder does with them: finite and of joint_count
@@ -37,6 +39,7 @@ from sit_controller.ros import cdr, params, rt
 NODE_NAME = 'command_guard'
 QOS = QoSProfile(depth=10, reliability=ReliabilityPolicy.RELIABLE)   # the forwarder's SystemDefaults
 IDLE_WAIT_NS = 50_000_000          # wait while nothing non-zero is held (stop and diagnostics stay prompt)
+ZERO_REPEATS = 10                  # zeros per loss of commands, command_timeout_s apart (idempotent: zero is held)
 
 
 class CommandGuard(Node):
@@ -57,7 +60,8 @@ class CommandGuard(Node):
         self.subscription = self.create_subscription(Float64MultiArray, self.topic, lambda msg: None, QOS, raw=True,
                                                      callback_group=rt.DedicatedGroup())
         self._waiter = rt.RawSubscriptionWaiter(self.subscription, self.context)
-        self.deadline_ns: int | None = None    # set while a non-zero command is held by the forwarder
+        self.deadline_ns: int | None = None    # set while a non-zero command is held, or zeros are still due
+        self.zeros_due = 0                     # zeros still to publish for the present loss of commands
         self.last_command_ns = 0
         self.counts = Counter()   # commands (non-zero, applied), zero_commands_seen, ignored, zeros_commanded
         self.stop_requested = False
@@ -76,24 +80,30 @@ class CommandGuard(Node):
         if values is None or values.size != self.joint_count or not np.isfinite(values).all():
             self.counts['ignored'] += 1           # the forwarder drops it and holds the previous command
             return
-        self.last_command_ns = now_ns
         if values.any():
+            self.last_command_ns = now_ns
             self.counts['commands'] += 1
+            self.zeros_due = 0
             self.deadline_ns = now_ns + self.timeout_ns
         else:
             self.counts['zero_commands_seen'] += 1
-            self.deadline_ns = None               # a zero is held: nothing to guard
+            if not self.zeros_due:                # a zero is held (the guard's own echo does not end its repeats)
+                self.last_command_ns = now_ns
+                self.deadline_ns = None
 
     def check(self, now_ns: int) -> None:
-        """Past the deadline: command zero (once per loss of commands)."""
+        """Past the deadline: command zero, ZERO_REPEATS times command_timeout_s apart."""
         if self.deadline_ns is None or now_ns < self.deadline_ns:
             return
-        silent_ms = (now_ns - self.last_command_ns) * 1e-6
-        self.deadline_ns = None
+        if not self.zeros_due:                    # the loss of commands starts now
+            self.zeros_due = ZERO_REPEATS
+            self.counts['zeros_commanded'] += 1
+            self.get_logger().error(f"no command on '{self.topic}' for {(now_ns - self.last_command_ns) * 1e-6:.1f} "
+                                    'ms while a non-zero one was held: zero commanded (the forwarder holds the '
+                                    'last command for ever)')
         self.publisher.publish(self._zero)
-        self.counts['zeros_commanded'] += 1
-        self.get_logger().error(f"no command on '{self.topic}' for {silent_ms:.1f} ms while a non-zero one was "
-                                'held: zero commanded (the forwarder holds the last command for ever)')
+        self.zeros_due -= 1
+        self.deadline_ns = now_ns + self.timeout_ns if self.zeros_due else None
 
     def run(self) -> None:
         # the executor (diagnostics, parameter services) keeps the process's priority: lowered below the

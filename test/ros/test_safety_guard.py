@@ -66,3 +66,45 @@ def test_command_guard_zeroes_a_dead_or_stalled_controllers_held_torque(ros_doma
     assert int(status['ticks_since_nonzero_command']) >= 2000, status
     assert float(status['drift_since_nonzero_command_rad']) < 0.02, status
     assert 'zero commanded' in guard.log() and guard.proc.poll() is None
+
+
+def test_guard_repeats_its_zero_until_a_command_comes_and_ignores_its_own_echo(ros_domain):
+    """A safety stop is not a single sample: after the timeout the guard publishes zero ZERO_REPEATS
+    times, command_timeout_s apart (its own zero, echoed back, does not end the repeats); a non-zero
+    command from a controller that comes back ends them and starts the watch again."""
+    import numpy as np
+    import rclpy
+    from rclpy.context import Context
+
+    from sit_controller.ros import cdr
+    from sit_controller.ros.command_guard import ZERO_REPEATS, CommandGuard
+    domain_id, _, _ = ros_domain
+    context = Context()
+    rclpy.init(context=context, domain_id=domain_id)
+    try:
+        guard = CommandGuard(context=context)
+        published = []
+        guard.publisher.publish = published.append          # what the forwarder would receive
+        command = cdr.Float64ArrayEncoder(7)
+        np.copyto(command.data, 0.5)
+        zeros = lambda: [cdr.float64_array_data(raw).tolist() for raw in published]
+        timeout_ns, t_ns = guard.timeout_ns, 1_000_000_000
+        guard.on_command(command.to_bytes(), t_ns)
+        guard.check(t_ns + timeout_ns // 2)
+        assert published == []                              # within the timeout: nothing
+        for k in range(1, ZERO_REPEATS + 3):
+            t_ns += timeout_ns
+            guard.check(t_ns)
+            if published and len(published) <= ZERO_REPEATS:
+                guard.on_command(published[-1], t_ns)        # the echo of its own zero
+        assert zeros() == [[0.0] * 7] * ZERO_REPEATS and guard.deadline_ns is None
+        assert guard.counts['zeros_commanded'] == 1
+        # a controller back mid-way: its command ends the repeats and re-arms the watch
+        published.clear()
+        guard.on_command(command.to_bytes(), t_ns)
+        guard.check(t_ns + timeout_ns)
+        guard.on_command(command.to_bytes(), t_ns + timeout_ns + 1)
+        assert len(published) == 1 and guard.zeros_due == 0 and guard.deadline_ns == t_ns + 2 * timeout_ns + 1
+        guard.destroy_node()
+    finally:
+        rclpy.shutdown(context=context)
