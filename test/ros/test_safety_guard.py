@@ -92,7 +92,7 @@ def test_guard_repeats_its_zero_until_a_command_comes_and_ignores_its_own_echo(r
         guard.on_command(command.to_bytes(), t_ns)
         guard.check(t_ns + timeout_ns // 2)
         assert published == []                              # within the timeout: nothing
-        for k in range(1, ZERO_REPEATS + 3):
+        for _ in range(ZERO_REPEATS + 2):
             t_ns += timeout_ns
             guard.check(t_ns)
             if published and len(published) <= ZERO_REPEATS:
