@@ -392,6 +392,7 @@ class BridgeNode(Node):
             values['latency_us_p50'] = round(float(np.percentile(latency, 50)) / 1e3, 1)
             values['latency_us_p99'] = round(float(np.percentile(latency, 99)) / 1e3, 1)
         values['deadline_misses'] = self.loop_stats.counts['deadline_misses']
+        values['command_publishers'] = self.command_sub.get_publisher_count()   # as matched here
         for key in ('steps', 'commands_accepted', 'dropped_non_finite', 'rejected_wrong_size',
                     'rejected_while_stopped', 'lockstep_misses', 'comms_violations', 'overruns'):
             values[key] = self.counts[key]

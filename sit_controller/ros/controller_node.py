@@ -224,7 +224,8 @@ class ControllerNode(Node):
         status = diagnostics.controller_status(
             self.get_name(), self.controller, self.reader, self.supervisor, self.counts,
             rate_hz=self._rate.rate_hz(self.counts['ticks'], time.monotonic()),
-            age_s=self.supervisor.age_s(self._now_ns()), log=self.log, log_error=self.bag.error())
+            age_s=self.supervisor.age_s(self._now_ns()), log=self.log, log_error=self.bag.error(),
+            state_publishers=self.transport.state_publishers())
         self.diagnostics_pub.publish(diagnostics.array(status, self.get_clock().now().to_msg()))
 
     def request_stop(self) -> None:

@@ -28,7 +28,7 @@ class LoopRate:
 
 
 def controller_status(name: str, controller, reader, supervisor, counts, *, rate_hz: float, age_s: float,
-                      log, log_error: str) -> DiagnosticStatus:
+                      log, log_error: str, state_publishers: int) -> DiagnosticStatus:
     """The status of one report (see the module docstring)."""
     c, lim = controller, controller.config.limits
     q, dq = reader.q, reader.dq
@@ -40,6 +40,7 @@ def controller_status(name: str, controller, reader, supervisor, counts, *, rate
         'min_position_margin_rad': float(np.min(np.minimum(q - lim.q_min_rad, lim.q_max_rad - q))),
         'min_velocity_margin_rad_s': float(np.min(lim.dq_max_rad_s - np.abs(dq))),
         'log_enabled': log is not None,
+        'state_publishers': state_publishers,     # matched with the state subscription: a driver is there
     }
     if log:
         values['log_dropped_messages'] = log.dropped

@@ -54,11 +54,16 @@ class Transport:
         self._on_state: Callable = lambda message: None
         self._check_timeout: Callable = lambda: None
         self._check_period_s: Callable[[], float] = lambda: MIN_CHECK_PERIOD_S
+        self.state_subscription = None    # set by start()
 
     def start(self, on_state: Callable, check_timeout: Callable, check_period_s: Callable[[], float]) -> None:
         """Subscribe; the handlers are called with the lock held from then on."""
         self._on_state, self._check_timeout, self._check_period_s = on_state, check_timeout, check_period_s
         self._subscribe()
+
+    def state_publishers(self) -> int:
+        """State publishers matched with the subscription (0 before start()): is a driver there?"""
+        return self.state_subscription.get_publisher_count() if self.state_subscription else 0
 
     def locked(self, callback: Callable) -> Callable:
         """callback run under the node lock (parameters, services, timers vs. the loop)."""
@@ -122,9 +127,10 @@ class FastTransport(Transport):
         self._telemetry = cdr.Float64ArrayEncoder(telemetry.SIZE, telemetry.layout_dims())
 
     def _subscribe(self) -> None:
-        subscription = self.node.create_subscription(JointState, self._state_topic, lambda msg: None,
-                                                     self._state_qos, raw=True, callback_group=rt.DedicatedGroup())
-        self._waiter = rt.RawSubscriptionWaiter(subscription, self.node.context)
+        self.state_subscription = self.node.create_subscription(
+            JointState, self._state_topic, lambda msg: None, self._state_qos, raw=True,
+            callback_group=rt.DedicatedGroup())
+        self._waiter = rt.RawSubscriptionWaiter(self.state_subscription, self.node.context)
 
     def contents(self, raw: bytes) -> tuple:
         decoder = self._decoder
@@ -191,7 +197,8 @@ class StockTransport(Transport):
     def _subscribe(self) -> None:
         # the serialized bytes, deserialized in contents(): bytes rclpy refuses are a malformed state, counted
         # (an rclpy subscription of message objects drops them in rmw without a word)
-        self.node.create_subscription(JointState, self._state_topic, self._deliver, self._state_qos, raw=True)
+        self.state_subscription = self.node.create_subscription(JointState, self._state_topic, self._deliver,
+                                                                self._state_qos, raw=True)
         self.node.create_timer(self.check_period_s(), self.locked(lambda: self._check_timeout()))
 
     def contents(self, raw: bytes) -> tuple:

@@ -56,7 +56,8 @@ def test_exception_in_a_tick_commands_zero_is_latched_and_the_loop_goes_on(execu
         assert wait_for(lambda: len(commands) > n), (executor, len(commands))
 
     try:
-        assert wait_for(lambda: pub.get_subscription_count() >= 1 and probe.matched('/effort_controller/commands'))
+        assert wait_for(lambda: pub.get_subscription_count() >= 1 and node.transport.state_publishers() >= 1
+                        and probe.matched('/effort_controller/commands'))
         for _ in range(5):
             send()
         assert abs(commands[-1].data[1]) > 0.0                  # the law commands

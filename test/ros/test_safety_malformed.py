@@ -63,8 +63,10 @@ def test_malformed_states_are_counted_and_the_node_stays_up(ros_domain, executor
     node = start(MODULE, ['--params-file', str(CONTROLLER_PARAMS), '-p', f'executor:={executor}',
                           '-p', 'reference.type:=hold', '-p', 'tbg.T_s:=[0.05]', '-p', 'state_timeout_s:=5.0',
                           '-p', 'diagnostics_period_s:=0.1'], 'controller')
-    assert wait_for(lambda: pub.get_subscription_count() >= 1), node.log()
     status = lambda: diagnostics_values(diagnostics, 'sit_controller')
+    # matched both ways (discovery is one-sided for a while: a lone state sent before is lost)
+    assert wait_for(lambda: pub.get_subscription_count() >= 1 and int(status().get('state_publishers', 0)) >= 1), \
+        node.log()
     answered = lambda t: any(abs(telemetry.unpack(r.data)['t_s'] - t) < 1e-7 for r in rows)
     t = 1.0
     good = 0

@@ -36,6 +36,13 @@ def status(diagnostics):
     return diagnostics_values(diagnostics, 'sim_bridge')
 
 
+def matched_both_ways(pub, diagnostics) -> bool:
+    """The probe's command writer matched the bridge's reader and the bridge's reader the writer:
+    discovery is one-sided for a while, and a single command sent before the reader knows the
+    writer is lost (volatile durability), so a test that sends one must wait for both."""
+    return pub.get_subscription_count() >= 1 and int(status(diagnostics).get('command_publishers', 0)) >= 1
+
+
 def test_lockstep_forwarder_zero_start_nan_dropped_wrong_size_rejected_last_held(ros_domain):
     _, start, probe = ros_domain
     states = probe.collect(JointState, '/franka/joint_states')
@@ -47,7 +54,7 @@ def test_lockstep_forwarder_zero_start_nan_dropped_wrong_size_rejected_last_held
     assert wait_for(lambda: len(states) >= 3)
     assert {stamp_s(s) for s in states} == {0.0}
     assert states[0].name[0] == 'left_fr3_joint1' and states[0].effort[0] == pytest.approx(0.0, abs=1e-9)
-    assert wait_for(lambda: pub.get_subscription_count() >= 1)
+    assert wait_for(lambda: matched_both_ways(pub, diagnostics))
 
     pub.publish(command([3.0] + [0.0] * 6))
     assert wait_for(lambda: stamp_s(states[-1]) > 0.05), bridge.log()
@@ -73,7 +80,7 @@ def test_realtime_default_holds_the_last_command_for_ever_like_the_forwarder(ros
     diagnostics = probe.collect(DiagnosticArray, '/diagnostics')
     pub = probe.publisher(Float64MultiArray, '/effort_controller/commands')
     bridge = start_bridge(start, 'realtime')
-    assert wait_for(lambda: pub.get_subscription_count() >= 1 and len(states) > 5)
+    assert wait_for(lambda: matched_both_ways(pub, diagnostics) and len(states) > 5)
     pub.publish(command([2.0] + [0.0] * 6))    # then silence: the forwarder applies it for ever
     assert wait_for(lambda: int(status(diagnostics).get('held_nonzero_ticks', 0)) > 500), bridge.log()
     values = status(diagnostics)
@@ -90,7 +97,7 @@ def test_realtime_reflex_stop_after_20_missed_ticks_until_error_recovery(ros_dom
     diagnostics = probe.collect(DiagnosticArray, '/diagnostics')
     pub = probe.publisher(Float64MultiArray, '/effort_controller/commands')
     bridge = start_bridge(start, 'realtime', '-p', 'on_command_loss:=reflex_stop')
-    assert wait_for(lambda: pub.get_subscription_count() >= 1 and len(states) > 5)
+    assert wait_for(lambda: matched_both_ways(pub, diagnostics) and len(states) > 5)
     assert status(diagnostics).get('comms_violation') != 'True'     # no command yet: nothing to miss
 
     pub.publish(command([2.0] + [0.0] * 6))    # then silence: 20 ticks later the robot stops
