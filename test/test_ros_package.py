@@ -117,7 +117,8 @@ def test_make_ws_builds_a_workspace_whose_executables_resolve_the_project_depend
     src = _copy_package(tmp_path)
     (src / '.venv').symlink_to(ROOT / '.venv')
     env = {'PATH': '/usr/bin:/bin', 'HOME': os.environ.get('HOME', str(tmp_path)),
-           'ROS_DOMAIN_ID': str(next_domain_id()), 'ROS_AUTOMATIC_DISCOVERY_RANGE': 'LOCALHOST'}
+           'ROS_DOMAIN_ID': str(next_domain_id()), 'ROS_AUTOMATIC_DISCOVERY_RANGE': 'SUBNET',
+           'FASTRTPS_DEFAULT_PROFILES_FILE': os.environ['FASTRTPS_DEFAULT_PROFILES_FILE']}   # conftest
     # -o: the linked .venv is up to date (make must not reinstall it from the copy, whose mtimes differ)
     subprocess.run(['make', '-o', '.venv/.installed', 'ws'], cwd=src, env=env, check=True, capture_output=True,
                    timeout=300)

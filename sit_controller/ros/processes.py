@@ -12,6 +12,9 @@ Domain ids (ROS_DOMAIN_ID) by purpose, so that runs side by side on one machine 
 Every process started here runs with localhost-only discovery (ROS_AUTOMATIC_DISCOVERY_RANGE=
 LOCALHOST; the deprecated ROS_LOCALHOST_ONLY removed) in its own process group, its output in a
 log file; `stop()` is SIGINT then SIGKILL of the group, `kill()` SIGKILL of the group.
+$SIT_ROS_DISCOVERY_RANGE replaces LOCALHOST (with SUBNET a Fast DDS profile in
+$FASTRTPS_DEFAULT_PROFILES_FILE decides transports and reach: rmw's LOCALHOST overrides the
+profile's transports; the test session does so, test/fastdds_udp_loopback.xml).
 """
 from __future__ import annotations
 
@@ -24,6 +27,8 @@ from collections.abc import Mapping, Sequence
 from pathlib import Path
 
 DOMAIN_ENV = 'SIT_ROS_DOMAIN_ID'
+DISCOVERY_ENV = 'SIT_ROS_DISCOVERY_RANGE'
+DISCOVERY_RANGES = ('LOCALHOST', 'SUBNET', 'OFF', 'SYSTEM_DEFAULT')     # rmw's names
 TEST_RANGE_ENV = 'SIT_TEST_DOMAIN_RANGE'
 DOMAIN_RANGES: dict[str, tuple[int, int]] = {      # purpose -> (first id, count)
     'test': (1, 49), 'experiment': (50, 30), 'bench': (80, 10), 'soak': (90, 10)}
@@ -74,21 +79,30 @@ def domain_id(purpose: str) -> int:
     return first + (os.getpid() * 7 + salt) % count
 
 
+def discovery_range(env: Mapping[str, str] | None = None) -> str:
+    """LOCALHOST, or $SIT_ROS_DISCOVERY_RANGE (one of DISCOVERY_RANGES) if set."""
+    text = (os.environ if env is None else env).get(DISCOVERY_ENV) or 'LOCALHOST'
+    if text not in DISCOVERY_RANGES:
+        raise ValueError(f'{DISCOVERY_ENV}={text!r}: allowed {", ".join(DISCOVERY_RANGES)}')
+    return text
+
+
 def ros_environment(domain_id: int, base: Mapping[str, str] | None = None) -> dict[str, str]:
-    """The environment of a node process: `base` (default os.environ) with its domain, localhost-only
-    discovery and unbuffered output (its log is complete up to the moment it dies)."""
+    """The environment of a node process: `base` (default os.environ) with its domain, the discovery
+    range (discovery_range: localhost only by default) and unbuffered output (its log is complete up
+    to the moment it dies)."""
     env = dict(os.environ if base is None else base)
     env['ROS_DOMAIN_ID'] = str(int(domain_id))
-    env['ROS_AUTOMATIC_DISCOVERY_RANGE'] = 'LOCALHOST'
+    env['ROS_AUTOMATIC_DISCOVERY_RANGE'] = discovery_range(env)
     env.pop('ROS_LOCALHOST_ONLY', None)       # deprecated in Jazzy; the range above replaces it
     env['PYTHONUNBUFFERED'] = '1'
     return env
 
 
 def use_localhost_discovery() -> None:
-    """This process's own participants (a probe, a telemetry subscriber) discover on localhost only,
-    as the nodes it starts do; their domain is given to rclpy.init(domain_id=...)."""
-    os.environ['ROS_AUTOMATIC_DISCOVERY_RANGE'] = 'LOCALHOST'
+    """This process's own participants (a probe, a telemetry subscriber) discover as the nodes it
+    starts do (discovery_range); their domain is given to rclpy.init(domain_id=...)."""
+    os.environ['ROS_AUTOMATIC_DISCOVERY_RANGE'] = discovery_range()
     os.environ.pop('ROS_LOCALHOST_ONLY', None)
 
 

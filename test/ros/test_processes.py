@@ -68,6 +68,14 @@ def test_node_environment_is_its_domain_with_localhost_discovery():
                    'PATH': '/bin'}
 
 
+def test_discovery_range_override_is_carried_and_a_typo_is_refused_naming_the_allowed():
+    env = processes.ros_environment(7, {processes.DISCOVERY_ENV: 'SUBNET'})
+    assert env['ROS_AUTOMATIC_DISCOVERY_RANGE'] == 'SUBNET'
+    with pytest.raises(ValueError) as err:
+        processes.ros_environment(7, {processes.DISCOVERY_ENV: 'localhost'})
+    assert f"{processes.DISCOVERY_ENV}='localhost'" in str(err.value) and 'LOCALHOST, SUBNET' in str(err.value)
+
+
 def python_process(tmp_path: Path, code: str) -> processes.NodeProcess:
     argv = [sys.executable, '-c', code]
     return processes.NodeProcess('probe', argv, processes.ros_environment(1), tmp_path / 'probe.log')
