@@ -129,13 +129,18 @@ class CommandGuard(Node):
     def _publish_diagnostics(self) -> None:
         status = DiagnosticStatus(name=f'{self.get_name()}: command watchdog', hardware_id=self.topic)
         age_s = (time.monotonic_ns() - self.last_command_ns) * 1e-9 if self.last_command_ns else float('inf')
+        # the guard's writer also matches its own reader of the topic: the others are the forwarder(s)
+        forwarders = max(self.publisher.get_subscription_count() - 1, 0)
         values = {'watching': self.deadline_ns is not None, 'command_age_s': age_s,
-                  'publishers': self.subscription.get_publisher_count(),
+                  'publishers': self.subscription.get_publisher_count(), 'forwarders_matched': forwarders,
                   **{key: self.counts[key] for key in ('commands', 'zero_commands_seen', 'ignored', 'zeros_commanded')}}
         status.values = [KeyValue(key=k, value=str(v)) for k, v in values.items()]
         if self.counts['zeros_commanded'] and self.deadline_ns is None:
             status.level = DiagnosticStatus.WARN
             status.message = f"commands stopped {self.counts['zeros_commanded']} time(s): zero commanded"
+        elif not forwarders:
+            status.level = DiagnosticStatus.WARN
+            status.message = f"no subscriber of '{self.topic}' matched: a zero would reach no forwarder"
         else:
             status.level = DiagnosticStatus.OK
             status.message = 'watching' if self.deadline_ns else 'no non-zero command held'

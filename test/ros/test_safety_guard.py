@@ -50,6 +50,11 @@ def test_command_guard_zeroes_a_dead_or_stalled_controllers_held_torque(ros_doma
     # writer: on a loaded machine discovery can take longer than the controller takes to settle)
     watching = lambda: guard_status().get('watching') == 'True' and int(guard_status().get('commands', 0)) > 0
     assert wait_for(watching, 60.0), (guard_status(), guard.log())
+    # and the guard's writer and the bridge's reader matched both ways (the guard has sent nothing yet:
+    # a zero sent before the bridge's reader knows its writer is lost)
+    reachable = lambda: (int(guard_status().get('forwarders_matched', 0)) >= 1
+                         and int(bridge_status().get('command_publishers', 0)) >= 2)
+    assert wait_for(reachable, 60.0), (guard_status(), bridge_status())
 
     controller.signal(fault)
     # 2 s of sim time (2000 bridge ticks) since the controller's last command, and the guard's zero seen
@@ -108,3 +113,16 @@ def test_guard_repeats_its_zero_until_a_command_comes_and_ignores_its_own_echo(r
         guard.destroy_node()
     finally:
         rclpy.shutdown(context=context)
+
+
+def test_guard_warns_while_no_forwarder_is_matched(ros_domain):
+    """A guard whose zero would reach nobody (no subscriber of the command topic but its own) says so."""
+    _, start, probe = ros_domain
+    diagnostics = probe.collect(DiagnosticArray, '/diagnostics')
+    guard = start('sit_controller.ros.command_guard', ['-p', 'diagnostics_period_s:=0.1'], 'guard')
+    guard_status = lambda: diagnostics_values(diagnostics, 'command_guard')
+    assert wait_for(lambda: guard_status().get('forwarders_matched') == '0'), guard.log()
+    assert guard_status()['_level'] == 1 and 'reach no forwarder' in guard_status()['_message']
+    probe.collect(Float64MultiArray, '/effort_controller/commands')     # a subscriber: a forwarder
+    assert wait_for(lambda: guard_status().get('forwarders_matched') == '1'), guard_status()
+    assert wait_for(lambda: guard_status().get('_level') == 0), guard_status()
