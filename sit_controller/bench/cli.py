@@ -23,6 +23,10 @@ per-round percentile over 5 equal rounds where the figure is a latency). Every 1
     stock_*        the same node with `executor: stock` (rclpy SingleThreadedExecutor callbacks),
                    same bridge, same duration, in the same run; speedup_latency_vs_stock =
                    stock_rt_latency_us_p50 / rt_latency_us_p50
+    spin_*         the floor and the fast pair again with both loops polling for the state from
+                   SPIN_BEFORE_STATE_US before it is due (spin_before_state_us; rt.PeriodicTake)
+                   instead of sleeping in rcl_wait for it: spin_rt_latency_over_floor_pNN compares
+                   like with like; spin_controller_cpu_fraction is what the poll costs
     lockstep_rtf   sit-experiment --transport ros of joint_space.yaml (lockstep, two processes):
                    simulated time / wall time of the stepping loop, as the bridge measures it
                    (lockstep_rtf_end_to_end: the summary's real_time_factor, with process start-up)
@@ -56,7 +60,10 @@ KEYS = ('law_joint_us_p50', 'law_joint_us_p99', 'law_task_us_p50', 'law_task_us_
         'rt_latency_us_p99', 'controller_cpu_fraction', 'lockstep_rtf', 'stock_rt_rate_hz',
         'stock_rt_latency_us_p50', 'speedup_latency_vs_stock', 'floor_latency_us_p50', 'floor_latency_us_p99',
         'rt_latency_over_floor_p50', 'rt_latency_over_floor_p99', 'loaded_rt_rate_hz',
-        'loaded_rt_deadline_miss_fraction', 'loaded_rt_latency_us_p99')
+        'loaded_rt_deadline_miss_fraction', 'loaded_rt_latency_us_p99', 'spin_floor_latency_us_p50',
+        'spin_rt_latency_us_p50', 'spin_rt_latency_us_p99', 'spin_rt_deadline_miss_fraction',
+        'spin_rt_latency_over_floor_p50', 'spin_rt_latency_over_floor_p99', 'spin_controller_cpu_fraction')
+SPIN_BEFORE_STATE_US = 200.0      # the spin runs: both loops poll from 200 us before the state is due
 
 
 def law_figures(ticks: int) -> dict:
@@ -69,9 +76,11 @@ def law_figures(ticks: int) -> dict:
 
 
 def realtime_loop(executor: str, duration_s: float, work_dir: Path, domain_id: int,
-                  launch_prefix: tuple[str, ...] = (), load_processes: int = 0, label: str = '') -> dict:
-    """The controller (executor fast|stock) against the realtime bridge for duration_s of ticks,
-    beside load_processes CPU-bound processes; the two nodes' statistics (bench.pair.run_pair)."""
+                  launch_prefix: tuple[str, ...] = (), load_processes: int = 0, label: str = '',
+                  spin_before_state_us: float = 0.0) -> dict:
+    """The controller (executor fast|stock, its spin_before_state_us) against the realtime bridge for
+    duration_s of ticks, beside load_processes CPU-bound processes; the two nodes' statistics
+    (bench.pair.run_pair)."""
     from sit_controller.bench.pair import run_pair
     work_dir.mkdir(parents=True, exist_ok=True)
     bridge_results, node_results = work_dir / 'bridge_results.json', work_dir / 'controller_results.json'
@@ -82,7 +91,8 @@ def realtime_loop(executor: str, duration_s: float, work_dir: Path, domain_id: i
     controller_argv = processes.node_argv(
         'sit_controller.ros.controller_node',
         ['--params-file', str(CONFIG / 'controller_joint_space.yaml'), '-p', f'executor:={executor}',
-         '-p', f'results_path:={node_results}', '-p', 'state_timeout_s:=1.0'], launch_prefix)
+         '-p', f'results_path:={node_results}', '-p', 'state_timeout_s:=1.0',
+         '-p', f'spin_before_state_us:={float(spin_before_state_us)}'], launch_prefix)
     bridge_argv = processes.node_argv('sim_bridge.bridge_node', ['--params-file', str(bridge_params)], launch_prefix)
     return run_pair(label or executor, ('controller', controller_argv), ('bridge', bridge_argv), bridge_results,
                     duration_s, work_dir, processes.ros_environment(domain_id), load_processes,
@@ -139,6 +149,10 @@ def run(quick: bool, duration_s: float | None, out: Path, fifo_priority: int = R
         loaded = realtime_loop('fast', ticks_s, tmp / 'loaded', domain_id, prefix, load_processes,
                                label=f'fast + {load_processes} CPU hogs')
         stock = realtime_loop('stock', ticks_s, tmp / 'stock', domain_id, prefix)
+        spin_floor = floor_measure(ticks_s, tmp / 'spin_floor', domain_id, prefix, label='floor, spin',
+                                   spin_before_state_us=SPIN_BEFORE_STATE_US)
+        spin_fast = realtime_loop('fast', ticks_s, tmp / 'spin_fast', domain_id, prefix, label='fast, spin',
+                                  spin_before_state_us=SPIN_BEFORE_STATE_US)
         result.update(lockstep_figures(2.0 if quick else 8.0, tmp / 'lockstep', domain_id))
     result.update({
         'floor_latency_us_p50': _value(floor, 'ping', 'latency_us', 'p50'),
@@ -165,16 +179,27 @@ def run(quick: bool, duration_s: float | None, out: Path, fifo_priority: int = R
         'loaded_rt_deadline_miss_fraction': _value(loaded, 'bridge', 'deadline_miss_fraction'),
         'loaded_rt_latency_us_p50': _value(loaded, 'bridge', 'latency_us', 'p50'),
         'loaded_rt_latency_us_p99': _value(loaded, 'bridge', 'latency_us', 'p99'),
+        'spin_before_state_us': SPIN_BEFORE_STATE_US,
+        'spin_floor_latency_us_p50': _value(spin_floor, 'ping', 'latency_us', 'p50'),
+        'spin_floor_latency_us_p99': _value(spin_floor, 'ping', 'latency_us', 'p99'),
+        'spin_floor_deadline_miss_fraction': _value(spin_floor, 'ping', 'deadline_miss_fraction'),
+        'spin_rt_rate_hz': _value(spin_fast, 'bridge', 'command_rate_hz'),
+        'spin_rt_latency_us_p50': _value(spin_fast, 'bridge', 'latency_us', 'p50'),
+        'spin_rt_latency_us_p99': _value(spin_fast, 'bridge', 'latency_us', 'p99'),
+        'spin_rt_deadline_miss_fraction': _value(spin_fast, 'bridge', 'deadline_miss_fraction'),
+        'spin_controller_cpu_fraction': spin_fast['cpu_fraction']['controller'],
     })
     result['speedup_latency_vs_stock'] = result['stock_rt_latency_us_p50'] / result['rt_latency_us_p50']
     for q in ('p50', 'p99'):
         result[f'rt_latency_over_floor_{q}'] = result[f'rt_latency_us_{q}'] / result[f'floor_latency_us_{q}']
+        result[f'spin_rt_latency_over_floor_{q}'] = (result[f'spin_rt_latency_us_{q}']
+                                                     / result[f'spin_floor_latency_us_{q}'])
     from sit_controller.bag.overhead import measure_logging_overhead
     logging = measure_logging_overhead(500 if quick else 5000)
     result.update({'logging_us_per_tick_p50': logging['median_us'], 'logging_us_per_tick_p99': logging['p99_us'],
                    'logging_dropped': logging['dropped']})
     result['details'] = {'floor': floor, 'realtime_fast': fast, 'realtime_loaded': loaded, 'realtime_stock': stock,
-                         'logging': logging}
+                         'spin_floor': spin_floor, 'realtime_fast_spin': spin_fast, 'logging': logging}
     result['wall_time_s'] = time.time() - started
     result['machine']['load_average_at_end'] = os.getloadavg()
     out.parent.mkdir(parents=True, exist_ok=True)

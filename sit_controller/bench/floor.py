@@ -12,7 +12,8 @@ Everything the controller/bridge pair has on its 1 kHz path except our work on i
                                set, and measures with the bridge's own code (loop_stats.LoopStatistics:
                                state publish -> first command after it, from accepted command 500 on)
     pong (the controller's role)   the controller's dedicated loop (rt.RawSubscriptionWaiter on the
-                               state subscription, the controller's QoS, rt.tune_process) answering
+                               state subscription, the controller's QoS, rt.tune_process, its wait
+                               rt.PeriodicTake with the same spin_before_state_us) answering
                                each state taken with a prepared serialized Float64MultiArray of 7
                                doubles: no decoding, judgement, law, telemetry or log
 
@@ -115,6 +116,8 @@ class FloorPong(Node):
         self.state_sub = self.create_subscription(JointState, STATE_TOPIC, lambda msg: None, STATE_QOS, raw=True,
                                                   callback_group=rt.DedicatedGroup())
         self.waiter = rt.RawSubscriptionWaiter(self.state_sub, self.context)
+        spin_before_us = self.declare_parameter('spin_before_state_us', 0.0).value   # the controller's parameter
+        self.states = rt.PeriodicTake(self.waiter, DT_NS, round(spin_before_us * 1e3))
         self.reply = cdr.Float64ArrayEncoder(len(JOINT_NAMES)).to_bytes()
         self.stop_requested = False
 
@@ -124,27 +127,27 @@ class FloorPong(Node):
 
     def run(self) -> None:
         rt.tune_process()
-        waiter, publish, reply = self.waiter, self.command_pub.publish, self.reply
+        states, publish, reply = self.states, self.command_pub.publish, self.reply
         while not self.stop_requested and self.context.ok():
-            waiter.wait(500_000_000)
-            if waiter.take() is not None:
+            if states.next(500_000_000) is not None:
                 publish(reply)
 
 
-def commands(duration_s: float, results_path: Path, launch_prefix: tuple[str, ...] = ()) -> dict[str, list[str]]:
+def commands(duration_s: float, results_path: Path, launch_prefix: tuple[str, ...] = (),
+             spin_before_state_us: float = 0.0) -> dict[str, list[str]]:
     """argv of the two ends (pong, ping) under launch_prefix."""
     module = [*launch_prefix, sys.executable, '-m', 'sit_controller.bench.floor']
-    return {'pong': [*module, '--role', 'pong', '--ros-args'],
+    return {'pong': [*module, '--role', 'pong', '--ros-args', '-p', f'spin_before_state_us:={float(spin_before_state_us)}'],
             'ping': [*module, '--role', 'ping', '--ros-args', '-p', f'duration_s:={float(duration_s)}',
                      '-p', f'results_path:={results_path}']}
 
 
 def measure(duration_s: float, work_dir: Path, domain_id: int, launch_prefix: tuple[str, ...] = (),
-            load_processes: int = 0, label: str = 'floor') -> dict:
+            load_processes: int = 0, label: str = 'floor', spin_before_state_us: float = 0.0) -> dict:
     """The floor over duration_s of ticks: {'ping': statistics, 'pong': {}, 'cpu_fraction', ...}."""
     from sit_controller.bench.pair import run_pair
     results = work_dir / 'ping_results.json'
-    argv = commands(duration_s, results, launch_prefix)
+    argv = commands(duration_s, results, launch_prefix, spin_before_state_us)
     return run_pair(label, ('pong', argv['pong']), ('ping', argv['ping']), results, duration_s, work_dir,
                     processes.ros_environment(domain_id), load_processes)
 

@@ -69,6 +69,8 @@ class ControllerNode(Node):
                                                 step_on_state=wiring['loop_mode'] == 'on_state')
         self.transport = TRANSPORTS[wiring['executor']](self, wiring['state_topic'], wiring['command_topic'],
                                                         len(config.joint_names), QOS)
+        self.transport.state_period_ns = round(config.control_period_s * 1e9)
+        self.transport.spin_before_state_ns = round(wiring['spin_before_state_us'] * 1e3)
         self.diagnostics_pub = self.create_publisher(DiagnosticArray, '/diagnostics', 10)
         self._rate = diagnostics.LoopRate(time.monotonic())
         self._results_path = wiring['results_path']

@@ -71,6 +71,11 @@ CONTROLLER_NODE_PARAMETERS: tuple[ParamSpec, ...] = (
     ParamSpec('results_path', 'string', '',
               "JSON file written at exit with the node path timing (state taken -> command published); '' = none",
               read_only_reason=_WIRING),
+    ParamSpec('spin_before_state_us', 'double', 0.0,
+              'executor fast: from this long (us) before the next state is due (control_period_s after the last '
+              'one) the loop polls for it instead of sleeping in rcl_wait: lower latency and fewer misses for up '
+              'to this much CPU per period (a robot PC with an isolated core; docs/realtime.md); 0 = off',
+              0.0, 900.0, read_only_reason=_WIRING),
 )
 
 # --- command guard node: zero on the forwarder's topic when the controller's commands stop

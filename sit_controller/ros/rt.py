@@ -10,6 +10,7 @@ a second thread: it sleeps in rcl_wait (GIL released) and wakes only for that sl
 
     DedicatedGroup   callback group that no executor may execute: its subscription belongs to the loop
     RawSubscriptionWaiter   wait set (1 subscription + 1 guard condition) -> take serialized bytes
+    PeriodicTake     the next message of a periodic stream: rcl_wait, optionally a poll before it is due
     ExecutorThread   the node's other entities, spun in a daemon thread
     tune_process     gc.freeze + higher thresholds, timer slack, CPU affinity, SCHED_FIFO if allowed
     SampleRing       preallocated int64 samples (latencies, periods) for the benchmark
@@ -26,6 +27,7 @@ import os
 import signal
 import sys
 import threading
+import time
 from collections.abc import Callable
 
 import numpy as np
@@ -80,6 +82,47 @@ class RawSubscriptionWaiter:
     def wake(self) -> None:
         """Make a blocked wait() return (thread-safe; e.g. on stop)."""
         self.guard.trigger()
+
+
+class PeriodicTake:
+    """The next message of a stream that comes every period_ns (the robot's 1 kHz states).
+
+    spin_before_ns 0: sleep in rcl_wait (GIL released) until it comes. Otherwise sleep until
+    spin_before_ns before it is due (period_ns after the last one was taken), then poll for it
+    (take, sched_yield, take, ...: the thread keeps its CPU awake instead of being woken from an
+    idle vCPU when it comes), for at most one more period; a message that late is waited for in
+    rcl_wait again. The poll costs up to spin_before_ns of CPU per period (docs/realtime.md).
+    """
+
+    def __init__(self, waiter: RawSubscriptionWaiter, period_ns: int, spin_before_ns: int = 0):
+        self.waiter, self.period_ns, self.spin_before_ns = waiter, int(period_ns), int(spin_before_ns)
+        self._due_ns: int | None = None
+
+    def next(self, timeout_ns: int) -> bytes | None:
+        """The next message, or None after at most timeout_ns (earlier when a poll gave up)."""
+        waiter, due_ns = self.waiter, self._due_ns
+        if not self.spin_before_ns or due_ns is None:
+            waiter.wait(timeout_ns)
+            return self._taken(waiter.take())
+        sleep_ns = due_ns - self.spin_before_ns - time.monotonic_ns()
+        if sleep_ns > 0:
+            waiter.wait(min(sleep_ns, timeout_ns))
+            raw = waiter.take()
+            if raw is not None or sleep_ns > timeout_ns:        # early, or the caller's timeout first
+                return self._taken(raw)
+        give_up_ns = due_ns + self.period_ns
+        raw = waiter.take()
+        while raw is None and time.monotonic_ns() < give_up_ns:
+            os.sched_yield()          # a same-priority SCHED_FIFO thread (the middleware's) may run
+            raw = waiter.take()
+        if raw is None:
+            self._due_ns = None       # late: wait for it in rcl_wait
+        return self._taken(raw)
+
+    def _taken(self, raw: bytes | None) -> bytes | None:
+        if raw is not None:
+            self._due_ns = time.monotonic_ns() + self.period_ns
+        return raw
 
 
 class ExecutorThread:

@@ -54,6 +54,8 @@ class Transport:
         self._on_state: Callable = lambda message: None
         self._check_timeout: Callable = lambda: None
         self._check_period_s: Callable[[], float] = lambda: MIN_CHECK_PERIOD_S
+        # the fast loop's wait (rt.PeriodicTake), set by the node: states due every state_period_ns
+        self.state_period_ns, self.spin_before_state_ns = 1_000_000, 0
         self.state_subscription = None    # set by start()
 
     def start(self, on_state: Callable, check_timeout: Callable, check_period_s: Callable[[], float]) -> None:
@@ -162,13 +164,13 @@ class FastTransport(Transport):
         Parameters, services, diagnostics and /clock spin in an executor thread."""
         spinner = rt.ExecutorThread(self.node).start()
         self.tuning = rt.tune_process()
-        waiter, context = self._waiter, self.node.context
+        context = self.node.context
+        states = rt.PeriodicTake(self._waiter, self.state_period_ns, self.spin_before_state_ns)
         next_check_ns = 0
         try:
             while not stop_requested() and context.ok():
                 period_ns = int(self.check_period_s() * 1e9)
-                waiter.wait(period_ns)
-                raw = waiter.take()
+                raw = states.next(period_ns)
                 if raw is not None:
                     self._deliver(raw)
                 now_ns = time.monotonic_ns()
