@@ -37,7 +37,7 @@ soak: $(STAMP)
 	$(BIN)/python -m sit_controller.bench.soak --minutes 10 --out $(RESULTS)/soak.json
 
 # sit-bench: law step, the middleware floor, the 60 s real-time loop (fast, beside a CPU-bound process
-# per core, stock), lockstep RTF, logging cost (~6 min)
+# per core, stock), polling, lockstep RTF, logging cost (~7 min)
 # (docs/realtime.md has the figures measured on the development machine)
 bench: $(STAMP)
 	$(BIN)/sit-bench --out $(RESULTS)/bench.json
