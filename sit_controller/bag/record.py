@@ -3,7 +3,8 @@ for pip installs). Messages are taken serialized (raw subscriptions, never decod
 the bag writer's thread. Each topic's type and offered QoS come from the ROS graph: the recorder
 waits for a publisher, then subscribes reliable if every publisher offers reliable (transient-local
 likewise), as rosbag2 does. Log time = the node clock at reception; publish time = the publisher's
-source timestamp. SIGINT / SIGTERM finalize the bag (summary, statistics, metadata.yaml).
+source timestamp. SIGINT / SIGTERM finalize the bag (summary, statistics, metadata.yaml), after taking
+what the readers already hold (Recorder.drain).
 """
 from __future__ import annotations
 
@@ -21,6 +22,9 @@ from sit_controller.bag.qos import qos_to_dict, request_qos_for_offers
 from sit_controller.bag.reader import message_class
 from sit_controller.bag.writer import BagWriter, TopicSpec
 
+DRAIN_MAX_S = 5.0       # on stop: the longest the recorder keeps taking messages already received
+IDLE_PASSES = 3         # ... until this many spins in a row took none (a timer may take one)
+
 
 class Recorder(Node):
     """Subscribes (raw) to topics as their publishers appear and feeds a BagWriter."""
@@ -30,6 +34,7 @@ class Recorder(Node):
         self.writer = writer
         self.pending = list(dict.fromkeys(topics))
         self.subscribed: dict[str, str] = {}
+        self.received = 0
         self.create_timer(0.05, self._discover)
 
     def _discover(self) -> None:
@@ -54,8 +59,18 @@ class Recorder(Node):
         writer, clock = self.writer, self.get_clock()
 
         def on_message(data: bytes, info) -> None:
+            self.received += 1
             writer.write(topic, data, clock.now().nanoseconds, info.get('source_timestamp'))
         return on_message
+
+    def drain(self, executor, max_s: float = DRAIN_MAX_S) -> None:
+        """Take what the readers already hold (received, maybe acknowledged, not yet taken) before
+        the bag is closed: until IDLE_PASSES spins in a row take nothing, at most max_s."""
+        deadline, idle = time.monotonic() + max_s, 0
+        while idle < IDLE_PASSES and time.monotonic() < deadline:
+            before = self.received
+            executor.spin_once(timeout_sec=0.02)
+            idle = idle + 1 if self.received == before else 0
 
 
 def main(argv: list[str] | None = None) -> int:
@@ -78,6 +93,7 @@ def main(argv: list[str] | None = None) -> int:
             executor.spin_once(timeout_sec=0.05)
             if args.max_duration_s and time.monotonic() - started >= args.max_duration_s:
                 stop.append('max duration')
+        node.drain(executor)
     finally:
         node.destroy_node()
         metadata = writer.close()

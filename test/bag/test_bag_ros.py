@@ -6,12 +6,12 @@ import signal
 import sys
 import time
 
-import numpy as np
 import pytest
 import yaml
 from diagnostic_msgs.msg import DiagnosticArray
 from mcap.reader import make_reader
 from mcap_ros2.decoder import DecoderFactory
+from rclpy.duration import Duration
 from rclpy.serialization import serialize_message
 from std_msgs.msg import Float64MultiArray, String
 from std_srvs.srv import Trigger
@@ -20,7 +20,7 @@ from sit_controller.bag.reader import BagReader
 from sit_controller.bag.writer import BagWriter, TopicSpec
 from sit_controller.ros import processes
 
-from ros_helpers import CONTROLLER_PARAMS, diagnostics_values, wait_for
+from ros_helpers import CONTROLLER_PARAMS, diagnostics_values, next_domain_id, wait_for
 
 pytestmark = pytest.mark.ros          # starts ROS processes / contexts (make test-fast skips)
 
@@ -117,11 +117,49 @@ def test_replay_republishes_with_recorded_spacing(ros_domain, cli, tmp_path):
     player = cli('sit_controller.bag.replay', [str(tmp_path / 'notes'), '--wait-for-subscribers', '20'], domain_id)
     assert player.wait(60) == 0
     assert wait_for(lambda: len(arrivals) == n, 10.0)
-    assert [k for _, k in arrivals] == list(range(n))
-    gaps_s = np.diff([t for t, _ in arrivals])
-    span_s = arrivals[-1][0] - arrivals[0][0]
-    assert 0.5 * (n - 1) * spacing_ns * 1e-9 < span_s < 3.0 * (n - 1) * spacing_ns * 1e-9   # scheduling noise
-    assert 0.005 < float(np.median(gaps_s)) < 0.06
+    assert [k for _, k in arrivals] == list(range(n))     # all, in order (the pacing: the next test)
+
+
+def test_replay_publishes_each_message_at_its_recorded_offset_over_the_rate(tmp_path, monkeypatch):
+    """The pacing on replay's own clock (a fake one that sleep advances): message k goes out at
+    start + (log_k - log_0) / rate, whatever the machine's speed; irregular gaps stay irregular."""
+    import rclpy
+    from rclpy.publisher import Publisher
+
+    from sit_controller.bag import replay
+    offsets_ns = [0, 20_000_000, 25_000_000, 200_000_000, 201_000_000, 1_500_000_000]
+    with BagWriter(tmp_path / 'irregular', [TopicSpec('/notes', 'std_msgs/msg/String')]) as writer:
+        for k, offset in enumerate(offsets_ns):
+            writer.write('/notes', serialize_message(String(data=str(k))), 1_000_000_000 + offset)
+
+    class FakeTime:
+        now_s = 100.0
+
+        @classmethod
+        def monotonic(cls) -> float:
+            return cls.now_s
+
+        @classmethod
+        def sleep(cls, seconds: float) -> None:
+            cls.now_s += seconds
+
+    published_at = []
+    monkeypatch.setattr(replay, 'time', FakeTime)
+    real_publish = Publisher.publish
+
+    def publish(self, message):       # the bag's topic on the fake clock (rclpy's own, e.g. parameter events, go out)
+        if self.topic_name == '/notes':
+            published_at.append(FakeTime.now_s)
+        else:
+            real_publish(self, message)
+    monkeypatch.setattr(Publisher, 'publish', publish)
+    rclpy.init(domain_id=next_domain_id())
+    try:
+        counts = replay.play(BagReader(tmp_path / 'irregular'), rate=2.0)
+    finally:
+        rclpy.shutdown()
+    assert counts == {'/notes': len(offsets_ns)}
+    assert published_at == pytest.approx([100.0 + offset * 1e-9 / 2.0 for offset in offsets_ns], abs=1e-9)
 
 
 @pytest.mark.parametrize('signum', [signal.SIGINT, signal.SIGTERM])
@@ -134,7 +172,8 @@ def test_signal_finalizes_the_recording(ros_domain, cli, tmp_path, signum):
     for k in range(200):
         publisher.publish(String(data=str(k)))
         time.sleep(0.002)
-    time.sleep(0.5)
+    # all of them in the recorder's reader (reliable: acknowledged); on the signal it takes what its reader holds
+    assert publisher.wait_for_all_acked(Duration(seconds=30.0))
     assert _finish(recorder, signum) == 0
     reader = BagReader(bag)
     values = [int(msg.data) for _, msg in reader.decoded()]
