@@ -69,11 +69,9 @@ class ControllerNode(Node):
                                                 step_on_state=wiring['loop_mode'] == 'on_state')
         self.transport = TRANSPORTS[wiring['executor']](self, wiring['state_topic'], wiring['command_topic'],
                                                         len(config.joint_names), QOS)
-        self.transport.state_period_ns = round(config.control_period_s * 1e9)
-        self.transport.spin_before_state_ns = round(wiring['spin_before_state_us'] * 1e3)
+        self.transport.expect_states(config.control_period_s, wiring['spin_before_state_us'])
         self.diagnostics_pub = self.create_publisher(DiagnosticArray, '/diagnostics', 10)
-        self._rate = diagnostics.LoopRate(time.monotonic())
-        self._results_path = wiring['results_path']
+        self._rate, self._results_path = diagnostics.LoopRate(time.monotonic()), wiring['results_path']
         self.stop_requested = False
         self.bag = NodeBag(wiring, node_name=NODE_NAME, fully_qualified_name=self.get_fully_qualified_name(),
                            qos=QOS, clock_ns=self._now_ns, parameters=config.parameters, logger=self.get_logger(),

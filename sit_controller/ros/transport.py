@@ -54,14 +54,18 @@ class Transport:
         self._on_state: Callable = lambda message: None
         self._check_timeout: Callable = lambda: None
         self._check_period_s: Callable[[], float] = lambda: MIN_CHECK_PERIOD_S
-        # the fast loop's wait (rt.PeriodicTake), set by the node: states due every state_period_ns
-        self.state_period_ns, self.spin_before_state_ns = 1_000_000, 0
+        self.state_period_ns, self.spin_before_state_ns = 1_000_000, 0      # expect_states
         self.state_subscription = None    # set by start()
 
     def start(self, on_state: Callable, check_timeout: Callable, check_period_s: Callable[[], float]) -> None:
         """Subscribe; the handlers are called with the lock held from then on."""
         self._on_state, self._check_timeout, self._check_period_s = on_state, check_timeout, check_period_s
         self._subscribe()
+
+    def expect_states(self, period_s: float, spin_before_us: float) -> None:
+        """States come every period_s; the fast loop polls for each from spin_before_us before it is
+        due instead of sleeping in rcl_wait (rt.PeriodicTake; 0: it sleeps; the stock path ignores it)."""
+        self.state_period_ns, self.spin_before_state_ns = round(period_s * 1e9), round(spin_before_us * 1e3)
 
     def state_publishers(self) -> int:
         """State publishers matched with the subscription (0 before start()): is a driver there?"""
