@@ -9,6 +9,7 @@ in-process run (noise off: same numbers up to float rounding of the stamps).
 """
 from __future__ import annotations
 
+import math
 import time
 from pathlib import Path
 
@@ -181,11 +182,13 @@ def run_over_ros(scenario: Scenario, work_dir: Path, *, domain_id: int | None = 
         raise RosTransportError(f'telemetry is not one tick per 1 ms state from t = 0 (tick {first_bad}: '
                                 f't = {t_state[first_bad]:.6f} s); a state or its telemetry was lost')
     t_s, series = telemetry.recording_series(data)
+    replans = float(data[-1, telemetry.SLICES['replans']][0])       # the law's count at the last tick
     config = scenario.controller_config()
     recording = recording_for(config, t_s, series)
     extras = {'transport': 'ros', 'ros_domain_id': domain_id,
               'real_time_factor': scenario.duration_s / wall_time_s if wall_time_s > 0 else None,
               'lockstep_misses': int(bridge_status['lockstep_misses']) if 'lockstep_misses' in bridge_status else None,
-              'node_exit_codes': codes, 'disturbance_end_s': disturbance_end_s(scenario.plant)}
+              'node_exit_codes': codes, 'disturbance_end_s': disturbance_end_s(scenario.plant),
+              'replans': int(replans) if math.isfinite(replans) else None}
     recording.extras.update(extras)
     return recording, wall_time_s, extras

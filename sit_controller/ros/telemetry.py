@@ -18,6 +18,8 @@ the message alone. n = 7 (joints = task components). Flags are 0.0 / 1.0.
     zeta_norm, barrier_margin (omega - |zeta|), a_gain, xi_norm
     saturated_any, rate_limited_any, breach   this tick's flags
     breach_ticks      breach ticks since start (count)
+    gain_capped       this tick's barrier coefficient was capped (flag; NaN-free 0 for other controllers)
+    replans           the law's recovery episodes since start (count; NaN for controllers without one)
 """
 from __future__ import annotations
 
@@ -33,7 +35,7 @@ BLOCKS: tuple[tuple[str, int], ...] = (
     ('t_s', 1), ('t_since_arming_s', 1), ('q', N), ('dq', N), ('e', N), ('e_dot', N), ('eps', N),
     ('eps_dot', N), ('zeta', N), ('x_ref', N), ('tau', N), ('u', N), ('zeta_norm', 1),
     ('barrier_margin', 1), ('a_gain', 1), ('xi_norm', 1), ('saturated_any', 1), ('rate_limited_any', 1),
-    ('breach', 1), ('breach_ticks', 1),
+    ('breach', 1), ('breach_ticks', 1), ('gain_capped', 1), ('replans', 1),
 )
 SLICES: dict[str, slice] = {}
 _offset = 0
@@ -75,7 +77,8 @@ _TAIL = slice(SLICES['zeta_norm'].start, SIZE)
 _NAN_BLOCK = np.full(N, math.nan)
 assert all(SLICES[a].stop == SLICES[b].start for a, b in itertools.pairwise(_VECTOR_BLOCKS))
 assert [name for name, _ in BLOCKS[BLOCKS.index(('zeta_norm', 1)):]] == [
-    'zeta_norm', 'barrier_margin', 'a_gain', 'xi_norm', 'saturated_any', 'rate_limited_any', 'breach', 'breach_ticks']
+    'zeta_norm', 'barrier_margin', 'a_gain', 'xi_norm', 'saturated_any', 'rate_limited_any', 'breach', 'breach_ticks',
+    'gain_capped', 'replans']
 
 
 def _vector(controller, name: str) -> np.ndarray:
@@ -87,7 +90,7 @@ def pack(controller, t_s: float, q: np.ndarray, dq: np.ndarray, out: np.ndarray)
     """Write one tick of the controller's telemetry attributes into out (SIZE,), in place.
 
     Works for any controller with the runner's interface; missing SIT internals become NaN.
-    Three writes: the two times, the ten vector blocks (one concatenate), the eight scalars.
+    Three writes: the two times, the ten vector blocks (one concatenate), the ten scalars.
     """
     out[0] = t_s
     out[1] = t_s - controller.t_armed_s
@@ -100,7 +103,8 @@ def pack(controller, t_s: float, q: np.ndarray, dq: np.ndarray, out: np.ndarray)
                   get(controller, 'a_gain', math.nan),
                   constraints.xi_norm if constraints is not None else math.nan,
                   limiter.saturated_any, limiter.rate_limited_any, get(controller, 'in_breach', False),
-                  get(controller, 'breach_ticks', 0))
+                  get(controller, 'breach_ticks', 0), get(controller, 'gain_capped', False),
+                  get(controller, 'replans', math.nan))
     return out
 
 

@@ -52,6 +52,7 @@ def test_case_a_over_ros_meets_the_bounds_and_matches_in_process(ros_run):
                            wall_time_s=wall_time_s)
     assert summary['max_err_after_T'] == pytest.approx(in_process['max_err_after_T'], abs=1e-6)
     assert summary['settle_time_s'] == in_process['settle_time_s']
+    assert summary['replans'] == in_process['replans'] is not None      # carried by the telemetry
 
 
 def test_a_run_that_cannot_progress_ends_within_its_duration_plus_60_s_naming_the_reason(tmp_path, monkeypatch):
