@@ -28,7 +28,7 @@ CONTROLLER_PARAMS = ROOT / 'config' / 'controller_joint_space.yaml'
 HOME_Q = [0.0, -math.pi / 4, 0.0, -3 * math.pi / 4, 0.0, math.pi / 2, math.pi / 4]
 JOINTS = [f'fr3_joint{i}' for i in range(1, 8)]
 
-processes.use_localhost_discovery()
+processes.use_discovery_range()
 RELIABLE = QoSProfile(depth=1000, reliability=ReliabilityPolicy.RELIABLE)
 
 

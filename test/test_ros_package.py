@@ -9,6 +9,8 @@ import xml.etree.ElementTree as ET
 from configparser import ConfigParser
 from pathlib import Path
 
+from sit_controller.ros import processes
+
 from ros_helpers import ROOT, next_domain_id
 
 PIP_SIDE = ('pinocchio', 'mcap-ros2-support')   # exec_depends whose Python side comes from requirements.txt
@@ -116,9 +118,9 @@ def test_make_ws_builds_a_workspace_whose_executables_resolve_the_project_depend
     its controller_node imports everything (it refuses an out-of-range file with exit code 2)."""
     src = _copy_package(tmp_path)
     (src / '.venv').symlink_to(ROOT / '.venv')
-    env = {'PATH': '/usr/bin:/bin', 'HOME': os.environ.get('HOME', str(tmp_path)),
-           'ROS_DOMAIN_ID': str(next_domain_id()), 'ROS_AUTOMATIC_DISCOVERY_RANGE': 'SUBNET',
-           'FASTRTPS_DEFAULT_PROFILES_FILE': os.environ['FASTRTPS_DEFAULT_PROFILES_FILE']}   # conftest
+    session = {key: os.environ[key] for key in ('FASTRTPS_DEFAULT_PROFILES_FILE', processes.DISCOVERY_ENV)}  # conftest
+    env = processes.ros_environment(next_domain_id(), {'PATH': '/usr/bin:/bin',
+                                                       'HOME': os.environ.get('HOME', str(tmp_path)), **session})
     # -o: the linked .venv is up to date (make must not reinstall it from the copy, whose mtimes differ)
     subprocess.run(['make', '-o', '.venv/.installed', 'ws'], cwd=src, env=env, check=True, capture_output=True,
                    timeout=300)

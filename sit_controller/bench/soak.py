@@ -132,7 +132,7 @@ def run(minutes: float, out: Path, *, warmup_commands: int = 10_000, sample_s: f
     out.parent.mkdir(parents=True, exist_ok=True)
     domain_id = domain_id if domain_id is not None else processes.domain_id('soak')
     env = processes.ros_environment(domain_id)
-    processes.use_localhost_discovery()          # the diagnostics watcher's participant
+    processes.use_discovery_range()          # the diagnostics watcher's participant
     work = Path(tempfile.mkdtemp(prefix='sit_soak_'))
     bag = work / 'soak_bag'
     logs = out.parent

@@ -103,7 +103,7 @@ def run_over_ros(scenario: Scenario, work_dir: Path, *, domain_id: int | None = 
         files[name] = work_dir / f'{name}_params.yaml'
         files[name].write_text(yaml.safe_dump(document, sort_keys=False))
     env = processes.ros_environment(domain_id)
-    processes.use_localhost_discovery()          # this process's participant too
+    processes.use_discovery_range()          # this process's participant too
 
     context = Context()
     rclpy.init(context=context, domain_id=domain_id)
@@ -182,7 +182,7 @@ def run_over_ros(scenario: Scenario, work_dir: Path, *, domain_id: int | None = 
         raise RosTransportError(f'telemetry is not one tick per 1 ms state from t = 0 (tick {first_bad}: '
                                 f't = {t_state[first_bad]:.6f} s); a state or its telemetry was lost')
     t_s, series = telemetry.recording_series(data)
-    replans = float(data[-1, telemetry.SLICES['replans']][0])       # the law's count at the last tick
+    replans = telemetry.unpack(data[-1])['replans']                 # the law's count at the last tick
     config = scenario.controller_config()
     recording = recording_for(config, t_s, series)
     extras = {'transport': 'ros', 'ros_domain_id': domain_id,

@@ -99,7 +99,7 @@ def ros_environment(domain_id: int, base: Mapping[str, str] | None = None) -> di
     return env
 
 
-def use_localhost_discovery() -> None:
+def use_discovery_range() -> None:
     """This process's own participants (a probe, a telemetry subscriber) discover as the nodes it
     starts do (discovery_range); their domain is given to rclpy.init(domain_id=...)."""
     os.environ['ROS_AUTOMATIC_DISCOVERY_RANGE'] = discovery_range()

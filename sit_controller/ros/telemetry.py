@@ -18,7 +18,7 @@ the message alone. n = 7 (joints = task components). Flags are 0.0 / 1.0.
     zeta_norm, barrier_margin (omega - |zeta|), a_gain, xi_norm
     saturated_any, rate_limited_any, breach   this tick's flags
     breach_ticks      breach ticks since start (count)
-    gain_capped       this tick's barrier coefficient was capped (flag; NaN-free 0 for other controllers)
+    gain_capped       this tick's barrier coefficient was capped (flag; 0 for controllers without a cap)
     replans           the law's recovery episodes since start (count; NaN for controllers without one)
 """
 from __future__ import annotations
