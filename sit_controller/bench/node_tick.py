@@ -128,8 +128,7 @@ class Peer(Node):
 def wrap_steps(timers: StepTimers, node) -> None:
     """Each step of the node's tick (module docstring), by the attribute the tick calls it through."""
     transport = node.transport
-    timers.wrap(transport, 'contents', 'decode')
-    timers.wrap(node.state_input, 'check', 'judge')
+    timers.wrap(transport, 'judge', 'decode + judge')
     timers.wrap(node.supervisor, 'state', 'supervise')
     timers.wrap(node.controller, 'step', 'law')
     timers.wrap(transport, 'publish_command', 'command (encode + publish)')

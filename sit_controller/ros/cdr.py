@@ -20,6 +20,11 @@ the middleware's, not a guess; the tests compare every codec with serialize/dese
 Padding bytes written by other serializers may be arbitrary: decoders never rely on them.
 Decoders read nothing without checking its bounds first: any bytes that are not a well-formed
 message of their type (truncated, mutated, random) raise CdrError, never another exception.
+
+`gather_known_state` is the 1 kHz path's decode (compiled): a message with the byte layout of one
+the decoder has read in full (`JointStateDecoder.layout`, `names_section`) is read in one call, the
+configured joints gathered and tested against the safe set on the way; any other message is for
+the full decoder.
 """
 from __future__ import annotations
 
@@ -28,9 +33,19 @@ import struct
 
 import numpy as np
 
+from sit_controller.core.bounds import all_inside
+from sit_controller.core.jit import kernel
+
 HEADER = 4                      # encapsulation header length; alignment is relative to its end
 _U32 = struct.Struct('<I')
 _STAMP = struct.Struct('<iI')
+NAMES_AT = 12                   # the frame_id + name section starts after the header and the stamp
+# JointStateDecoder.layout: the last fully read message's length (-1: none), the absolute offsets of the
+# position, velocity, effort counts, the three counts, the offsets of the position and velocity doubles
+LENGTH, COUNT_AT, COUNTS, DATA_AT = 0, 1, 4, 7
+LAYOUT_SIZE = 9
+# gather_known_state's status
+UNKNOWN_LAYOUT, GATHERED_INSIDE, GATHERED_OUTSIDE = 0, 1, 2
 
 
 def _align(offset: int, size: int) -> int:
@@ -94,6 +109,8 @@ class JointStateDecoder:
         # them back at their offsets (a message of the same length, names and counts has it too)
         self._length, self._counts, self._counts_struct = -1, (), None
         self._rows_shape, self._rows_strides = None, None   # three equal, evenly spaced runs: one view
+        self.layout = np.full(LAYOUT_SIZE, -1, dtype=np.int64)       # for gather_known_state
+        self.names_section = np.zeros(0, dtype=np.uint8)            # bytes NAMES_AT .. the position count
 
     def decode(self, raw: bytes) -> None:
         """Parse a serialized JointState into names, stamp and the position/velocity/effort views; raises
@@ -102,6 +119,7 @@ class JointStateDecoder:
             self._decode(raw)
         except CdrError:
             self._names_bytes, self._length = b'', -1     # forget the cached layout
+            self.layout[LENGTH] = -1
             raise
 
     def _decode(self, raw: bytes) -> None:
@@ -134,6 +152,8 @@ class JointStateDecoder:
         gaps = [b - (a + 4) for a, b in itertools.pairwise(count_at)]
         self._counts_struct = struct.Struct(f'<I{gaps[0]}xI{gaps[1]}xI')
         self._counts, self.data_offsets, self._length = tuple(counts), tuple(data), len(raw)
+        self.layout[:] = (len(raw), *count_at, *counts, data[0], data[1])
+        self.names_section = np.frombuffer(self._names_bytes, np.uint8)
         # equal counts n > 0 with the runs one stride apart (n doubles + the next count, padded: the
         # layout of every JointState whose arrays have one length) -> a (3, n) view with that stride
         stride = data[1] - data[0]
@@ -158,6 +178,39 @@ class JointStateDecoder:
         self._position_at = offset
         self.names_parsed += 1
         return offset
+
+
+@kernel
+def _u32_at(raw, offset):
+    return raw[offset] | raw[offset + 1] << 8 | raw[offset + 2] << 16 | raw[offset + 3] << 24
+
+
+@kernel
+def gather_known_state(raw, layout, names_section, index, out, lo, hi):
+    """If the serialized JointState raw has the layout of the message the decoder read last (its
+    length, byte order, frame_id + name bytes and three counts; `JointStateDecoder.layout`, `names_section`):
+    out = [position[index]; velocity[index]] and the test lo <= out <= hi (bounds.all_inside).
+    Returns (status, stamp s = sec + nanosec 1e-9): GATHERED_INSIDE, GATHERED_OUTSIDE, or
+    UNKNOWN_LAYOUT (nothing read: the full decoder's)."""
+    if layout[LENGTH] != len(raw) or raw[1] != 1:       # the length, little-endian CDR (as decode() checks)
+        return UNKNOWN_LAYOUT, 0.0
+    for k in range(names_section.size):
+        if raw[NAMES_AT + k] != names_section[k]:
+            return UNKNOWN_LAYOUT, 0.0
+    for j in range(3):
+        if _u32_at(raw, layout[COUNT_AT + j]) != layout[COUNTS + j]:
+            return UNKNOWN_LAYOUT, 0.0
+    data = np.frombuffer(raw, np.uint8)
+    stamp = data[HEADER:HEADER + 8]
+    sec, nanosec = stamp[:4].view(np.int32)[0], stamp[4:].view(np.uint32)[0]
+    position_at, velocity_at = layout[DATA_AT], layout[DATA_AT + 1]
+    position = data[position_at:position_at + 8 * layout[COUNTS]].view(np.float64)
+    velocity = data[velocity_at:velocity_at + 8 * layout[COUNTS + 1]].view(np.float64)
+    for k in range(index.size):
+        out[0, k] = position[index[k]]
+        out[1, k] = velocity[index[k]]
+    inside = all_inside(out, lo, hi)
+    return (GATHERED_INSIDE if inside else GATHERED_OUTSIDE), sec + nanosec * 1e-9
 
 
 def _template(msg_type, **fields) -> bytes:

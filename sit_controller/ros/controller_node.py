@@ -158,15 +158,14 @@ class ControllerNode(Node):
         """One received state: logged as received, decoded, judged, the supervisor's operations done."""
         if self.bag:
             self.bag.state(message)
+        state_input = self.state_input
         try:
-            names, t_s, position, velocity = self.transport.contents(message)
+            verdict = self.transport.judge(message, state_input)
         except cdr.CdrError as err:
             self.counts['invalid_malformed'] += 1
             self.get_logger().warn(f'state ignored (malformed): {err}', throttle_duration_sec=1.0)
             self._carry_out(self.supervisor.state(Action.IGNORE, 'malformed', str(err), 0))
             return
-        state_input = self.state_input
-        verdict = state_input.check(names, t_s, position, velocity)
         if verdict.reason is not None:
             self.counts[verdict.counter] += 1
             line = self._reporter.line(verdict, state_input.detail, time.monotonic())

@@ -72,6 +72,7 @@ class StateInput:
             self._hi[1] = self.velocity_factor * np.asarray(dq_max, dtype=float)
             self._lo[1] = -self._hi[1]
         self._last_unsafe = False             # the last well-formed state was outside the safe set
+        self.shape_accepted = False           # the last message's names and lengths passed (judge_contents)
         self._names_list: list[str] | None = None
         self._index: list[int] = []
         self._index_arr = np.zeros(n, dtype=np.intp)
@@ -134,8 +135,10 @@ class StateInput:
     def judge_contents(self, names, position, velocity) -> StateVerdict | None:
         """Content checks (names, lengths, finiteness) into the scratch state; None if well-formed.
 
-        Sets `_inside`: the values are finite and inside the safe set (the one fast check).
+        Sets `_inside`: the values are finite and inside the safe set (the one fast test), and
+        `shape_accepted`: the names and lengths passed (a gathering of the same layout may skip them).
         """
+        self.shape_accepted = False
         if self._names_changed(names):
             self._map_names(names)
         if self._name_problem is not None:
@@ -147,18 +150,21 @@ class StateInput:
             return self._reject('velocity_missing', f'no velocities ({n_names} names)')
         if len(velocity) != n_names:
             return self._reject('velocity_length', f'{len(velocity)} velocities for {n_names} names')
-        q_new, dq_new = self._q_new, self._dq_new
+        self.shape_accepted = True
         if _is_float64_vector(position) and _is_float64_vector(velocity):    # a decoded message: one call
             self._inside = gather_inside(position, velocity, self._index_arr, self._new, self._lo, self._hi)
         else:
             try:
-                self._extract(position, q_new)
-                self._extract(velocity, dq_new)
+                self._extract(position, self._q_new)
+                self._extract(velocity, self._dq_new)
             except (TypeError, ValueError, OverflowError) as err:    # not numbers at all
                 return self._reject('non_finite', f'values are not numbers ({type(err).__name__}: {err})')
             self._inside = all_inside(self._new, self._lo, self._hi)      # the one fast test (compiled)
-        if self._inside:
-            return None
+        return None if self._inside else self._non_finite()
+
+    def _non_finite(self) -> StateVerdict | None:
+        """The non_finite verdict if a gathered value is not finite, else None."""
+        q_new, dq_new = self._q_new, self._dq_new
         bad = [f'{self.joint_names[i]} q={float(q_new[i])!r} dq={float(dq_new[i])!r}'
                for i in range(q_new.size) if not (math.isfinite(q_new[i]) and math.isfinite(dq_new[i]))]
         if bad:
@@ -197,6 +203,23 @@ class StateInput:
         problem = self.judge_contents(names, position, velocity)
         if problem is not None:
             return problem
+        return self._judge_in_time(stamp_s)
+
+    def check_gathered(self, stamp_s: float, inside: bool) -> StateVerdict:
+        """check() of a message whose configured joints the caller has gathered into `gather_target()`
+        with the mapping of the last message whose shape was accepted (`shape_accepted`), and tested
+        against `bounds()` (`inside`): cdr.gather_known_state. stamp_s: finite (a CDR stamp)."""
+        self._inside = inside
+        problem = None if inside else self._non_finite()
+        return problem if problem is not None else self._judge_in_time(stamp_s)
+
+    def gather_target(self) -> tuple[np.ndarray, np.ndarray, np.ndarray, np.ndarray]:
+        """(index, out, lo, hi) for a compiled gathering: out = [position[index]; velocity[index]] in the
+        configured joint order, then lo <= out <= hi (the safe set; finiteness only without limits)."""
+        return self._index_arr, self._new, self._lo, self._hi
+
+    def _judge_in_time(self, stamp_s: float) -> StateVerdict:
+        """After the contents were judged well-formed: the stamp's order and gap, the safe set, the latch."""
         t_last = self.t_s
         if stamp_s <= t_last:
             if stamp_s == t_last:

@@ -32,7 +32,9 @@ from sensor_msgs.msg import JointState
 from std_msgs.msg import Float64MultiArray, MultiArrayDimension
 
 from sit_controller.ros import cdr, rt, telemetry
+from sit_controller.ros.raw_state import RawStateJudge
 from sit_controller.ros.state_input import stamp_s
+from sit_controller.ros.state_verdicts import StateVerdict
 from sit_controller.stats import percentile_summary
 
 MIN_CHECK_PERIOD_S = 0.005
@@ -120,6 +122,11 @@ class Transport:
         """(names, stamp_s, position, velocity) of a received state; raises cdr.CdrError if malformed."""
         raise NotImplementedError
 
+    def judge(self, message, state_input) -> StateVerdict:
+        """state_input's verdict on a received state (StateInput.check of its contents); raises
+        cdr.CdrError if malformed."""
+        return state_input.check(*self.contents(message))
+
     def publish_command(self, u: np.ndarray) -> None:
         """Publish the torque command u (Nm) (and log it to the bag)."""
         raise NotImplementedError
@@ -144,7 +151,7 @@ class FastTransport(Transport):
 
     def __init__(self, *args, **kwargs):
         super().__init__(*args, **kwargs)
-        self._decoder = cdr.JointStateDecoder()
+        self._raw = RawStateJudge()
         self._command = cdr.Float64ArrayEncoder(self._n)
         self._zero = self._command.to_bytes()
         self._telemetry = cdr.Float64ArrayEncoder(telemetry.SIZE, telemetry.layout_dims())
@@ -157,9 +164,11 @@ class FastTransport(Transport):
 
     def contents(self, raw: bytes) -> tuple:
         """Decode the serialized state in place (cdr.JointStateDecoder): (names, stamp_s, position, velocity)."""
-        decoder = self._decoder
-        decoder.decode(raw)
-        return decoder.names, decoder.sec + decoder.nanosec * 1e-9, decoder.position, decoder.velocity
+        return self._raw.contents(raw)
+
+    def judge(self, raw: bytes, state_input) -> StateVerdict:
+        """The usual state in one compiled call (raw_state.RawStateJudge), the same verdict as check()."""
+        return self._raw.judge(raw, state_input)
 
     def publish_command(self, u: np.ndarray) -> None:
         """Write u into the serialized command and publish those bytes."""
