@@ -14,6 +14,9 @@ q and dq are first low-passed when filter.cutoff_hz > 0. The denominator is floo
 (f = min_margin_fraction); a tick on the floor is a barrier breach (counted, never a NaN). c_max is
 the sampled-data gain bound (gain_bounds.sampled_gain_max): the recovery from a breach (docs/theory.md).
 t = 0 of the generators is the arming instant.
+A tick is one compiled call: sit_tick after the task and reference are evaluated, or, for the
+joint-space task tracking a joint quintic, joint_sit_tick with the low-pass, the task and the
+reference inside (a Python call costs several us on the cold caches of a 1 kHz loop: docs/realtime.md).
 """
 from __future__ import annotations
 
@@ -32,9 +35,10 @@ from sit_controller.core.generators import TimeBasedGenerator, tbg_offset
 from sit_controller.core.jit import compiled_entry, kernel
 from sit_controller.core.param_spec import ConfigError
 from sit_controller.core.parameters import SPECS
+from sit_controller.core.references import QuinticJointReference, quintic_fill
 from sit_controller.core.saturation import limit_input
 from sit_controller.core.task_space import build_task_and_reference
-from sit_controller.core.tasks import JointSpaceTask
+from sit_controller.core.tasks import JointSpaceTask, joint_task_fill
 
 FRICTION_SMOOTHING_RAD_S = 0.003   # v_f: the feed-forward's sign(dq_d), smoothed as tanh(dq_d / v_f)
 
@@ -98,7 +102,14 @@ class SitController(TrackingController):
         self.state_filtered = np.zeros((2, n))        # rows q, dq after the measurement low-pass
         self._q_filtered, self._dq_filtered = self.state_filtered
         self.disturbance_estimate = self.state['d_hat'][0]   # d_hat (Nm), per joint
-        self._tick_on_own_buffers = sit_tick         # sit_tick's compiled entry for the filtered state, from arming
+        # a joint-space task with a quintic: the whole tick in one kernel (joint_sit_tick)
+        self._joint_quintic: QuinticJointReference | None = (
+            self.reference if type(self.task) is JointSpaceTask and type(self.reference) is QuinticJointReference
+            else None)
+        self._kernel = sit_tick if self._joint_quintic is None else joint_sit_tick
+        self._tick_on_own_buffers = self._kernel     # the tick's compiled entry for the filtered state, from arming
+        self._bound_state: tuple = (None, None)      # bind_state_buffers: q, dq and their compiled entry
+        self._tick_on_bound_state = self._kernel
         self._set_gains(config)
         self._t_prev_s = 0.0
         # telemetry, overwritten every tick: rows of one buffer the compiled tick writes
@@ -157,26 +168,48 @@ class SitController(TrackingController):
         self.disturbance_estimate[:] = 0.0
         self.constraints.start(q, dq, self.zeta)
         self.in_breach = self.gain_capped = False
-        task, tbg = self.task, self.tbg
-        self._tick_on_own_buffers = compiled_entry(
-            sit_tick, 0.0, 0.0, self._q_filtered, self._dq_filtered, task.stacked, self.reference.stacked, task.W,
-            task.is_identity, tbg.horizon_s, tbg.e0_stacked, tbg.r_stacked, self.params, self.state)
+        if self._joint_quintic is None:          # (joint_sit_tick filters in the call)
+            self._tick_on_own_buffers = self._tick_entry(self._q_filtered, self._dq_filtered)
+
+    def bind_state_buffers(self, q: np.ndarray, dq: np.ndarray) -> None:
+        """The caller's q and dq buffers (rad, rad/s), updated in place before every step (the node's
+        state judgement): a step with these very arrays calls sit_tick's compiled entry for their types
+        (jit.compiled_entry), any other the type-checking dispatcher."""
+        self._bound_state = (q, dq)
+        self._tick_on_bound_state = self._tick_entry(q, dq)
+
+    def _tick_entry(self, q: np.ndarray, dq: np.ndarray):
+        """The tick's kernel (joint_sit_tick or sit_tick) compiled for q, dq and this controller's own
+        buffers (every one fixed at construction)."""
+        task, tbg, quintic = self.task, self.tbg, self._joint_quintic
+        middle = ((task.stacked, self.reference.stacked, task.W, task.is_identity) if quintic is None else
+                  (self.filter_gain, self.state_filtered, task.stacked, quintic.duration_s, quintic.basis,
+                   quintic.stacked, task.W))
+        return compiled_entry(self._kernel, 0.0, 0.0, q, dq, *middle, tbg.horizon_s, tbg.e0_stacked,
+                              tbg.r_stacked, self.params, self.state)
 
     def step(self, t_s: float, q: np.ndarray, dq: np.ndarray) -> np.ndarray:
         """One control tick at time t_s (s) from measured q (rad), dq (rad/s): returns u (Nm)."""
         dt_s = max(t_s - self._t_prev_s, 0.0)
         self._t_prev_s = t_s
-        tick = sit_tick
-        if self.filter_gain < 1.0:
-            low_pass(q, dq, self.filter_gain, self.state_filtered)
-            q, dq = self._q_filtered, self._dq_filtered
-            tick = self._tick_on_own_buffers     # every argument now this controller's own
-        t_rel = self._observe(t_s, q, dq)
-        task, tbg, con, lim = self.task, self.tbg, self.constraints, self.limiter
+        bound_q, bound_dq = self._bound_state
+        tick = self._tick_on_bound_state if q is bound_q and dq is bound_dq else self._kernel
+        task, tbg, con, lim, quintic = self.task, self.tbg, self.constraints, self.limiter, self._joint_quintic
+        t_rel = t_s - self.t_armed_s
+        if quintic is not None:          # the filter, the task and the reference in the same compiled call
+            out = tick(t_rel, dt_s, q, dq, self.filter_gain, self.state_filtered, task.stacked, quintic.duration_s,
+                       quintic.basis, quintic.stacked, task.W, tbg.horizon_s, tbg.e0_stacked, tbg.r_stacked,
+                       self.params, self.state)
+        else:
+            if self.filter_gain < 1.0:
+                low_pass(q, dq, self.filter_gain, self.state_filtered)
+                q, dq = self._q_filtered, self._dq_filtered
+                tick = self._tick_on_own_buffers     # every argument now this controller's own
+            self._observe(t_s, q, dq)
+            out = tick(t_rel, dt_s, q, dq, task.stacked, self.reference.stacked, task.W, task.is_identity,
+                       tbg.horizon_s, tbg.e0_stacked, tbg.r_stacked, self.params, self.state)
         (self.zeta_norm, self.gamma, con.xi_norm, coefficient, breach, capped, lim.saturated_any,
-         lim.rate_limited_any) = tick(
-            t_rel, dt_s, q, dq, task.stacked, self.reference.stacked, task.W, task.is_identity,
-            tbg.horizon_s, tbg.e0_stacked, tbg.r_stacked, self.params, self.state)
+         lim.rate_limited_any) = out
         if breach:
             self.breach_ticks += 1
             self.breach_events += not self.in_breach
@@ -229,6 +262,29 @@ def low_pass(q, dq, gain, filtered):
     for i in range(q.size):
         filtered[0, i] += gain * (q[i] - filtered[0, i])
         filtered[1, i] += gain * (dq[i] - filtered[1, i])
+
+
+@kernel
+def joint_sit_tick(t_rel_s, dt_s, q, dq, filter_gain, filtered, x_stacked, reference_duration_s, reference_basis,
+                   xr_stacked, W, horizon_s, e0_stacked, r_stacked, params, state):
+    """sit_tick of the joint-space task (x = q: tasks.joint_task_fill, W = I) tracking a joint quintic
+    (references.quintic_fill of its basis [x0; delta] and duration), on q, dq low-passed into filtered
+    first when filter_gain < 1 (low_pass): all in one call."""
+    if filter_gain < 1.0:
+        low_pass(q, dq, filter_gain, filtered)
+        return _joint_quintic_tick(t_rel_s, dt_s, filtered[0], filtered[1], x_stacked, reference_duration_s,
+                                   reference_basis, xr_stacked, W, horizon_s, e0_stacked, r_stacked, params, state)
+    return _joint_quintic_tick(t_rel_s, dt_s, q, dq, x_stacked, reference_duration_s, reference_basis, xr_stacked,
+                               W, horizon_s, e0_stacked, r_stacked, params, state)
+
+
+@kernel
+def _joint_quintic_tick(t_rel_s, dt_s, q, dq, x_stacked, reference_duration_s, reference_basis, xr_stacked, W,
+                        horizon_s, e0_stacked, r_stacked, params, state):
+    joint_task_fill(q, dq, x_stacked)
+    quintic_fill(t_rel_s, reference_duration_s, reference_basis, xr_stacked)
+    return sit_tick(t_rel_s, dt_s, q, dq, x_stacked, xr_stacked, W, True, horizon_s, e0_stacked, r_stacked,
+                    params, state)
 
 
 @kernel

@@ -53,8 +53,8 @@ class QuinticJointReference(_Reference):
         self._goal_given = None if goal is None else np.array(goal, dtype=float)
         self.duration_s = float(duration_s)
         self._allocate(dim)
-        self._basis = np.zeros((2, dim))     # rows x0, x1 - x0
-        self.start, self.delta = self._basis
+        self.basis = np.zeros((2, dim))      # rows x0, x1 - x0 (what quintic_fill reads)
+        self.start, self.delta = self.basis
         self._holding = False                # evaluated at t >= D: x = goal, rates 0, until re-armed
 
     def arm(self, x_measured: np.ndarray) -> None:
@@ -69,7 +69,7 @@ class QuinticJointReference(_Reference):
         work) once t_s >= D has been evaluated."""
         if self._holding and t_s >= self.duration_s:
             return
-        quintic_fill(t_s, self.duration_s, self._basis, self.stacked)
+        quintic_fill(t_s, self.duration_s, self.basis, self.stacked)
         self._holding = t_s >= self.duration_s
 
     def extremes(self) -> tuple[np.ndarray, np.ndarray]:

@@ -29,9 +29,16 @@ class JointSpaceTask:
         self.damping = 0.0
 
     def evaluate(self, q: np.ndarray, dq: np.ndarray) -> None:
-        """x = q, x_dot = dq (W stays I)."""
-        self.x[:] = q
-        self.x_dot[:] = dq
+        """x = q, x_dot = dq (W stays I): joint_task_fill."""
+        joint_task_fill(q, dq, self.stacked)
+
+
+@kernel
+def joint_task_fill(q, dq, stacked):
+    """[x; x_dot] = [q; dq] in place: the joint-space task."""
+    for i in range(q.size):
+        stacked[0, i] = q[i]
+        stacked[1, i] = dq[i]
 
 
 # Component kinds of the task rows (one per row of x and J; `task_rows` computes them all)

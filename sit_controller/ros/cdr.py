@@ -110,7 +110,7 @@ class JointStateDecoder:
         self._length, self._counts, self._counts_struct = -1, (), None
         self._rows_shape, self._rows_strides = None, None   # three equal, evenly spaced runs: one view
         self.layout = np.full(LAYOUT_SIZE, -1, dtype=np.int64)       # for gather_known_state
-        self.names_section = np.zeros(0, dtype=np.uint8)            # bytes NAMES_AT .. the position count
+        self.names_section = np.frombuffer(b'', np.uint8)           # bytes NAMES_AT .. the position count (read-only)
 
     def decode(self, raw: bytes) -> None:
         """Parse a serialized JointState into names, stamp and the position/velocity/effort views; raises

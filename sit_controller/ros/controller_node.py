@@ -83,6 +83,7 @@ class ControllerNode(Node):
         lim = config.limits
         self.state_input = StateInput(prefixed, lim.q_min_rad, lim.q_max_rad, lim.dq_max_rad_s,
                                       max_gap_s=wiring['state_timeout_s'])   # all state judgement: state_input.py
+        self.controller.bind_state_buffers(self.state_input.q, self.state_input.dq)   # the law steps on them
         self._reporter = Reporter(period_s=1.0)                          # one log line per reason per second
         self.counts = Counter()           # invalid_<reason>, not_newer, ticks, zero_commands, ... + the supervisor's
         self.supervisor = Supervisor(wiring['state_timeout_s'], self.get_logger(), self.counts,

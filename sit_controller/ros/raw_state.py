@@ -11,6 +11,7 @@ one if its names and lengths pass. Both routes give the same verdict, state and 
 """
 from __future__ import annotations
 
+from sit_controller.core import jit
 from sit_controller.ros import cdr
 from sit_controller.ros.state_input import StateInput
 from sit_controller.ros.state_verdicts import StateVerdict
@@ -24,6 +25,9 @@ class RawStateJudge:
         self.decoder = cdr.JointStateDecoder()
         self._known = self.decoder.layout.copy()     # the decoder's layout once a shape passed (LENGTH -1: none)
         self.gathered = 0
+        self._input: StateInput | None = None        # the StateInput of the last call, its gather_target()
+        self._target: tuple = ()
+        self._gather = cdr.gather_known_state
 
     def contents(self, raw: bytes) -> tuple:
         """Decode in full: (names, stamp_s, position, velocity), the arrays views into raw."""
@@ -33,8 +37,13 @@ class RawStateJudge:
 
     def judge(self, raw: bytes, state_input: StateInput) -> StateVerdict:
         """state_input's verdict on raw (module docstring)."""
+        if state_input is not self._input:           # its buffers, and the gathering compiled for their types
+            self._input, self._target = state_input, state_input.gather_target()
+            self._gather = jit.compiled_entry(cdr.gather_known_state, b'', self._known, self.decoder.names_section,
+                                              *self._target)
         known = self._known
-        status, stamp_s = cdr.gather_known_state(raw, known, self.decoder.names_section, *state_input.gather_target())
+        gather = self._gather if type(raw) is bytes else cdr.gather_known_state   # as rclpy takes them
+        status, stamp_s = gather(raw, known, self.decoder.names_section, *self._target)
         if status != cdr.UNKNOWN_LAYOUT:
             self.gathered += 1
             return state_input.check_gathered(stamp_s, status == cdr.GATHERED_INSIDE)

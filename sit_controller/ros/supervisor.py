@@ -92,6 +92,7 @@ class Operation(enum.StrEnum):
     START = 'start_robot'
 
 
+_STEP = (Operation.STEP,)
 TICK_EXCEPTION, NOT_FOLLOWING = 'tick_exception', 'arm_not_following'
 BREACH_FAULT_S = 0.02              # state time in breach (every tick of it) that latches arm_not_following
 
@@ -141,6 +142,9 @@ class Supervisor:
     # ------------------------------------------------------------------ events
     def state(self, action: Action, reason: str | None, detail: str, rx_ns: int) -> tuple[Operation, ...]:
         """A state judged by StateInput.check: its verdict's action and reason, its reception time."""
+        if action is Action.STEP and self.mode is Mode.ARMED:     # the usual state (the 1 kHz path): held, ticked
+            self.rx_ns, self.held = rx_ns, True
+            return _STEP if self.step_on_state else ()
         if action == Action.IGNORE:
             return () if self.mode == Mode.ARMED else (Operation.ZERO,)
         self.rx_ns = rx_ns               # a used state (also an unsafe one: it is real and fresh)
@@ -162,7 +166,7 @@ class Supervisor:
         if not self.held or self.mode == Mode.FAULTED:
             return (Operation.ZERO,)
         if self.mode == Mode.ARMED:
-            return (Operation.STEP,)
+            return _STEP
         if self.starting:
             return (Operation.ZERO,)
         return (Operation.ZERO,) if self.commanders else (Operation.ARM, Operation.STEP)

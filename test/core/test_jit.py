@@ -28,9 +28,9 @@ def test_every_module_with_a_kernel_is_in_the_key():
 
 
 def test_a_filtered_controller_ticks_through_the_compiled_entry_with_the_dispatchers_result():
-    """With the measurement filter on, every argument of the law's tick is the controller's own
-    buffer, so it calls sit_tick's compiled entry (no per-call dispatch); its commands equal those of
-    the same controller ticking through the dispatcher."""
+    """With the measurement filter on (the joint-space file), a controller stepping on its bound
+    state buffers calls its tick's compiled entry (joint_sit_tick, the filter inside: no per-call
+    dispatch); its commands equal those of the same controller ticking through the dispatcher."""
     import numpy as np
 
     from sit_controller.core import law
@@ -41,12 +41,16 @@ def test_a_filtered_controller_ticks_through_the_compiled_entry_with_the_dispatc
     assert config.parameters['filter.cutoff_hz'] > 0.0
     entry, dispatched = law.SitController(config), law.SitController(config)
     rng = np.random.default_rng(3)
-    q, dq = config.limits.q_min_rad * 0.3 + config.limits.q_max_rad * 0.7, np.zeros(7)
+    state = np.zeros((2, 7))
+    q, dq = state
+    q[:] = config.limits.q_min_rad * 0.3 + config.limits.q_max_rad * 0.7
+    entry.bind_state_buffers(q, dq)
     entry.arm(0.0, q, dq)
     dispatched.arm(0.0, q, dq)
-    assert entry._tick_on_own_buffers is not law.sit_tick
-    dispatched._tick_on_own_buffers = law.sit_tick
+    assert entry._kernel is law.joint_sit_tick and entry._tick_on_bound_state is not law.joint_sit_tick
     for k in range(1, 200):
-        q, dq = q + 0.001 * dq, dq + rng.normal(scale=0.05, size=7)
-        assert np.array_equal(entry.step(0.001 * k, q, dq), dispatched.step(0.001 * k, q, dq))
+        q += 0.001 * dq
+        dq += rng.normal(scale=0.05, size=7)
+        assert np.array_equal(entry.step(0.001 * k, q, dq), dispatched.step(0.001 * k, q.copy(), dq.copy()))
+        assert np.array_equal(entry.state_filtered, dispatched.state_filtered)
     assert np.any(entry.u != 0.0)

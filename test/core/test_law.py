@@ -199,6 +199,34 @@ def test_step_allocates_no_arrays():
     assert grown < 2048, f'step() retained {grown} bytes over 1000 ticks'
 
 
+@pytest.mark.parametrize('space', ['joint', 'task'])
+def test_a_step_on_bound_buffers_is_the_dispatched_step_bit_for_bit(space):
+    """bind_state_buffers: the compiled entry for the caller's own q, dq arrays gives what the
+    type-checking dispatcher gives, tick after tick, also with arrays that are not the bound ones."""
+    changes = {'reference.type': 'quintic', 'reference.goal_rad': list(HOME_Q + 0.1), 'reference.duration_s': 0.5}
+    if space == 'task':
+        changes = {'task.space': 'task'}
+    bound, dispatched = make_controller(**changes), make_controller(**changes)
+    q, dq = np.zeros((2, 7))                       # the bound buffers, updated in place as the node's are
+    bound.bind_state_buffers(q, dq)
+    rng = np.random.default_rng(3)
+    for k in range(300):
+        state = HOME_Q + 0.02 * np.sin(0.01 * k + np.arange(7)), 0.05 * rng.standard_normal(7)
+        if k % 7 == 3:                             # now and then other arrays (strided views; the bound ones stale)
+            given = tuple(np.repeat(x, 2)[::2] for x in state)
+        else:
+            q[:], dq[:] = state
+            given = q, dq
+        if k == 0:
+            bound.arm(0.0, q, dq)
+            dispatched.arm(0.0, q.copy(), dq.copy())
+        u_bound = bound.step(0.001 * k, *given).copy()
+        u_dispatched = dispatched.step(0.001 * k, state[0].copy(), state[1].copy())
+        assert u_bound.tobytes() == u_dispatched.tobytes(), k
+        assert bound.state.tobytes() == dispatched.state.tobytes(), k
+    assert np.abs(u_bound).max() > 0.1             # the law was commanding
+
+
 def _formula_tick(ctrl, t_rel_s, dt_s, q, dq, w, w_dot, d_hat, held):
     """The law of docs/theory.md ("The law") written out in plain numpy, from the controller's parameters, the
     constraint integrator state (w, w_dot) and the disturbance estimate d_hat of the previous tick, and
