@@ -128,6 +128,8 @@ class Peer(Node):
 def wrap_steps(timers: StepTimers, node) -> None:
     """Each step of the node's tick (module docstring), by the attribute the tick calls it through."""
     transport = node.transport
+    timers.wrap(node.good_path, 'tick', 'good path (decode, judge, law, encode: one compiled call)')
+    timers.wrap(transport, 'publish_command_buffer', 'command publish (good path)')
     timers.wrap(transport, 'judge', 'decode + judge')
     timers.wrap(node.supervisor, 'state', 'supervise')
     timers.wrap(node.controller, 'step', 'law')

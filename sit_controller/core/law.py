@@ -178,15 +178,27 @@ class SitController(TrackingController):
         self._bound_state = (q, dq)
         self._tick_on_bound_state = self._tick_entry(q, dq)
 
+    def joint_tick_buffers(self) -> tuple | None:
+        """joint_sit_tick's array arguments after (filter_gain, reference_duration_s): this controller's
+        own buffers, fixed at construction (filtered ... state), for a caller that runs the tick inside
+        a larger compiled call and then `record_tick`; None unless the task is joint space with a quintic."""
+        quintic = self._joint_quintic
+        return None if quintic is None else self._joint_buffers(quintic)
+
+    def _joint_buffers(self, quintic: QuinticJointReference) -> tuple:
+        task, tbg = self.task, self.tbg
+        return (self.state_filtered, task.stacked, quintic.basis, quintic.stacked, task.W, tbg.horizon_s,
+                tbg.e0_stacked, tbg.r_stacked, self.params, self.state)
+
     def _tick_entry(self, q: np.ndarray, dq: np.ndarray):
         """The tick's kernel (joint_sit_tick or sit_tick) compiled for q, dq and this controller's own
         buffers (every one fixed at construction)."""
         task, tbg, quintic = self.task, self.tbg, self._joint_quintic
-        middle = ((task.stacked, self.reference.stacked, task.W, task.is_identity) if quintic is None else
-                  (self.filter_gain, self.state_filtered, task.stacked, quintic.duration_s, quintic.basis,
-                   quintic.stacked, task.W))
-        return compiled_entry(self._kernel, 0.0, 0.0, q, dq, *middle, tbg.horizon_s, tbg.e0_stacked,
-                              tbg.r_stacked, self.params, self.state)
+        if quintic is not None:
+            return compiled_entry(joint_sit_tick, 0.0, 0.0, q, dq, self.filter_gain, quintic.duration_s,
+                                  *self._joint_buffers(quintic))
+        return compiled_entry(sit_tick, 0.0, 0.0, q, dq, task.stacked, self.reference.stacked, task.W,
+                              task.is_identity, tbg.horizon_s, tbg.e0_stacked, tbg.r_stacked, self.params, self.state)
 
     def step(self, t_s: float, q: np.ndarray, dq: np.ndarray) -> np.ndarray:
         """One control tick at time t_s (s) from measured q (rad), dq (rad/s): returns u (Nm)."""
@@ -194,10 +206,10 @@ class SitController(TrackingController):
         self._t_prev_s = t_s
         bound_q, bound_dq = self._bound_state
         tick = self._tick_on_bound_state if q is bound_q and dq is bound_dq else self._kernel
-        task, tbg, con, lim, quintic = self.task, self.tbg, self.constraints, self.limiter, self._joint_quintic
+        task, tbg, quintic = self.task, self.tbg, self._joint_quintic
         t_rel = t_s - self.t_armed_s
         if quintic is not None:          # the filter, the task and the reference in the same compiled call
-            out = tick(t_rel, dt_s, q, dq, self.filter_gain, self.state_filtered, task.stacked, quintic.duration_s,
+            out = tick(t_rel, dt_s, q, dq, self.filter_gain, quintic.duration_s, self.state_filtered, task.stacked,
                        quintic.basis, quintic.stacked, task.W, tbg.horizon_s, tbg.e0_stacked, tbg.r_stacked,
                        self.params, self.state)
         else:
@@ -208,6 +220,23 @@ class SitController(TrackingController):
             self._observe(t_s, q, dq)
             out = tick(t_rel, dt_s, q, dq, task.stacked, self.reference.stacked, task.W, task.is_identity,
                        tbg.horizon_s, tbg.e0_stacked, tbg.r_stacked, self.params, self.state)
+        self._record_outputs(out)
+        return self.limiter.u
+
+    @property
+    def t_prev_s(self) -> float:
+        """The stamp (s) of the last tick's state (dt of the next tick is measured from it)."""
+        return self._t_prev_s
+
+    def record_tick(self, t_s: float, out: tuple) -> None:
+        """The tick on the state stamped t_s (s) was run by the caller (joint_sit_tick on
+        joint_tick_buffers, inside its own compiled call; out: what it returned): recorded as step() does."""
+        self._t_prev_s = t_s
+        self._record_outputs(out)
+
+    def _record_outputs(self, out: tuple) -> None:
+        """The tick kernel's outputs into the telemetry attributes, the breach and recovery counts."""
+        con, lim = self.constraints, self.limiter
         (self.zeta_norm, self.gamma, con.xi_norm, coefficient, breach, capped, lim.saturated_any,
          lim.rate_limited_any) = out
         if breach:
@@ -219,7 +248,6 @@ class SitController(TrackingController):
         self.barrier_margin = self.omega - self.zeta_norm
         self.a_gain = coefficient * self.zeta_norm / (self.gamma + D_NORM * con.xi_norm)
         self.ticks += 1
-        return lim.u
 
     def apply_parameters(self, changes: Mapping[str, Any]) -> None:
         """Retune live: all changes are validated together and applied at once, or none is.
@@ -265,7 +293,7 @@ def low_pass(q, dq, gain, filtered):
 
 
 @kernel
-def joint_sit_tick(t_rel_s, dt_s, q, dq, filter_gain, filtered, x_stacked, reference_duration_s, reference_basis,
+def joint_sit_tick(t_rel_s, dt_s, q, dq, filter_gain, reference_duration_s, filtered, x_stacked, reference_basis,
                    xr_stacked, W, horizon_s, e0_stacked, r_stacked, params, state):
     """sit_tick of the joint-space task (x = q: tasks.joint_task_fill, W = I) tracking a joint quintic
     (references.quintic_fill of its basis [x0; delta] and duration), on q, dq low-passed into filtered

@@ -91,6 +91,7 @@ class ControllerNode(Node):
         self.transport = TRANSPORTS[wiring['executor']](self, wiring['state_topic'], wiring['command_topic'],
                                                         len(config.joint_names), QOS)
         self.transport.expect_states(config.control_period_s, wiring['spin_before_state_us'])
+        self.good_path = self.transport.good_path(self.state_input, self.controller)   # None: two steps always
         self.diagnostics_pub = self.create_publisher(DiagnosticArray, '/diagnostics', 10)
         self._rate, self._results_path = diagnostics.LoopRate(time.monotonic()), wiring['results_path']
         self.stop_requested = False
@@ -156,9 +157,17 @@ class ControllerNode(Node):
                                 throttle_duration_sec=1.0)
 
     def _on_state(self, message) -> None:
-        """One received state: logged as received, decoded, judged, the supervisor's operations done."""
+        """One received state: logged as received, decoded, judged, the supervisor's operations done;
+        the usual one of an armed node in one compiled call (ros.good_path), the same operations."""
         if self.bag:
             self.bag.state(message)
+        good_path = self.good_path
+        if good_path is not None and self.supervisor.steps_every_state and good_path.tick(message):
+            self.transport.publish_command_buffer()
+            good_path.record()
+            self.supervisor.state(Action.STEP, None, '', self._rx_now_ns(self.state_input.t_s))  # (STEP,): done
+            self._after_command()
+            return
         state_input = self.state_input
         try:
             verdict = self.transport.judge(message, state_input)
@@ -182,10 +191,8 @@ class ControllerNode(Node):
         controller, state_input = self.controller, self.state_input
         for op in operations:
             if op == Operation.STEP:
-                self._step()
-                detail = (f'|zeta| = {controller.zeta_norm:.4g}, omega = {controller.omega:.4g}'
-                          if controller.in_breach else '')
-                self._carry_out(self.supervisor.stepped(controller.in_breach, state_input.t_s, detail))
+                self.transport.publish_command(controller.step(state_input.t_s, state_input.q, state_input.dq))
+                self._after_command()
             elif op == Operation.ARM:
                 try:
                     self.arming.arm(state_input.t_s, state_input.q, state_input.dq)
@@ -209,13 +216,15 @@ class ControllerNode(Node):
                 self.robot_stop.start()
         return True
 
-    def _step(self) -> None:
+    def _after_command(self) -> None:
+        """After a law step's command: counted, its telemetry published, the supervisor told of its breach."""
         controller, state_input, counts = self.controller, self.state_input, self.counts
-        self.transport.publish_command(controller.step(state_input.t_s, state_input.q, state_input.dq))
         counts['ticks'] += 1
         counts['saturated_ticks'] += controller.limiter.saturated_any
         counts['rate_limited_ticks'] += controller.limiter.rate_limited_any
         self.transport.publish_telemetry(controller, state_input.t_s, state_input.q, state_input.dq)
+        detail = f'|zeta| = {controller.zeta_norm:.4g}, omega = {controller.omega:.4g}' if controller.in_breach else ''
+        self._carry_out(self.supervisor.stepped(controller.in_breach, state_input.t_s, detail))
 
     def publish_zero(self) -> None:
         """The safe command (the real arm floats, gravity compensated); logged and counted."""

@@ -11,6 +11,8 @@ one if its names and lengths pass. Both routes give the same verdict, state and 
 """
 from __future__ import annotations
 
+import numpy as np
+
 from sit_controller.core import jit
 from sit_controller.ros import cdr
 from sit_controller.ros.state_input import StateInput
@@ -23,11 +25,16 @@ class RawStateJudge:
 
     def __init__(self):
         self.decoder = cdr.JointStateDecoder()
-        self._known = self.decoder.layout.copy()     # the decoder's layout once a shape passed (LENGTH -1: none)
+        self.known_layout = self.decoder.layout.copy()   # the decoder's once a shape passed (LENGTH -1: none)
         self.gathered = 0
         self._input: StateInput | None = None        # the StateInput of the last call, its gather_target()
         self._target: tuple = ()
-        self._gather = cdr.gather_known_state
+        self._gather = self._compiled(np.zeros(0, np.intp), np.zeros((2, 0)), np.zeros((2, 0)), np.zeros((2, 0)))
+
+    def _compiled(self, *target):
+        """gather_known_state compiled for bytes, these buffers and StateInput.gather_target()'s types
+        (loaded or compiled now, at construction: not on the first state)."""
+        return jit.compiled_entry(cdr.gather_known_state, b'', self.known_layout, self.decoder.names_section, *target)
 
     def contents(self, raw: bytes) -> tuple:
         """Decode in full: (names, stamp_s, position, velocity), the arrays views into raw."""
@@ -39,9 +46,8 @@ class RawStateJudge:
         """state_input's verdict on raw (module docstring)."""
         if state_input is not self._input:           # its buffers, and the gathering compiled for their types
             self._input, self._target = state_input, state_input.gather_target()
-            self._gather = jit.compiled_entry(cdr.gather_known_state, b'', self._known, self.decoder.names_section,
-                                              *self._target)
-        known = self._known
+            self._gather = self._compiled(*self._target)
+        known = self.known_layout
         gather = self._gather if type(raw) is bytes else cdr.gather_known_state   # as rclpy takes them
         status, stamp_s = gather(raw, known, self.decoder.names_section, *self._target)
         if status != cdr.UNKNOWN_LAYOUT:

@@ -218,6 +218,21 @@ class StateInput:
         configured joint order, then lo <= out <= hi (the safe set; finiteness only without limits)."""
         return self._index_arr, self._new, self._lo, self._hi
 
+    @property
+    def held(self) -> np.ndarray:
+        """The used state [q; dq] (2, n), updated in place (q and dq are its rows)."""
+        return self._state
+
+    def accept_gathered(self, stamp_s: float) -> StateVerdict:
+        """The ACCEPTED case of check_gathered, for a caller that has itself tested it in a compiled call
+        (ros.good_path): the gathered state inside the safe set, stamp_s newer than t_s and at most
+        max_gap_s after it, no fault latched, and the state copied into `held`."""
+        self._last_unsafe = False
+        self.t_s = stamp_s
+        if self.unknown_names:
+            self.messages_with_unknown_names += 1
+        return ACCEPTED
+
     def _judge_in_time(self, stamp_s: float) -> StateVerdict:
         """After the contents were judged well-formed: the stamp's order and gap, the safe set, the latch."""
         t_last = self.t_s

@@ -121,6 +121,12 @@ class Supervisor:
         """Whether the controller commands (mode ARMED)."""
         return self.mode == Mode.ARMED
 
+    @property
+    def steps_every_state(self) -> bool:
+        """Armed, and the tick follows every used state: a usual state is held and stepped at once, so the
+        node may run that tick itself before telling `state` (ros.good_path)."""
+        return self.mode is Mode.ARMED and self.step_on_state
+
     def age_s(self, now_ns: int) -> float:
         """Age of the last fresh state on the node clock (inf before the first one)."""
         return float('inf') if self.rx_ns is None else (now_ns - self.rx_ns) * 1e-9

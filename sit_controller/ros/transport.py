@@ -32,6 +32,7 @@ from sensor_msgs.msg import JointState
 from std_msgs.msg import Float64MultiArray, MultiArrayDimension
 
 from sit_controller.ros import cdr, rt, telemetry
+from sit_controller.ros.good_path import GoodPath
 from sit_controller.ros.raw_state import RawStateJudge
 from sit_controller.ros.state_input import stamp_s
 from sit_controller.ros.state_verdicts import StateVerdict
@@ -127,6 +128,14 @@ class Transport:
         cdr.CdrError if malformed."""
         return state_input.check(*self.contents(message))
 
+    def good_path(self, state_input, controller) -> GoodPath | None:
+        """The usual tick in one compiled call on this path (ros.good_path), or None where it has none."""
+        return None
+
+    def publish_command_buffer(self) -> None:
+        """Publish the command the good path wrote (and log it to the bag)."""
+        raise NotImplementedError
+
     def publish_command(self, u: np.ndarray) -> None:
         """Publish the torque command u (Nm) (and log it to the bag)."""
         raise NotImplementedError
@@ -170,9 +179,19 @@ class FastTransport(Transport):
         """The usual state in one compiled call (raw_state.RawStateJudge), the same verdict as check()."""
         return self._raw.judge(raw, state_input)
 
+    def good_path(self, state_input, controller) -> GoodPath | None:
+        """The good path writing into the serialized command (a joint-space controller with a quintic), else None."""
+        if controller.joint_tick_buffers() is None:
+            return None
+        return GoodPath(self._raw, state_input, controller, self._command.data)
+
     def publish_command(self, u: np.ndarray) -> None:
         """Write u into the serialized command and publish those bytes."""
         np.copyto(self._command.data, u)
+        self.publish_command_buffer()
+
+    def publish_command_buffer(self) -> None:
+        """Publish the serialized command as it stands (the good path wrote it)."""
         command = self._command.to_bytes()
         self.command_pub.publish(command)
         self._command_sent()

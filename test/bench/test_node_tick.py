@@ -19,6 +19,7 @@ def test_every_state_is_answered_and_the_node_path_is_part_of_the_tick(monkeypat
     assert result['counts']['ticks'] >= 60 + 60 + 60 and result['counts'].get('tick_exceptions', 0) == 0
     assert result['node_path_us']['n'] == result['node_tick_us']['n'] == 60
     assert result['node_path_us']['max'] <= result['node_tick_us']['max']
-    assert {'decode + judge', 'supervise', 'law', 'command (encode + publish)', 'telemetry (pack + publish)'} <= set(
-        result['steps_us_p50'])
+    # armed, every state takes the good path: one compiled call, then the command's publish
+    assert {'good path (decode, judge, law, encode: one compiled call)', 'command publish (good path)',
+            'telemetry (pack + publish)'} <= set(result['steps_us_p50'])
     assert all(np.isfinite(v) and v > 0 for v in result['steps_us_p50'].values())

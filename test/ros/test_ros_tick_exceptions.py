@@ -21,6 +21,22 @@ Q_OFF[1] += 0.005
 ZERO = [0.0] * 7
 
 
+def inject_failure(node, calls: dict, monkeypatch) -> None:
+    """The 6th law tick raises: the law ticks in controller.step, and on the fast path's usual states in
+    the good path's one call (ros.good_path)."""
+    def failing(law_tick):
+        def tick(*args):
+            calls['n'] += 1
+            if calls['n'] == 6:
+                raise RuntimeError('injected failure in the law')
+            return law_tick(*args)
+        return tick
+
+    monkeypatch.setattr(node.controller, 'step', failing(node.controller.step))
+    if node.good_path is not None:
+        monkeypatch.setattr(node.good_path, 'tick', failing(node.good_path.tick))
+
+
 @pytest.mark.parametrize('executor', ['fast', 'stock'])
 def test_exception_in_a_tick_commands_zero_is_latched_and_the_loop_goes_on(executor, monkeypatch):
     monkeypatch.setattr(rt, 'tune_process', dict)      # no gc.freeze / switch interval in pytest
@@ -34,16 +50,8 @@ def test_exception_in_a_tick_commands_zero_is_latched_and_the_loop_goes_on(execu
     runner = threading.Thread(target=node.run, daemon=True)
     commands = probe.collect(Float64MultiArray, '/effort_controller/commands')
     pub = probe.publisher(JointState, '/franka/joint_states')
-    step = node.controller.step
     calls = {'n': 0}
-
-    def failing_step(*args):
-        calls['n'] += 1
-        if calls['n'] == 6:
-            raise RuntimeError('injected failure in the law')
-        return step(*args)
-
-    monkeypatch.setattr(node.controller, 'step', failing_step)
+    inject_failure(node, calls, monkeypatch)
     runner.start()
     t = [1.0]
 
@@ -73,6 +81,8 @@ def test_exception_in_a_tick_commands_zero_is_latched_and_the_loop_goes_on(execu
         send()
         send()
         assert calls['n'] == 8 and abs(commands[-1].data[1]) > 0.0   # controlling again
+        assert (node.good_path is None) == (executor == 'stock')
+        assert node.good_path is None or node.good_path.ticks >= 6      # the fast path's usual ticks took it
     finally:
         node.request_stop()
         runner.join(10.0)

@@ -1,0 +1,95 @@
+"""The controller node's usual tick in one compiled call (pure: no rclpy import).
+
+The 1 kHz path of a robot PC runs on cold caches: every Python call and every compiled call costs
+microseconds there that it does not cost back to back (docs/realtime.md). The usual tick (the node
+armed, a state with the known layout, inside the safe set, newer than the last and within the
+stale gap, a joint-space task with a quintic) is therefore one compiled call, `good_path_tick`:
+
+    cdr.gather_known_state  -> the stamp's order and gap (StateInput's ACCEPTED case)
+    -> the state held       -> law.joint_sit_tick on it  -> u written into the serialized command
+
+with the same kernels as the two-step path (raw_state.RawStateJudge, then SitController.step), and
+none of its state touched unless the whole tick is the usual one. Anything else (a new layout, a
+state outside the set or out of order, a fault, not armed, task space) returns False before any
+write but the judgement's scratch state, and the node takes the two-step path, which judges the
+same bytes again. Afterwards `GoodPath.tick` records what the kernel did as the two steps would
+have (`GoodPath.record`: StateInput.accept_gathered, SitController.record_tick), after the
+command's publish: commands and telemetry are the same bit for bit (test_good_path, test_ros_fast_path).
+"""
+from __future__ import annotations
+
+import math
+
+import numpy as np
+
+from sit_controller.core.jit import compiled_entry, kernel
+from sit_controller.core.law import SitController, joint_sit_tick
+from sit_controller.ros.cdr import GATHERED_INSIDE, gather_known_state
+from sit_controller.ros.raw_state import RawStateJudge
+from sit_controller.ros.state_input import StateInput
+
+_NOT_USUAL = (False, 0.0, 0.0, 0.0, 0.0, 0.0, False, False, False, False)
+
+
+@kernel
+def good_path_tick(raw, names_section, t_last_s, max_gap_s, t_armed_s, t_prev_s, filter_gain, reference_duration_s,
+                   buffers):
+    """The usual tick (module docstring): (True, stamp s, joint_sit_tick's eight outputs), u in command;
+    or _NOT_USUAL with nothing written but `gathered`. buffers: the arrays fixed for a node's life
+    (GoodPath binds them once), one tuple (one argument to convert, not seventeen)."""
+    (layout, index, gathered, lo, hi, held, filtered, x_stacked, reference_basis, xr_stacked, W, horizon_s,
+     e0_stacked, r_stacked, params, state, command) = buffers
+    status, stamp_s = gather_known_state(raw, layout, names_section, index, gathered, lo, hi)
+    if status != GATHERED_INSIDE or not stamp_s > t_last_s:
+        return _NOT_USUAL
+    if t_last_s != -math.inf and stamp_s - t_last_s > max_gap_s:      # a stale gap: the node re-arms
+        return _NOT_USUAL
+    for row in range(2):
+        for i in range(held.shape[1]):
+            held[row, i] = gathered[row, i]
+    zeta_norm, gamma, xi_norm, coefficient, breach, capped, saturated, rate_limited = joint_sit_tick(
+        stamp_s - t_armed_s, max(stamp_s - t_prev_s, 0.0), held[0], held[1], filter_gain, reference_duration_s,
+        filtered, x_stacked, reference_basis, xr_stacked, W, horizon_s, e0_stacked, r_stacked, params, state)
+    u = state[0].u
+    for i in range(command.size):
+        command[i] = u[i]
+    return True, stamp_s, zeta_norm, gamma, xi_norm, coefficient, breach, capped, saturated, rate_limited
+
+
+class GoodPath:
+    """`tick(raw)`: the usual tick of an armed node in one call, True if it was one (the command then
+    written into `command`, the float64 view of the serialized command: publish it, then `record()`),
+    False if the node's two-step path must take the state (nothing to record)."""
+
+    def __init__(self, raw_judge: RawStateJudge, state_input: StateInput, controller: SitController,
+                 command: np.ndarray):
+        buffers = controller.joint_tick_buffers()
+        if buffers is None:
+            raise ValueError('the good path runs the joint-space tick (SitController.joint_tick_buffers)')
+        self._raw_judge, self._state_input, self._controller = raw_judge, state_input, controller
+        self._fixed = (raw_judge.known_layout, *state_input.gather_target(), state_input.held, *buffers, command)
+        self._duration_s = controller.reference.duration_s
+        self._entry = compiled_entry(good_path_tick, b'', raw_judge.decoder.names_section, 0.0, 0.0, 0.0, 0.0, 0.0,
+                                     0.0, self._fixed)
+        self._result: tuple = _NOT_USUAL
+        self.ticks = 0
+
+    def tick(self, raw: bytes) -> bool:
+        """The usual tick on the serialized state raw, its command written; False (nothing done) if raw
+        is not one."""
+        state_input, controller = self._state_input, self._controller
+        if type(raw) is not bytes or state_input.fault is not None:
+            return False
+        self._result = result = self._entry(
+            raw, self._raw_judge.decoder.names_section, state_input.t_s, state_input.max_gap_s, controller.t_armed_s,
+            controller.t_prev_s, controller.filter_gain, self._duration_s, self._fixed)
+        return result[0]
+
+    def record(self) -> None:
+        """After a tick that returned True (and its command's publish): the judgement and the law told
+        what the kernel did, as the two-step path records it."""
+        _, stamp_s, *out = self._result
+        self._raw_judge.gathered += 1
+        self._state_input.accept_gathered(stamp_s)
+        self._controller.record_tick(stamp_s, out)
+        self.ticks += 1
