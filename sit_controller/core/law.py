@@ -111,7 +111,7 @@ class SitController(TrackingController):
         self._bound_state: tuple = (None, None)      # bind_state_buffers: q, dq and their compiled entry
         self._tick_on_bound_state = self._kernel
         self._set_gains(config)
-        self._t_prev_s = 0.0
+        self.t_prev_s = 0.0          # stamp (s) of the last tick's state: the next tick's dt is measured from it
         # telemetry, overwritten every tick: rows of one buffer the compiled tick writes
         self._rows = self.state['rows'][0]
         self.e, self.e_dot, self.eps, self.eps_dot, self.zeta, self.tau = (
@@ -163,7 +163,7 @@ class SitController(TrackingController):
         np.subtract(self.task.x, self.reference.x, out=self.e)
         np.subtract(self.task.x_dot, self.reference.x_dot, out=self.e_dot)
         self.tbg.start(self.e, self.e_dot)
-        self._t_prev_s = float(t_s)
+        self.t_prev_s = float(t_s)
         self.zeta[:] = 0.0
         self.disturbance_estimate[:] = 0.0
         self.constraints.start(q, dq, self.zeta)
@@ -202,8 +202,8 @@ class SitController(TrackingController):
 
     def step(self, t_s: float, q: np.ndarray, dq: np.ndarray) -> np.ndarray:
         """One control tick at time t_s (s) from measured q (rad), dq (rad/s): returns u (Nm)."""
-        dt_s = max(t_s - self._t_prev_s, 0.0)
-        self._t_prev_s = t_s
+        dt_s = max(t_s - self.t_prev_s, 0.0)
+        self.t_prev_s = t_s
         bound_q, bound_dq = self._bound_state
         tick = self._tick_on_bound_state if q is bound_q and dq is bound_dq else self._kernel
         task, tbg, quintic = self.task, self.tbg, self._joint_quintic
@@ -223,15 +223,10 @@ class SitController(TrackingController):
         self._record_outputs(out)
         return self.limiter.u
 
-    @property
-    def t_prev_s(self) -> float:
-        """The stamp (s) of the last tick's state (dt of the next tick is measured from it)."""
-        return self._t_prev_s
-
     def record_tick(self, t_s: float, out: tuple) -> None:
         """The tick on the state stamped t_s (s) was run by the caller (joint_sit_tick on
         joint_tick_buffers, inside its own compiled call; out: what it returned): recorded as step() does."""
-        self._t_prev_s = t_s
+        self.t_prev_s = t_s
         self._record_outputs(out)
 
     def _record_outputs(self, out: tuple) -> None:

@@ -22,7 +22,7 @@ Decoders read nothing without checking its bounds first: any bytes that are not 
 message of their type (truncated, mutated, random) raise CdrError, never another exception.
 
 `gather_known_state` is the 1 kHz path's decode (compiled): a message with the byte layout of one
-the decoder has read in full (`JointStateDecoder.layout`, `names_section`) is read in one call, the
+the decoder has read in full (`JointStateDecoder.layout`, `names_buffer`) is read in one call, the
 configured joints gathered and tested against the safe set on the way; any other message is for
 the full decoder.
 """
@@ -40,10 +40,12 @@ HEADER = 4                      # encapsulation header length; alignment is rela
 _U32 = struct.Struct('<I')
 _STAMP = struct.Struct('<iI')
 NAMES_AT = 12                   # the frame_id + name section starts after the header and the stamp
-# JointStateDecoder.layout: the last fully read message's length (-1: none), the absolute offsets of the
-# position, velocity, effort counts, the three counts, the offsets of the position and velocity doubles
-LENGTH, COUNT_AT, COUNTS, DATA_AT = 0, 1, 4, 7
-LAYOUT_SIZE = 9
+# JointStateDecoder.layout: the last fully read message's length (-1: none), the length of its frame_id +
+# name section (in names_buffer; -1: longer than NAMES_CAPACITY), the absolute offsets of the position,
+# velocity, effort counts, the three counts, the offsets of the position and velocity doubles
+LENGTH, NAMES_LENGTH, COUNT_AT, COUNTS, DATA_AT = 0, 1, 2, 5, 8
+LAYOUT_SIZE = 10
+NAMES_CAPACITY = 4096           # bytes of a frame_id + name section a gathering compares (longer: decoded in full)
 # gather_known_state's status
 UNKNOWN_LAYOUT, GATHERED_INSIDE, GATHERED_OUTSIDE = 0, 1, 2
 
@@ -110,7 +112,7 @@ class JointStateDecoder:
         self._length, self._counts, self._counts_struct = -1, (), None
         self._rows_shape, self._rows_strides = None, None   # three equal, evenly spaced runs: one view
         self.layout = np.full(LAYOUT_SIZE, -1, dtype=np.int64)       # for gather_known_state
-        self.names_section = np.frombuffer(b'', np.uint8)           # bytes NAMES_AT .. the position count (read-only)
+        self.names_buffer = np.zeros(NAMES_CAPACITY, dtype=np.uint8)  # the bytes NAMES_AT .. the position count
 
     def decode(self, raw: bytes) -> None:
         """Parse a serialized JointState into names, stamp and the position/velocity/effort views; raises
@@ -152,8 +154,12 @@ class JointStateDecoder:
         gaps = [b - (a + 4) for a, b in itertools.pairwise(count_at)]
         self._counts_struct = struct.Struct(f'<I{gaps[0]}xI{gaps[1]}xI')
         self._counts, self.data_offsets, self._length = tuple(counts), tuple(data), len(raw)
-        self.layout[:] = (len(raw), *count_at, *counts, data[0], data[1])
-        self.names_section = np.frombuffer(self._names_bytes, np.uint8)
+        names_length = len(self._names_bytes)
+        if names_length <= NAMES_CAPACITY:
+            self.names_buffer[:names_length] = np.frombuffer(self._names_bytes, np.uint8)
+        else:
+            names_length = -1
+        self.layout[:] = (len(raw), names_length, *count_at, *counts, data[0], data[1])
         # equal counts n > 0 with the runs one stride apart (n doubles + the next count, padded: the
         # layout of every JointState whose arrays have one length) -> a (3, n) view with that stride
         stride = data[1] - data[0]
@@ -186,16 +192,17 @@ def _u32_at(raw, offset):
 
 
 @kernel
-def gather_known_state(raw, layout, names_section, index, out, lo, hi):
+def gather_known_state(raw, layout, names_buffer, index, out, lo, hi):
     """If the serialized JointState raw has the layout of the message the decoder read last (its
-    length, byte order, frame_id + name bytes and three counts; `JointStateDecoder.layout`, `names_section`):
-    out = [position[index]; velocity[index]] and the test lo <= out <= hi (bounds.all_inside).
-    Returns (status, stamp s = sec + nanosec 1e-9): GATHERED_INSIDE, GATHERED_OUTSIDE, or
-    UNKNOWN_LAYOUT (nothing read: the full decoder's)."""
-    if layout[LENGTH] != len(raw) or raw[1] != 1:       # the length, little-endian CDR (as decode() checks)
+    length, byte order, frame_id + name bytes and three counts; `JointStateDecoder.layout`,
+    `names_buffer`): out = [position[index]; velocity[index]] and the test lo <= out <= hi
+    (bounds.all_inside). Returns (status, stamp s = sec + nanosec 1e-9): GATHERED_INSIDE,
+    GATHERED_OUTSIDE, or UNKNOWN_LAYOUT (nothing read: the full decoder's)."""
+    names_length = layout[NAMES_LENGTH]
+    if layout[LENGTH] != len(raw) or raw[1] != 1 or names_length < 0:   # the length, little-endian CDR
         return UNKNOWN_LAYOUT, 0.0
-    for k in range(names_section.size):
-        if raw[NAMES_AT + k] != names_section[k]:
+    for k in range(names_length):
+        if raw[NAMES_AT + k] != names_buffer[k]:
             return UNKNOWN_LAYOUT, 0.0
     for j in range(3):
         if _u32_at(raw, layout[COUNT_AT + j]) != layout[COUNTS + j]:
@@ -234,12 +241,12 @@ class Float64ArrayEncoder:
         self.data_offset = len(template) - 8 * size
         if float64_array_data(template).size != size:
             raise CdrError('unexpected Float64MultiArray layout')
-        self._buffer = bytearray(template)
-        self.data = np.frombuffer(self._buffer, np.float64, size, self.data_offset)
+        self.buffer = bytearray(template)         # the serialized message, `data` written in place
+        self.data = np.frombuffer(self.buffer, np.float64, size, self.data_offset)
 
     def to_bytes(self) -> bytes:
         """The serialized message (a copy of the buffer)."""
-        return bytes(self._buffer)
+        return bytes(self.buffer)
 
 
 def float64_array_data(raw: bytes) -> np.ndarray:

@@ -107,7 +107,7 @@ class ControllerNode(Node):
                                     lambda: self._carry_out(self.supervisor.started()), self.transport.locked)
 
         locked = self.transport.locked
-        self.transport.start(self._guarded(self._on_state),
+        self.transport.start(self._on_state,
                              self._guarded(lambda: self._carry_out(self.supervisor.timeout(self._now_ns()))),
                              lambda: self.supervisor.timeout_s / 2.0)
         self.create_service(Trigger, '~/rearm', locked(self._on_rearm))
@@ -158,16 +158,25 @@ class ControllerNode(Node):
 
     def _on_state(self, message) -> None:
         """One received state: logged as received, decoded, judged, the supervisor's operations done;
-        the usual one of an armed node in one compiled call (ros.good_path), the same operations."""
-        if self.bag:
-            self.bag.state(message)
-        good_path = self.good_path
-        if good_path is not None and self.supervisor.steps_every_state and good_path.tick(message):
-            self.transport.publish_command_buffer()
-            good_path.record()
-            self.supervisor.state(Action.STEP, None, '', self._rx_now_ns(self.state_input.t_s))  # (STEP,): done
-            self._after_command()
-            return
+        the usual one of an armed node in one compiled call (ros.good_path), the same operations.
+        Guarded as _guarded does (inline: one Python call less on the 1 kHz path)."""
+        try:
+            if self.bag:
+                self.bag.state(message)
+            good_path = self.good_path
+            if good_path is not None and self.supervisor.steps_every_state and good_path.tick(message):
+                self.transport.publish_command_buffer()
+                good_path.record()
+                self.supervisor.state(Action.STEP, None, '', self._rx_now_ns(self.state_input.t_s))  # (STEP,)
+                self._after_command()
+            else:
+                self._judge_and_carry_out(message)
+        except Exception as err:  # noqa: BLE001  (the loop must outlive any bug or input)
+            self._on_exception(err)
+
+    def _judge_and_carry_out(self, message) -> None:
+        """The two-step path: the state judged (transport.judge), its verdict reported, the
+        supervisor's operations carried out."""
         state_input = self.state_input
         try:
             verdict = self.transport.judge(message, state_input)

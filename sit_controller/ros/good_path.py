@@ -32,14 +32,14 @@ _NOT_USUAL = (False, 0.0, 0.0, 0.0, 0.0, 0.0, False, False, False, False)
 
 
 @kernel
-def good_path_tick(raw, names_section, t_last_s, max_gap_s, t_armed_s, t_prev_s, filter_gain, reference_duration_s,
-                   buffers):
+def good_path_tick(raw, t_last_s, max_gap_s, t_armed_s, t_prev_s, filter_gain, reference_duration_s, buffers):
     """The usual tick (module docstring): (True, stamp s, joint_sit_tick's eight outputs), u in command;
-    or _NOT_USUAL with nothing written but `gathered`. buffers: the arrays fixed for a node's life
-    (GoodPath binds them once), one tuple (one argument to convert, not seventeen)."""
-    (layout, index, gathered, lo, hi, held, filtered, x_stacked, reference_basis, xr_stacked, W, horizon_s,
+    or _NOT_USUAL with nothing written but the gathered rows. buffers: the arrays fixed for a node's
+    life (GoodPath binds them once), one tuple (a compiled call converts each argument it takes)."""
+    (layout, names_buffer, index, judgement, filtered, x_stacked, reference_basis, xr_stacked, W, horizon_s,
      e0_stacked, r_stacked, params, state, command) = buffers
-    status, stamp_s = gather_known_state(raw, layout, names_section, index, gathered, lo, hi)
+    gathered, held, lo, hi = judgement[0], judgement[1], judgement[2], judgement[3]
+    status, stamp_s = gather_known_state(raw, layout, names_buffer, index, gathered, lo, hi)
     if status != GATHERED_INSIDE or not stamp_s > t_last_s:
         return _NOT_USUAL
     if t_last_s != -math.inf and stamp_s - t_last_s > max_gap_s:      # a stale gap: the node re-arms
@@ -67,10 +67,11 @@ class GoodPath:
         if buffers is None:
             raise ValueError('the good path runs the joint-space tick (SitController.joint_tick_buffers)')
         self._raw_judge, self._state_input, self._controller = raw_judge, state_input, controller
-        self._fixed = (raw_judge.known_layout, *state_input.gather_target(), state_input.held, *buffers, command)
+        index = state_input.gather_target()[0]
+        self._fixed = (raw_judge.known_layout, raw_judge.decoder.names_buffer, index, state_input.rows, *buffers,
+                       command)
         self._duration_s = controller.reference.duration_s
-        self._entry = compiled_entry(good_path_tick, b'', raw_judge.decoder.names_section, 0.0, 0.0, 0.0, 0.0, 0.0,
-                                     0.0, self._fixed)
+        self._entry = compiled_entry(good_path_tick, b'', 0.0, 0.0, 0.0, 0.0, 0.0, 0.0, self._fixed)
         self._result: tuple = _NOT_USUAL
         self.ticks = 0
 
@@ -81,8 +82,8 @@ class GoodPath:
         if type(raw) is not bytes or state_input.fault is not None:
             return False
         self._result = result = self._entry(
-            raw, self._raw_judge.decoder.names_section, state_input.t_s, state_input.max_gap_s, controller.t_armed_s,
-            controller.t_prev_s, controller.filter_gain, self._duration_s, self._fixed)
+            raw, state_input.t_s, state_input.max_gap_s, controller.t_armed_s, controller.t_prev_s,
+            controller.filter_gain, self._duration_s, self._fixed)
         return result[0]
 
     def record(self) -> None:

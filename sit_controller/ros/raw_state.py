@@ -34,7 +34,7 @@ class RawStateJudge:
     def _compiled(self, *target):
         """gather_known_state compiled for bytes, these buffers and StateInput.gather_target()'s types
         (loaded or compiled now, at construction: not on the first state)."""
-        return jit.compiled_entry(cdr.gather_known_state, b'', self.known_layout, self.decoder.names_section, *target)
+        return jit.compiled_entry(cdr.gather_known_state, b'', self.known_layout, self.decoder.names_buffer, *target)
 
     def contents(self, raw: bytes) -> tuple:
         """Decode in full: (names, stamp_s, position, velocity), the arrays views into raw."""
@@ -49,7 +49,7 @@ class RawStateJudge:
             self._gather = self._compiled(*self._target)
         known = self.known_layout
         gather = self._gather if type(raw) is bytes else cdr.gather_known_state   # as rclpy takes them
-        status, stamp_s = gather(raw, known, self.decoder.names_section, *self._target)
+        status, stamp_s = gather(raw, known, self.decoder.names_buffer, *self._target)
         if status != cdr.UNKNOWN_LAYOUT:
             self.gathered += 1
             return state_input.check_gathered(stamp_s, status == cdr.GATHERED_INSIDE)

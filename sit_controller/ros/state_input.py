@@ -51,7 +51,10 @@ class StateInput:
                  position_tolerance_rad: float = POSITION_TOLERANCE_RAD):
         self.joint_names = tuple(joint_names)
         n = len(self.joint_names)
-        self._state = np.zeros((2, n))        # rows q, dq: one copy on use
+        # the judgement's buffers, one array (a compiled call converts one argument, not four): the
+        # message's q, dq before judgement; the used q, dq; the safe set's lower and upper bounds
+        self._rows = np.zeros((4, 2, n))
+        self._new, self._state, self._lo, self._hi = self._rows
         self.q, self.dq = self._state         # views, updated in place
         self.t_s = -math.inf                  # stamp of the last used state
         self.max_gap_s = float(max_gap_s)
@@ -64,8 +67,7 @@ class StateInput:
         # the safe set as stacked bounds lo <= [q; dq] <= hi. Without limits: finiteness only, with
         # bounds +-1e200 (finite: inf - inf and overflow warnings cannot happen on any float input)
         self._limits = q_min is not None
-        self._lo = np.full((2, n), -_NO_LIMIT)
-        self._hi = np.full((2, n), _NO_LIMIT)
+        self._lo[:], self._hi[:] = -_NO_LIMIT, _NO_LIMIT
         if self._limits:
             self._lo[0] = np.asarray(q_min, dtype=float) - position_tolerance_rad
             self._hi[0] = np.asarray(q_max, dtype=float) + position_tolerance_rad
@@ -78,7 +80,6 @@ class StateInput:
         self._index_arr = np.zeros(n, dtype=np.intp)
         self._identity = False
         self._name_problem: tuple[str, str] | None = None
-        self._new = np.zeros((2, n))          # the message's q, dq before judgement
         self._q_new, self._dq_new = self._new
         self._inside = all_inside(self._new, self._lo, self._hi)   # loads the compiled tests now
         for writeable in (True, False):       # decoded views into message bytes are read-only
@@ -222,6 +223,11 @@ class StateInput:
     def held(self) -> np.ndarray:
         """The used state [q; dq] (2, n), updated in place (q and dq are its rows)."""
         return self._state
+
+    @property
+    def rows(self) -> np.ndarray:
+        """(4, 2, n): [gather_target()'s out; held; lo; hi], one array (the good path's)."""
+        return self._rows
 
     def accept_gathered(self, stamp_s: float) -> StateVerdict:
         """The ACCEPTED case of check_gathered, for a caller that has itself tested it in a compiled call

@@ -292,7 +292,7 @@ def test_compiled_tick_equals_the_law_written_in_numpy(space):
         w, w_dot = ctrl.constraints.w.copy(), ctrl.constraints.w_dot.copy()
         previous_u = ctrl.u.copy()
         d_hat, held = ctrl.disturbance_estimate.copy(), ctrl.limiter.saturated | ctrl.limiter.rate_limited
-        dt_s = t_s - ctrl._t_prev_s
+        dt_s = t_s - ctrl.t_prev_s
         q_seen, dq_seen = filtered + gain * (np.stack([q, dq]) - filtered) if gain < 1.0 else (q, dq)
         filtered = np.stack([q_seen, dq_seen])
         ctrl.step(t_s, q, dq)

@@ -73,6 +73,8 @@ def _mutated(raw: bytes, mutation) -> bytes:
 CONTENTS = {
     'permuted': lambda names, q, dq, order: ([names[i] for i in order], q[order], dq[order]),
     'extra_name': lambda names, q, dq, order: (names + ['gripper'], np.r_[q, 0.04], np.r_[dq, 0.0]),
+    # a name section longer than cdr.NAMES_CAPACITY: accepted, never gathered
+    'long_name': lambda names, q, dq, order: (names + ['g' * 5000], np.r_[q, 0.04], np.r_[dq, 0.0]),
     'missing': lambda names, q, dq, order: (names[:6], q[:6], dq[:6]),
     'short_velocity': lambda names, q, dq, order: (names, q, dq[:3]),
     'no_velocity': lambda names, q, dq, order: (names, q, dq[:0]),
@@ -146,3 +148,8 @@ def test_the_usual_message_takes_the_compiled_route_with_the_same_verdicts():
        mutations=st.lists(st.tuples(st.integers(0, 10_000), st.integers(0, 255)), min_size=1, max_size=5))
 def test_any_sequence_of_messages_gets_the_full_judgement(kinds, seed, mutations):
     run_both(['good'] + kinds + ['good', 'good'], seed, mutations)
+
+
+def test_a_name_section_past_the_capacity_is_judged_in_full_every_time():
+    judge = run_both(['long_name'] * 5, 0, [(0, 0)])
+    assert judge.gathered == 0
