@@ -46,7 +46,8 @@ import numpy as np
 from sit_controller.core.config import ControllerConfig
 from sit_controller.core.controller import TrackingController, build_joint_reference
 from sit_controller.core.generators import h1_h2
-from sit_controller.core.law import FRICTION_SMOOTHING_RAD_S, horizons_per_component
+from sit_controller.core.law import horizons_per_component
+from sit_controller.core.law_tick import FRICTION_SMOOTHING_RAD_S
 from sit_controller.core.param_spec import ConfigError
 from sit_controller.core.task_space import ReferenceIK, build_task_and_reference
 from sit_controller.core.tasks import JointSpaceTask, TaskStack

@@ -20,11 +20,8 @@ the middleware's, not a guess; the tests compare every codec with serialize/dese
 Padding bytes written by other serializers may be arbitrary: decoders never rely on them.
 Decoders read nothing without checking its bounds first: any bytes that are not a well-formed
 message of their type (truncated, mutated, random) raise CdrError, never another exception.
-
-`gather_known_state` is the 1 kHz path's decode (compiled): a message with the byte layout of one
-the decoder has read in full (`JointStateDecoder.layout`, `names_buffer`) is read in one call, the
-configured joints gathered and tested against the safe set on the way; any other message is for
-the full decoder.
+`JointStateDecoder.layout` and `names_buffer` describe the last message read, for
+raw_state.gather_known_state (compiled).
 """
 from __future__ import annotations
 
@@ -32,9 +29,6 @@ import itertools
 import struct
 
 import numpy as np
-
-from sit_controller.core.bounds import all_inside
-from sit_controller.core.jit import kernel
 
 HEADER = 4                      # encapsulation header length; alignment is relative to its end
 _U32 = struct.Struct('<I')
@@ -46,8 +40,6 @@ NAMES_AT = 12                   # the frame_id + name section starts after the h
 LENGTH, NAMES_LENGTH, COUNT_AT, COUNTS, DATA_AT = 0, 1, 2, 5, 8
 LAYOUT_SIZE = 10
 NAMES_CAPACITY = 4096           # bytes of a frame_id + name section a gathering compares (longer: decoded in full)
-# gather_known_state's status
-UNKNOWN_LAYOUT, GATHERED_INSIDE, GATHERED_OUTSIDE = 0, 1, 2
 
 
 def _align(offset: int, size: int) -> int:
@@ -106,10 +98,11 @@ class JointStateDecoder:
         self._names_bytes = b''          # bytes 12 .. start of the position sequence of the last parse
         self._position_at = 0            # absolute offset of the position sequence count
         self.position = self.velocity = self.effort = np.zeros(0)
-        self.data_offsets = (0, 0, 0)    # absolute offsets of the position, velocity, effort doubles
+        self.data_offsets: tuple[int, ...] = (0, 0, 0)    # absolute offsets of the three runs of doubles
         # the layout of the last message: its length, the three counts and one struct that reads
         # them back at their offsets (a message of the same length, names and counts has it too)
-        self._length, self._counts, self._counts_struct = -1, (), None
+        self._counts: tuple[int, ...] = (0, 0, 0)
+        self._length, self._counts_struct = -1, struct.Struct('<III')      # length -1: no layout yet
         self._rows_shape, self._rows_strides = None, None   # three equal, evenly spaced runs: one view
         self.layout = np.full(LAYOUT_SIZE, -1, dtype=np.int64)       # for gather_known_state
         self.names_buffer = np.zeros(NAMES_CAPACITY, dtype=np.uint8)  # the bytes NAMES_AT .. the position count
@@ -184,40 +177,6 @@ class JointStateDecoder:
         self._position_at = offset
         self.names_parsed += 1
         return offset
-
-
-@kernel
-def _u32_at(raw, offset):
-    return raw[offset] | raw[offset + 1] << 8 | raw[offset + 2] << 16 | raw[offset + 3] << 24
-
-
-@kernel
-def gather_known_state(raw, layout, names_buffer, index, out, lo, hi):
-    """If the serialized JointState raw has the layout of the message the decoder read last (its
-    length, byte order, frame_id + name bytes and three counts; `JointStateDecoder.layout`,
-    `names_buffer`): out = [position[index]; velocity[index]] and the test lo <= out <= hi
-    (bounds.all_inside). Returns (status, stamp s = sec + nanosec 1e-9): GATHERED_INSIDE,
-    GATHERED_OUTSIDE, or UNKNOWN_LAYOUT (nothing read: the full decoder's)."""
-    names_length = layout[NAMES_LENGTH]
-    if layout[LENGTH] != len(raw) or raw[1] != 1 or names_length < 0:   # the length, little-endian CDR
-        return UNKNOWN_LAYOUT, 0.0
-    for k in range(names_length):
-        if raw[NAMES_AT + k] != names_buffer[k]:
-            return UNKNOWN_LAYOUT, 0.0
-    for j in range(3):
-        if _u32_at(raw, layout[COUNT_AT + j]) != layout[COUNTS + j]:
-            return UNKNOWN_LAYOUT, 0.0
-    data = np.frombuffer(raw, np.uint8)
-    stamp = data[HEADER:HEADER + 8]
-    sec, nanosec = stamp[:4].view(np.int32)[0], stamp[4:].view(np.uint32)[0]
-    position_at, velocity_at = layout[DATA_AT], layout[DATA_AT + 1]
-    position = data[position_at:position_at + 8 * layout[COUNTS]].view(np.float64)
-    velocity = data[velocity_at:velocity_at + 8 * layout[COUNTS + 1]].view(np.float64)
-    for k in range(index.size):
-        out[0, k] = position[index[k]]
-        out[1, k] = velocity[index[k]]
-    inside = all_inside(out, lo, hi)
-    return (GATHERED_INSIDE if inside else GATHERED_OUTSIDE), sec + nanosec * 1e-9
 
 
 def _template(msg_type, **fields) -> bytes:

@@ -12,16 +12,13 @@
 
 The life cycle is ros.supervisor's state machine: the node feeds it the judged states
 (ros.state_input), ticks, stale checks and service calls, and carries out the operations it
-returns; states come in and commands go out through ros.transport (fast or stock). An exception
-in a tick commands zero first, is counted (`tick_exceptions`), logged and latched until ~/rearm.
-A latched fault commands zero and stops the robot: the forwarder `controller_name` deactivated through
-the controller manager (ros.robot_stop), so that the robot holds the arm, whatever payload it carries
-(zero alone floats it, and a payload the robot does not know falls); where no manager answers the zero
-is the stop, and the log says so. ~/rearm while not armed (after a fault, or on a robot started held)
-starts the robot: the forwarder activated, and the law armed on the held posture when the manager
-answers, so that torque control and the law start together.
-Parameters: core.parameters.PARAMETERS plus node_parameters.CONTROLLER_NODE_PARAMETERS; a set is validated as
-a whole by SitController.apply_parameters and takes effect at the next tick.
+returns; states come in and commands go out through ros.transport (fast or stock; an armed node's
+usual tick in one compiled call, ros.good_path). An exception in a tick commands zero first, is
+counted (`tick_exceptions`), logged and latched until ~/rearm. A latched fault commands zero and stops
+the robot (ros.robot_stop: the forwarder deactivated, the robot holds the arm whatever its payload;
+zero alone where no manager answers, and the log says so); ~/rearm while not armed starts the robot
+and arms the law on the held posture when the manager answers. Parameters: core.parameters.PARAMETERS
+plus node_parameters.CONTROLLER_NODE_PARAMETERS, a set validated as a whole and applied at the next tick.
 """
 from __future__ import annotations
 
@@ -121,10 +118,9 @@ class ControllerNode(Node):
         self._commanders = CommanderWatch(self.get_fully_qualified_name(), GUARD)
         self.create_timer(COMMANDERS_CHECK_PERIOD_S, locked(self._guarded(self._check_commanders)), clock=steady)
         topics = [self.resolve_topic_name(wiring[key]) for key in ('state_topic', 'command_topic')]
-        self.get_logger().info(
-            f"armed on the first valid state on '{topics[0]}' (joints {prefixed[0]}..), commanding "
-            f"'{topics[1]}', loop_mode={wiring['loop_mode']}, "
-            f"executor={wiring['executor']}, state_timeout_s={wiring['state_timeout_s']}")
+        self.get_logger().info(f"armed on the first valid state on '{topics[0]}' (joints {prefixed[0]}..), commanding "
+                               f"'{topics[1]}', loop_mode={wiring['loop_mode']}, executor={wiring['executor']}, "
+                               f"state_timeout_s={wiring['state_timeout_s']}")
 
     def _now_ns(self) -> int:
         return self.get_clock().now().nanoseconds
@@ -136,7 +132,6 @@ class ControllerNode(Node):
             return max(self.get_clock().now().nanoseconds, int(t_s * 1e9))
         return time.time_ns()
 
-    # ---------------------------------------------------------------- loop
     def _guarded(self, handler):
         """handler; an exception in it commands zero first, is counted, logged and latched."""
         def run(*args):
@@ -157,9 +152,8 @@ class ControllerNode(Node):
                                 throttle_duration_sec=1.0)
 
     def _on_state(self, message) -> None:
-        """One received state: logged as received, decoded, judged, the supervisor's operations done;
-        the usual one of an armed node in one compiled call (ros.good_path), the same operations.
-        Guarded as _guarded does (inline: one Python call less on the 1 kHz path)."""
+        """One received state: logged, judged, the supervisor's operations done (armed, the usual one in
+        one compiled call: ros.good_path). Guarded as by _guarded, inline: one Python call less."""
         try:
             if self.bag:
                 self.bag.state(message)
@@ -175,8 +169,7 @@ class ControllerNode(Node):
             self._on_exception(err)
 
     def _judge_and_carry_out(self, message) -> None:
-        """The two-step path: the state judged (transport.judge), its verdict reported, the
-        supervisor's operations carried out."""
+        """The two-step path: the state judged (transport.judge), reported, the supervisor's operations done."""
         state_input = self.state_input
         try:
             verdict = self.transport.judge(message, state_input)
@@ -253,15 +246,12 @@ class ControllerNode(Node):
             response.success, response.message = False, refusal
             self.get_logger().warn(f'~/rearm refused: {refusal}')
             return response
-        # armed: the limiter is not reset (u continuous, zeta(0) = 0); the next state steps at t = 0
-        self._carry_out(operations)
+        self._carry_out(operations)    # armed: the limiter is not reset (u continuous), the next state steps at t = 0
         response.success = self.supervisor.starting or self.supervisor.armed
-        if self.supervisor.starting:
-            response.message = (f"starting the robot ('{self.robot_stop.switch.controller_name}' activated); the "
-                                'law arms on the held state when the controller manager answers')
-        else:
-            response.message = (f're-armed at t = {self.state_input.t_s:.6f} s' if response.success
-                                else 'arming refused (see the log)')
+        response.message = (
+            f"starting the robot ('{self.robot_stop.switch.controller_name}' activated); the law arms on the held "
+            'state when the controller manager answers' if self.supervisor.starting else
+            f're-armed at t = {self.state_input.t_s:.6f} s' if response.success else 'arming refused (see the log)')
         return response
 
     def _on_set_parameters(self, parameters) -> SetParametersResult:

@@ -5,7 +5,7 @@ microseconds there that it does not cost back to back (docs/realtime.md). The us
 armed, a state with the known layout, inside the safe set, newer than the last and within the
 stale gap, a joint-space task with a quintic) is therefore one compiled call, `good_path_tick`:
 
-    cdr.gather_known_state  -> the stamp's order and gap (StateInput's ACCEPTED case)
+    raw_state.gather_known_state -> the stamp's order and gap (StateInput's ACCEPTED case)
     -> the state held       -> law.joint_sit_tick on it  -> u written into the serialized command
 
 with the same kernels as the two-step path (raw_state.RawStateJudge, then SitController.step), and
@@ -24,8 +24,7 @@ import numpy as np
 
 from sit_controller.core.jit import compiled_entry, kernel
 from sit_controller.core.law import SitController, joint_sit_tick
-from sit_controller.ros.cdr import GATHERED_INSIDE, gather_known_state
-from sit_controller.ros.raw_state import RawStateJudge
+from sit_controller.ros.raw_state import GATHERED_INSIDE, RawStateJudge, gather_known_state
 from sit_controller.ros.state_input import StateInput
 
 _NOT_USUAL = (False, 0.0, 0.0, 0.0, 0.0, 0.0, False, False, False, False)
@@ -63,14 +62,14 @@ class GoodPath:
 
     def __init__(self, raw_judge: RawStateJudge, state_input: StateInput, controller: SitController,
                  command: np.ndarray):
-        buffers = controller.joint_tick_buffers()
-        if buffers is None:
-            raise ValueError('the good path runs the joint-space tick (SitController.joint_tick_buffers)')
+        inputs = controller.joint_tick_inputs()
+        if inputs is None:
+            raise ValueError('the good path runs the joint-space tick (SitController.joint_tick_inputs)')
+        self._duration_s, buffers = inputs
         self._raw_judge, self._state_input, self._controller = raw_judge, state_input, controller
         index = state_input.gather_target()[0]
         self._fixed = (raw_judge.known_layout, raw_judge.decoder.names_buffer, index, state_input.rows, *buffers,
                        command)
-        self._duration_s = controller.reference.duration_s
         self._entry = compiled_entry(good_path_tick, b'', 0.0, 0.0, 0.0, 0.0, 0.0, 0.0, self._fixed)
         self._result: tuple = _NOT_USUAL
         self.ticks = 0

@@ -209,7 +209,7 @@ class StateInput:
     def check_gathered(self, stamp_s: float, inside: bool) -> StateVerdict:
         """check() of a message whose configured joints the caller has gathered into `gather_target()`
         with the mapping of the last message whose shape was accepted (`shape_accepted`), and tested
-        against `bounds()` (`inside`): cdr.gather_known_state. stamp_s: finite (a CDR stamp)."""
+        against its bounds (`inside`): raw_state.gather_known_state. stamp_s: finite (a CDR stamp)."""
         self._inside = inside
         problem = None if inside else self._non_finite()
         return problem if problem is not None else self._judge_in_time(stamp_s)

@@ -124,17 +124,12 @@ class Transport:
         raise NotImplementedError
 
     def judge(self, message, state_input) -> StateVerdict:
-        """state_input's verdict on a received state (StateInput.check of its contents); raises
-        cdr.CdrError if malformed."""
+        """state_input's verdict on a received state (check of its contents); cdr.CdrError if malformed."""
         return state_input.check(*self.contents(message))
 
     def good_path(self, state_input, controller) -> GoodPath | None:
-        """The usual tick in one compiled call on this path (ros.good_path), or None where it has none."""
+        """The usual tick in one compiled call (ros.good_path, then publish_command_buffer), or None."""
         return None
-
-    def publish_command_buffer(self) -> None:
-        """Publish the command the good path wrote (and log it to the bag)."""
-        raise NotImplementedError
 
     def publish_command(self, u: np.ndarray) -> None:
         """Publish the torque command u (Nm) (and log it to the bag)."""
@@ -182,7 +177,7 @@ class FastTransport(Transport):
 
     def good_path(self, state_input, controller) -> GoodPath | None:
         """The good path writing into the serialized command (a joint-space controller with a quintic), else None."""
-        if controller.joint_tick_buffers() is None:
+        if controller.joint_tick_inputs() is None:
             return None
         return GoodPath(self._raw, state_input, controller, self._command.data)
 
