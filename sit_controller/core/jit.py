@@ -6,7 +6,7 @@ dozens of them; one compiled function per tick costs about 2 us in all (measured
 The kernels work in place on the preallocated arrays of their classes and allocate nothing.
 
 - cache=True: compiled once and loaded after. numba invalidates a cached kernel when its own file
-  changes but not when a kernel it calls changes (law.sit_tick inlines constraints.constraint_tick,
+  changes but not when a kernel it calls changes (law_tick.sit_tick inlines constraints.constraint_tick,
   ...), so the cache lives in a directory named by a hash of every file that defines a kernel or a
   function a kernel compiles (KERNEL_SOURCES): any edit there starts a fresh cache.
   $SIT_NUMBA_CACHE_DIR, else $XDG_CACHE_HOME or ~/.cache, + sit_controller/numba-<hash>.

@@ -6,7 +6,7 @@ armed, a state with the known layout, inside the safe set, newer than the last a
 stale gap, a joint-space task with a quintic) is therefore one compiled call, `good_path_tick`:
 
     raw_state.gather_known_state -> the stamp's order and gap (StateInput's ACCEPTED case)
-    -> the state held       -> law.joint_sit_tick on it  -> u written into the serialized command
+    -> the state held       -> law_tick.joint_sit_tick on it  -> u written into the serialized command
 
 with the same kernels as the two-step path (raw_state.RawStateJudge, then SitController.step), and
 none of its state touched unless the whole tick is the usual one. Anything else (a new layout, a

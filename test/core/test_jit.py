@@ -1,5 +1,5 @@
 """The kernels' cache is keyed by every kernel source: editing a callee (constraints) must not leave a
-caller (law.sit_tick, which numba inlines it into) compiled from the old code."""
+caller (law_tick.sit_tick, which numba inlines it into) compiled from the old code."""
 from sit_controller.core import jit
 
 
