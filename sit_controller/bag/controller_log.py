@@ -159,6 +159,10 @@ class ControllerLog:
         """Messages lost because the writer fell behind (also in metadata.yaml custom_data)."""
         return self.writer.dropped
 
+    def progress(self) -> tuple[int, int, int]:
+        """(queued, written, on disk) messages: BagWriter.progress."""
+        return self.writer.progress()
+
     def close(self) -> dict:
         """Finalize the bag (idempotent); returns its rosbag2 metadata."""
         return self.writer.close()

@@ -137,6 +137,7 @@ class BagWriter:
         self.counts: dict[str, int] = {}
         self.dropped_by_topic: dict[str, int] = {}
         self.dropped = 0
+        self._on_disk = 0                       # messages in chunks closed and synced (a crash keeps them)
         self._start_ns: int | None = None
         self._end_ns = 0
         self._chunk_opened_at: float | None = None
@@ -187,6 +188,13 @@ class BagWriter:
         """Messages waiting for the writer thread."""
         return len(self._queue)
 
+    def progress(self) -> tuple[int, int, int]:
+        """(queued, written, on disk) at one instant: messages waiting, handed to the MCAP writer, and in
+        closed, synced chunks (what a crash now leaves, repair.py). All three equal after a quiet
+        max_chunk_age_s: everything logged so far survives a SIGKILL."""
+        with self._lock:
+            return len(self._queue), sum(self.counts.values()), self._on_disk
+
     @property
     def error(self) -> BaseException | None:
         """The writer thread's failure (e.g. OSError ENOSPC: disk full), None while it is healthy.
@@ -235,6 +243,7 @@ class BagWriter:
         self._mcap.flush()          # finishes the open chunk and flushes Python's buffer
         self._chunk_opened_at = None
         self._sync()
+        self._on_disk = sum(self.counts.values())
 
     def _sync(self) -> None:
         self._file.flush()

@@ -45,6 +45,7 @@ def controller_status(name: str, controller, state_input, supervisor, counts, *,
     }
     if bag:
         values['log_dropped_messages'] = bag.dropped
+        values['log_messages_queued'], values['log_messages_written'], values['log_messages_on_disk'] = bag.progress()
     values['log_error'] = log_error
     values['fault'] = ','.join(supervisor.faults)
     values['supervisor_state'] = supervisor.mode

@@ -123,6 +123,26 @@ def test_full_queue_counts_drops_and_reports_them(tmp_path):
     assert metadata['custom_data']['sit_controller.dropped_messages'] == '90'
 
 
+def test_progress_says_what_a_crash_now_would_keep(tmp_path):
+    """progress() = (queued, written, on disk): queued until the writer thread drains, on disk once
+    the chunk is closed and synced (the diagnostics' log_messages_*)."""
+    data = serialize_message(String(data='x'))
+    held = BagWriter(tmp_path / 'held', [TopicSpec('/note', 'std_msgs/msg/String', QOS)], drain_period_s=30.0)
+    for k in range(5):
+        held.write('/note', data, T0_NS + k)
+    assert held.progress() == (5, 0, 0)
+    held.close()
+    quick = BagWriter(tmp_path / 'quick', [TopicSpec('/note', 'std_msgs/msg/String', QOS)],
+                      drain_period_s=0.01, max_chunk_age_s=0.05)
+    for k in range(5):
+        quick.write('/note', data, T0_NS + k)
+    deadline = time.monotonic() + 30.0
+    while quick.progress() != (0, 5, 5):
+        assert time.monotonic() < deadline, quick.progress()
+        time.sleep(0.01)
+    quick.close()
+
+
 def test_unreadable_bags_say_why(tmp_path):
     with pytest.raises(BagError, match='no such bag'):
         BagReader(tmp_path / 'missing')

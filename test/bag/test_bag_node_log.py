@@ -77,8 +77,16 @@ def test_signal_finalizes_the_node_bag_and_replay_is_exact(ros_domain, tmp_path,
 
 def test_sigkill_leaves_a_repairable_bag(ros_domain, tmp_path):
     bag = tmp_path / 'killed'
+    diagnostics = ros_domain[2].collect(DiagnosticArray, '/diagnostics')
     controller = run_logged_loop(ros_domain, bag, 3.0)
-    time.sleep(1.5)                    # everything older than 1 s before the kill must survive
+
+    def all_on_disk() -> bool:
+        """The node's own report, made after its last tick (under the node lock, as the ticks): nothing
+        queued, everything written in closed, synced chunks. Not a wall-clock wait for the writer."""
+        values = diagnostics_values(diagnostics, 'sit_controller')
+        return values.get('ticks') == '3000' and values.get('log_messages_queued') == '0' and \
+            values.get('log_messages_on_disk') == values.get('log_messages_written')
+    assert wait_for(all_on_disk, 60.0), (diagnostics_values(diagnostics, 'sit_controller'), controller.log())
     controller.proc.send_signal(signal.SIGKILL)
     controller.wait(10)
     report = repair(bag)
