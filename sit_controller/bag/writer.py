@@ -130,6 +130,9 @@ class BagWriter:
             self._mcap.add_metadata(CUSTOM_DATA_RECORD, self.custom_data)
             self._sync()
         self._lock = threading.Lock()           # guards the MCAP writer (writer thread vs add_topic)
+        # guards the message counts against progress(): held per message, never during I/O (the
+        # controller's diagnostics read progress under the node lock that its 1 kHz loop needs)
+        self._progress_lock = threading.Lock()
         self._queue: collections.deque = collections.deque()
         self._topics: dict[str, TopicSpec] = {}
         self._channels: dict[str, int] = {}
@@ -138,6 +141,7 @@ class BagWriter:
         self.dropped_by_topic: dict[str, int] = {}
         self.dropped = 0
         self._on_disk = 0                       # messages in chunks closed and synced (a crash keeps them)
+        self._in_flight = 0                     # a message taken from the queue, not yet counted
         self._start_ns: int | None = None
         self._end_ns = 0
         self._chunk_opened_at: float | None = None
@@ -165,7 +169,8 @@ class BagWriter:
             self._channels[spec.name] = self._mcap.register_channel(
                 topic=spec.name, message_encoding=spec.serialization_format, schema_id=schema_id,
                 metadata=metadata)
-            self.counts[spec.name] = 0
+            with self._progress_lock:
+                self.counts[spec.name] = 0
             self.dropped_by_topic[spec.name] = 0
             self._topics[spec.name] = spec
 
@@ -191,9 +196,9 @@ class BagWriter:
     def progress(self) -> tuple[int, int, int]:
         """(queued, written, on disk) at one instant: messages waiting, handed to the MCAP writer, and in
         closed, synced chunks (what a crash now leaves, repair.py). All three equal after a quiet
-        max_chunk_age_s: everything logged so far survives a SIGKILL."""
-        with self._lock:
-            return len(self._queue), sum(self.counts.values()), self._on_disk
+        max_chunk_age_s: everything logged so far survives a SIGKILL. Never waits for the disk."""
+        with self._progress_lock:
+            return len(self._queue) + self._in_flight, sum(self.counts.values()), self._on_disk
 
     @property
     def error(self) -> BaseException | None:
@@ -221,15 +226,19 @@ class BagWriter:
             self.closed = True
 
     def _drain(self) -> None:
-        queue, counts = self._queue, self.counts
+        queue, counts, progress = self._queue, self.counts, self._progress_lock
         with self._lock:
             while queue:
-                channel_id, topic, log_ns, pub_ns, data = queue.popleft()
+                with progress:          # progress() counts it as queued until it is counted as written
+                    channel_id, topic, log_ns, pub_ns, data = queue.popleft()
+                    self._in_flight = 1
                 if self._chunk_opened_at is None:
                     self._chunk_opened_at = time.monotonic()
                 self._mcap.add_message(channel_id=channel_id, log_time=log_ns, data=data,
                                        publish_time=pub_ns)
-                counts[topic] += 1
+                with progress:
+                    counts[topic] += 1
+                    self._in_flight = 0
                 if self._start_ns is None or log_ns < self._start_ns:
                     self._start_ns = log_ns
                 self._end_ns = max(self._end_ns, log_ns)
@@ -243,7 +252,8 @@ class BagWriter:
         self._mcap.flush()          # finishes the open chunk and flushes Python's buffer
         self._chunk_opened_at = None
         self._sync()
-        self._on_disk = sum(self.counts.values())
+        with self._progress_lock:
+            self._on_disk = sum(self.counts.values())
 
     def _sync(self) -> None:
         self._file.flush()

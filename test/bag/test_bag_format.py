@@ -140,6 +140,8 @@ def test_progress_says_what_a_crash_now_would_keep(tmp_path):
     while quick.progress() != (0, 5, 5):
         assert time.monotonic() < deadline, quick.progress()
         time.sleep(0.01)
+    with quick._lock:                  # the writer thread busy in the MCAP writer (a slow fsync): not waited for
+        assert quick.progress() == (0, 5, 5)
     quick.close()
 
 
