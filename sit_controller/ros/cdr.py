@@ -200,12 +200,12 @@ class Float64ArrayEncoder:
         self.data_offset = len(template) - 8 * size
         if float64_array_data(template).size != size:
             raise CdrError('unexpected Float64MultiArray layout')
-        self.buffer = bytearray(template)         # the serialized message, `data` written in place
-        self.data = np.frombuffer(self.buffer, np.float64, size, self.data_offset)
+        self._buffer = bytearray(template)
+        self.data = np.frombuffer(self._buffer, np.float64, size, self.data_offset)
 
     def to_bytes(self) -> bytes:
         """The serialized message (a copy of the buffer)."""
-        return bytes(self.buffer)
+        return bytes(self._buffer)
 
 
 def float64_array_data(raw: bytes) -> np.ndarray:

@@ -157,7 +157,6 @@ class FastTransport(Transport):
         super().__init__(*args, **kwargs)
         self._raw = RawStateJudge()
         self._command = cdr.Float64ArrayEncoder(self._n)
-        self._command_bytes = self._command.buffer
         self._zero = self._command.to_bytes()
         self._telemetry = cdr.Float64ArrayEncoder(telemetry.SIZE, telemetry.layout_dims())
 
@@ -188,10 +187,9 @@ class FastTransport(Transport):
 
     def publish_command_buffer(self) -> None:
         """Publish the serialized command as it stands (the good path wrote it)."""
-        command = bytes(self._command_bytes)      # Float64ArrayEncoder.to_bytes, one Python call less
+        command = self._command.to_bytes()
         self.command_pub.publish(command)
-        self._command_published_ns = time.perf_counter_ns()     # _command_sent, inlined on the 1 kHz path
-        self.commands_published += 1
+        self._command_sent()
         if self.bag:
             self.bag.command(command)
 
