@@ -93,6 +93,10 @@ class SitController(TrackingController):
             self.reference if type(self.task) is JointSpaceTask and type(self.reference) is QuinticJointReference
             else None)
         self._kernel = sit_tick if self._joint_quintic is None else joint_sit_tick
+        # joint_sit_tick's array arguments after (filter_gain, reference_duration_s), fixed for life
+        self._joint_buffers: tuple = () if self._joint_quintic is None else (
+            self.state_filtered, self.task.stacked, self._joint_quintic.basis, self._joint_quintic.stacked,
+            self.task.W, self.tbg.horizon_s, self.tbg.e0_stacked, self.tbg.r_stacked, self.params, self.state)
         self._tick_on_own_buffers = self._kernel     # the tick's compiled entry for the filtered state, from arming
         self._bound_state: tuple = (None, None)      # bind_state_buffers: q, dq and their compiled entry
         self._tick_on_bound_state = self._kernel
@@ -159,7 +163,7 @@ class SitController(TrackingController):
 
     def bind_state_buffers(self, q: np.ndarray, dq: np.ndarray) -> None:
         """The caller's q and dq buffers (rad, rad/s), updated in place before every step (the node's
-        state judgement): a step with these very arrays calls sit_tick's compiled entry for their types
+        state judgement): a step with these very arrays calls the tick's compiled entry for their types
         (jit.compiled_entry), any other the type-checking dispatcher."""
         self._bound_state = (q, dq)
         self._tick_on_bound_state = self._tick_entry(q, dq)
@@ -169,12 +173,7 @@ class SitController(TrackingController):
         fixed at construction, filtered ... state) for a caller that runs the tick inside a larger
         compiled call and then `record_tick`; None unless the task is joint space with a quintic."""
         quintic = self._joint_quintic
-        return None if quintic is None else (quintic.duration_s, self._joint_buffers(quintic))
-
-    def _joint_buffers(self, quintic: QuinticJointReference) -> tuple:
-        task, tbg = self.task, self.tbg
-        return (self.state_filtered, task.stacked, quintic.basis, quintic.stacked, task.W, tbg.horizon_s,
-                tbg.e0_stacked, tbg.r_stacked, self.params, self.state)
+        return None if quintic is None else (quintic.duration_s, self._joint_buffers)
 
     def _tick_entry(self, q: np.ndarray, dq: np.ndarray):
         """The tick's kernel (joint_sit_tick or sit_tick) compiled for q, dq and this controller's own
@@ -182,7 +181,7 @@ class SitController(TrackingController):
         task, tbg, quintic = self.task, self.tbg, self._joint_quintic
         if quintic is not None:
             return compiled_entry(joint_sit_tick, 0.0, 0.0, q, dq, self.filter_gain, quintic.duration_s,
-                                  *self._joint_buffers(quintic))
+                                  *self._joint_buffers)
         return compiled_entry(sit_tick, 0.0, 0.0, q, dq, task.stacked, self.reference.stacked, task.W,
                               task.is_identity, tbg.horizon_s, tbg.e0_stacked, tbg.r_stacked, self.params, self.state)
 
@@ -195,9 +194,7 @@ class SitController(TrackingController):
         task, tbg, quintic = self.task, self.tbg, self._joint_quintic
         t_rel = t_s - self.t_armed_s
         if quintic is not None:          # the filter, the task and the reference in the same compiled call
-            out = tick(t_rel, dt_s, q, dq, self.filter_gain, quintic.duration_s, self.state_filtered, task.stacked,
-                       quintic.basis, quintic.stacked, task.W, tbg.horizon_s, tbg.e0_stacked, tbg.r_stacked,
-                       self.params, self.state)
+            out = tick(t_rel, dt_s, q, dq, self.filter_gain, quintic.duration_s, *self._joint_buffers)
         else:
             if self.filter_gain < 1.0:
                 low_pass(q, dq, self.filter_gain, self.state_filtered)
