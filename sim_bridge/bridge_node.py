@@ -124,7 +124,8 @@ class BridgeNode(Node):
 
     def _take_commands(self) -> None:
         while (raw := self._waiter.take()) is not None:
-            self.on_command(command_values(raw), time.monotonic_ns())
+            taken_ns = time.monotonic_ns()       # before the decode: where the floor's ping stamps its answers
+            self.on_command(command_values(raw), taken_ns)
 
     # ---------------------------------------------------------------- stepping
     def publish_state(self) -> None:
