@@ -22,6 +22,7 @@ import math
 
 import numpy as np
 
+from sit_controller.core.buffer_table import block_at, buffer_table, matrix_at, vector_at
 from sit_controller.core.jit import compiled_entry, kernel
 from sit_controller.core.law import SitController, joint_sit_tick
 from sit_controller.ros.raw_state import GATHERED_INSIDE, RawStateJudge, gather_known_state
@@ -30,13 +31,30 @@ from sit_controller.ros.state_input import StateInput
 _NOT_USUAL = (False, 0.0, 0.0, 0.0, 0.0, 0.0, False, False, False, False)
 
 
+# the rows of good_path_tick's buffer table: (name, dtype, ndim), in the order the kernel views them
+BUFFERS = (('layout', np.int64, 1), ('names_buffer', np.uint8, 1), ('index', np.int64, 1),
+           ('judgement', np.float64, 3), ('filtered', np.float64, 2), ('x_stacked', np.float64, 2),
+           ('reference_basis', np.float64, 2), ('xr_stacked', np.float64, 2), ('W', np.float64, 2),
+           ('horizon_s', np.float64, 1), ('e0_stacked', np.float64, 2), ('r_stacked', np.float64, 2),
+           ('command', np.float64, 1))
+
+
 @kernel
-def good_path_tick(raw, t_last_s, max_gap_s, t_armed_s, t_prev_s, filter_gain, reference_duration_s, buffers):
+def good_path_tick(raw, t_last_s, max_gap_s, t_armed_s, t_prev_s, filter_gain, reference_duration_s, table,
+                   params, state):
     """The usual tick (module docstring): (True, stamp s, joint_sit_tick's eight outputs), u in command;
-    or _NOT_USUAL with nothing written but the gathered rows. buffers: the arrays fixed for a node's
-    life (GoodPath binds them once), one tuple (a compiled call converts each argument it takes)."""
-    (layout, names_buffer, index, judgement, filtered, x_stacked, reference_basis, xr_stacked, W, horizon_s,
-     e0_stacked, r_stacked, params, state, command) = buffers
+    or _NOT_USUAL with nothing written but the gathered rows. table: the arrays fixed for a node's life
+    as one buffer table (core.buffer_table, rows BUFFERS: a compiled call converts each array it takes),
+    params and state the law's records."""
+    layout, names_buffer, index = vector_at(table, 0, np.int64), vector_at(table, 1, np.uint8), vector_at(
+        table, 2, np.int64)
+    judgement = block_at(table, 3, np.float64)
+    filtered, x_stacked, reference_basis, xr_stacked, W = (
+        matrix_at(table, 4, np.float64), matrix_at(table, 5, np.float64), matrix_at(table, 6, np.float64),
+        matrix_at(table, 7, np.float64), matrix_at(table, 8, np.float64))
+    horizon_s, e0_stacked, r_stacked = (vector_at(table, 9, np.float64), matrix_at(table, 10, np.float64),
+                                        matrix_at(table, 11, np.float64))
+    command = vector_at(table, 12, np.float64)
     gathered, held, lo, hi = judgement[0], judgement[1], judgement[2], judgement[3]
     status, stamp_s = gather_known_state(raw, layout, names_buffer, index, gathered, lo, hi)
     if status != GATHERED_INSIDE or not stamp_s > t_last_s:
@@ -67,10 +85,13 @@ class GoodPath:
             raise ValueError('the good path runs the joint-space tick (SitController.joint_tick_inputs)')
         self._duration_s, buffers = inputs
         self._raw_judge, self._state_input, self._controller = raw_judge, state_input, controller
-        index = state_input.gather_target()[0]
-        self._fixed = (raw_judge.known_layout, raw_judge.decoder.names_buffer, index, state_input.rows, *buffers,
-                       command)
-        self._entry = compiled_entry(good_path_tick, b'', 0.0, 0.0, 0.0, 0.0, 0.0, 0.0, self._fixed)
+        *law_arrays, params, state = buffers
+        arrays = (raw_judge.known_layout, raw_judge.decoder.names_buffer, state_input.gather_target()[0],
+                  state_input.rows, *law_arrays, command)
+        self._buffers = buffer_table(*((name, array, dtype, ndim)
+                                       for (name, dtype, ndim), array in zip(BUFFERS, arrays, strict=True)))
+        self._fixed = (self._buffers.table, params, state)    # self._buffers keeps the arrays alive
+        self._entry = compiled_entry(good_path_tick, b'', 0.0, 0.0, 0.0, 0.0, 0.0, 0.0, *self._fixed)
         self._result: tuple = _NOT_USUAL
         self.ticks = 0
 
@@ -82,7 +103,7 @@ class GoodPath:
             return False
         self._result = result = self._entry(
             raw, state_input.t_s, state_input.max_gap_s, controller.t_armed_s, controller.t_prev_s,
-            controller.filter_gain, self._duration_s, self._fixed)
+            controller.filter_gain, self._duration_s, *self._fixed)
         return result[0]
 
     def record(self) -> None:
