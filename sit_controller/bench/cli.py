@@ -20,12 +20,13 @@ per-round percentile over 5 equal rounds where the figure is a latency). Every 1
                    (node tick); CPU time from /proc over the bridge's statistics window
     rt_latency_over_floor_p50/_p99   rt_latency_us_pNN / floor_latency_us_pNN
     awake_floor_*, awake_rt_*, awake_node_path_*, awake_rt_latency_over_floor_*
-                   the floor, then the same pair, each beside one busy process per core pinned to it
+                   the floor and the same pair, each beside one busy process per core pinned to it
                    at SCHED_IDLE (bench.pair.Condition.AWAKE): it never takes time from the pair but
-                   keeps every core from idling, as a robot PC set up for real time does
+                   keeps every core from idling, as a robot PC set up for real time does; in 5 rounds
+                   of a floor run then a pair run, each ratio a median of the rounds' (bench.paired)
     loaded_floor_*, loaded_rt_*, loaded_rt_latency_over_floor_*
-                   the floor, then the same pair, each beside one CPU-bound SCHED_OTHER process per
-                   core (a camera, a planner on the robot PC)
+                   the same, each beside one CPU-bound SCHED_OTHER process per core (a camera, a
+                   planner on the robot PC)
     stock_*        the same node with `executor: stock` (rclpy SingleThreadedExecutor callbacks),
                    same bridge, same duration, in the same run; speedup_latency_vs_stock =
                    stock_rt_latency_us_p50 / rt_latency_us_p50
@@ -61,6 +62,8 @@ from pathlib import Path
 
 import yaml
 
+from sit_controller.bench import paired
+from sit_controller.bench.paired import paired_runs
 from sit_controller.paths import config_dir
 from sit_controller.ros import processes
 from sit_controller.ros.threads import ROBOT_PC_FIFO_PRIORITY, realtime_launch_prefix
@@ -82,6 +85,7 @@ KEYS = ('law_joint_us_p50', 'law_joint_us_p99', 'law_task_us_p50', 'law_task_us_
         'loaded_floor_deadline_miss_fraction', 'loaded_rt_latency_over_floor_p50', 'loaded_rt_latency_over_floor_p99',
         'node_tick_us_p50', 'awake_node_tick_us_p50')
 SPIN_BEFORE_STATE_US = 200.0      # the spin runs: both loops poll from 200 us before the state is due
+PAIRED_CONDITIONS = ('awake', 'loaded')    # measured in paired rounds of the floor and the pair (bench.paired)
 
 
 def law_figures(ticks: int) -> dict:
@@ -188,13 +192,9 @@ LOOP_FIGURES = {
     'rt_period_us_p99': ('realtime_fast', 'bridge', 'command_period_us', 'p99'),
     **_loop_figures('stock_', 'realtime_stock'),
     'stock_node_path_us_p50': ('realtime_stock', 'controller', 'node_path_us', 'p50'),
-    **_loop_figures('loaded_', 'realtime_loaded'),
     **_floor_figures('spin_', 'spin_floor'), **_loop_figures('spin_', 'realtime_fast_spin'),
     **_loop_figures('relay_', 'realtime_fast_relay'),
     'relay_client_messages': ('relay_client', 'messages'),
-    **_floor_figures('awake_', 'awake_floor'), **_loop_figures('awake_', 'realtime_awake'),
-    **_node_figures('awake_', 'realtime_awake'),
-    **_floor_figures('loaded_', 'loaded_floor'), **_node_figures('loaded_', 'realtime_loaded'),
 }
 # figure -> (run, process) of the CPU fractions over the bridge's statistics window
 CPU_FIGURES = {
@@ -203,7 +203,6 @@ CPU_FIGURES = {
     'stock_controller_cpu_fraction': ('realtime_stock', 'controller'),
     'spin_controller_cpu_fraction': ('realtime_fast_spin', 'controller'),
     'relay_cpu_fraction': ('realtime_fast_relay', 'relay'),
-    'awake_controller_cpu_fraction': ('realtime_awake', 'controller'),
 }
 
 
@@ -221,11 +220,9 @@ def run(quick: bool, duration_s: float | None, out: Path, fifo_priority: int = R
     result.update(law_figures(1000 if quick else 5000))
     with tempfile.TemporaryDirectory(prefix='sit-bench-') as tmp:
         # ticks of every 1 kHz run; statistics from accepted command 500 on
-        runs = loop_runs(duration_s + warmup_s, Path(tmp), domain_id, tuple(prefix))
+        runs = loop_runs(duration_s, warmup_s, Path(tmp), domain_id, tuple(prefix), 2 if quick else paired.ROUNDS)
         result.update(lockstep_figures(2.0 if quick else 8.0, Path(tmp) / 'lockstep', domain_id))
     result.update(loop_figures(runs))
-    result['loaded_processes'] = runs['realtime_loaded']['load_processes']
-    result['awake_processes'] = runs['realtime_awake']['load_processes']
     result['spin_before_state_us'] = SPIN_BEFORE_STATE_US
     logging = measure_logging_overhead(500 if quick else 5000)
     result.update({'logging_us_per_tick_p50': logging['median_us'], 'logging_us_per_tick_p99': logging['p99_us'],
@@ -248,23 +245,19 @@ def run_header(quick: bool, duration_s: float) -> dict:
             'quick': quick, 'rt_duration_s': duration_s}
 
 
-def loop_runs(ticks_s: float, work_dir: Path, domain_id: int, prefix: tuple[str, ...]) -> dict:
-    """The 1 kHz runs of ticks_s each, in this order: the floor and the fast pair idle, awake, then
-    loaded (bench.pair.Condition: each condition's floor next to its pair), the stock pair, then the
-    floor and the fast pair polling from SPIN_BEFORE_STATE_US, the fast pair beside the Foxglove relay and
-    its client; {run: its statistics}."""
+def loop_runs(duration_s: float, warmup_s: float, work_dir: Path, domain_id: int, prefix: tuple[str, ...],
+              rounds: int) -> dict:
+    """The 1 kHz runs, each of duration_s + warmup_s ticks, in this order: the floor and the fast pair
+    idle; `rounds` rounds of the floor and the fast pair awake, then loaded, each run duration_s / rounds
+    + warmup_s (bench.paired); the stock pair; the floor and the fast pair polling from
+    SPIN_BEFORE_STATE_US; the fast pair beside the Foxglove relay and its client. {run: its statistics}."""
     from sit_controller.bench.floor import measure as floor_measure
+    ticks_s, round_ticks_s = duration_s + warmup_s, duration_s / rounds + warmup_s
     return {
         'floor': floor_measure(ticks_s, work_dir / 'floor', domain_id, prefix),
         'realtime_fast': realtime_loop('fast', ticks_s, work_dir / 'fast', domain_id, prefix),
-        'awake_floor': floor_measure(ticks_s, work_dir / 'awake_floor', domain_id, prefix, 'awake',
-                                     label='floor, cores awake'),
-        'realtime_awake': realtime_loop('fast', ticks_s, work_dir / 'awake', domain_id, prefix, 'awake',
-                                        label='fast, cores awake'),
-        'loaded_floor': floor_measure(ticks_s, work_dir / 'loaded_floor', domain_id, prefix, 'loaded',
-                                      label='floor + CPU hogs'),
-        'realtime_loaded': realtime_loop('fast', ticks_s, work_dir / 'loaded', domain_id, prefix, 'loaded',
-                                         label='fast + CPU hogs'),
+        **{f'{condition}_rounds': paired_runs(condition, rounds, round_ticks_s, work_dir, domain_id, prefix)
+           for condition in PAIRED_CONDITIONS},
         'realtime_stock': realtime_loop('stock', ticks_s, work_dir / 'stock', domain_id, prefix),
         'spin_floor': floor_measure(ticks_s, work_dir / 'spin_floor', domain_id, prefix, label='floor, spin',
                                     spin_before_state_us=SPIN_BEFORE_STATE_US),
@@ -281,12 +274,11 @@ def loop_figures(runs: dict) -> dict:
     (idle, awake, loaded; sleeping, and spinning)."""
     figures = {key: _value(runs.get(run), *path) for key, (run, *path) in LOOP_FIGURES.items()}
     figures.update({key: runs[run]['cpu_fraction'][process] for key, (run, process) in CPU_FIGURES.items()})
+    for condition in PAIRED_CONDITIONS:
+        figures.update(paired.paired_figures(f'{condition}_', runs[f'{condition}_rounds']))
     figures['speedup_latency_vs_stock'] = figures['stock_rt_latency_us_p50'] / figures['rt_latency_us_p50']
     for q in ('p50', 'p99'):
         figures[f'rt_latency_over_floor_{q}'] = figures[f'rt_latency_us_{q}'] / figures[f'floor_latency_us_{q}']
-        for condition in ('awake', 'loaded'):
-            figures[f'{condition}_rt_latency_over_floor_{q}'] = (figures[f'{condition}_rt_latency_us_{q}']
-                                                                 / figures[f'{condition}_floor_latency_us_{q}'])
         figures[f'spin_rt_latency_over_floor_{q}'] = (figures[f'spin_rt_latency_us_{q}']
                                                       / figures[f'spin_floor_latency_us_{q}'])
     return figures

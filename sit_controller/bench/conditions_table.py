@@ -30,6 +30,17 @@ ROWS = {
     'node tick p50 / p99 (us), telemetry after the command included': (('node_tick_us_p50', 'node_tick_us_p99'),
                                                                        '{:.0f} / {:.0f}'),
 }
+# row title -> key suffix of a list of per-round figures (bench.paired; the idle condition has one run)
+ROUND_ROWS = {'loop over floor p50, each round (in order)': 'rt_latency_over_floor_p50_rounds',
+              'loop over floor p99, each round (in order)': 'rt_latency_over_floor_p99_rounds'}
+
+
+def round_cell(result: dict, prefix: str, suffix: str) -> str:
+    """A row of per-round figures of one condition; 'one run' if the condition has no rounds."""
+    values = result.get(prefix + suffix)
+    if not isinstance(values, list) or not values:
+        return 'one run'
+    return ', '.join(f'{value:.2f}' for value in values)
 
 
 def cell(result: dict, prefix: str, suffixes: tuple[str, ...], fmt: str) -> str:
@@ -51,6 +62,9 @@ def table(result: dict) -> str:
     lines = [source, '', '| | ' + ' | '.join(CONDITIONS) + ' |', '|---' * (len(CONDITIONS) + 1) + '|']
     for title, (suffixes, fmt) in ROWS.items():
         lines.append(f'| {title} | ' + ' | '.join(cell(result, prefix, suffixes, fmt)
+                                                  for prefix in CONDITIONS.values()) + ' |')
+    for title, suffix in ROUND_ROWS.items():
+        lines.append(f'| {title} | ' + ' | '.join(round_cell(result, prefix, suffix)
                                                   for prefix in CONDITIONS.values()) + ' |')
     return '\n'.join(lines)
 

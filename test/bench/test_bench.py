@@ -28,9 +28,13 @@ def test_sit_bench_quick_reports_every_key(tmp_path):
         assert math.isfinite(result[key]), key
     assert result['law_joint_us']['p50_spread'][0] <= result['law_joint_us']['p50_spread'][1]
     # each condition's floor and pair ran in it, the awake and loaded ones beside one busy process per CPU
+    # (the awake and loaded ones in paired rounds: bench.paired, 2 rounds under --quick)
     details = result['details']
-    for condition, runs in (('idle', ('floor', 'realtime_fast')), ('awake', ('awake_floor', 'realtime_awake')),
-                            ('loaded', ('loaded_floor', 'realtime_loaded'))):
-        for run in runs:
-            assert details[run]['condition'] == condition, run
-            assert details[run]['load_processes'] == (0 if condition == 'idle' else len(os.sched_getaffinity(0)))
+    runs = [('idle', details['floor']), ('idle', details['realtime_fast'])]
+    for condition in ('awake', 'loaded'):
+        assert len(details[f'{condition}_rounds']) == 2
+        assert len(result[f'{condition}_rt_latency_over_floor_p50_rounds']) == 2
+        runs += [(condition, r[run]) for r in details[f'{condition}_rounds'] for run in ('floor', 'pair')]
+    for condition, run in runs:
+        assert run['condition'] == condition
+        assert run['load_processes'] == (0 if condition == 'idle' else len(os.sched_getaffinity(0)))

@@ -4,8 +4,8 @@ import json
 
 import pytest
 
-from sit_controller.bench import conditions_table
-from sit_controller.bench.cli import LOOP_FIGURES
+from sit_controller.bench import conditions_table, paired
+from sit_controller.bench.cli import LOOP_FIGURES, PAIRED_CONDITIONS
 
 from ros_helpers import ROOT
 
@@ -29,11 +29,14 @@ def test_each_column_reads_its_condition_and_missing_figures_are_named():
 
 
 def test_every_figure_of_the_table_is_a_figure_sit_bench_reports():
-    reported = set(LOOP_FIGURES) | {f'{prefix}rt_latency_over_floor_{q}' for prefix in ('', 'awake_', 'loaded_')
-                                    for q in ('p50', 'p99')}
+    reported = (set(LOOP_FIGURES) | {f'rt_latency_over_floor_{q}' for q in ('p50', 'p99')}
+                | {f'{condition}_{suffix}' for condition in PAIRED_CONDITIONS for suffix in paired.FIGURES})
     wanted = {prefix + suffix for prefix in conditions_table.CONDITIONS.values()
               for suffixes, _ in conditions_table.ROWS.values() for suffix in suffixes}
     assert wanted <= reported, sorted(wanted - reported)
+    rounds = {f'{condition}_{suffix}' for condition in PAIRED_CONDITIONS
+              for suffix in conditions_table.ROUND_ROWS.values()}
+    assert rounds <= reported, sorted(rounds - reported)
 
 
 def test_update_replaces_only_the_marked_block(tmp_path):

@@ -1,0 +1,78 @@
+"""The floor and the fast pair in paired rounds, for sit-bench's awake and loaded conditions.
+
+This VM's speed drifts on the scale of a run: five consecutive identical floor/pair runs of 10 s
+(2026-12-18, awake) gave floor p50s of 164-232 us and loop-over-floor p50 ratios of 0.78-1.17,
+so a ratio of one floor run and one pair run a minute apart measures the drift as much as the
+pair. Each condition therefore runs `rounds` rounds, each a floor run then a pair run of
+1/rounds of the ticks, and its figures compare each pair run with the floor run just before it:
+
+    <c>_rt_latency_over_floor_pNN    the median over the rounds of (pair pNN / floor pNN) of the round
+                                     (its rounds, in order: <c>_rt_latency_over_floor_pNN_rounds)
+    <c>_floor_latency_us_pNN, <c>_rt_latency_us_pNN, <c>_node_path_us_pNN, <c>_node_tick_us_pNN
+                                     the median over the rounds of each run's percentile
+    <c>_floor_deadline_miss_fraction, <c>_rt_deadline_miss_fraction
+                                     every round's misses over every round's ticks
+    <c>_rt_rate_hz, <c>_controller_cpu_fraction   the median over the rounds
+"""
+from __future__ import annotations
+
+import math
+import statistics
+from pathlib import Path
+
+ROUNDS = 5
+# the keys of paired_figures, each after the condition's prefix
+FIGURES = (*(f'{what}_{q}' for q in ('p50', 'p99') for what in (
+               'floor_latency_us', 'rt_latency_us', 'rt_latency_over_floor', 'node_path_us', 'node_tick_us')),
+           'rt_latency_over_floor_p50_rounds', 'rt_latency_over_floor_p99_rounds', 'floor_deadline_miss_fraction',
+           'rt_deadline_miss_fraction', 'rt_rate_hz', 'controller_cpu_fraction', 'processes')
+
+
+def paired_runs(condition: str, rounds: int, ticks_s: float, work_dir: Path, domain_id: int,
+                prefix: tuple[str, ...]) -> list[dict]:
+    """`rounds` rounds of the floor then the fast pair in condition, ticks_s each: [{'floor', 'pair'}]."""
+    from sit_controller.bench.cli import realtime_loop
+    from sit_controller.bench.floor import measure as floor_measure
+    return [{'floor': floor_measure(ticks_s, work_dir / f'{condition}_floor_{k}', domain_id, prefix, condition,
+                                    label=f'floor, {condition} {k + 1}/{rounds}'),
+             'pair': realtime_loop('fast', ticks_s, work_dir / f'{condition}_{k}', domain_id, prefix, condition,
+                                   label=f'fast, {condition} {k + 1}/{rounds}')}
+            for k in range(rounds)]
+
+
+def _get(statistics_: dict | None, *path):
+    for key in path:
+        if not isinstance(statistics_, dict) or statistics_.get(key) is None:
+            return math.nan
+        statistics_ = statistics_[key]
+    return statistics_
+
+
+def _median(values: list[float]) -> float:
+    return statistics.median(values) if values and not any(math.isnan(v) for v in values) else math.nan
+
+
+def paired_figures(prefix: str, rounds: list[dict]) -> dict:
+    """The figures of one condition's rounds (module docstring), keyed `<prefix>...`."""
+    floors = [r['floor']['ping'] for r in rounds]
+    pairs = [r['pair']['bridge'] for r in rounds]
+    nodes = [r['pair']['controller'] for r in rounds]
+    figures: dict = {}
+    for q in ('p50', 'p99'):
+        floor = [_get(s, 'latency_us', q) for s in floors]
+        loop = [_get(s, 'latency_us', q) for s in pairs]
+        ratios = [a / b for a, b in zip(loop, floor, strict=True)]
+        figures[f'{prefix}floor_latency_us_{q}'] = _median(floor)
+        figures[f'{prefix}rt_latency_us_{q}'] = _median(loop)
+        figures[f'{prefix}rt_latency_over_floor_{q}'] = _median(ratios)
+        figures[f'{prefix}rt_latency_over_floor_{q}_rounds'] = ratios
+        for what in ('path', 'tick'):
+            figures[f'{prefix}node_{what}_us_{q}'] = _median([_get(n, f'node_{what}_us', q) for n in nodes])
+    for who, runs in (('floor', floors), ('rt', pairs)):
+        ticks = sum(s['ticks'] for s in runs)
+        figures[f'{prefix}{who}_deadline_miss_fraction'] = (sum(s['deadline_misses'] for s in runs) / ticks
+                                                            if ticks else math.nan)
+    figures[f'{prefix}rt_rate_hz'] = _median([s['command_rate_hz'] for s in pairs])
+    figures[f'{prefix}controller_cpu_fraction'] = _median([r['pair']['cpu_fraction']['controller'] for r in rounds])
+    figures[f'{prefix}processes'] = rounds[0]['pair']['load_processes']
+    return figures
