@@ -19,6 +19,9 @@ per-round percentile over 5 equal rounds where the figure is a latency). Every 1
                    and state taken -> tick done, telemetry published after the command included
                    (node tick); CPU time from /proc over the bridge's statistics window
     rt_latency_over_floor_p50/_p99   rt_latency_us_pNN / floor_latency_us_pNN
+    floor_answer_us_*, node_path_over_floor_answer_*
+                   the floor's answering end's state taken -> reply published, and the node path over it:
+                   what our work adds to the answering end, without the middleware's two transits
     awake_floor_*, awake_rt_*, awake_node_path_*, awake_rt_latency_over_floor_*
                    the floor and the same pair, each beside one busy process per core pinned to it
                    at SCHED_IDLE (bench.pair.Condition.AWAKE): it never takes time from the pair but
@@ -83,7 +86,9 @@ KEYS = ('law_joint_us_p50', 'law_joint_us_p99', 'law_task_us_p50', 'law_task_us_
         'awake_rt_latency_over_floor_p50', 'awake_rt_latency_over_floor_p99', 'awake_node_path_us_p50',
         'awake_node_path_us_p99', 'loaded_floor_latency_us_p50', 'loaded_floor_latency_us_p99',
         'loaded_floor_deadline_miss_fraction', 'loaded_rt_latency_over_floor_p50', 'loaded_rt_latency_over_floor_p99',
-        'node_tick_us_p50', 'awake_node_tick_us_p50')
+        'node_tick_us_p50', 'awake_node_tick_us_p50', 'floor_answer_us_p50', 'node_path_over_floor_answer_p50',
+        'awake_floor_answer_us_p50', 'awake_node_path_over_floor_answer_p50', 'awake_node_path_over_floor_answer_p99',
+        'loaded_node_path_over_floor_answer_p50')
 SPIN_BEFORE_STATE_US = 200.0      # the spin runs: both loops poll from 200 us before the state is due
 PAIRED_CONDITIONS = ('awake', 'loaded')    # measured in paired rounds of the floor and the pair (bench.paired)
 
@@ -189,6 +194,8 @@ def _node_figures(prefix: str, run: str) -> dict:
 # figure -> (run of loop_runs, path to it in that run's statistics); NaN where the run has none
 LOOP_FIGURES = {
     **_floor_figures('', 'floor'), **_node_figures('', 'realtime_fast'), **_loop_figures('', 'realtime_fast'),
+    'floor_answer_us_p50': ('floor', 'pong', 'answer_path_us', 'p50'),
+    'floor_answer_us_p99': ('floor', 'pong', 'answer_path_us', 'p99'),
     'rt_period_us_p99': ('realtime_fast', 'bridge', 'command_period_us', 'p99'),
     **_loop_figures('stock_', 'realtime_stock'),
     'stock_node_path_us_p50': ('realtime_stock', 'controller', 'node_path_us', 'p50'),
@@ -279,6 +286,7 @@ def loop_figures(runs: dict) -> dict:
     figures['speedup_latency_vs_stock'] = figures['stock_rt_latency_us_p50'] / figures['rt_latency_us_p50']
     for q in ('p50', 'p99'):
         figures[f'rt_latency_over_floor_{q}'] = figures[f'rt_latency_us_{q}'] / figures[f'floor_latency_us_{q}']
+        figures[f'node_path_over_floor_answer_{q}'] = figures[f'node_path_us_{q}'] / figures[f'floor_answer_us_{q}']
         figures[f'spin_rt_latency_over_floor_{q}'] = (figures[f'spin_rt_latency_us_{q}']
                                                       / figures[f'spin_floor_latency_us_{q}'])
     return figures

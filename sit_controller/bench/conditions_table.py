@@ -27,6 +27,10 @@ ROWS = {
     'loop over floor p50 / p99': (('rt_latency_over_floor_p50', 'rt_latency_over_floor_p99'), '{:.2f} / {:.2f}'),
     'node path p50 / p99 (us), state taken -> command published': (('node_path_us_p50', 'node_path_us_p99'),
                                                                    '{:.0f} / {:.0f}'),
+    "floor's answer p50 / p99 (us), state taken -> reply published": (('floor_answer_us_p50', 'floor_answer_us_p99'),
+                                                                      '{:.0f} / {:.0f}'),
+    "node path over the floor's answer p50 / p99": (('node_path_over_floor_answer_p50',
+                                                     'node_path_over_floor_answer_p99'), '{:.2f} / {:.2f}'),
     'node tick p50 / p99 (us), telemetry after the command included': (('node_tick_us_p50', 'node_tick_us_p99'),
                                                                        '{:.0f} / {:.0f}'),
 }

@@ -34,10 +34,11 @@ from sensor_msgs.msg import JointState
 from std_msgs.msg import Float64MultiArray
 
 from sim_bridge.bridge_node import QOS as BRIDGE_QOS
-from sim_bridge.loop_stats import LoopStatistics, wait_for_tick, write_results_json
+from sim_bridge.loop_stats import STATS_WARMUP_COMMANDS, LoopStatistics, wait_for_tick, write_results_json
 from sit_controller.models import HOME_Q, JOINT_NAMES
 from sit_controller.ros import cdr, node_main, processes, rt
 from sit_controller.ros.controller_node import COMMAND_QOS, STATE_QOS
+from sit_controller.stats import percentile_summary
 
 STATE_TOPIC = '/franka/joint_states'
 COMMAND_TOPIC = '/effort_controller/commands'
@@ -121,6 +122,8 @@ class FloorPong(Node):
         spin_before_us = self.declare_parameter('spin_before_state_us', 0.0).value   # the controller's parameter
         self.states = rt.PeriodicTake(self.waiter, DT_NS, round(spin_before_us * 1e3))
         self.reply = cdr.Float64ArrayEncoder(len(JOINT_NAMES)).to_bytes()
+        self.results_path = self.declare_parameter('results_path', '').value
+        self.answer_path = rt.SampleRing()    # state taken -> reply published (ns): the node path's counterpart
         self.stop_requested = False
 
     def request_stop(self) -> None:
@@ -129,12 +132,20 @@ class FloorPong(Node):
         self.waiter.wake()
 
     def run(self) -> None:
-        """Answer every state with the same command until stopped (the controller loop minus the law)."""
+        """Answer every state with the same command until stopped (the controller loop minus the law),
+        timing each answer as the controller's transport times its node path; then write results_path."""
         rt.tune_process()
-        states, publish, reply = self.states, self.command_pub.publish, self.reply
+        states, publish, reply, clock, answer_path = (self.states, self.command_pub.publish, self.reply,
+                                                      time.perf_counter_ns, self.answer_path)
         while not self.stop_requested and self.context.ok():
             if states.next(500_000_000) is not None:
+                taken_ns = clock()
                 publish(reply)
+                answer_path.add(clock() - taken_ns)
+        if self.results_path:
+            values = answer_path.values()[STATS_WARMUP_COMMANDS:] / 1e3     # from the ping's window on
+            write_results_json(Path(self.results_path),
+                               {'answer_path_us': percentile_summary(values) if values.size else None})
 
 
 def commands(duration_s: float, results_path: Path, launch_prefix: tuple[str, ...] = (),
@@ -142,7 +153,8 @@ def commands(duration_s: float, results_path: Path, launch_prefix: tuple[str, ..
     """argv of the two ends (pong, ping) under launch_prefix."""
     module = [*launch_prefix, sys.executable, '-m', 'sit_controller.bench.floor']
     return {'pong': [*module, '--role', 'pong', '--ros-args',
-                     '-p', f'spin_before_state_us:={float(spin_before_state_us)}'],
+                     '-p', f'spin_before_state_us:={float(spin_before_state_us)}',
+                     '-p', f'results_path:={results_path.with_name("pong_results.json")}'],
             'ping': [*module, '--role', 'ping', '--ros-args', '-p', f'duration_s:={float(duration_s)}',
                      '-p', f'results_path:={results_path}']}
 
@@ -150,12 +162,13 @@ def commands(duration_s: float, results_path: Path, launch_prefix: tuple[str, ..
 def measure(duration_s: float, work_dir: Path, domain_id: int, launch_prefix: tuple[str, ...] = (),
             condition: str = 'idle', label: str = 'floor', spin_before_state_us: float = 0.0) -> dict:
     """The floor over duration_s of ticks in `condition` (bench.pair.Condition): {'ping': statistics,
-    'pong': {}, 'cpu_fraction', ...}."""
+    'pong': {'answer_path_us': state taken -> reply published}, 'cpu_fraction', ...}."""
     from sit_controller.bench.pair import Condition, run_pair
     results = work_dir / 'ping_results.json'
     argv = commands(duration_s, results, launch_prefix, spin_before_state_us)
     return run_pair(label, ('pong', argv['pong']), ('ping', argv['ping']), results, duration_s, work_dir,
-                    processes.ros_environment(domain_id), Condition(condition))
+                    processes.ros_environment(domain_id), Condition(condition),
+                    answering_results=results.with_name('pong_results.json'))
 
 
 def main(argv: list[str] | None = None) -> int:

@@ -10,6 +10,12 @@ pair. Each condition therefore runs `rounds` rounds, each a floor run then a pai
                                      (its rounds, in order: <c>_rt_latency_over_floor_pNN_rounds)
     <c>_floor_latency_us_pNN, <c>_rt_latency_us_pNN, <c>_node_path_us_pNN, <c>_node_tick_us_pNN
                                      the median over the rounds of each run's percentile
+    <c>_floor_answer_us_pNN          the median over the rounds of the floor's answering end's state taken
+                                     -> reply published (the node path's counterpart: the take and the
+                                     publish, none of our work)
+    <c>_node_path_over_floor_answer_pNN   the median over the rounds of (node path pNN / floor answer
+                                     pNN) of the round: what our work adds to the answering end alone,
+                                     without the two middleware transits and their noise
     <c>_floor_deadline_miss_fraction, <c>_rt_deadline_miss_fraction
                                      every round's misses over every round's ticks
     <c>_rt_rate_hz, <c>_controller_cpu_fraction   the median over the rounds
@@ -23,7 +29,8 @@ from pathlib import Path
 ROUNDS = 5
 # the keys of paired_figures, each after the condition's prefix
 FIGURES = (*(f'{what}_{q}' for q in ('p50', 'p99') for what in (
-               'floor_latency_us', 'rt_latency_us', 'rt_latency_over_floor', 'node_path_us', 'node_tick_us')),
+               'floor_latency_us', 'rt_latency_us', 'rt_latency_over_floor', 'node_path_us', 'node_tick_us',
+               'floor_answer_us', 'node_path_over_floor_answer')),
            'rt_latency_over_floor_p50_rounds', 'rt_latency_over_floor_p99_rounds', 'floor_deadline_miss_fraction',
            'rt_deadline_miss_fraction', 'rt_rate_hz', 'controller_cpu_fraction', 'processes')
 
@@ -68,6 +75,11 @@ def paired_figures(prefix: str, rounds: list[dict]) -> dict:
         figures[f'{prefix}rt_latency_over_floor_{q}_rounds'] = ratios
         for what in ('path', 'tick'):
             figures[f'{prefix}node_{what}_us_{q}'] = _median([_get(n, f'node_{what}_us', q) for n in nodes])
+        answer = [_get(r['floor'].get('pong'), 'answer_path_us', q) for r in rounds]
+        node_path = [_get(n, 'node_path_us', q) for n in nodes]
+        figures[f'{prefix}floor_answer_us_{q}'] = _median(answer)
+        figures[f'{prefix}node_path_over_floor_answer_{q}'] = _median(
+            [a / b for a, b in zip(node_path, answer, strict=True)])
     for who, runs in (('floor', floors), ('rt', pairs)):
         ticks = sum(s['ticks'] for s in runs)
         figures[f'{prefix}{who}_deadline_miss_fraction'] = (sum(s['deadline_misses'] for s in runs) / ticks

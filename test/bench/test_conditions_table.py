@@ -29,7 +29,8 @@ def test_each_column_reads_its_condition_and_missing_figures_are_named():
 
 
 def test_every_figure_of_the_table_is_a_figure_sit_bench_reports():
-    reported = (set(LOOP_FIGURES) | {f'rt_latency_over_floor_{q}' for q in ('p50', 'p99')}
+    reported = (set(LOOP_FIGURES) | {f'{ratio}_{q}' for q in ('p50', 'p99')
+                                     for ratio in ('rt_latency_over_floor', 'node_path_over_floor_answer')}
                 | {f'{condition}_{suffix}' for condition in PAIRED_CONDITIONS for suffix in paired.FIGURES})
     wanted = {prefix + suffix for prefix in conditions_table.CONDITIONS.values()
               for suffixes, _ in conditions_table.ROWS.values() for suffix in suffixes}

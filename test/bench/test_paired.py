@@ -16,7 +16,8 @@ def stats(p50: float, p99: float, misses: int, ticks: int) -> dict:
 def rounds(speeds, loop_over_floor, ticks=(12_000, 3_000, 12_000)):
     """One round per machine speed: the floor's latencies scale with it, the pair's are its round's
     loop_over_floor times the floor's."""
-    return [{'floor': {'ping': stats(150.0 * s, 400.0 * s, 1, n)},
+    return [{'floor': {'ping': stats(150.0 * s, 400.0 * s, 1, n),
+                       'pong': {'answer_path_us': {'p50': 25.0 * s, 'p99': 60.0 * s}}},
              'pair': {'bridge': stats(150.0 * s * r, 400.0 * s * r, 3, n),
                       'controller': {'node_path_us': {'p50': 30.0 * s, 'p99': 90.0 * s},
                                      'node_tick_us': {'p50': 60.0 * s, 'p99': 150.0 * s}},
@@ -33,6 +34,8 @@ def test_the_ratio_is_each_round_against_its_own_floor_whatever_the_drift():
     assert figures['awake_rt_latency_us_p50'] / figures['awake_floor_latency_us_p50'] == pytest.approx(1.30)
     assert figures['awake_floor_latency_us_p50'] == pytest.approx(150.0)
     assert figures['awake_node_path_us_p99'] == pytest.approx(90.0)
+    assert figures['awake_node_path_over_floor_answer_p50'] == pytest.approx(30.0 / 25.0)
+    assert figures['awake_floor_answer_us_p99'] == pytest.approx(60.0)
 
 
 def test_misses_are_pooled_over_the_ticks_of_every_round():
