@@ -25,17 +25,19 @@ pytestmark = pytest.mark.ros          # starts ROS processes / contexts (make te
 TELEMETRY = '/sit_controller/telemetry'
 
 
-def run_logged_loop(ros_domain, bag, sim_time_s: float):
-    """Bridge (lockstep, sim_time_s) + controller logging to `bag`; returns the controller process
-    once the run is over: the bridge steps sim_time_s / 1 ms times, so the controller answers
-    exactly that many states. Over = the bridge's diagnostics say `finished` (its counted steps are
-    done), not a quiet second of telemetry that a slow machine can produce mid-run."""
+def run_logged_loop(ros_domain, bag, sim_time_s: float, results=None):
+    """Bridge (lockstep, sim_time_s) + controller logging to `bag` (and writing its counts to `results`
+    at exit, if given); returns the controller process once the run is over: the bridge steps
+    sim_time_s / 1 ms times, so the controller answers exactly that many states. Over = the bridge's
+    diagnostics say `finished` (its counted steps are done), not a quiet second of telemetry that a
+    slow machine can produce mid-run."""
     _, start, probe = ros_domain
     probe.collect(Float64MultiArray, TELEMETRY)             # matched below: the controller is up
     diagnostics = probe.collect(DiagnosticArray, '/diagnostics')
+    results_args = [] if results is None else ['-p', f'results_path:={results}']
     controller = start('sit_controller.ros.controller_node',
                        ['--params-file', str(CONTROLLER_PARAMS), '-p', 'use_sim_time:=true',
-                        '-p', 'log.enabled:=true', '-p', f'log.path:={bag}'], 'controller')
+                        '-p', 'log.enabled:=true', '-p', f'log.path:={bag}', *results_args], 'controller')
     # the probe must be matched before the (2-3 s) run starts: the bridge waits for the controller only
     assert wait_for(lambda: probe.matched(TELEMETRY), 60.0), controller.log()
     start('sim_bridge.bridge_node', ['-p', 'mode:=lockstep', '-p', f'duration_s:={sim_time_s}'], 'bridge')
@@ -57,13 +59,16 @@ def mcap_counts(bag) -> dict:
 
 @pytest.mark.parametrize('signum', [signal.SIGINT, signal.SIGTERM])
 def test_signal_finalizes_the_node_bag_and_replay_is_exact(ros_domain, tmp_path, signum):
-    bag = tmp_path / 'run'
-    controller = run_logged_loop(ros_domain, bag, 2.0)
+    bag, results = tmp_path / 'run', tmp_path / 'results.json'
+    controller = run_logged_loop(ros_domain, bag, 2.0, results)
     controller.signal(signum)
     assert controller.wait(30) == 0, controller.log()
-    counts = mcap_counts(bag)
-    assert counts[TELEMETRY] == 2000                                   # every tick is in the bag,
-    assert counts['/effort_controller/commands'] == 2000 + 1          # and every command: + the shutdown zero
+    counts, node = mcap_counts(bag), json.loads(results.read_text())['counts']
+    assert counts[TELEMETRY] == node['ticks'] == 2000                 # every tick is in the bag,
+    # and every command: one per tick, and each zero the node counted (the shutdown's; a stale gap's on a
+    # machine loaded enough to stall the bridge that long: the node's answer to it, not a lost message)
+    assert node['zero_commands'] >= 1
+    assert counts['/effort_controller/commands'] == node['ticks'] + node['zero_commands'], node
     assert counts['/sit_controller/parameters'] >= 1
     result = offline_replay(bag, tmp_path / 'replay')       # recorded parameters, no params file
     assert result['ticks_compared'] == 2000 and result['max_abs_diff_nm'] == 0.0
