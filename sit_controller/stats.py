@@ -1,6 +1,8 @@
 """Latency statistics with the machine noise visible: percentiles per round, then median and spread."""
 from __future__ import annotations
 
+import math
+
 import numpy as np
 
 
@@ -22,3 +24,12 @@ def percentile_summary(samples_us: np.ndarray, rounds: int = 5) -> dict:
         'p50_spread': [min(p50_rounds), max(p50_rounds)],
         'p99_spread': [min(p99_rounds), max(p99_rounds)],
     }
+
+
+def figure_at(results: dict | None, *path) -> float:
+    """results[path[0]][path[1]]... of a benchmark's nested results; NaN where any step is missing."""
+    for key in path:
+        if not isinstance(results, dict) or results.get(key) is None:
+            return math.nan
+        results = results[key]
+    return results

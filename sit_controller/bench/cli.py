@@ -70,6 +70,7 @@ from sit_controller.bench.paired import paired_runs
 from sit_controller.paths import config_dir
 from sit_controller.ros import processes
 from sit_controller.ros.threads import ROBOT_PC_FIFO_PRIORITY, realtime_launch_prefix
+from sit_controller.stats import figure_at
 
 CONFIG = config_dir()
 KEYS = ('law_joint_us_p50', 'law_joint_us_p99', 'law_task_us_p50', 'law_task_us_p99', 'node_path_us_p50',
@@ -159,14 +160,6 @@ def lockstep_figures(duration_s: float, work_dir: Path, domain_id: int) -> dict:
     return {'lockstep_rtf': loop_rtf, 'lockstep_rtf_end_to_end': extras['real_time_factor'],
             'lockstep_sim_s': scenario.duration_s, 'lockstep_wall_s': wall_s,
             'lockstep_misses': extras['lockstep_misses'], 'lockstep_latency_us': loop['latency_us']}
-
-
-def _value(d: dict | None, *path, default=math.nan):
-    for key in path:
-        if not isinstance(d, dict) or d.get(key) is None:
-            return default
-        d = d[key]
-    return d
 
 
 def _floor_figures(prefix: str, run: str) -> dict:
@@ -279,7 +272,7 @@ def loop_figures(runs: dict) -> dict:
     """The headline figures of the loop runs (LOOP_FIGURES, CPU_FIGURES) and their ratios: the fast
     path's speed-up over stock, and the node pair's latency over the floor's of the same condition
     (idle, awake, loaded; sleeping, and spinning)."""
-    figures = {key: _value(runs.get(run), *path) for key, (run, *path) in LOOP_FIGURES.items()}
+    figures = {key: figure_at(runs.get(run), *path) for key, (run, *path) in LOOP_FIGURES.items()}
     figures.update({key: runs[run]['cpu_fraction'][process] for key, (run, process) in CPU_FIGURES.items()})
     for condition in PAIRED_CONDITIONS:
         figures.update(paired.paired_figures(f'{condition}_', runs[f'{condition}_rounds']))

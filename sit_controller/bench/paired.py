@@ -26,6 +26,8 @@ import math
 import statistics
 from pathlib import Path
 
+from sit_controller.stats import figure_at
+
 ROUNDS = 5
 # the keys of paired_figures, each after the condition's prefix
 FIGURES = (*(f'{what}_{q}' for q in ('p50', 'p99') for what in (
@@ -47,14 +49,6 @@ def paired_runs(condition: str, rounds: int, ticks_s: float, work_dir: Path, dom
             for k in range(rounds)]
 
 
-def _get(statistics_: dict | None, *path):
-    for key in path:
-        if not isinstance(statistics_, dict) or statistics_.get(key) is None:
-            return math.nan
-        statistics_ = statistics_[key]
-    return statistics_
-
-
 def _median(values: list[float]) -> float:
     return statistics.median(values) if values and not any(math.isnan(v) for v in values) else math.nan
 
@@ -66,17 +60,17 @@ def paired_figures(prefix: str, rounds: list[dict]) -> dict:
     nodes = [r['pair']['controller'] for r in rounds]
     figures: dict = {}
     for q in ('p50', 'p99'):
-        floor = [_get(s, 'latency_us', q) for s in floors]
-        loop = [_get(s, 'latency_us', q) for s in pairs]
+        floor = [figure_at(s, 'latency_us', q) for s in floors]
+        loop = [figure_at(s, 'latency_us', q) for s in pairs]
         ratios = [a / b for a, b in zip(loop, floor, strict=True)]
         figures[f'{prefix}floor_latency_us_{q}'] = _median(floor)
         figures[f'{prefix}rt_latency_us_{q}'] = _median(loop)
         figures[f'{prefix}rt_latency_over_floor_{q}'] = _median(ratios)
         figures[f'{prefix}rt_latency_over_floor_{q}_rounds'] = ratios
         for what in ('path', 'tick'):
-            figures[f'{prefix}node_{what}_us_{q}'] = _median([_get(n, f'node_{what}_us', q) for n in nodes])
-        answer = [_get(r['floor'].get('pong'), 'answer_path_us', q) for r in rounds]
-        node_path = [_get(n, 'node_path_us', q) for n in nodes]
+            figures[f'{prefix}node_{what}_us_{q}'] = _median([figure_at(n, f'node_{what}_us', q) for n in nodes])
+        answer = [figure_at(r['floor'].get('pong'), 'answer_path_us', q) for r in rounds]
+        node_path = [figure_at(n, 'node_path_us', q) for n in nodes]
         figures[f'{prefix}floor_answer_us_{q}'] = _median(answer)
         figures[f'{prefix}node_path_over_floor_answer_{q}'] = _median(
             [a / b for a, b in zip(node_path, answer, strict=True)])
