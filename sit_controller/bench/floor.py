@@ -34,7 +34,7 @@ from sensor_msgs.msg import JointState
 from std_msgs.msg import Float64MultiArray
 
 from sim_bridge.bridge_node import QOS as BRIDGE_QOS
-from sim_bridge.loop_stats import STATS_WARMUP_COMMANDS, LoopStatistics, wait_for_tick, write_results_json
+from sim_bridge.loop_stats import LoopStatistics, wait_for_tick, write_results_json
 from sit_controller.models import HOME_Q, JOINT_NAMES
 from sit_controller.ros import cdr, node_main, processes, rt
 from sit_controller.ros.controller_node import COMMAND_QOS, STATE_QOS
@@ -143,7 +143,7 @@ class FloorPong(Node):
                 publish(reply)
                 answer_path.add(clock() - taken_ns)
         if self.results_path:
-            values = answer_path.values()[STATS_WARMUP_COMMANDS:] / 1e3     # from the ping's window on
+            values = answer_path.values() / 1e3     # every answer, as Transport.write_results the node path
             write_results_json(Path(self.results_path),
                                {'answer_path_us': percentile_summary(values) if values.size else None})
 
