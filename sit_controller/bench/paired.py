@@ -67,10 +67,10 @@ def paired_figures(prefix: str, rounds: list[dict]) -> dict:
         figures[f'{prefix}rt_latency_us_{q}'] = _median(loop)
         figures[f'{prefix}rt_latency_over_floor_{q}'] = _median(ratios)
         figures[f'{prefix}rt_latency_over_floor_{q}_rounds'] = ratios
-        for what in ('path', 'tick'):
-            figures[f'{prefix}node_{what}_us_{q}'] = _median([figure_at(n, f'node_{what}_us', q) for n in nodes])
-        answer = [figure_at(r['floor'].get('pong'), 'answer_path_us', q) for r in rounds]
         node_path = [figure_at(n, 'node_path_us', q) for n in nodes]
+        answer = [figure_at(r['floor'].get('pong'), 'answer_path_us', q) for r in rounds]
+        figures[f'{prefix}node_path_us_{q}'] = _median(node_path)
+        figures[f'{prefix}node_tick_us_{q}'] = _median([figure_at(n, 'node_tick_us', q) for n in nodes])
         figures[f'{prefix}floor_answer_us_{q}'] = _median(answer)
         figures[f'{prefix}node_path_over_floor_answer_{q}'] = _median(
             [a / b for a, b in zip(node_path, answer, strict=True)])
