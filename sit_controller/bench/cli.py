@@ -25,8 +25,9 @@ per-round percentile over 5 equal rounds where the figure is a latency). Every 1
     awake_floor_*, awake_rt_*, awake_node_path_*, awake_rt_latency_over_floor_*
                    the floor and the same pair, each beside one busy process per core pinned to it
                    at SCHED_IDLE (bench.pair.Condition.AWAKE): it never takes time from the pair but
-                   keeps every core from idling, as a robot PC set up for real time does; in 5 rounds
-                   of a floor run then a pair run, each ratio a median of the rounds' (bench.paired)
+                   keeps every core from idling, as a robot PC set up for real time does; in 8 rounds
+                   of a floor run and a pair run (in alternating order), each ratio a median of the
+                   rounds' (bench.paired)
     loaded_floor_*, loaded_rt_*, loaded_rt_latency_over_floor_*
                    the same, each beside one CPU-bound SCHED_OTHER process per core (a camera, a
                    planner on the robot PC)

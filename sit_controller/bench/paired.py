@@ -3,8 +3,11 @@
 This VM's speed drifts on the scale of a run: five consecutive identical floor/pair runs of 10 s
 (2026-12-18, awake) gave floor p50s of 164-232 us and loop-over-floor p50 ratios of 0.78-1.17,
 so a ratio of one floor run and one pair run a minute apart measures the drift as much as the
-pair. Each condition therefore runs `rounds` rounds, each a floor run then a pair run of
-1/rounds of the ticks, and its figures compare each pair run with the floor run just before it:
+pair. Each condition therefore runs `rounds` rounds, each a floor run and a pair run of 1/rounds
+of the ticks, in alternating order (floor first in even rounds, pair first in odd ones: a drift
+that slows every later run raises the ratio of the one kind of round as much as it lowers the
+other's, and an even number of rounds has as many of each), and its figures compare each pair run
+with the floor run of its own round:
 
     <c>_rt_latency_over_floor_pNN    the median over the rounds of (pair pNN / floor pNN) of the round
                                      (its rounds, in order: <c>_rt_latency_over_floor_pNN_rounds)
@@ -28,7 +31,7 @@ from pathlib import Path
 
 from sit_controller.stats import figure_at
 
-ROUNDS = 5
+ROUNDS = 8                     # even: as many rounds with the floor first as with the pair first
 # the keys of paired_figures, each after the condition's prefix
 FIGURES = (*(f'{what}_{q}' for q in ('p50', 'p99') for what in (
                'floor_latency_us', 'rt_latency_us', 'rt_latency_over_floor', 'node_path_us', 'node_tick_us',
@@ -37,16 +40,22 @@ FIGURES = (*(f'{what}_{q}' for q in ('p50', 'p99') for what in (
            'rt_deadline_miss_fraction', 'rt_rate_hz', 'controller_cpu_fraction', 'processes')
 
 
+def round_order(k: int) -> tuple[str, str]:
+    """The runs of round k in the order they run: ('floor', 'pair') in even rounds, reversed in odd ones."""
+    return ('floor', 'pair') if k % 2 == 0 else ('pair', 'floor')
+
+
 def paired_runs(condition: str, rounds: int, ticks_s: float, work_dir: Path, domain_id: int,
                 prefix: tuple[str, ...]) -> list[dict]:
-    """`rounds` rounds of the floor then the fast pair in condition, ticks_s each: [{'floor', 'pair'}]."""
+    """`rounds` rounds of the floor and the fast pair in condition (round_order), ticks_s each:
+    [{'floor', 'pair'}]."""
     from sit_controller.bench.cli import realtime_loop
     from sit_controller.bench.floor import measure as floor_measure
-    return [{'floor': floor_measure(ticks_s, work_dir / f'{condition}_floor_{k}', domain_id, prefix, condition,
-                                    label=f'floor, {condition} {k + 1}/{rounds}'),
-             'pair': realtime_loop('fast', ticks_s, work_dir / f'{condition}_{k}', domain_id, prefix, condition,
-                                   label=f'fast, {condition} {k + 1}/{rounds}')}
-            for k in range(rounds)]
+    runs = {'floor': lambda k: floor_measure(ticks_s, work_dir / f'{condition}_floor_{k}', domain_id, prefix,
+                                             condition, label=f'floor, {condition} {k + 1}/{rounds}'),
+            'pair': lambda k: realtime_loop('fast', ticks_s, work_dir / f'{condition}_{k}', domain_id, prefix,
+                                            condition, label=f'fast, {condition} {k + 1}/{rounds}')}
+    return [{kind: runs[kind](k) for kind in round_order(k)} for k in range(rounds)]
 
 
 def _median(values: list[float]) -> float:

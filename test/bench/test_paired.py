@@ -49,3 +49,25 @@ def test_the_figures_are_the_keys_it_names_and_a_missing_run_figure_is_nan():
     assert set(paired.paired_figures('awake_', runs)) == {f'awake_{suffix}' for suffix in paired.FIGURES}
     runs[1]['pair']['controller'] = {}                      # a controller that wrote no node path
     assert math.isnan(paired.paired_figures('awake_', runs)['awake_node_path_us_p50'])
+
+
+def test_alternating_rounds_cancel_a_drift_that_slows_every_later_run():
+    """Runs in round_order on a machine 3 % slower at each run: a floor-first round reads the pair
+    3 % slow, a pair-first one 3 % fast, and over an even number of rounds the median,
+    r (d + 1/d) / 2, is within 0.05 % of the true ratio r (floor first in every round: 3 % off)."""
+    true_ratio, drift = 1.10, 1.03
+    assert paired.ROUNDS % 2 == 0
+    assert [paired.round_order(k) for k in range(3)] == [('floor', 'pair'), ('pair', 'floor'), ('floor', 'pair')]
+    slowdown = iter(drift ** i for i in range(2 * paired.ROUNDS))
+    runs = [{kind: next(slowdown) for kind in paired.round_order(k)} for k in range(paired.ROUNDS)]
+    rounds_ = [{'floor': {'ping': stats(150.0 * run['floor'], 400.0 * run['floor'], 0, 1000),
+                          'pong': {'answer_path_us': {'p50': 25.0, 'p99': 60.0}}},
+                'pair': {'bridge': stats(150.0 * true_ratio * run['pair'], 400.0 * true_ratio * run['pair'], 0, 1000),
+                         'controller': {'node_path_us': {'p50': 30.0, 'p99': 90.0},
+                                        'node_tick_us': {'p50': 60.0, 'p99': 150.0}},
+                         'cpu_fraction': {'controller': 0.3}, 'load_processes': 2}} for run in runs]
+    figures = paired.paired_figures('awake_', rounds_)
+    assert figures['awake_rt_latency_over_floor_p50_rounds'] == pytest.approx(
+        [true_ratio * drift, true_ratio / drift] * (paired.ROUNDS // 2))
+    assert figures['awake_rt_latency_over_floor_p50'] == pytest.approx(true_ratio, rel=5e-4)
+    assert figures['awake_rt_latency_over_floor_p99'] == pytest.approx(true_ratio, rel=5e-4)
