@@ -31,6 +31,8 @@ from typing import NamedTuple
 
 import numpy as np
 
+from sit_controller.core.joint_vectors import all_finite, any_nonzero, extend_envelope
+
 
 class ControllerState(str, Enum):
     """controller_manager's state of the forwarder."""
@@ -113,7 +115,7 @@ class Forwarder:
         self.ticks_since_nonzero_command = 0
         self.drift_since_nonzero_command_rad = 0.0
         self._q_nonzero_command_rad = q0      # q where the last non-zero command began (at start: q0)
-        self._drift_rad = np.zeros(q0.size)
+        self._no_velocity = np.zeros(q0.size)   # tick() without a velocity: the speeds stay as they are
         self.q_min_since_nonzero_command_rad = q0.copy()
         self.q_max_since_nonzero_command_rad = q0.copy()
         self.speed_max_since_nonzero_command_rad_s = np.zeros(q0.size)
@@ -144,7 +146,7 @@ class Forwarder:
             return CommandVerdict.REJECTED_INACTIVE
         if values is None or len(values) != self._held_nm.size:
             return CommandVerdict.REJECTED_WRONG_SIZE
-        if not np.isfinite(values).all():
+        if not all_finite(np.asarray(values, dtype=float)):
             return CommandVerdict.DROPPED_NON_FINITE
         if self.stopped:
             return CommandVerdict.REJECTED_WHILE_STOPPED
@@ -173,7 +175,7 @@ class Forwarder:
 
     def _count_held(self, new_command: bool, position_rad: np.ndarray, velocity_rad_s) -> None:
         """held_nonzero_ticks and the drift since the last new non-zero command (module docstring)."""
-        nonzero = bool(self._held_nm.any())
+        nonzero = any_nonzero(self._held_nm)
         if new_command or not nonzero:
             if self.held_nonzero_ticks:
                 self.held_nonzero_ticks_last = self.held_nonzero_ticks
@@ -190,15 +192,10 @@ class Forwarder:
             self.drift_since_nonzero_command_rad = 0.0
             return
         self.ticks_since_nonzero_command += 1
-        np.minimum(self.q_min_since_nonzero_command_rad, position_rad, out=self.q_min_since_nonzero_command_rad)
-        np.maximum(self.q_max_since_nonzero_command_rad, position_rad, out=self.q_max_since_nonzero_command_rad)
-        drift = self._drift_rad
-        if velocity_rad_s is not None:
-            speed = self.speed_max_since_nonzero_command_rad_s
-            np.maximum(speed, np.abs(velocity_rad_s, out=drift), out=speed)
-        np.subtract(position_rad, self._q_nonzero_command_rad, out=drift)
-        self.drift_since_nonzero_command_rad = max(self.drift_since_nonzero_command_rad,
-                                                   float(np.abs(drift, out=drift).max()))
+        drift = extend_envelope(position_rad, self._no_velocity if velocity_rad_s is None else velocity_rad_s,
+                                self._q_nonzero_command_rad, self.q_min_since_nonzero_command_rad,
+                                self.q_max_since_nonzero_command_rad, self.speed_max_since_nonzero_command_rad_s)
+        self.drift_since_nonzero_command_rad = max(self.drift_since_nonzero_command_rad, drift)
 
     def reflex(self, error: RobotError) -> bool:
         """The robot stops for `error`: zero held, commands refused until recover(). False (nothing

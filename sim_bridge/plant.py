@@ -31,6 +31,7 @@ from sim_bridge.model import (
     build_model,
     place_load_below_flange,
 )
+from sit_controller.core.joint_vectors import all_finite
 from sit_controller.core.saturation import InputLimiter
 from sit_controller.models import DTAU_MAX_NM_S, FLANGE_SITE_NAME, HOME_Q, JOINT_NAMES, TAU_MAX_NM
 
@@ -165,7 +166,7 @@ class Fr3Plant:
         command = np.asarray(tau_cmd_nm, dtype=float)
         if command.shape != (len(JOINT_NAMES),):
             raise ValueError(f"expected {len(JOINT_NAMES)} torques, got shape {command.shape}")
-        if not np.isfinite(command).all():
+        if not all_finite(command):
             raise ValueError(f"non-finite torque command {command.tolist()}")
         if self._hold_q_rad is not None:             # stopped: the robot's hold replaces the command
             applied_nm = self._hold_torque_nm()

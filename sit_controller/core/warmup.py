@@ -15,6 +15,7 @@ from pathlib import Path
 import numpy as np
 
 from sit_controller.core.config import ControllerConfig
+from sit_controller.core.joint_vectors import all_finite, any_nonzero, extend_envelope
 from sit_controller.core.law import SitController
 from sit_controller.core.params_file import read_node_parameters
 from sit_controller.core.saturation import InputLimiter
@@ -30,6 +31,8 @@ def warm_up(params_files=DEFAULT_FILES) -> float:
     for path in params_files:
         SitController(ControllerConfig.from_parameters(read_node_parameters(path))).warm_up()
     InputLimiter(np.ones(1), np.ones(1), 1e-3).apply(np.zeros(1))     # the plant's limiter
+    vector = np.zeros(1)                                               # the bridge's forwarder and plant
+    all_finite(vector), any_nonzero(vector), extend_envelope(vector, vector, vector, vector, vector, vector)
     return time.monotonic() - started
 
 
