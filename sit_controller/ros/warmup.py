@@ -1,0 +1,50 @@
+"""python -m sit_controller.ros.warmup [PARAMS_FILE ...]: compile the controller node's own kernels now.
+
+The node compiles, at construction, the fast path's compiled entries (`ros.raw_state.RawStateJudge`:
+gather_known_state; `ros.good_path.GoodPath`: good_path_tick) beside the core's (`core.warmup`). A
+first start after an install or an edit of a kernel source would compile them for seconds (8 s on
+this project's VM) before its first command; `make` runs this after `core.warmup` so that it loads
+them from numba's cache. Default: the shipped joint- and task-space parameter files (`core.warmup`).
+"""
+from __future__ import annotations
+
+import sys
+import time
+from pathlib import Path
+
+from sit_controller.core.config import ControllerConfig
+from sit_controller.core.law import SitController
+from sit_controller.core.params_file import read_node_parameters
+from sit_controller.core.warmup import DEFAULT_FILES
+from sit_controller.ros import cdr
+from sit_controller.ros.good_path import GoodPath
+from sit_controller.ros.raw_state import RawStateJudge
+from sit_controller.ros.state_input import StateInput
+
+
+def warm_up(params_files=DEFAULT_FILES) -> float:
+    """Build the fast path's judgement and good path as the node does for each parameter file (which
+    compiles or loads their entries); returns the seconds taken."""
+    started = time.monotonic()
+    for path in params_files:
+        config = ControllerConfig.from_parameters(read_node_parameters(path))
+        lim = config.limits
+        state_input = StateInput(config.joint_names, lim.q_min_rad, lim.q_max_rad, lim.dq_max_rad_s, max_gap_s=1.0)
+        controller = SitController(config)
+        controller.bind_state_buffers(state_input.q, state_input.dq)
+        judge = RawStateJudge()
+        judge.judge(cdr.JointStateEncoder(config.joint_names).to_bytes(), state_input)   # its entry for these buffers
+        if controller.joint_tick_inputs() is not None:
+            GoodPath(judge, state_input, controller, cdr.Float64ArrayEncoder(len(config.joint_names)).data)
+    return time.monotonic() - started
+
+
+def main(argv: list[str] | None = None) -> int:
+    """Compile and load the node's kernels for the given parameter files (default: the shipped ones); returns 0."""
+    files = [Path(a) for a in (sys.argv[1:] if argv is None else argv)] or list(DEFAULT_FILES)
+    print(f'controller node kernels ready in {warm_up(files):.1f} s')
+    return 0
+
+
+if __name__ == '__main__':
+    sys.exit(main())
