@@ -32,7 +32,9 @@ def warm_up(params_files=DEFAULT_FILES) -> float:
         SitController(ControllerConfig.from_parameters(read_node_parameters(path))).warm_up()
     InputLimiter(np.ones(1), np.ones(1), 1e-3).apply(np.zeros(1))     # the plant's limiter
     vector = np.zeros(1)                                               # the bridge's forwarder and plant
-    all_finite(vector), any_nonzero(vector), extend_envelope(vector, vector, vector, vector, vector, vector)
+    all_finite(vector)
+    any_nonzero(vector)
+    extend_envelope(vector, vector, vector, vector, vector, vector)
     return time.monotonic() - started
 
 
