@@ -60,12 +60,9 @@ def test_alternating_rounds_cancel_a_drift_that_slows_every_later_run():
     assert [paired.round_order(k) for k in range(3)] == [('floor', 'pair'), ('pair', 'floor'), ('floor', 'pair')]
     slowdown = iter(drift ** i for i in range(2 * paired.ROUNDS))
     runs = [{kind: next(slowdown) for kind in paired.round_order(k)} for k in range(paired.ROUNDS)]
-    rounds_ = [{'floor': {'ping': stats(150.0 * run['floor'], 400.0 * run['floor'], 0, 1000),
-                          'pong': {'answer_path_us': {'p50': 25.0, 'p99': 60.0}}},
-                'pair': {'bridge': stats(150.0 * true_ratio * run['pair'], 400.0 * true_ratio * run['pair'], 0, 1000),
-                         'controller': {'node_path_us': {'p50': 30.0, 'p99': 90.0},
-                                        'node_tick_us': {'p50': 60.0, 'p99': 150.0}},
-                         'cpu_fraction': {'controller': 0.3}, 'load_processes': 2}} for run in runs]
+    # the helper's rounds at the floor runs' speeds, each pair run true_ratio times its own speed
+    rounds_ = rounds([run['floor'] for run in runs], [true_ratio * run['pair'] / run['floor'] for run in runs],
+                     ticks=(1000,) * paired.ROUNDS)
     figures = paired.paired_figures('awake_', rounds_)
     assert figures['awake_rt_latency_over_floor_p50_rounds'] == pytest.approx(
         [true_ratio * drift, true_ratio / drift] * (paired.ROUNDS // 2))
