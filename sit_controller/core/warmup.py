@@ -38,11 +38,17 @@ def warm_up(params_files=DEFAULT_FILES) -> float:
     return time.monotonic() - started
 
 
+def run_warm_up(warm_up_files, what: str, argv: list[str] | None = None) -> int:
+    """A warm-up's command line: warm_up_files(the parameter files of argv, default DEFAULT_FILES),
+    its time printed as `<what> ready in ...`; returns 0."""
+    files = [Path(a) for a in (sys.argv[1:] if argv is None else argv)] or list(DEFAULT_FILES)
+    print(f'{what} ready in {warm_up_files(files):.1f} s')
+    return 0
+
+
 def main(argv: list[str] | None = None) -> int:
     """Compile and load the kernels for the given parameter files (default: the shipped ones); returns 0."""
-    files = [Path(a) for a in (sys.argv[1:] if argv is None else argv)] or list(DEFAULT_FILES)
-    print(f'core kernels ready in {warm_up(files):.1f} s')
-    return 0
+    return run_warm_up(warm_up, 'core kernels', argv)
 
 
 if __name__ == '__main__':

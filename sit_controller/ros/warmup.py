@@ -10,12 +10,11 @@ from __future__ import annotations
 
 import sys
 import time
-from pathlib import Path
 
 from sit_controller.core.config import ControllerConfig
 from sit_controller.core.law import SitController
 from sit_controller.core.params_file import read_node_parameters
-from sit_controller.core.warmup import DEFAULT_FILES
+from sit_controller.core.warmup import DEFAULT_FILES, run_warm_up
 from sit_controller.ros import cdr
 from sit_controller.ros.good_path import GoodPath
 from sit_controller.ros.raw_state import RawStateJudge
@@ -32,8 +31,7 @@ def warm_up(params_files=DEFAULT_FILES) -> float:
         state_input = StateInput(config.joint_names, lim.q_min_rad, lim.q_max_rad, lim.dq_max_rad_s, max_gap_s=1.0)
         controller = SitController(config)
         controller.bind_state_buffers(state_input.q, state_input.dq)
-        judge = RawStateJudge()
-        judge.judge(cdr.JointStateEncoder(config.joint_names).to_bytes(), state_input)   # its entry for these buffers
+        judge = RawStateJudge()                     # compiles its entry at construction
         if controller.joint_tick_inputs() is not None:
             GoodPath(judge, state_input, controller, cdr.Float64ArrayEncoder(len(config.joint_names)).data)
     return time.monotonic() - started
@@ -41,9 +39,7 @@ def warm_up(params_files=DEFAULT_FILES) -> float:
 
 def main(argv: list[str] | None = None) -> int:
     """Compile and load the node's kernels for the given parameter files (default: the shipped ones); returns 0."""
-    files = [Path(a) for a in (sys.argv[1:] if argv is None else argv)] or list(DEFAULT_FILES)
-    print(f'controller node kernels ready in {warm_up(files):.1f} s')
-    return 0
+    return run_warm_up(warm_up, 'controller node kernels', argv)
 
 
 if __name__ == '__main__':
