@@ -168,7 +168,8 @@ class RosRun:
             self.spin_until(lambda: self.bridge_status.get('finished') == 'True', 60.0,
                             lambda: 'waiting for the bridge to finish')
         finally:
-            codes = {p.name: p.stop(STOP_RESERVE_S / 2 - 1.0) for p in reversed(self.nodes)}
+            # the controller first, as on the robot: its shutdown stops the robot through the bridge's manager
+            codes = {p.name: p.stop(STOP_RESERVE_S / 2 - 1.0) for p in self.nodes}
             self._close_graph()
         return np.vstack(self.rows[:self.ticks]), wall_time_s, codes
 

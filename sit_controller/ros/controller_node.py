@@ -8,7 +8,8 @@
                         start and after each accepted change (ros.parameters_topic; the bag records it)
     pub  /diagnostics   diagnostic_msgs/DiagnosticArray every diagnostics_period_s (ros.diagnostics)
     srv  ~/rearm        std_srvs/Trigger: clear every latched fault, re-arm from the present state
-    cli  <controller_manager>/switch_controller  the robot's stop at a latched fault, its start at ~/rearm
+    cli  <controller_manager>/switch_controller  the robot's stop at a latched fault and at shutdown, its
+                                                 start at ~/rearm
 
 The life cycle is ros.supervisor's state machine: the node feeds it the judged states
 (ros.state_input), ticks, stale checks and service calls, and carries out the operations it
@@ -16,9 +17,10 @@ returns; states come in and commands go out through ros.transport (fast or stock
 usual tick in one compiled call, ros.good_path). An exception in a tick commands zero first, is
 counted (`tick_exceptions`), logged and latched until ~/rearm. A latched fault commands zero and stops
 the robot (ros.robot_stop: the forwarder deactivated, the robot holds the arm whatever its payload;
-zero alone where no manager answers, and the log says so); ~/rearm while not armed starts the robot
-and arms the law on the held posture when the manager answers. Parameters: core.parameters.PARAMETERS
-plus node_parameters.CONTROLLER_NODE_PARAMETERS, a set validated as a whole and applied at the next tick.
+zero alone where no manager answers, and the log says so); so does a shutdown (SIGINT, SIGTERM), after
+its zero; ~/rearm while not armed starts the robot and arms the law on the held posture when the manager
+answers. Parameters: core.parameters.PARAMETERS plus node_parameters.CONTROLLER_NODE_PARAMETERS, a set
+validated as a whole and applied at the next tick.
 """
 from __future__ import annotations
 
@@ -31,6 +33,7 @@ from diagnostic_msgs.msg import DiagnosticArray
 from rcl_interfaces.msg import SetParametersResult
 from rclpy.clock import Clock, ClockType
 from rclpy.duration import Duration
+from rclpy.executors import SingleThreadedExecutor
 from rclpy.node import Node
 from rclpy.qos import QoSProfile, ReliabilityPolicy
 from std_srvs.srv import Trigger
@@ -280,14 +283,21 @@ class ControllerNode(Node):
         self.stop_requested = True
 
     def run(self) -> None:
-        """Spin until stopped, then the safe stop: zero torque (acknowledged by the reader, up to 1 s),
-        the results, the bag finalized (or its failure reported)."""
+        """Spin until stopped, then the safe stop: zero torque (acknowledged by the reader, up to 1 s), the
+        robot stopped (the forwarder deactivated: ros.robot_stop), the results, the bag finalized (or its
+        failure reported)."""
         self.transport.spin(lambda: self.stop_requested)
         self.publish_zero()
-        self.transport.write_results(self._results_path, self.counts)
         self.transport.command_pub.wait_for_all_acked(Duration(seconds=1.0))
         self.get_logger().info('stopped: zero torque commanded')
-        self.node_bag.close()
+        executor = SingleThreadedExecutor(context=self.context)
+        executor.add_node(self)
+        try:
+            self.robot_stop.stop_at_shutdown(lambda timeout_s: executor.spin_once(timeout_sec=timeout_s))
+        finally:
+            executor.remove_node(self)
+            self.transport.write_results(self._results_path, self.counts)
+            self.node_bag.close()
 
 def main(args: list[str] | None = None) -> int:
     """`python -m sit_controller.ros.controller_node [--ros-args ...]`: run the controller; returns the exit

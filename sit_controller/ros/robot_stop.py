@@ -1,10 +1,10 @@
-"""The controller node's stop of the robot at a latched fault and its start at ~/rearm (the supervisor's
-STOP and START operations), over ros.forwarder_switch: requested from the loop or the service, answered in
-the executor thread, logged and counted (robot_stops, robot_starts, robot_switch_failures,
-robot_stop_unavailable). A start's answer, whatever it is (a forwarder already active refuses it), calls
-`on_started` (the law then arms); where no controller manager answers there is nothing to start, and it
-is called at once. Where none answers a stop, the node's zero is the stop, and the log says what that does
-to a payload the robot does not know.
+"""The controller node's stop of the robot at a latched fault and at its shutdown, and its start at ~/rearm
+(the supervisor's STOP and START operations; `stop_at_shutdown`), over ros.forwarder_switch: requested from
+the loop or the service, answered in the executor thread, logged and counted (robot_stops, robot_starts,
+robot_switch_failures, robot_stop_unavailable). A start's answer, whatever it is (a forwarder already active
+refuses it), calls `on_started` (the law then arms); where no controller manager answers there is nothing
+to start, and it is called at once. Where none answers a stop, the node's zero is the stop, and the log says
+what that does to a payload the robot does not know.
 """
 from __future__ import annotations
 
@@ -22,6 +22,8 @@ class RobotStop:
         self.switch = ForwarderSwitch(node, controller_manager, controller_name, timeout_s)
         self._logger, self._counts, self._on_started = node.get_logger(), counts, on_started
         self._answered = locked(self.answered)
+        self.held = False                  # the last switch this node made stopped the robot
+        self._shutting_down = False        # stop_at_shutdown: the usual end of a run, logged as such
 
     @property
     def pending(self) -> bool:
@@ -32,6 +34,22 @@ class RobotStop:
         """A fault latched (after the zero): deactivate the forwarder."""
         self._request(activate=False)
 
+    def stop_at_shutdown(self, spin_once) -> None:
+        """The node's loop has ended (after its zero): a switch on its way answered first, then the forwarder
+        deactivated and its answer awaited (switch_timeout_s at most each), so that the robot holds the arm
+        once the node is gone (a robot this node stopped is left as it is). spin_once(timeout_s) spins the
+        node (its executor thread has stopped)."""
+        self._shutting_down = True
+        self._await_answer(spin_once)
+        if not self.held:
+            self.stop()
+            self._await_answer(spin_once)
+
+    def _await_answer(self, spin_once) -> None:
+        while self.pending:
+            spin_once(0.01)
+            self.answered()              # past the deadline: reported as unanswered
+
     def start(self) -> None:
         """~/rearm while not armed: activate the forwarder; on_started() on the answer (at once without one)."""
         if not self._request(activate=True):
@@ -41,20 +59,40 @@ class RobotStop:
         """Send the switch; False (logged, counted) where no manager answers or a switch is pending."""
         switch = self.switch
         if switch.request(activate, time.monotonic_ns(), self._answered):
-            self._logger.warning(f"{'starting' if activate else 'stopping'} the robot: "
-                                 f"{'activating' if activate else 'deactivating'} '{switch.controller_name}' "
-                                 f"through '{switch.service}'")
+            verbs = ('starting', 'activating') if activate else ('stopping', 'deactivating')
+            self._say(self._notice, f"{verbs[0]} the robot: {verbs[1]} '{switch.controller_name}' through "
+                                    f"'{switch.service}'")
             return True
         if not activate:
             self._counts['robot_stop_unavailable'] += 1
-            self._logger.error(f"no controller manager answers at '{switch.service}' (or a switch is pending): the "
-                               "stop is the zero command (the arm floats in the robot's gravity compensation; a "
-                               'payload it does not know falls)')
+            self._say(self._alarm, f"no controller manager answers at '{switch.service}' (or a switch is pending): "
+                                   "the stop is the zero command (the arm floats in the robot's gravity "
+                                   'compensation; a payload it does not know falls)')
         else:
             self._logger.warning(f"no controller manager answers at '{switch.service}' (or a switch is pending): "
                                  f"arming without starting the robot; '{switch.controller_name}' must be active "
                                  'for the law to move the arm')
         return False
+
+    @property
+    def _notice(self) -> str:
+        """The level of a switch's request: a stop at shutdown is the usual end of a run, one level lower."""
+        return 'info' if self._shutting_down else 'warning'
+
+    @property
+    def _alarm(self) -> str:
+        """The level of a stop that did not happen (the zero is the stop) or a switch that failed."""
+        return 'warning' if self._shutting_down else 'error'
+
+    def _say(self, level: str, message: str) -> None:
+        """message at level 'info', 'warning' or 'error', one logger call each: rclpy refuses a call site
+        whose severity changes between calls (ValueError)."""
+        if level == 'error':
+            self._logger.error(message)
+        elif level == 'warning':
+            self._logger.warning(message)
+        else:
+            self._logger.info(message)
 
     def answered(self) -> None:
         """The manager's answer, or its timeout (the node polls this from its diagnostics timer)."""
@@ -64,9 +102,14 @@ class RobotStop:
         if outcome is None:
             return
         name = f"'{switch.controller_name}'"
+        if outcome.ok:
+            self.held = not activating
         if outcome.ok and activating:
             self._counts['robot_starts'] += 1
             self._logger.warning(f'robot started: {name} active, the law arms')
+        elif outcome.ok and self._shutting_down:
+            self._counts['robot_stops'] += 1
+            self._logger.info(f'robot stopped at shutdown: {name} deactivated, the robot holds the arm')
         elif outcome.ok:
             self._counts['robot_stops'] += 1
             self._logger.error(f'robot stopped: {name} deactivated, the robot holds the arm; ~/rearm starts it')
@@ -74,7 +117,7 @@ class RobotStop:
             self._logger.warning(f'switch_controller activating {name} refused: {outcome.message}')
         else:
             self._counts['robot_switch_failures'] += 1
-            self._logger.error(f"switch_controller {'activating' if activating else 'deactivating'} {name} failed: "
-                               f'{outcome.message}')
+            self._say(self._alarm, f"switch_controller {'activating' if activating else 'deactivating'} {name} "
+                                   f'failed: {outcome.message}')
         if activating:
             self._on_started()

@@ -1,5 +1,6 @@
 """The controller node over ROS: zero torque until armed, joints by name, live retuning, stale
-state, shutdown on SIGINT/SIGTERM, a bad parameter file refused. Nodes are subprocesses."""
+state, shutdown on SIGINT/SIGTERM (zero, then the robot stopped), a bad parameter file refused.
+Nodes are subprocesses."""
 import signal
 
 import pytest
@@ -140,7 +141,31 @@ def test_shutdown_publishes_zero(ros_domain, signum):
     finally:
         feeder.stop()
     assert wait_for(lambda: list(commands[-1].data) == [0.0] * 7, 5.0), commands[-1].data
-    assert 'zero torque commanded' in controller.log()
+    log = controller.log()
+    assert 'zero torque commanded' in log
+    # no controller manager here: the zero is the stop, and the log says what that means for a payload
+    assert "no controller manager answers at '/controller_manager/switch_controller'" in log, log
+    assert 'a payload it does not know falls' in log
+
+
+def test_shutdown_stops_the_robot_through_the_controller_manager(ros_domain):
+    """SIGTERM to a controller commanding the bridge: zero, then the forwarder deactivated (the robot
+    holds the arm, whatever payload it carries) before the process exits 0."""
+    _, start, probe = ros_domain
+    commands = probe.collect(Float64MultiArray, '/effort_controller/commands')
+    diagnostics = probe.collect(DiagnosticArray, '/diagnostics')
+    start('sim_bridge.bridge_node', ['-p', 'mode:=realtime', '-p', 'diagnostics_period_s:=0.1'], 'bridge')
+    controller = start_controller(start, '-p', 'diagnostics_period_s:=0.1')
+    bridge_status = lambda: diagnostics_values(diagnostics, 'sim_bridge')
+    assert wait_for(lambda: int(diagnostics_values(diagnostics, 'sit_controller').get('ticks', 0)) > 100
+                    and bridge_status().get('controller_state') == 'active', 60.0), controller.log()
+    controller.signal(signal.SIGTERM)
+    assert controller.wait() == 0, controller.log()
+    log = controller.log()
+    assert 'zero torque commanded' in log and 'robot stopped at shutdown' in log, log
+    assert log.index('zero torque commanded') < log.index("stopping the robot: deactivating 'effort_controller'")
+    assert list(commands[-1].data) == [0.0] * 7
+    assert wait_for(lambda: bridge_status().get('controller_state') == 'inactive'), bridge_status()
 
 
 def test_invalid_parameter_file_refuses_to_start(ros_domain, tmp_path):

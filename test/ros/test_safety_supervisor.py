@@ -101,6 +101,12 @@ def test_stalled_controller_latches_arm_not_following_instead_of_winding_up(ros_
     # the fault's cause: ticks in breach, as the node counts them (how long a run must last before the
     # fault: test_supervisor, on scripted stamps)
     assert int(values['breach_ticks']) > 0 and int(values['breach_events']) > 0, values
+    # shut down with the robot it stopped: left held, no second switch
+    run.controller.signal(signal.SIGTERM)
+    assert run.controller.wait() == 0, run.controller.log()
+    log = run.controller.log()
+    assert log.count("stopping the robot: deactivating 'effort_controller'") == run.stops_before + 1, log
+    assert 'switch_controller deactivating' not in log and run.bridge_status().get('controller_state') == 'inactive'
 
 
 def test_error_recovery_after_arm_not_following_leaves_the_arm_at_rest(ros_domain):
