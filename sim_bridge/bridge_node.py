@@ -11,7 +11,8 @@
 
 Commands go through sim_bridge.forwarder.Forwarder (accept, drop, reject, hold, reflex stop, held ticks, drift), the
 physics through Fr3Plant (gravity compensation, tau_max, 1000 Nm/s; a joint beyond its position-dependent speed
-limit: joint_velocity_violation reflex); this node carries them to and from ROS.
+limit: joint_velocity_violation reflex); this node carries them to and from ROS. A stopped robot (the forwarder
+inactive, or a reflex until the error recovery) holds the arm at its stop posture (Fr3Plant.set_holding).
 `lockstep` publishes state k, waits up to lockstep_timeout_s (wall clock) for its answer, then steps: deterministic;
 the initial state is re-published at ~100 Hz until the first command; a timeout steps with the held command (a miss:
 WARN, from LOCKSTEP_MISSES_ERROR in a row ERROR and an error line). `realtime` steps at 1 kHz of wall clock; there
@@ -145,11 +146,13 @@ class BridgeNode(Node):
             self.clock_pub.publish(self._clock.encode(sec, nanosec))    # after the state: it is not awaited
 
     def step(self) -> Tick:
-        """One plant step with the forwarder's torque; stopped, holding the arm, while the forwarder is inactive."""
+        """One plant step with the forwarder's torque; stopped, holding the arm, while the forwarder is
+        inactive or a reflex has stopped the robot (until the error recovery)."""
         plant = self.plant
         with self._lock:
-            tick = self.forwarder.tick(plant.position_rad, plant.velocity_rad_s)
-            plant.set_holding(self.forwarder.state is ControllerState.INACTIVE)
+            forwarder = self.forwarder
+            tick = forwarder.tick(plant.position_rad, plant.velocity_rad_s)
+            plant.set_holding(forwarder.state is ControllerState.INACTIVE or forwarder.stopped)
             plant.step(tick.torque_nm)
             velocity_violation = self.velocity_reflex.check(plant.position_rad, plant.velocity_rad_s)
         self.counts['steps'] += 1

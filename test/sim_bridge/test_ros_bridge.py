@@ -146,8 +146,8 @@ def test_realtime_default_holds_the_last_command_for_ever_like_the_forwarder(ros
 
 
 def test_realtime_reflex_stop_after_20_missed_ticks_until_error_recovery(ros_domain):
-    """Bare libfranka: the comms reflex, robot_state REFLEX with the error flag, recovery through the
-    ErrorRecovery action, then commands accepted again."""
+    """Bare libfranka: the comms reflex (zero commanded, the arm held), robot_state REFLEX with the error
+    flag, recovery through the ErrorRecovery action, then commands accepted again."""
     _, start, probe = ros_domain
     states = probe.collect(JointState, '/franka/joint_states')
     robot_states = probe.collect(FrankaRobotState, ROBOT_STATE_TOPIC)
@@ -166,7 +166,8 @@ def test_realtime_reflex_stop_after_20_missed_ticks_until_error_recovery(ros_dom
     assert not robot_states[-1].current_errors.joint_velocity_violation
     pub.publish(command([4.0] + [0.0] * 6))
     assert wait_for(lambda: int(status(diagnostics).get('rejected_while_stopped', 0)) >= 1)
-    assert wait_for(lambda: states[-1].effort[0] == pytest.approx(0.0, abs=1e-9))
+    assert status(diagnostics)['held_command_nm'] == str([0.0] * 7)     # zero commanded while stopped
+    assert wait_for(lambda: abs(states[-1].velocity[0]) < 0.01)          # at rest (held: the velocity reflex test)
 
     assert probe.error_recovery() == GoalStatus.STATUS_SUCCEEDED      # /action_server/error_recovery
     assert wait_for(lambda: status(diagnostics).get('comms_violation') == 'False')
@@ -182,7 +183,8 @@ def test_realtime_reflex_stop_after_20_missed_ticks_until_error_recovery(ros_dom
 
 def test_joint_velocity_reflex_when_a_raw_command_drives_joint_7_into_its_end(ros_domain):
     """12 Nm on fr3_joint7 from home: it breaks its speed limit on the way to its upper end; the robot
-    stops (zero, commands refused), robot_state says so, the ErrorRecovery action clears it."""
+    stops (zero, commands refused) and holds the arm where it stopped instead of letting it coast,
+    robot_state says so, the ErrorRecovery action clears it."""
     _, start, probe = ros_domain
     states = probe.collect(JointState, '/franka/joint_states')
     robot_states = probe.collect(FrankaRobotState, ROBOT_STATE_TOPIC)
@@ -204,8 +206,15 @@ def test_joint_velocity_reflex_when_a_raw_command_drives_joint_7_into_its_end(ro
     assert wait_for(lambda: int(status(diagnostics).get('rejected_while_stopped', 0)) >= 1)
     assert status(diagnostics)['held_command_nm'] == str([0.0] * 7)     # zero while stopped
     assert max(abs(s.velocity[6]) for s in states) > 2.0           # it was moving fast
-    # recovering while it still coasts faster than its limit stops it again at once: wait for rest
     assert wait_for(lambda: abs(states[-1].velocity[6]) < 0.01, 60.0), bridge.log()
+    # held from the reflex on: stopped within joint 7's torque limit (from ~5 rad/s: < 0.1 rad of
+    # overshoot), at rest 0.2 s later; coasting, it would still run towards its end, ~1 rad further
+    reflex = next(r.measured_joint_state for r in robot_states if r.robot_mode == FrankaRobotState.ROBOT_MODE_REFLEX)
+    t_reflex_s = stamp_s(reflex.header.stamp)
+    assert wait_for(lambda: stamp_s(states[-1].header.stamp) > t_reflex_s + 0.3)
+    after = [s for s in list(states) if stamp_s(s.header.stamp) > t_reflex_s + 0.2]
+    assert max(abs(s.velocity[6]) for s in after) < 0.05
+    assert max(abs(s.position[6] - reflex.position[6]) for s in after) < 0.1
 
     assert probe.error_recovery() == GoalStatus.STATUS_SUCCEEDED
     assert wait_for(lambda: robot_states[-1].robot_mode == FrankaRobotState.ROBOT_MODE_MOVE), bridge.log()
