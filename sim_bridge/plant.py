@@ -41,6 +41,8 @@ COMMAND_DELAY_TICKS_RANGE = range(4)      # 0 (the command acts on the tick it a
 # libfranka's examples' setJointImpedance, damped critically on the inertia at the stop posture.
 HOLD_STIFFNESS_NM_RAD = (3000.0, 3000.0, 3000.0, 2500.0, 2500.0, 2000.0, 2000.0)
 HOLD_DAMPING_RATIO = 1.0
+# a joint faster than this at the stop is braked (the damping alone) until it is slower, then held there
+HOLD_REST_RAD_S = 0.05
 
 
 @dataclass(frozen=True)
@@ -116,6 +118,7 @@ class Fr3Plant:
         self._hold_stiffness_nm_rad = np.array(HOLD_STIFFNESS_NM_RAD)
         self._hold_damping_nms_rad = np.zeros(n)
         self._hold_nm = np.zeros(n)
+        self._hold_braking = np.zeros(n, bool)   # joints still braking towards rest (set_holding)
         self.reset(HOME_Q)
 
     def _set_up_loads(self, payload_mass_kg, payload_attach_time_s, wrench_pulses):
@@ -203,8 +206,10 @@ class Fr3Plant:
         """The robot's stop (True) or the start of torque control (False); no-op if already so.
 
         Stopped, every step applies tau = clip(K (q_s - q) - D dq, +-tau_max) instead of the command:
-        q_s the posture at the stop, K = HOLD_STIFFNESS_NM_RAD, D_i = 2 HOLD_DAMPING_RATIO sqrt(K_i M_ii(q_s)).
-        Released, torque control starts from zero: the next command is rate-limited against 0.
+        K = HOLD_STIFFNESS_NM_RAD, D_i = 2 HOLD_DAMPING_RATIO sqrt(K_i M_ii(q_s)), q_s the posture at the
+        stop; a joint faster than HOLD_REST_RAD_S then is braked first (q_s_i follows q_i: the damping
+        alone) and held where it came below that speed, as the robot brakes to a stop without swinging
+        back. Released, torque control starts from zero: the next command is rate-limited against 0.
         """
         if holding == self.holding:
             return
@@ -218,10 +223,14 @@ class Fr3Plant:
         self._hold_damping_nms_rad[:] = 2.0 * HOLD_DAMPING_RATIO * np.sqrt(
             self._hold_stiffness_nm_rad * mass_matrix.diagonal()[dofs])
         self._hold_q_rad = self._qpos.copy()
+        np.greater(np.abs(self._qvel), HOLD_REST_RAD_S, out=self._hold_braking)
 
     def _hold_torque_nm(self):
         """The holding torque of this tick, written as the applied torque (the limiter's last u)."""
-        hold, applied = self._hold_nm, self._applied_nm
+        hold, applied, braking = self._hold_nm, self._applied_nm, self._hold_braking
+        if braking.any():          # a joint below HOLD_REST_RAD_S once is held from then on
+            braking &= np.abs(self._qvel) > HOLD_REST_RAD_S
+            np.copyto(self._hold_q_rad, self._qpos, where=braking)
         np.subtract(self._hold_q_rad, self._qpos, out=hold)
         hold *= self._hold_stiffness_nm_rad
         np.multiply(self._hold_damping_nms_rad, self._qvel, out=applied)

@@ -232,6 +232,23 @@ def test_the_robots_stop_holds_the_posture_against_an_unknown_payload():
     np.testing.assert_allclose(held.last_applied_torque_nm, np.full(7, 1.0))   # from zero, 1 Nm per tick
 
 
+def test_the_hold_brakes_a_fast_joint_to_a_stop_without_swinging_back():
+    """Joint 7 at 5 rad/s when the robot stops (a velocity reflex): braked at its torque limit to rest,
+    then held there; a hold around the stop posture would pull it back at ~3 rad/s."""
+    from sim_bridge.plant import HOLD_REST_RAD_S
+    plant = Fr3Plant()
+    plant.reset(HOME_Q, np.array([0.0] * 6 + [5.0]))
+    plant.set_holding(True)
+    q7, dq7 = [], []
+    for _ in range(300):
+        plant.step(ZERO_NM)
+        q7.append(plant.position_rad[6])
+        dq7.append(plant.velocity_rad_s[6])
+    assert min(dq7) > -HOLD_REST_RAD_S                 # never back faster than the rest speed
+    assert max(q7) - q7[-1] < 2e-3 and abs(dq7[-1]) < 1e-2
+    assert 0.01 < q7[-1] - HOME_Q[6] < 0.2             # it went on while braking, then stopped
+
+
 def test_the_hold_stops_a_moving_arm_within_a_small_overshoot():
     plant = Fr3Plant()
     plant.reset(HOME_Q, np.full(7, 0.2))
