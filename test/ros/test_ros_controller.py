@@ -122,8 +122,11 @@ def test_stale_state_commands_zero_then_rearms(ros_domain):
         assert telemetry.unpack(rows[n].data)['t_since_arming_s'] == 0.0
         assert wait_for(lambda: int(diagnostics_values(diagnostics, 'sit_controller')
                                     .get('rearms_after_stale', 0)) >= 1)
-        response = probe.call(Trigger, '/sit_controller/rearm', Trigger.Request())
-        assert response.success, response.message
+        # ~/rearm refuses while the last state is older than state_timeout_s: a feeder stalled by a loaded
+        # machine for 20 ms makes that happen, so the call is repeated until a fresh state is there
+        responses = []
+        assert wait_for(lambda: responses.append(probe.call(Trigger, '/sit_controller/rearm', Trigger.Request()))
+                        or responses[-1].success, 20.0, 0.1), [r.message for r in responses[-3:]]
     finally:
         feeder.stop()
 
