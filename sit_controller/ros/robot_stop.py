@@ -1,10 +1,11 @@
 """The controller node's stop of the robot at a latched fault and at its shutdown, and its start at ~/rearm
 (the supervisor's STOP and START operations; `stop_at_shutdown`), over ros.forwarder_switch: requested from
 the loop or the service, answered in the executor thread, logged and counted (robot_stops, robot_starts,
-robot_switch_failures, robot_stop_unavailable). A start's answer, whatever it is (a forwarder already active
-refuses it), calls `on_started` (the law then arms); where no controller manager answers there is nothing
-to start, and it is called at once. Where none answers a stop, the node's zero is the stop, and the log says
-what that does to a payload the robot does not know.
+robot_switch_failures, robot_stop_unavailable); one switch at a time, a stop asked meanwhile sent after it.
+A start's answer, whatever it is (a forwarder already active refuses it), calls `on_started` (the law then
+arms); where no controller manager answers there is nothing to start, and it is called at once. Where none
+answers a stop, the node's zero is the stop, and the log says what that does to a payload the robot does
+not know.
 """
 from __future__ import annotations
 
@@ -23,6 +24,7 @@ class RobotStop:
         self._logger, self._counts, self._on_started = node.get_logger(), counts, on_started
         self._answered = locked(self.answered)
         self.held = False                  # the last switch this node made stopped the robot
+        self.stop_queued = False           # a stop asked while another switch was pending: sent on its answer
         self._shutting_down = False        # stop_at_shutdown: the usual end of a run, logged as such
 
     @property
@@ -31,7 +33,13 @@ class RobotStop:
         return self.switch.pending
 
     def stop(self) -> None:
-        """A fault latched (after the zero): deactivate the forwarder."""
+        """A fault latched (after the zero): deactivate the forwarder. Asked while a switch is pending (a
+        start at ~/rearm), the stop is sent when that one is answered, not lost: else a start answered after
+        the fault would leave the robot running under a faulted controller's zero."""
+        if self.switch.pending:
+            self.stop_queued = True
+            self._logger.warning('stopping the robot once the pending switch is answered')
+            return
         self._request(activate=False)
 
     def stop_at_shutdown(self, spin_once) -> None:
@@ -121,3 +129,7 @@ class RobotStop:
                                    f'failed: {outcome.message}')
         if activating:
             self._on_started()
+        if self.stop_queued:
+            self.stop_queued = False
+            if not self.held:
+                self._request(activate=False)
