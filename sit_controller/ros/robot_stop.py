@@ -73,9 +73,10 @@ class RobotStop:
             return True
         if not activate:
             self._counts['robot_stop_unavailable'] += 1
-            self._say(self._alarm, f"no controller manager answers at '{switch.service}' (or a switch is pending): "
-                                   "the stop is the zero command (the arm floats in the robot's gravity "
-                                   'compensation; a payload it does not know falls)')
+            # (a stop is never refused for a pending switch: stop() queues it behind that one)
+            self._say(self._alarm, f"no controller manager answers at '{switch.service}': the stop is the zero "
+                                   "command (the arm floats in the robot's gravity compensation; a payload it does "
+                                   'not know falls)')
         else:
             self._logger.warning(f"no controller manager answers at '{switch.service}' (or a switch is pending): "
                                  f"arming without starting the robot; '{switch.controller_name}' must be active "
