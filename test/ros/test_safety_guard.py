@@ -46,11 +46,20 @@ def bridge_array(status: dict, key: str) -> np.ndarray:
     return np.array(ast.literal_eval(status[key]))
 
 
+def _faulted_since_rearm(log_since_mark: str) -> bool:
+    """A fault latched after this attempt's ~/rearm: in the log since the attempt's mark, once the start's
+    answer is there, after the last 'cleared by ~/rearm' line. A fault latched between the mark and the
+    rearm (the held arm's arm_not_following, late) is one that rearm cleared, not this attempt's."""
+    if not any(answer in log_since_mark for answer in ('robot started', 'switch_controller activating')):
+        return False
+    return 'SAFETY FAULT' in log_since_mark[log_since_mark.rfind('cleared by ~/rearm') + 1:]
+
+
 def _runs_to(controller, rows: list, armed_s: float, log_mark: int) -> bool:
-    """The controller's telemetry reaches armed_s since its arming (True), or it latches a fault first (in
-    its log after log_mark)."""
+    """The controller's telemetry reaches armed_s since its arming (True), or it latches a fault after the
+    attempt's ~/rearm first (its log after log_mark)."""
     since_arming_s = lambda: telemetry.unpack(rows[-1].data)['t_since_arming_s'] if rows else 0.0
-    faulted = lambda: 'SAFETY FAULT' in controller.log()[log_mark:]
+    faulted = lambda: _faulted_since_rearm(controller.log()[log_mark:])
     assert wait_for(lambda: since_arming_s() > armed_s or faulted(), 120.0), (since_arming_s(), controller.log())
     return not faulted()
 
