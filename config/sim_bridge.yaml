@@ -11,6 +11,7 @@
     diagnostics_period_s: 0.5
     initial_q_rad: [0.0, -0.7853981633974483, 0.0, -2.356194490192345, 0.0, 1.5707963267948966, 0.7853981633974483]
     gravity_compensation: true
+    friction_residual_fraction: 0.0   # the robot compensates its motor friction: 0 is never kinder (1: the model's)
     payload_mass_kg: 0.0
     payload_attach_time_s: 0.0
     q_noise_std_rad: 0.0

@@ -26,6 +26,7 @@ PLANT_SETTING_RANGES = {
     'dq_noise_std_rad_s': (0.0, 1.0),
     'suspended_load_mass_kg': (1e-3, 20.0),    # scenario: leave the key out for no load; bridge: 0 = none
     'cable_length_m': (0.05, 1.0),
+    'friction_residual_fraction': (0.0, 1.0),  # 0: the robot's compensation leaves none; 1: the model's
 }
 WRENCH_PULSE_RANGES = {
     'start_s': (0.0, 1e6),
@@ -73,11 +74,11 @@ BRIDGE_PARAMETERS: tuple[ParamSpec, ...] = (
     ParamSpec('joint_velocity_reflex', 'bool', True,
               'stop the robot (joint_velocity_violation reflex: zero, commands refused until error recovery) when '
               'a joint breaks the FR3 position-dependent speed limit, as the robot does', read_only_reason=_WIRING),
-    ParamSpec('friction_residual_fraction', 'double', 1.0,
+    ParamSpec('friction_residual_fraction', 'double', 0.0,
               'share of the model joint frictionloss left after the robot\'s own motor-friction compensation tau_f '
               '(0 = fully compensated: never kinder than the robot for holding and drift; 1 = the model\'s '
               'Menagerie friction, kinder than the robot: see docs/ros.md, Sim vs robot)',
-              0.0, 1.0, read_only_reason=_BUILT_AT_START),
+              *PLANT_SETTING_RANGES['friction_residual_fraction'], read_only_reason=_BUILT_AT_START),
     ParamSpec('robot_state_topic', 'string', '/franka_robot_state_broadcaster/robot_state',
               'franka_msgs/FrankaRobotState output (robot mode, current errors, q, dq, tau_J)',
               read_only_reason=_WIRING),

@@ -36,6 +36,10 @@ from sit_controller.core.saturation import InputLimiter
 from sit_controller.models import DTAU_MAX_NM_S, FLANGE_SITE_NAME, HOME_Q, JOINT_NAMES, TAU_MAX_NM
 
 COMMAND_DELAY_TICKS_RANGE = range(4)      # 0 (the command acts on the tick it answers) to 3 ticks
+# The share of the model file's joint frictionloss the plant keeps by default: all of it, the plant of the
+# offline experiments (docs/comparison.md). The bridge, as the robot's stack, defaults to the robot's 0
+# (sim_bridge.params: its motor-friction compensation leaves an unknown residual; 0 is never kinder).
+MODEL_FRICTION_RESIDUAL_FRACTION = 1.0
 # The robot's own stop (franka_hardware stopRobot, libfranka Robot::stop; docs/safety.md): its joint
 # controllers hold the posture. Modelled as a joint-space PD around the stop posture, stiffness that of
 # libfranka's examples' setJointImpedance, damped critically on the inertia at the stop posture.
@@ -72,7 +76,7 @@ class Fr3Plant:
     def __init__(self, model=None, dt_s=0.001, gravity_compensation=True, tau_max_nm=TAU_MAX_NM,
                  dtau_max_nm_s=DTAU_MAX_NM_S, seed=0, q_noise_std_rad=0.0, dq_noise_std_rad_s=0.0,
                  payload_mass_kg=0.0, payload_attach_time_s=0.0, wrench_pulses=(), command_delay_ticks=1,
-                 friction_residual_fraction=1.0, command_cutoff_hz=None):
+                 friction_residual_fraction=MODEL_FRICTION_RESIDUAL_FRACTION, command_cutoff_hz=None):
         self.model = copy.copy(model if model is not None else build_model())
         self.model.opt.timestep = dt_s
         self.data = mujoco.MjData(self.model)

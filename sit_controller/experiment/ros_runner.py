@@ -16,6 +16,7 @@ from pathlib import Path
 import numpy as np
 import yaml
 
+from sim_bridge.plant import MODEL_FRICTION_RESIDUAL_FRACTION
 from sit_controller.core.params_file import CONTROLLER_NODE_NAME
 from sit_controller.experiment.metrics import disturbance_end_s
 from sit_controller.experiment.recording import Recording, recording_for
@@ -46,7 +47,9 @@ def bridge_parameters(scenario: Scenario, results_path: Path | None = None) -> d
     flat = {'mode': 'lockstep', 'duration_s': float(scenario.duration_s),
             'results_path': str(results_path) if results_path else '',
             'initial_q_rad': [float(v) for v in scenario.initial_q_rad], 'seed': int(scenario.seed),
-            'clock_every_ticks': 10}    # the controller's stale check needs no 1 kHz /clock (docs/realtime.md)
+            'clock_every_ticks': 10,    # the controller's stale check needs no 1 kHz /clock (docs/realtime.md)
+            # the in-process plant's friction unless the scenario sets it (the bridge's own default is the robot's)
+            'friction_residual_fraction': MODEL_FRICTION_RESIDUAL_FRACTION}
     for key, value in plant.items():
         if key == 'wrench_pulses':
             pulses = value or []

@@ -6,6 +6,7 @@
     controller: {params_file: <ROS parameter file, relative to this file>, node_name, parameters: {...}}
     plant:      {gravity_compensation, command_delay_ticks (default 1), payload_mass_kg, payload_attach_time_s,
                  q_noise_std_rad, dq_noise_std_rad_s, suspended_load_mass_kg, cable_length_m,
+                 friction_residual_fraction (default 1: the model file's friction, in process and over ROS),
                  wrench_pulses: [{start_s, duration_s, force_n, torque_nm}]}
 `tolerance` is one number (every task, each in its own unit) or one per task of the stack:
 {position_m, posture, joints_rad} (joint space: joints_rad). Every key is checked like a parameter

@@ -3,14 +3,18 @@ allowed; sit-experiment exits 2. Every file in config/experiments/ loads."""
 import copy
 import json
 
+import numpy as np
 import pytest
 import yaml
 
+from sim_bridge.model import arm_slices, build_model
+from sim_bridge.params import BRIDGE_PARAMETERS
 from sit_controller.core.config import ControllerConfig
 from sit_controller.core.param_spec import ConfigError
 from sit_controller.core.params_file import node_parameters, read_yaml
 from sit_controller.experiment import cli
-from sit_controller.experiment.runner import applicable_controllers
+from sit_controller.experiment.ros_runner import BRIDGE_NODE_NAME, bridge_parameters
+from sit_controller.experiment.runner import applicable_controllers, build_plant
 from sit_controller.experiment.scenario import load_scenario
 from sit_controller.paths import config_dir
 
@@ -45,6 +49,7 @@ BAD = [
     (JOINT, 'plant', 'cable_length_m', 0.3, ['plant.cable_length_m', 'only with suspended_load_mass_kg']),
     (JOINT, 'plant', 'payload_mass', 1.0, ['plant.payload_mass', "did you mean 'payload_mass_kg'?"]),
     (JOINT, 'plant', 'gravity_compensation', 'yes', ['plant.gravity_compensation', 'true or false']),
+    (JOINT, 'plant', 'friction_residual_fraction', 1.5, ['plant.friction_residual_fraction', '1.5', '[0.0, 1.0]']),
     (JOINT, 'plant', 'payload_attach_time_s', 9.0, ['plant.payload_attach_time_s', '[0, 8.0]']),
     (JOINT, 'plant', 'command_delay_ticks', 4, ['plant.command_delay_ticks', '4', 'an integer in [0, 3]']),
     (JOINT, 'plant', 'command_delay_ticks', 1.0, ['plant.command_delay_ticks', '1.0', 'an integer in [0, 3]']),
@@ -86,6 +91,29 @@ def test_valid_plant_settings_reach_the_plant_normalised(tmp_path):
     assert plant['q_noise_std_rad'] == 2e-4
     assert plant['wrench_pulses'] == [{'start_s': 5.0, 'duration_s': 0.3, 'force_n': (50.0, 0.0, -50.0),
                                        'torque_nm': (0.0, 0.0, 0.0)}]
+
+
+@pytest.mark.parametrize('fraction', [None, 0.0, 0.4])
+def test_the_plant_friction_is_the_same_in_process_and_in_the_bridges_parameter_file(tmp_path, fraction):
+    """A scenario's friction_residual_fraction (default: the model's, 1) reaches the in-process plant and
+    the bridge's parameter file alike, not the bridge's own default (the robot's 0): the same plant both ways."""
+    document = copy.deepcopy(JOINT)
+    document['controller']['params_file'] = str(SCENARIOS.parent / 'controller_joint_space.yaml')
+    if fraction is not None:
+        document['plant']['friction_residual_fraction'] = fraction
+    path = tmp_path / 'friction.yaml'
+    path.write_text(yaml.safe_dump(document))
+    scenario = load_scenario(path)
+    model = build_model()
+    arm = arm_slices(model)[1]
+    expected = 1.0 if fraction is None else fraction
+    in_process = build_plant(scenario).model.dof_frictionloss[arm]
+    np.testing.assert_allclose(in_process, expected * model.dof_frictionloss[arm])
+    assert model.dof_frictionloss[arm].min() > 0.0
+    bridge_file = bridge_parameters(scenario)[BRIDGE_NODE_NAME]['ros__parameters']
+    assert bridge_file['friction_residual_fraction'] == expected
+    bridge_default, = (spec.default for spec in BRIDGE_PARAMETERS if spec.name == 'friction_residual_fraction')
+    assert bridge_default == 0.0                   # the robot's: what a bridge started by hand has
 
 
 @pytest.mark.parametrize('path', sorted(SCENARIOS.glob('*.yaml')), ids=lambda p: p.stem)

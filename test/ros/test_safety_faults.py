@@ -22,10 +22,11 @@ ZERO = [0.0] * 7
 DU_MAX_NM = 20.0 * 0.001            # the torque-rate limit per 1 ms tick (limits.dtau_max_nm_s below)
 # tolerant thresholds on a shared 2-core machine: a hiccup must not look like the fault under test
 BRIDGE = ['-p', 'mode:=realtime', '-p', 'diagnostics_period_s:=0.1', '-p', 'on_command_loss:=reflex_stop',
-          '-p', 'comms_loss_ticks:=500']
+          '-p', 'comms_loss_ticks:=500', '-p', 'friction_residual_fraction:=1.0']
 # These tests are about the protocol between the nodes, not the closed loop's dynamics. The real-time
 # closed loop on the stock executor path has been seen to drive the arm into its limits on this
-# machine (docs/safety.md, "Not done"). So the torque is kept below every joint's friction
+# machine (docs/safety.md, "Not done"). So the bridge keeps the model's joint friction (friction_residual_fraction
+# 1, where its default is the robot's 0) and the torque is kept below every joint's friction
 # (0.2 Nm < 0.248 Nm): the arm does not move. The rate limit is 20 Nm/s, so that "rate-limited" is
 # visible within 0.2 Nm (10 ticks of ramp) while the shipped K = 25 stays inside the sliding-loop bound, which
 # scales with the reversal time 2 tau_max / dtau_max (20 ms here; 10 Nm/s would allow K <= 16.2 only). The
