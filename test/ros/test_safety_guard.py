@@ -114,7 +114,8 @@ def test_command_guard_stops_the_robot_and_the_arm_is_held(ros_domain, fault, pa
             break
         assert attempt < 2, controller.log()
         assert wait_for(lambda: forwarder() == 'inactive', 30.0), (bridge_status(), controller.log())
-    assert guard_status()['watching'] == 'True'                  # the guard watches the controller it will lose
+    # the guard watches the controller it will lose
+    assert guard_status()['watching'] == 'True', (guard_status(), guard.log(), controller.log())
 
     controller.signal(fault)
     # 2 s of sim time (2000 bridge ticks) since the controller's last command, and the robot stopped
