@@ -5,7 +5,7 @@ ever, and libfranka's watchdog sees only its own network link: a controller that
 crash) or stalls (SIGSTOP, a swap storm, a debugger) leaves its last torque on the arm. This node
 watches the command topic and, when no command the forwarder would apply has come for
 command_timeout_s (wall clock) while the last one was not zero, stops the robot: it asks the
-controller manager (`<controller_manager>/switch_controller`, STRICT) to deactivate the forwarder
+controller manager (`<controller_manager>/switch_controller`) to deactivate the forwarder
 `controller_name`; franka_ros2 then writes zero and stops the robot, whose joint controllers hold
 the arm (docs/safety.md; the bridge does the same). Only where no controller manager answers (no
 service, a refusal, no answer within switch_timeout_s) it publishes a zero command on the topic
@@ -141,9 +141,9 @@ class CommandGuard(Node):
         if outcome.ok:
             self.deadline_ns = None
             self.counts['controller_stops'] += 1
-            self.get_logger().error(f"robot stopped: '{self.controller_name}' deactivated, the robot holds the "
-                                    "arm; activate it again (switch_controller, or the controller's ~/rearm) "
-                                    'before commanding')
+            self.get_logger().error(f"robot stopped: '{self.controller_name}' deactivated{outcome.already}, the "
+                                    "robot holds the arm; activate it again (switch_controller, or the controller's "
+                                    '~/rearm) before commanding')
             return
         self._start_zeros(f'switch_controller refused: {outcome.message}' if outcome.answered else outcome.message)
         self.check(now_ns)

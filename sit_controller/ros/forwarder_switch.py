@@ -1,8 +1,12 @@
 """The robot's stop and start from a node outside the controller manager: the forwarder deactivated or
-activated through `<controller_manager>/switch_controller` (controller_manager_msgs/srv/SwitchController,
-STRICT). Deactivated, franka_ros2 stops the robot and its joint controllers hold the arm (the bridge does
-the same); activated, torque control starts again from zero. A zero command instead floats the arm in
-the robot's gravity compensation, and a payload the robot does not know falls.
+activated through `<controller_manager>/switch_controller` (controller_manager_msgs/srv/SwitchController).
+Deactivated, franka_ros2 stops the robot and its joint controllers hold the arm (the bridge does the same);
+activated, torque control starts again from zero. A stop asks BEST_EFFORT: its aim is the forwarder
+inactive, so one already inactive (another node stopped the robot) answers ok, with the manager's "no
+controllers need to be activated or deactivated", where STRICT refuses it; a name the manager does not
+know is refused either way. A start asks STRICT (an active forwarder refuses it, and says so). A zero
+command instead floats the arm in the robot's gravity compensation, and a payload the robot does not
+know falls.
 
 Non-blocking, for a node's loop: `request()` sends, `outcome(now_ns)` reads the answer once it has come
 or switch_timeout_s has passed (the client's responses are taken by the node's executor thread).
@@ -13,7 +17,8 @@ from typing import NamedTuple
 
 from controller_manager_msgs.srv import SwitchController
 
-STRICT = 2                         # SwitchController strictness: refuse rather than switch part of the request
+BEST_EFFORT = 1                    # SwitchController strictness: skip what needs no switch
+STRICT = 2                         # refuse the whole request for any entry it cannot switch
 
 
 class SwitchOutcome(NamedTuple):
@@ -21,6 +26,11 @@ class SwitchOutcome(NamedTuple):
     ok: bool
     answered: bool
     message: str
+
+    @property
+    def already(self) -> str:
+        """' (already so: <the manager's message>)' for an ok with nothing switched, else ''."""
+        return f' (already so: {self.message})' if self.ok and self.message else ''
 
 
 class ForwarderSwitch:
@@ -51,7 +61,8 @@ class ForwarderSwitch:
             return False
         names = [self.controller_name]
         request = SwitchController.Request(activate_controllers=names if activate else [],
-                                           deactivate_controllers=[] if activate else names, strictness=STRICT)
+                                           deactivate_controllers=[] if activate else names,
+                                           strictness=STRICT if activate else BEST_EFFORT)
         self._future = self.client.call_async(request)
         if on_answer is not None:
             self._future.add_done_callback(lambda _: on_answer())

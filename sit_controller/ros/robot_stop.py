@@ -118,10 +118,12 @@ class RobotStop:
             self._logger.warning(f'robot started: {name} active, the law arms')
         elif outcome.ok and self._shutting_down:
             self._counts['robot_stops'] += 1
-            self._logger.info(f'robot stopped at shutdown: {name} deactivated, the robot holds the arm')
+            self._logger.info(f'robot stopped at shutdown: {name} deactivated{outcome.already}, the robot holds '
+                              'the arm')
         elif outcome.ok:
             self._counts['robot_stops'] += 1
-            self._logger.error(f'robot stopped: {name} deactivated, the robot holds the arm; ~/rearm starts it')
+            self._logger.error(f'robot stopped: {name} deactivated{outcome.already}, the robot holds the arm; '
+                               '~/rearm starts it')
         elif activating and outcome.answered:      # e.g. already active
             self._logger.warning(f'switch_controller activating {name} refused: {outcome.message}')
         else:

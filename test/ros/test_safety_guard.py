@@ -13,6 +13,7 @@ what the bridge counts over its sim-time ticks since the controller's last comma
 speed_max_since_nonzero_command_rad_s over ticks_since_nonzero_command >= 2000), not samples of the
 1 kHz state topic, which a loaded test process drops."""
 import ast
+import os
 import signal
 
 import numpy as np
@@ -40,6 +41,13 @@ CONTROLLER = ['--params-file', str(CONTROLLER_PARAMS), '-p', 'state_timeout_s:=0
 # machine: on one loaded core more than 2 s later (meanwhile the forwarder holds the last command)
 GUARD = ['-p', 'diagnostics_period_s:=0.1', '-p', 'command_timeout_s:=0.05', '-p', 'switch_timeout_s:=10.0']
 KILL_AT_S = {'at_rest': 5.5, 'mid_transient': 2.5}      # time since arming: after the motion / near peak speed
+
+
+def robot_pc_prefix(priority: int) -> list[str]:
+    """The robot PC's SCHED_FIFO priority (where this user may), given two CPUs at least: on one, the three
+    FIFO nodes took it all (bridge 50 %, controller 22 %, guard 15 % of the core, their own SCHED_OTHER
+    service and diagnostics threads and this test starved: `taskset -c 0`), which no robot PC does."""
+    return realtime_launch_prefix(priority)[0] if len(os.sched_getaffinity(0)) > 1 else []
 
 
 def bridge_array(status: dict, key: str) -> np.ndarray:
@@ -74,20 +82,20 @@ def test_command_guard_stops_the_robot_and_the_arm_is_held(ros_domain, fault, pa
     diagnostics = probe.collect(DiagnosticArray, '/diagnostics')
     # as on the robot PC: the watchdog above the controller (SCHED_FIFO where this user may)
     guard = start('sit_controller.ros.command_guard', GUARD, 'guard',
-                  realtime_launch_prefix(ROBOT_PC_FIFO_PRIORITY + 1)[0])
+                  robot_pc_prefix(ROBOT_PC_FIFO_PRIORITY + 1))
     bridge_status = lambda: diagnostics_values(diagnostics, 'sim_bridge')
     guard_status = lambda: diagnostics_values(diagnostics, 'command_guard')
     forwarder = lambda: bridge_status()['controller_state']
     # the robot first, stopped (the forwarder inactive: the arm held whatever the payload), and the guard sees
     # its controller manager (on a loaded machine discovery takes its time)
     start('sim_bridge.bridge_node', BRIDGE + ['-p', f'payload_mass_kg:={payload_kg}'], 'bridge',
-          realtime_launch_prefix(ROBOT_PC_FIFO_PRIORITY)[0])
+          robot_pc_prefix(ROBOT_PC_FIFO_PRIORITY))
     assert wait_for(lambda: guard_status().get('controller_manager_ready') == 'True' and bridge_status(), 60.0), \
         (guard_status(), guard.log())
     # the robot PC's priorities (where this user may): on a loaded test machine a starved controller misses
     # its ticks for longer than the guard's timeout, and the guard rightly stops the robot before the kill
     controller = start('sit_controller.ros.controller_node', CONTROLLER, 'controller',
-                       realtime_launch_prefix(ROBOT_PC_FIFO_PRIORITY)[0])
+                       robot_pc_prefix(ROBOT_PC_FIFO_PRIORITY))
     # the controller has armed and stepped (its diagnostics count the ticks: its telemetry ends at the
     # arm_not_following it may latch on the held arm before this probe matched it), and its writer matched the
     # bridge's and the guard's readers
@@ -124,7 +132,7 @@ def test_command_guard_stops_the_robot_and_the_arm_is_held(ros_domain, fault, pa
         (bridge_status(), guard_status(), guard.log())
     status = bridge_status()
     assert status['controller_state'] == 'inactive' and status['held_command_nm'] == str([0.0] * 7), status
-    assert guard_status()['zeros_commanded'] == '0' and 'robot stopped' in guard.log()
+    assert guard_status()['zeros_commanded'] == '0' and 'robot stopped' in guard.log(), guard.log()
     listed, = probe.call(ListControllers, '/controller_manager/list_controllers', ListControllers.Request()).controller
     assert (listed.name, listed.state, listed.claimed_interfaces) == ('effort_controller', 'inactive', [])
     # every tick since the controller's last command (>= 2 s of sim time): drift, limits, speed
@@ -177,6 +185,29 @@ def test_guard_repeats_its_zero_until_a_command_comes_and_ignores_its_own_echo(r
         rclpy.shutdown(context=context)
 
 
+def test_a_robot_already_stopped_is_the_guards_stop_not_a_zero(ros_domain):
+    """Commands stop while the forwarder is already inactive (another node stopped the robot, which holds
+    the arm): the controller manager answers the guard's stop ok, with nothing to switch, and the guard
+    commands no zero (STRICT refused it: the guard reported a failed stop, 'a payload falls', and fell back
+    to zeros the inactive forwarder discards). Against the bridge."""
+    _, start, probe = ros_domain
+    diagnostics = probe.collect(DiagnosticArray, '/diagnostics')
+    guard = start('sit_controller.ros.command_guard', GUARD, 'guard')
+    start('sim_bridge.bridge_node', BRIDGE, 'bridge')
+    guard_status = lambda: diagnostics_values(diagnostics, 'command_guard')
+    assert wait_for(lambda: guard_status().get('controller_manager_ready') == 'True', 60.0), guard.log()
+    commands = probe.publisher(Float64MultiArray, '/effort_controller/commands')
+    # the guard's and the forwarder's readers matched the probe's writer, and the guard sees it
+    assert wait_for(lambda: commands.get_subscription_count() >= 2 and guard_status().get('publishers') == '2',
+                    60.0), guard_status()
+    commands.publish(Float64MultiArray(data=[0.5] * 7))       # discarded by the inactive forwarder, seen by the guard
+    assert wait_for(lambda: 'robot stopped' in guard.log(), 30.0), guard.log()
+    assert wait_for(lambda: guard_status().get('controller_stops') == '1', 30.0), guard_status()
+    assert guard_status()['zeros_commanded'] == '0' and 'already so' in guard.log(), guard.log()
+    listed, = probe.call(ListControllers, '/controller_manager/list_controllers', ListControllers.Request()).controller
+    assert listed.state == 'inactive'
+
+
 def test_guard_warns_while_no_forwarder_is_matched(ros_domain):
     """A guard whose zero would reach nobody (no subscriber of the command topic but its own) says so."""
     _, start, probe = ros_domain
@@ -197,7 +228,7 @@ def test_guard_warns_while_no_forwarder_is_matched(ros_domain):
 
 @pytest.mark.parametrize('manager_ok', [True, False], ids=['switched', 'refused'])
 def test_guard_stops_through_switch_controller_and_commands_zero_only_if_refused(ros_domain, manager_ok):
-    """Past the timeout the guard asks the controller manager to deactivate the forwarder (STRICT) and
+    """Past the timeout the guard asks the controller manager to deactivate the forwarder (BEST_EFFORT) and
     publishes nothing; a refusal (here: ok false) makes it command zero instead."""
     import rclpy
     from rclpy.context import Context
@@ -230,7 +261,7 @@ def test_guard_stops_through_switch_controller_and_commands_zero_only_if_refused
         guard.check(t_ns + guard.timeout_ns)
         assert guard.switch.pending and published == []
         assert wait_for(lambda: (guard.check(t_ns + guard.timeout_ns + 1), not guard.switch.pending)[1])
-        assert requests == [(['effort_controller'], [], 2)]
+        assert requests == [(['effort_controller'], [], SwitchController.Request.BEST_EFFORT)]
         if manager_ok:
             assert guard.counts['controller_stops'] == 1 and guard.counts['zeros_commanded'] == 0
             assert published == [] and guard.deadline_ns is None
