@@ -73,6 +73,7 @@ class Probe:
         self.spinner = ExecutorThread(self.node, period_s=0.02, background=False).start()
         self.subscriptions: dict = {}         # topic -> the collecting subscription
         self._action_clients: dict = {}       # action name -> its ActionClient
+        self.feeders: list = []               # StateFeeders on this probe: stopped before it closes
 
     def collect(self, msg_type, topic: str, qos=RELIABLE) -> list:
         messages: list = []
@@ -142,6 +143,8 @@ class Probe:
         return yaml.dump({f'/{node_name}': {'ros__parameters': nested}}, default_flow_style=False)
 
     def close(self) -> None:
+        for feeder in self.feeders:           # a test that failed before its feeder.stop(): its thread
+            feeder.stop()                     # would publish on a destroyed publisher (InvalidHandle)
         self.spinner.stop()
         self.spinner.executor.shutdown()
         self.node.destroy_node()
@@ -163,6 +166,7 @@ class StateFeeder:
         self.sent = 0
         self._stop = threading.Event()
         self._thread = threading.Thread(target=self._run, daemon=True)
+        probe.feeders.append(self)
         self._thread.start()
 
     def _run(self) -> None:

@@ -108,7 +108,7 @@ def test_stale_state_commands_zero_then_rearms(ros_domain):
     diagnostics = probe.collect(DiagnosticArray, '/diagnostics')
     start_controller(start, '-p', 'diagnostics_period_s:=0.1')      # default state_timeout_s: 20 ms
     feeder = StateFeeder(probe, Q_OFF)
-    assert wait_for(lambda: len(commands) > 20 and abs(commands[-1].data[1]) > 0.5)
+    assert wait_for(lambda: len(commands) > 20 and abs(commands[-1].data[1]) > 0.5, 60.0)   # a node starting
     feeder.stop()
     assert wait_for(lambda: list(commands[-1].data) == [0.0] * 7), 'no zero after the state went stale'
     assert wait_for(lambda: diagnostics_values(diagnostics, 'sit_controller').get('_level') == 2)

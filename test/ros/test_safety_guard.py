@@ -110,8 +110,8 @@ def test_command_guard_stops_the_robot_and_the_arm_is_held(ros_domain, fault, pa
     # control and the law start together). The start of a controller on a stopped robot with a payload it
     # does not know (docs/ros.md). A loaded machine can starve the loop into arm_not_following before the
     # kill: the controller then stops the robot (held, whatever the payload), and ~/rearm starts it again, as
-    # an operator would; at most twice
-    for attempt in range(3):
+    # an operator would; at most four times (one loaded core starved it three times in a row, with 3 kg)
+    for attempt in range(5):
         log_mark = len(controller.log())
         rows.clear()                                              # t_since_arming_s counts from the arming
         # refused while the fault's stop is unanswered (a slow controller manager): asked again, as an operator would
@@ -120,7 +120,7 @@ def test_command_guard_stops_the_robot_and_the_arm_is_held(ros_domain, fault, pa
         assert wait_for(lambda: forwarder() == 'active', 30.0), (bridge_status(), controller.log())
         if _runs_to(controller, rows, KILL_AT_S[moment], log_mark):
             break
-        assert attempt < 2, controller.log()
+        assert attempt < 4, controller.log()
         assert wait_for(lambda: forwarder() == 'inactive', 30.0), (bridge_status(), controller.log())
     # the guard watches the controller it will lose
     assert guard_status()['watching'] == 'True', (guard_status(), guard.log(), controller.log())

@@ -50,7 +50,8 @@ def _stalled_until_faulted(ros_domain) -> SimpleNamespace:
                                                   '-p', 'on_command_loss:=reflex_stop'], 'bridge')
     run.controller = start('sit_controller.ros.controller_node',
                            ['--params-file', str(CONTROLLER_PARAMS), '-p', 'diagnostics_period_s:=0.1',
-                            '-p', 'state_timeout_s:=0.2'], 'controller')
+                            # the bridge's services answer late on one loaded core (> the default 100 ms)
+                            '-p', 'state_timeout_s:=0.2', '-p', 'switch_timeout_s:=10.0'], 'controller')
     run.controller_status = lambda: status(diagnostics, 'sit_controller')
     bridge_status = lambda: status(diagnostics, 'sim_bridge')
     # armed and stepped (its diagnostics count the ticks; its telemetry ends at a fault that may come first)
