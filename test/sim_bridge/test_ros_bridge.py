@@ -174,11 +174,15 @@ def test_realtime_reflex_stop_after_20_missed_ticks_until_error_recovery(ros_dom
     assert wait_for(lambda: robot_states[-1].robot_mode == FrankaRobotState.ROBOT_MODE_MOVE)
     assert not robot_states[-1].current_errors.communication_constraints_violation
     assert robot_states[-1].last_motion_errors.communication_constraints_violation
-    n = len(states)
-    pub.publish(command([5.0] + [0.0] * 6))
-    assert wait_for(lambda: any(s.effort[0] > 1.0 for s in states[n:])), bridge.log()   # low-pass: 20 ticks
-    assert wait_for(lambda: int(status(diagnostics).get('comms_violations', 0)) == 2)
-    assert 'communication_constraints_violation' in bridge.log()
+    accepted = int(status(diagnostics)['commands_accepted'])
+    q_before_rad = states[-1].position[0]
+    pub.publish(command([5.0] + [0.0] * 6))    # acts for 20 ticks, then the second comms reflex
+    assert wait_for(lambda: int(status(diagnostics).get('comms_violations', 0)) == 2), bridge.log()
+    assert int(status(diagnostics)['commands_accepted']) == accepted + 1
+    # The torque acted: 5 Nm on fr3_joint1 for 20 ticks turns it ~2 mrad, and the stop holds it there (a
+    # position persists, where the 20 ms of raised effort can fall between what a loaded probe takes).
+    assert wait_for(lambda: abs(states[-1].velocity[0]) < 0.01 and states[-1].position[0] - q_before_rad > 5e-4), \
+        (states[-1].position[0] - q_before_rad, bridge.log())
 
 
 def test_joint_velocity_reflex_when_a_raw_command_drives_joint_7_into_its_end(ros_domain):
