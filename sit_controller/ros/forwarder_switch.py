@@ -17,9 +17,6 @@ from typing import NamedTuple
 
 from controller_manager_msgs.srv import SwitchController
 
-BEST_EFFORT = 1                    # SwitchController strictness: skip what needs no switch
-STRICT = 2                         # refuse the whole request for any entry it cannot switch
-
 
 class SwitchOutcome(NamedTuple):
     """The controller manager's answer: ok, whether it answered at all, and its message (or why none)."""
@@ -62,7 +59,8 @@ class ForwarderSwitch:
         names = [self.controller_name]
         request = SwitchController.Request(activate_controllers=names if activate else [],
                                            deactivate_controllers=[] if activate else names,
-                                           strictness=STRICT if activate else BEST_EFFORT)
+                                           strictness=SwitchController.Request.STRICT if activate
+                                           else SwitchController.Request.BEST_EFFORT)
         self._future = self.client.call_async(request)
         if on_answer is not None:
             self._future.add_done_callback(lambda _: on_answer())

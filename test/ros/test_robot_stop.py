@@ -69,10 +69,12 @@ def test_a_stop_asked_while_a_start_is_pending_is_sent_when_the_start_is_answere
     stop.start()                                   # ~/rearm: the forwarder activated
     stop.stop()                                    # a fault before the manager answered
     assert len(client.sent) == 1 and stop.stop_queued
+    assert client.sent[0][0].strictness == SwitchController.Request.STRICT    # an active forwarder refuses
     client.answer()                                # the start's answer: the robot runs ...
     assert started == [True] and counts['robot_starts'] == 1
     request, _ = client.sent[-1]                   # ... and the queued stop goes out at once
     assert len(client.sent) == 2 and list(request.deactivate_controllers) == ['effort_controller']
+    assert request.strictness == SwitchController.Request.BEST_EFFORT   # already inactive is stopped too
     assert not stop.stop_queued and stop.pending
     client.answer()
     assert stop.held and counts['robot_stops'] == 1 and not stop.pending
