@@ -45,13 +45,15 @@ def test_zero_until_armed_then_commands_in_joint_order_matched_by_name(ros_domai
     # valid states with the prefix, in reversed order: armed, command in fr3_joint1..7 order
     n_before = len(commands)
     good = StateFeeder(probe, Q_OFF, prefix='left_', order=reversed(range(7)))
+    def law_commands():      # the armed law's (the stale zero after the feeder stops is not one of them)
+        return [list(c.data) for c in commands[n_before:] if abs(c.data[1]) > 0.5]
     try:
-        assert wait_for(lambda: len(commands) > n_before + 20 and abs(commands[-1].data[1]) > 0.5)
+        assert wait_for(lambda: len(law_commands()) > 20)
     finally:
         good.stop()
-    u = list(commands[-1].data)
-    assert u[1] < 0.0                                      # pushes joint 2 back to the reference
-    assert [v for i, v in enumerate(u) if i != 1] == [0.0] * 6
+    for u in law_commands():
+        assert u[1] < 0.0                                  # pushes joint 2 back to the reference
+        assert [v for i, v in enumerate(u) if i != 1] == [0.0] * 6
     assert wait_for(lambda: int(diagnostics_values(diagnostics, 'sit_controller').get('invalid_missing_joints', 0))
                     >= 5)
 
@@ -72,7 +74,13 @@ def test_set_parameters_live_refused_out_of_range_and_read_only(ros_domain):
         assert result.successful, result.reason
         n = len(rows)
         assert wait_for(lambda: len(rows) > n + 30)
-        assert rho_seen(rows[n].data) == pytest.approx(3.0)      # the very next tick
+        # the next tick: a row published before the set can still come after the reply (another topic), so
+        # rows[n:] is a few of rho 6 at most, then rho 3 for good
+        seen = [rho_seen(row.data) for row in rows[n:]]
+        first = next((i for i, rho in enumerate(seen) if rho == pytest.approx(3.0)), len(seen))
+        assert first <= 10, seen
+        assert all(rho == pytest.approx(6.0) for rho in seen[:first]), seen
+        assert all(rho == pytest.approx(3.0) for rho in seen[first:]), seen
         assert abs(commands[-1].data[1]) < 0.8 * abs(u_before)
         # outside the admissible set (the nominal damping beyond the sampled-data bound)
         result, = probe.set_parameters('sit_controller', {'gains.rho': 12.0})
@@ -119,7 +127,7 @@ def test_stale_state_commands_zero_then_rearms(ros_domain):
     feeder = StateFeeder(probe, Q_OFF)
     try:
         assert wait_for(lambda: len(rows) > n + 5)
-        assert telemetry.unpack(rows[n].data)['t_since_arming_s'] == 0.0
+        assert min(telemetry.unpack(row.data)['t_since_arming_s'] for row in rows[n:]) == 0.0
         assert wait_for(lambda: int(diagnostics_values(diagnostics, 'sit_controller')
                                     .get('rearms_after_stale', 0)) >= 1)
         # ~/rearm refuses while the last state is older than state_timeout_s: a feeder stalled by a loaded
@@ -167,7 +175,7 @@ def test_shutdown_stops_the_robot_through_the_controller_manager(ros_domain):
     log = controller.log()
     assert 'zero torque commanded' in log and 'robot stopped at shutdown' in log, log
     assert log.index('zero torque commanded') < log.index("stopping the robot: deactivating 'effort_controller'")
-    assert list(commands[-1].data) == [0.0] * 7
+    assert wait_for(lambda: list(commands[-1].data) == [0.0] * 7)    # acknowledged is not yet taken by the probe
     assert wait_for(lambda: bridge_status().get('controller_state') == 'inactive'), bridge_status()
 
 

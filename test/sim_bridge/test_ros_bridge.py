@@ -3,6 +3,8 @@ NaN commands, rejects wrong sizes, holds the last command (in real-time mode by 
 as the forwarder does; with on_command_loss reflex_stop it stops after 20 missed ticks until
 the ErrorRecovery action, as bare libfranka does). Joint 1's axis is vertical, so its measured effort
 is the applied torque (gravity compensation adds nothing there)."""
+import ast
+import itertools
 import math
 import time
 
@@ -22,6 +24,8 @@ pytestmark = pytest.mark.ros          # starts ROS processes / contexts (make te
 
 MODULE = 'sim_bridge.bridge_node'
 ROBOT_STATE_TOPIC = '/franka_robot_state_broadcaster/robot_state'
+
+TICK_S = 0.001                 # the bridge's step
 
 
 def start_bridge(start, mode, *extra):
@@ -121,11 +125,19 @@ def test_wrong_size_deactivates_the_controller_the_robot_holds_the_arm_and_react
     n = len(states)
     assert wait_for(lambda: len(states) > n + 5)
     assert states[-1].effort[0] == pytest.approx(0.0, abs=1e-9)          # torque from zero, the hold released
-    n = len(states)
+    n = len(states)             # states[n - 1]: torque still zero
+    rate_limited_ticks = int(status(diagnostics)['rate_limited_ticks'])    # unchanged while the torque is zero
     pub.publish(command([5.0] + [0.0] * 6))
     assert wait_for(lambda: any(s.effort[0] == pytest.approx(5.0, abs=1e-9) for s in states[n:])), bridge.log()
-    ramp = [round(s.effort[0], 6) for s in states[n:] if s.effort[0] > 1e-9]
-    assert ramp[:5] == [1.0, 2.0, 3.0, 4.0, 5.0], ramp                     # rate-limited from zero
+    # rate-limited from zero, 1 Nm a tick (1000 Nm/s): four ticks limited by the bridge's count, and never
+    # faster between the samples the probe took, judged by their stamps (a loaded probe can lose some)
+    assert wait_for(lambda: int(status(diagnostics)['rate_limited_ticks']) - rate_limited_ticks == 4), \
+        status(diagnostics)
+    ramp = [(round(stamp_s(s.header.stamp) / TICK_S), s.effort[0]) for s in states[n - 1:]]
+    ramp = ramp[:next(i for i, (_, effort) in enumerate(ramp) if effort == pytest.approx(5.0, abs=1e-9)) + 1]
+    rates = [(e1 - e0) / (k1 - k0) for (k0, e0), (k1, e1) in itertools.pairwise(ramp)]
+    assert ramp[0][1] == pytest.approx(0.0, abs=1e-9) and ramp[-1][0] - ramp[0][0] >= 5, ramp
+    assert max(rates) <= 1.0 + 1e-9 and min(rates) >= 0.0, ramp
 
 
 def test_realtime_default_holds_the_last_command_for_ever_like_the_forwarder(ros_domain):
@@ -209,7 +221,9 @@ def test_joint_velocity_reflex_when_a_raw_command_drives_joint_7_into_its_end(ro
     pub.publish(command([0.0] * 6 + [-1.0]))
     assert wait_for(lambda: int(status(diagnostics).get('rejected_while_stopped', 0)) >= 1)
     assert status(diagnostics)['held_command_nm'] == str([0.0] * 7)     # zero while stopped
-    assert max(abs(s.velocity[6]) for s in states) > 2.0           # it was moving fast
+    # it was moving fast: the bridge's own peak since the 12 Nm (the -1 was refused: no new command), not the
+    # probe's samples, whose few fast ones a loaded probe can lose
+    assert ast.literal_eval(status(diagnostics)['speed_max_since_nonzero_command_rad_s'])[6] > 2.0
     assert wait_for(lambda: abs(states[-1].velocity[6]) < 0.01, 60.0), bridge.log()
     # held from the reflex on: stopped within joint 7's torque limit (from ~5 rad/s: < 0.1 rad of
     # overshoot), at rest 0.2 s later; coasting, it would still run towards its end, ~1 rad further
