@@ -7,10 +7,12 @@ spun in a background thread.
 """
 from __future__ import annotations
 
+import ast
 import threading
 import time
 from pathlib import Path
 
+import numpy as np
 import pytest
 import rclpy
 import yaml
@@ -195,6 +197,11 @@ def diagnostics_values(messages: list, prefix: str) -> dict:
                 values['_message'] = status.message
                 return values
     return {}
+
+
+def diagnostics_array(values: dict, key: str) -> np.ndarray:
+    """The array a node publishes as the text of one diagnostic value (e.g. '[0.1, 0.2]')."""
+    return np.array(ast.literal_eval(values[key]))
 
 
 @pytest.fixture

@@ -12,7 +12,6 @@ what the bridge counts over its sim-time ticks since the controller's last comma
 (drift_since_nonzero_command_rad, q_min/q_max_since_nonzero_command_rad,
 speed_max_since_nonzero_command_rad_s over ticks_since_nonzero_command >= 2000), not samples of the
 1 kHz state topic, which a loaded test process drops."""
-import ast
 import os
 import signal
 
@@ -27,7 +26,7 @@ from sit_controller.models import DQ_MAX_RAD_S, Q_MAX_TIGHT_RAD, Q_MIN_TIGHT_RAD
 from sit_controller.ros import telemetry
 from sit_controller.ros.threads import ROBOT_PC_FIFO_PRIORITY, realtime_launch_prefix
 
-from ros_helpers import CONTROLLER_PARAMS, diagnostics_values, wait_for
+from ros_helpers import CONTROLLER_PARAMS, diagnostics_array, diagnostics_values, wait_for
 
 pytestmark = pytest.mark.ros          # starts ROS processes / contexts (make test-fast skips)
 
@@ -48,10 +47,6 @@ def robot_pc_prefix(priority: int) -> list[str]:
     FIFO nodes took it all (bridge 50 %, controller 22 %, guard 15 % of the core, their own SCHED_OTHER
     service and diagnostics threads and this test starved: `taskset -c 0`), which no robot PC does."""
     return realtime_launch_prefix(priority)[0] if len(os.sched_getaffinity(0)) > 1 else []
-
-
-def bridge_array(status: dict, key: str) -> np.ndarray:
-    return np.array(ast.literal_eval(status[key]))
 
 
 def _faulted_since_rearm(log_since_mark: str) -> bool:
@@ -137,9 +132,9 @@ def test_command_guard_stops_the_robot_and_the_arm_is_held(ros_domain, fault, pa
     assert (listed.name, listed.state, listed.claimed_interfaces) == ('effort_controller', 'inactive', [])
     # every tick since the controller's last command (>= 2 s of sim time): drift, limits, speed
     assert float(status['drift_since_nonzero_command_rad']) < 0.02, status
-    assert np.all(bridge_array(status, 'q_min_since_nonzero_command_rad') > Q_MIN_TIGHT_RAD), status
-    assert np.all(bridge_array(status, 'q_max_since_nonzero_command_rad') < Q_MAX_TIGHT_RAD), status
-    assert np.all(bridge_array(status, 'speed_max_since_nonzero_command_rad_s') < DQ_MAX_RAD_S), status
+    assert np.all(diagnostics_array(status, 'q_min_since_nonzero_command_rad') > Q_MIN_TIGHT_RAD), status
+    assert np.all(diagnostics_array(status, 'q_max_since_nonzero_command_rad') < Q_MAX_TIGHT_RAD), status
+    assert np.all(diagnostics_array(status, 'speed_max_since_nonzero_command_rad_s') < DQ_MAX_RAD_S), status
     assert guard.proc.poll() is None
 
 

@@ -3,13 +3,13 @@ NaN commands, rejects wrong sizes, holds the last command (in real-time mode by 
 as the forwarder does; with on_command_loss reflex_stop it stops after 20 missed ticks until
 the ErrorRecovery action, as bare libfranka does). Joint 1's axis is vertical, so its measured effort
 is the applied torque (gravity compensation adds nothing there)."""
-import ast
 import itertools
 import math
 import time
 
 import pytest
 from action_msgs.msg import GoalStatus
+from controller_manager_msgs.srv import ListControllers, SwitchController
 from diagnostic_msgs.msg import DiagnosticArray
 from franka_msgs.msg import FrankaRobotState
 from rosgraph_msgs.msg import Clock
@@ -18,7 +18,7 @@ from std_msgs.msg import Float64MultiArray
 
 from sit_controller.ros.state_input import stamp_s
 
-from ros_helpers import diagnostics_values, wait_for
+from ros_helpers import diagnostics_array, diagnostics_values, wait_for
 
 pytestmark = pytest.mark.ros          # starts ROS processes / contexts (make test-fast skips)
 
@@ -76,13 +76,11 @@ def test_lockstep_forwarder_zero_start_nan_dropped_last_held(ros_domain):
 
 
 def list_controllers(probe):
-    from controller_manager_msgs.srv import ListControllers
     listed, = probe.call(ListControllers, '/controller_manager/list_controllers', ListControllers.Request()).controller
     return listed
 
 
-def switch_controller(probe, activate=(), deactivate=(), strictness=2):
-    from controller_manager_msgs.srv import SwitchController
+def switch_controller(probe, activate=(), deactivate=(), strictness=SwitchController.Request.STRICT):
     request = SwitchController.Request(activate_controllers=list(activate), deactivate_controllers=list(deactivate),
                                        strictness=strictness)
     return probe.call(SwitchController, '/controller_manager/switch_controller', request)
@@ -223,7 +221,7 @@ def test_joint_velocity_reflex_when_a_raw_command_drives_joint_7_into_its_end(ro
     assert status(diagnostics)['held_command_nm'] == str([0.0] * 7)     # zero while stopped
     # it was moving fast: the bridge's own peak since the 12 Nm (the -1 was refused: no new command), not the
     # probe's samples, whose few fast ones a loaded probe can lose
-    assert ast.literal_eval(status(diagnostics)['speed_max_since_nonzero_command_rad_s'])[6] > 2.0
+    assert diagnostics_array(status(diagnostics), 'speed_max_since_nonzero_command_rad_s')[6] > 2.0
     assert wait_for(lambda: abs(states[-1].velocity[6]) < 0.01, 60.0), bridge.log()
     # held from the reflex on: stopped within joint 7's torque limit (from ~5 rad/s: < 0.1 rad of
     # overshoot), at rest 0.2 s later; coasting, it would still run towards its end, ~1 rad further
