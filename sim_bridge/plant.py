@@ -92,6 +92,7 @@ class Fr3Plant:
         if not gravity_compensation:
             self.model.body_gravcomp[arm_body_ids] = 0.0
         # The robot's motor-friction compensation tau_f: what it leaves of the model's joint friction.
+        self.friction_residual_fraction = float(friction_residual_fraction)
         self.model.dof_frictionloss[dof_slice] *= friction_residual_fraction
         # libfranka's control() low-pass on tau_d: y = g x + (1 - g) y_last, g = dt / (dt + 1 / (2 pi f_c))
         self._cutoff_gain = None if command_cutoff_hz is None else dt_s / (dt_s + 1.0 / (2 * np.pi * command_cutoff_hz))

@@ -6,6 +6,7 @@ from sit_controller.core import stability
 from sit_controller.core.config import ControllerConfig
 from sit_controller.core.gain_bounds import (
     EPS_SAMPLES_MIN,
+    FEEDFORWARD_RATE_SHARE_MAX,
     RATE_LIMIT_CUTOFF_HZ,
     RATE_LIMIT_DELAY_TICKS,
     SLACK_STEP_MAX,
@@ -13,6 +14,7 @@ from sit_controller.core.gain_bounds import (
     nominal_loop_gain_max,
     sliding_gain_max,
 )
+from sit_controller.core.law_tick import FEEDFORWARD_TRANSITION_S
 from sit_controller.core.param_spec import ConfigError
 from sit_controller.core.parameters import SPECS
 from sit_controller.models import JOINT_INERTIA_FLOOR_KG_M2
@@ -21,8 +23,8 @@ LIVE_GAINS = ('gains.K', 'gains.rho', 'gains.omega', 'gains.alpha', 'gains.beta'
               'barrier.min_margin_fraction', 'constraints.kappa', 'constraints.margin_c', 'filter.cutoff_hz',
               'disturbance_estimate.rate', 'disturbance_estimate.max_fraction')
 PERIOD_S = SPECS['control_period_s'].default
-K_SLIDING_MAX = sliding_gain_max(PERIOD_S, SPECS['limits.tau_max_nm'].default, SPECS['limits.dtau_max_nm_s'].default,
-                                 SPECS['limits.worst_case_delay_ticks'].default)
+COULOMB_MAX_NM = [FEEDFORWARD_RATE_SHARE_MAX * rate * FEEDFORWARD_TRANSITION_S   # check_feedforward_rate's bound
+                  for rate in SPECS['limits.dtau_max_nm_s'].default]
 CUTOFF_MIN_HZ = 20.0   # drawn cutoffs: lower ones leave almost no admissible rho at K = 100 1/s
 
 
@@ -40,8 +42,13 @@ def _admissible(draw):
     """Every live gain in its range, then rho at a fraction of its sampled-data bound for the drawn
     omega and joint_scale, then the disturbance estimate off or its rate at a fraction of its bound under the
     rated payload for those (the cross-parameter limits that couple them)."""
+    coulomb = [draw(st.floats(0.0, float(bound))) for bound in COULOMB_MAX_NM]
+    k_sliding_max = sliding_gain_max(PERIOD_S, SPECS['limits.tau_max_nm'].default,
+                                     SPECS['limits.dtau_max_nm_s'].default,
+                                     SPECS['limits.worst_case_delay_ticks'].default, coulomb)
     values = {
-        'gains.K': draw(_per_joint('gains.K', min(1.0 / (EPS_SAMPLES_MIN * PERIOD_S), K_SLIDING_MAX))),
+        'friction.coulomb_nm': coulomb,
+        'gains.K': draw(_per_joint('gains.K', min(1.0 / (EPS_SAMPLES_MIN * PERIOD_S), k_sliding_max))),
         'gains.omega': draw(_floats('gains.omega')),
         'gains.alpha': draw(_floats('gains.alpha')),
         'gains.beta': draw(_floats('gains.beta', SLACK_STEP_MAX / PERIOD_S)),

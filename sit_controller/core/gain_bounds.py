@@ -12,6 +12,7 @@ from typing import Any
 import numpy as np
 
 from sit_controller.core import stability
+from sit_controller.core.law_tick import FEEDFORWARD_TRANSITION_S, feedforward_rate_nm_s
 from sit_controller.core.param_spec import ConfigError
 from sit_controller.core.parameters import SPECS
 from sit_controller.models import (
@@ -36,13 +37,19 @@ INERTIA_POSTURES = 3000   # postures, uniform in the tight joint limits (seeded)
 INERTIA_POSTURE_SEED = 0
 
 
-def sliding_gain_max(period_s: float, tau_max_nm: np.ndarray, dtau_max_nm_s: np.ndarray, delay_ticks: int) -> float:
+def sliding_gain_max(period_s: float, tau_max_nm: np.ndarray, dtau_max_nm_s: np.ndarray, delay_ticks: int,
+                     coulomb_nm: np.ndarray | float = 0.0) -> float:
     """K_max = (pi / 2 - SURFACE_PHASE_MARGIN_RAD) / tau_rev (1/s). While the input is clipped and rate-limited
     the law drives zeta -> 0 and slides on e_dot = -K e; a sign change of the torque reaches the joint only
-    after tau_rev = 2 min_i tau_max_i / dtau_max_i (a full reversal at the rate limit: 24 ms on the wrist)
-    + (delay_ticks + 1) dt (the delay and the hold). The loop K e^{-s tau_rev} / s has the phase margin
-    pi / 2 - K tau_rev."""
-    reversal_s = 2.0 * float(np.min(np.asarray(tau_max_nm) / np.asarray(dtau_max_nm_s))) + (delay_ticks + 1) * period_s
+    after tau_rev = 2 min_i tau_max_i / (dtau_max_i - r_f,i) (a full reversal at the rate the friction
+    feed-forward leaves, r_f = f_c / t_f against it: 24.3 ms on the wrist) + (delay_ticks + 1) dt (the delay
+    and the hold). The loop K e^{-s tau_rev} / s has the phase margin pi / 2 - K tau_rev. 0 when the
+    feed-forward alone can take the whole rate (r_f,i >= dtau_max_i)."""
+    feedback_rate = np.asarray(dtau_max_nm_s, dtype=float) - feedforward_rate_nm_s(
+        np.broadcast_to(coulomb_nm, np.shape(tau_max_nm)))
+    if np.any(feedback_rate <= 0.0):
+        return 0.0
+    reversal_s = 2.0 * float(np.min(np.asarray(tau_max_nm) / feedback_rate)) + (delay_ticks + 1) * period_s
     return (0.5 * math.pi - SURFACE_PHASE_MARGIN_RAD) / reversal_s
 
 
@@ -133,6 +140,7 @@ def check_admissible_gains(p: Mapping[str, Any]) -> None:
     """The gains the sampled FR3 loop is proven stable with (docs/theory.md, admissible set); raises ConfigError
     naming the parameter, the value and the allowed range:
       K_i dt <= 1 / EPS_SAMPLES_MIN,   K_i <= sliding_gain_max,   beta dt <= SLACK_STEP_MAX,
+      f_c,i / t_f <= FEEDFORWARD_RATE_SHARE_MAX dtau_max_i (check_feedforward_rate),
       sampled_gain_max >= BARRIER_HEADROOM_MIN 4 rho / omega: the circle criterion holds on
       [4 rho / omega, c_max] with that much room for the barrier, given K, the filter and the delay;
       disturbance_estimate.rate < estimate_rate_max (when on): stable under the rated payload."""
@@ -142,11 +150,14 @@ def check_admissible_gains(p: Mapping[str, Any]) -> None:
         raise ConfigError(f'gains.K[{i}]', float(p['gains.K'][i]),
                           f'a value in [0.1, {k_max:g}] 1/s at control_period_s = {dt:g} (K dt <= 1/{EPS_SAMPLES_MIN})')
     delay = int(p['limits.worst_case_delay_ticks'])
-    k_sliding = sliding_gain_max(dt, p['limits.tau_max_nm'], p['limits.dtau_max_nm_s'], delay)
+    check_feedforward_rate(p)
+    k_sliding = sliding_gain_max(dt, p['limits.tau_max_nm'], p['limits.dtau_max_nm_s'], delay,
+                                 p['friction.coulomb_nm'])
     for i in np.flatnonzero(p['gains.K'] > k_sliding):
         raise ConfigError(f'gains.K[{i}]', float(p['gains.K'][i]),
                           f'a value in [0.1, {k_sliding:.4g}] 1/s with limits.worst_case_delay_ticks = {delay} and the '
-                          f'torque / rate limits: the sliding loop e_dot = -K e behind a torque reversal keeps '
+                          f'torque / rate limits (less the friction feed-forward\'s rate): the sliding loop '
+                          f'e_dot = -K e behind a torque reversal keeps '
                           f'{math.degrees(SURFACE_PHASE_MARGIN_RAD):g} deg of phase margin (docs/theory.md)')
     if p['gains.beta'] * dt > SLACK_STEP_MAX:
         raise ConfigError('gains.beta', p['gains.beta'],
@@ -163,6 +174,21 @@ def check_admissible_gains(p: Mapping[str, Any]) -> None:
                               f'{heaviest_mode_inertia(tuple(float(g) for g in p["gains.joint_scale"])):.3g} kg m^2) '
                               f'needs 4 rho / omega / m > K omega_d / (K + omega_d) (docs/theory.md, disturbance '
                               f'estimate)')
+
+
+FEEDFORWARD_RATE_SHARE_MAX = 0.1   # the friction feed-forward may take at most this share of the rate limit
+
+
+def check_feedforward_rate(p: Mapping[str, Any]) -> None:
+    """r_f,i = f_c,i / t_f <= FEEDFORWARD_RATE_SHARE_MAX dtau_max_i, else ConfigError naming friction.coulomb_nm[i]
+    and its bound: the feed-forward's own rate leaves the feedback the rest of the robot's rate limit."""
+    bound_nm = FEEDFORWARD_RATE_SHARE_MAX * np.asarray(p['limits.dtau_max_nm_s']) * FEEDFORWARD_TRANSITION_S
+    for i in np.flatnonzero(np.asarray(p['friction.coulomb_nm']) > bound_nm):
+        raise ConfigError(f'friction.coulomb_nm[{i}]', float(p['friction.coulomb_nm'][i]),
+                          f'a value in [0, {bound_nm[i]:.4g}] Nm: the feed-forward moves at up to f_c / '
+                          f'{FEEDFORWARD_TRANSITION_S:g} s and may take at most {FEEDFORWARD_RATE_SHARE_MAX:.0%} of '
+                          f'limits.dtau_max_nm_s = {float(p["limits.dtau_max_nm_s"][i]):g} Nm/s (docs/theory.md, '
+                          'smooth torques)')
 
 
 def check_damping_loop(p: Mapping[str, Any]) -> None:

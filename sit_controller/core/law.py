@@ -3,13 +3,14 @@
     e = x - x_r,  e_dot = J dq - x_r_dot,  eps = e - r(t),  zeta = eps_dot + K eps
     gamma = 4 max(1, |eps|, |eps_dot|, |eps| |eps_dot|)
     c = min(rho (gamma + |D| |xi|) / max(omega - |zeta|, f omega), c_max),   W = J^-1, |D| = sqrt(2)
-    tau = -c G W zeta + d_hat + f_c tanh(dq_d / v_f),   u = rate_limit(clip(tau, -tau_max, tau_max))
+    tau = -c G W zeta + d_hat + f,   u = rate_limit(clip(tau, -tau_max, tau_max))
+    f <- f + clip(f_c tanh(dq_d / v_f) - f, -r_f dt, r_f dt)
     d_hat <- clip(d_hat - dt omega_d c_0 G W zeta, -d_max, d_max),   c_0 = 4 rho / omega
 d_hat is the disturbance estimate (disturbance_estimate.rate omega_d, 0 = off): held on a joint whose
 last command was clipped or rate-limited and on every joint while the barrier is breached
-(conditional integration), zero at arming. f_c tanh(dq_d / v_f) is the Coulomb friction feed-forward
-(friction.coulomb_nm, v_f = FRICTION_SMOOTHING_RAD_S) at the reference's joint rate dq_d = W x_r_dot, zero at
-the start of a point-to-point or hold reference like the rest of tau (docs/theory.md, disturbance estimate).
+(conditional integration), zero at arming. f is the Coulomb friction feed-forward f_c tanh(dq_d / v_f)
+(friction.coulomb_nm, v_f = FRICTION_SMOOTHING_RAD_S) at the reference's joint rate dq_d = W x_r_dot, followed
+at no more than r_f = f_c / FEEDFORWARD_TRANSITION_S, zero at arming (docs/theory.md, smooth torques).
 q and dq are first low-passed when filter.cutoff_hz > 0. The denominator is floored at f omega
 (f = min_margin_fraction); a tick on the floor is a barrier breach (counted, never a NaN). c_max is
 the sampled-data gain bound (gain_bounds.sampled_gain_max): the recovery from a breach (docs/theory.md).
@@ -38,6 +39,7 @@ from sit_controller.core.law_tick import (
     TAU,
     ZETA,
     E,
+    feedforward_rate_nm_s,
     joint_sit_tick,
     low_pass,
     params_dtype,
@@ -88,6 +90,7 @@ class SitController(TrackingController):
         self.state_filtered = np.zeros((2, n))        # rows q, dq after the measurement low-pass
         self._q_filtered, self._dq_filtered = self.state_filtered
         self.disturbance_estimate = self.state['d_hat'][0]   # d_hat (Nm), per joint
+        self.friction_feedforward = self.state['feedforward'][0]   # f (Nm), per joint
         # a joint-space task with a quintic: the whole tick in one kernel (joint_sit_tick)
         self._joint_quintic: QuinticJointReference | None = (
             self.reference if type(self.task) is JointSpaceTask and type(self.reference) is QuinticJointReference
@@ -138,6 +141,7 @@ class SitController(TrackingController):
         record['estimate_gain'] = rate * 4.0 * g.rho / g.omega
         record['estimate_max'] = fraction * config.limits.tau_max_nm
         record['coulomb_nm'] = config.parameters['friction.coulomb_nm']
+        record['feedforward_step_nm'] = feedforward_rate_nm_s(record['coulomb_nm']) * config.control_period_s
         np.clip(self.disturbance_estimate, -record['estimate_max'], record['estimate_max'],
                 out=self.disturbance_estimate)
         if rate == 0.0:
@@ -156,6 +160,7 @@ class SitController(TrackingController):
         self.t_prev_s = float(t_s)
         self.zeta[:] = 0.0
         self.disturbance_estimate[:] = 0.0
+        self.friction_feedforward[:] = 0.0
         self.constraints.start(q, dq, self.zeta)
         self.in_breach = self.gain_capped = False
         if self._joint_quintic is None:          # (joint_sit_tick filters in the call)

@@ -19,6 +19,7 @@ from sit_controller.core.saturation import limit_input
 from sit_controller.core.tasks import joint_task_fill
 
 FRICTION_SMOOTHING_RAD_S = 0.003   # v_f: the feed-forward's sign(dq_d), smoothed as tanh(dq_d / v_f)
+FEEDFORWARD_TRANSITION_S = 0.02   # t_f: the friction feed-forward moves at most f_c / t_f (Nm/s) (docs/theory.md)
 
 # rows of SitController's telemetry buffer (each (n,)), written by sit_tick
 E, E_DOT, EPS, EPS_DOT, ZETA, TAU = range(6)
@@ -30,7 +31,7 @@ def params_dtype(n: int) -> np.dtype:
     the law's gains, the constraint law's and the limiter's parameters."""
     return np.dtype([('K', 'f8', (n,)), ('joint_scale', 'f8', (n,)), ('rho', 'f8'), ('omega', 'f8'),
                      ('min_margin', 'f8'), ('gain_max', 'f8'), ('estimate_gain', 'f8'), ('estimate_max', 'f8', (n,)),
-                     ('coulomb_nm', 'f8', (n,)),
+                     ('coulomb_nm', 'f8', (n,)), ('feedforward_step_nm', 'f8', (n,)),
                      *constraints.param_fields(n),
                      *saturation.param_fields(n)])
 
@@ -38,8 +39,9 @@ def params_dtype(n: int) -> np.dtype:
 @functools.cache
 def state_dtype(n: int) -> np.dtype:
     """Every buffer a tick writes as one record: the telemetry rows [E ... TAU], the constraint law's
-    rows, the limiter's state and the disturbance estimate d_hat (Nm)."""
-    return np.dtype([('rows', 'f8', (TAU + 1, n)), ('d_hat', 'f8', (n,)), *constraints.state_fields(n),
+    rows, the limiter's state, the disturbance estimate d_hat (Nm) and the friction feed-forward f (Nm)."""
+    return np.dtype([('rows', 'f8', (TAU + 1, n)), ('d_hat', 'f8', (n,)), ('feedforward', 'f8', (n,)),
+                     *constraints.state_fields(n),
                      *saturation.state_fields(n)])
 
 
@@ -74,6 +76,31 @@ def _joint_quintic_tick(t_rel_s, dt_s, q, dq, x_stacked, reference_duration_s, r
     return sit_tick(t_rel_s, dt_s, q, dq, x_stacked, xr_stacked, W, True, horizon_s, e0_stacked, r_stacked,
                     params, state)
 
+
+
+def feedforward_rate_nm_s(coulomb_nm: np.ndarray) -> np.ndarray:
+    """r_f = f_c / t_f (Nm/s, per joint), t_f = FEEDFORWARD_TRANSITION_S: the largest torque rate the friction
+    feed-forward asks, whatever the reference does (a full sign flip, 2 f_c, takes 2 t_f)."""
+    return np.asarray(coulomb_nm, dtype=float) / FEEDFORWARD_TRANSITION_S
+
+@kernel
+def _joint_rate(i, xr_stacked, W, w_is_identity):
+    """dq_d_i = (W x_r_dot)_i (rad/s): the reference's rate in joint i."""
+    if w_is_identity:
+        return xr_stacked[1, i]
+    rate = 0.0
+    for j in range(xr_stacked.shape[1]):
+        rate += W[i, j] * xr_stacked[1, j]
+    return rate
+
+
+@kernel
+def friction_feedforward_step(feedforward_nm, coulomb_nm, dq_desired_rad_s, step_max_nm):
+    """f+ = f + clip(f_c tanh(dq_d / v_f) - f, -r_f dt, r_f dt) (Nm): the Coulomb feed-forward at the
+    reference's joint rate, moving toward its target by at most step_max_nm = r_f dt a tick
+    (r_f = feedforward_rate_nm_s)."""
+    change = coulomb_nm * math.tanh(dq_desired_rad_s / FRICTION_SMOOTHING_RAD_S) - feedforward_nm
+    return feedforward_nm + min(max(change, -step_max_nm), step_max_nm)
 
 @kernel
 def sit_tick(t_rel_s, dt_s, q, dq, x_stacked, xr_stacked, W, w_is_identity, horizon_s, e0_stacked, r_stacked,
@@ -111,6 +138,7 @@ def sit_tick(t_rel_s, dt_s, q, dq, x_stacked, xr_stacked, W, w_is_identity, hori
     if capped:
         coefficient = g.gain_max
     d_hat, saturated, rate_limited = state[0].d_hat, state[0].saturated, state[0].rate_limited   # the last tick's masks
+    feedforward = state[0].feedforward
     for i in range(n):
         if w_is_identity:
             w_zeta = zeta_row[i]
@@ -121,14 +149,10 @@ def sit_tick(t_rel_s, dt_s, q, dq, x_stacked, xr_stacked, W, w_is_identity, hori
         direction = joint_scale[i] * w_zeta
         if g.estimate_gain > 0.0 and not breach and not (saturated[i] or rate_limited[i]):
             d_hat[i] = min(max(d_hat[i] - dt_s * g.estimate_gain * direction, -g.estimate_max[i]), g.estimate_max[i])
-        rows[TAU, i] = -coefficient * direction + d_hat[i]
-        if g.coulomb_nm[i] > 0.0:
-            if w_is_identity:
-                dq_desired = xr_stacked[1, i]
-            else:
-                dq_desired = 0.0
-                for j in range(n):
-                    dq_desired += W[i, j] * xr_stacked[1, j]
-            rows[TAU, i] += g.coulomb_nm[i] * math.tanh(dq_desired / FRICTION_SMOOTHING_RAD_S)
+        if g.coulomb_nm[i] > 0.0 or feedforward[i] != 0.0:
+            feedforward[i] = friction_feedforward_step(feedforward[i], g.coulomb_nm[i], _joint_rate(i, xr_stacked, W,
+                                                       w_is_identity), g.feedforward_step_nm[i])
+        rows[TAU, i] = -coefficient * direction + d_hat[i] + feedforward[i]
     any_saturated, any_rate_limited = limit_input(rows[TAU], params, state)
     return zeta_norm, gamma, xi_norm, coefficient, breach, capped, any_saturated, any_rate_limited
+

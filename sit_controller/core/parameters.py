@@ -43,7 +43,8 @@ PARAMETERS: tuple[ParamSpec, ...] = (
                  'K (1/s): diagonal of the filtered-error gain in zeta = eps_dot + K eps.', 0.1, 500.0,
                  rationale='K dt <= 0.1: the error eps settles over at least 10 control periods '
                            '(gain_bounds.EPS_SAMPLES_MIN); K <= gain_bounds.sliding_gain_max (25.9 1/s at 2 ticks '
-                           'of worst-case delay): the sliding loop behind a torque reversal keeps its phase margin.'),
+                           'of worst-case delay, 25.6 with the shipped friction feed-forward): the sliding loop '
+                           'behind a torque reversal keeps its phase margin.'),
     ParamSpec('gains.rho', 'double', 1.0, 'rho (Nm s/rad): barrier gain scale.', 1e-6, 1e4,
               rationale='Bounded by the circle criterion of the sampled, filtered, delayed damping loop: the '
                         'coefficient may range over [4 rho / omega, c_max] with c_max >= 1.35 (4 rho / omega) '
@@ -77,11 +78,12 @@ PARAMETERS: tuple[ParamSpec, ...] = (
               'Bound of the disturbance estimate as a fraction of the torque limit: |d_hat_i| <= this * tau_max_i (1).',
               0.0, 1.0),
     _joint_array('friction.coulomb_nm', [0.0] * N_JOINTS,
-                 'f_c (Nm): Coulomb friction feed-forward f_c tanh(dq_d / 0.003 rad/s) at the reference joint rate '
-                 '(0 = off).', 0.0, 87.0,
+                 'f_c (Nm): Coulomb friction feed-forward f_c tanh(dq_d / 0.003 rad/s) at the reference joint rate, '
+                 'followed at no more than f_c / 20 ms (0 = off).', 0.0, 87.0,
                  rationale="dq_d = W x_r_dot, the reference's joint rate, as Franka's examples add identified "
                            'friction; the robot compensates its motor friction itself, so only the residual belongs '
-                           'here.'),
+                           'here. Its rate f_c / 20 ms may take at most 10 % of limits.dtau_max_nm_s (2 Nm at '
+                           '1000 Nm/s; gain_bounds.check_feedforward_rate).'),
     ParamSpec('filter.cutoff_hz', 'double', 0.0,
               'Cutoff f_c (Hz) of the first-order low-pass on the measured q and dq the law uses (0 = off).',
               0.0, 500.0,

@@ -37,10 +37,13 @@ TABLE_COLUMNS = (
     ('max_torque_ratio', 'max abs(u)/u_max', '{:.2f}'),
     ('max_torque_rate_nm_s', 'max du/dt [Nm/s]', '{:.0f}'),
     ('saturation_fraction_after_T', 'saturated after T', '{:.0%}'),
+    ('rate_limited_fraction_before_T', 'rate-limited before T', '{:.1%}'),
     ('rate_limited_fraction_after_T', 'rate-limited after T', '{:.0%}'),
     ('barrier_breaches', 'breaches', '{}'),
     ('replans', 'replans', '{}'),
     ('recovered_within_s', 'recovered within [s]', 'time'),
+    ('command_delay_ticks', 'delay [ticks]', '{}'),
+    ('friction_residual_fraction', 'friction residual', '{:g}'),
 )
 PER_TASK_ORDER = ('position', 'posture', 'joints')
 _MISSING = object()

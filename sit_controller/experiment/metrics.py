@@ -98,6 +98,7 @@ def summarize(rec: Recording, *, scenario: str, controller: str, tolerance: floa
         'max_torque_rate_nm_s': float(np.max(np.abs(u_steps)) / period_s),
         'saturation_fraction_after_T': float(s['saturated'][after].mean()) if after.any() else 0.0,
         'rate_limited_fraction_after_T': float(s['rate_limited'][after].mean()) if after.any() else 0.0,
+        'rate_limited_fraction_before_T': float(s['rate_limited'][~after].mean()) if (~after).any() else 0.0,
         'barrier_breaches': int(s['breach'].sum()),
         'zeta_max_over_omega': float(np.nanmax(zeta) / rec.omega) if np.isfinite(zeta).any() else None,
         'sim_time_s': float(t[-1] - t[0] + period_s) if t.size else 0.0,
@@ -114,6 +115,7 @@ def summarize(rec: Recording, *, scenario: str, controller: str, tolerance: floa
         'settle_time_s_per_task': settle,
         'max_err_after_T_per_task': max_after_per_task,
     }
+    summary.update(torque_rate_per_term(s, period_s))
     summary.update(task_space_summary(max_after_per_task))
     summary.update(recovery_summary(rec, tolerance))
     summary.update(rec.extras)
@@ -121,6 +123,19 @@ def summarize(rec: Recording, *, scenario: str, controller: str, tolerance: floa
 
 
 FINAL_WINDOW_S = 1.0
+
+
+def torque_rate_per_term(series: Mapping[str, np.ndarray], period_s: float) -> dict:
+    """max_torque_rate_per_term_nm_s: the largest |d/dt| (Nm/s, over ticks and joints, the first against zero)
+    of each term of the SIT law's tau = barrier + d_hat + feedforward, barrier = tau - d_hat - feedforward;
+    {} when the run did not record the terms (a baseline, or a run over ROS)."""
+    if 'd_hat' not in series or not np.all(np.isfinite(series['d_hat'])) or not len(series['d_hat']):
+        return {}
+    terms = {'estimate': series['d_hat'], 'feedforward': series['feedforward'],
+             'barrier': series['tau'] - series['d_hat'] - series['feedforward']}
+    def peak_rate(term):
+        return float(np.max(np.abs(np.diff(np.vstack([np.zeros(term.shape[1]), term]), axis=0))) / period_s)
+    return {'max_torque_rate_per_term_nm_s': {name: peak_rate(term) for name, term in terms.items()}}
 
 
 def disturbance_end_s(plant: Mapping) -> float | None:

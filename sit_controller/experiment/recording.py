@@ -14,6 +14,8 @@ from sit_controller.core.parameters import TASK_SIZES
 
 # name -> per-tick width (0 = scalar); n = number of joints / task components
 VECTOR_FIELDS = ('q', 'dq', 'u', 'tau', 'e', 'e_dot', 'x_ref')
+# the SIT law's own terms of tau (Nm; NaN for a controller without them): d_hat and the friction feed-forward
+LAW_TERM_FIELDS = {'d_hat': 'disturbance_estimate', 'feedforward': 'friction_feedforward'}
 SCALAR_FIELDS = ('zeta_norm', 'barrier_margin', 'a_gain', 'xi_norm')
 FLAG_FIELDS = ('saturated', 'rate_limited', 'breach')
 
@@ -77,7 +79,7 @@ class RecordingBuffer:
 
     def __init__(self, capacity: int, n: int):
         self.t_s = np.zeros(capacity)
-        self.series = {name: np.full((capacity, n), np.nan) for name in VECTOR_FIELDS}
+        self.series = {name: np.full((capacity, n), np.nan) for name in (*VECTOR_FIELDS, *LAW_TERM_FIELDS)}
         self.series.update({name: np.full(capacity, np.nan) for name in SCALAR_FIELDS})
         self.series.update({name: np.zeros(capacity, dtype=bool) for name in FLAG_FIELDS})
         self.size = 0
@@ -93,6 +95,10 @@ class RecordingBuffer:
         s['e'][k] = controller.e
         s['e_dot'][k] = controller.e_dot
         s['x_ref'][k] = controller.reference.x
+        for name, attribute in LAW_TERM_FIELDS.items():
+            term = getattr(controller, attribute, None)
+            if term is not None:
+                s[name][k] = term
         s['zeta_norm'][k] = getattr(controller, 'zeta_norm', np.nan)
         s['barrier_margin'][k] = getattr(controller, 'barrier_margin', np.nan)
         s['a_gain'][k] = getattr(controller, 'a_gain', np.nan)

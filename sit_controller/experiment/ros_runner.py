@@ -16,6 +16,7 @@ from pathlib import Path
 import numpy as np
 import yaml
 
+from sim_bridge.params import BRIDGE_PARAMETERS
 from sim_bridge.plant import MODEL_FRICTION_RESIDUAL_FRACTION
 from sit_controller.core.params_file import CONTROLLER_NODE_NAME
 from sit_controller.experiment.metrics import disturbance_end_s
@@ -25,6 +26,7 @@ from sit_controller.ros import cdr, processes, rt, telemetry
 from sit_controller.ros.params import ros_parameters_document
 
 BRIDGE_NODE_NAME = 'sim_bridge'
+BRIDGE_DEFAULTS = {spec.name: spec.default for spec in BRIDGE_PARAMETERS}
 TELEMETRY_TOPIC = f'/{CONTROLLER_NODE_NAME}/telemetry'
 PLANT_DT_S = 0.001
 
@@ -89,13 +91,17 @@ def run_over_ros(scenario: Scenario, work_dir: Path, *, domain_id: int | None = 
     domain_id = processes.domain_id('experiment') if domain_id is None else domain_id
     run = RosRun(scenario, domain_id, timeout_s)
     files = write_parameter_files(scenario, Path(work_dir), bridge_results)
+    bridge = yaml.safe_load(files['bridge'].read_text())[BRIDGE_NODE_NAME]['ros__parameters']
     data, wall_time_s, codes = run.run(files, Path(work_dir))
     recording = recording_from_telemetry(scenario, data)
     lockstep_misses = run.bridge_status.get('lockstep_misses')
     extras = {'transport': 'ros', 'ros_domain_id': domain_id,
               'real_time_factor': scenario.duration_s / wall_time_s if wall_time_s > 0 else None,
               'lockstep_misses': int(lockstep_misses) if lockstep_misses is not None else None,
-              'node_exit_codes': codes, 'disturbance_end_s': disturbance_end_s(scenario.plant)}
+              'node_exit_codes': codes, 'disturbance_end_s': disturbance_end_s(scenario.plant),
+              # the simulated robot the run had: the bridge's parameter file, its defaults where it sets none
+              'command_delay_ticks': int(bridge.get('command_delay_ticks', BRIDGE_DEFAULTS['command_delay_ticks'])),
+              'friction_residual_fraction': float(bridge['friction_residual_fraction'])}
     replans = telemetry.unpack(data[-1])['replans']                 # the law's count at the last tick
     extras['replans'] = int(replans) if math.isfinite(replans) else None
     recording.extras.update(extras)

@@ -61,7 +61,9 @@ def run_in_process(scenario: Scenario, controller_name: str = 'sit') -> tuple[Re
     wall_time_s = time.perf_counter() - started
     recording = recording_for(config, *buffer.trimmed())
     recording.extras.update(disturbance_end_s=disturbance_end_s(scenario.plant),
-                            replans=getattr(controller, 'replans', None))
+                            replans=getattr(controller, 'replans', None),
+                            command_delay_ticks=plant.command_delay_ticks,
+                            friction_residual_fraction=plant.friction_residual_fraction)
     if tension_n is not None:
         recording.series['cable_tension_n'] = tension_n
         recording.extras.update(cable_summary(recording.t_s, tension_n))

@@ -7,6 +7,7 @@ import pytest
 from sit_controller.core.config import ControllerConfig
 from sit_controller.core.gain_bounds import estimate_rate_max, heaviest_mode_inertia
 from sit_controller.core.law import SitController
+from sit_controller.core.law_tick import FEEDFORWARD_TRANSITION_S
 from sit_controller.core.param_spec import ConfigError
 from sit_controller.models import HOME_Q, TAU_MAX_NM
 
@@ -102,17 +103,27 @@ def test_values_outside_the_ranges_are_refused_naming_the_field(name, value):
         ctrl.apply_parameters({name: value})
 
 
-def test_friction_feed_forward_follows_the_sign_of_the_desired_rate():
-    """A joint quintic: while the reference moves, tau carries f_c tanh(dq_d / 0.003) in its direction."""
+def test_friction_feed_forward_reaches_the_sign_of_the_desired_rate_at_its_own_rate():
+    """A joint quintic: while the reference moves, tau carries f_c tanh(dq_d / 0.003) in its direction, reached
+    from zero at f_c / t_f a second (t_f = FEEDFORWARD_TRANSITION_S), never faster."""
     coulomb = np.array([1.0, 0.9, 0.8, 0.7, 0.6, 0.5, 0.4])
     goal = HOME_Q + np.array([0.2, -0.2, 0.2, -0.2, 0.2, -0.2, 0.2])
     params = {'reference.type': 'quintic', 'reference.start_rad': list(HOME_Q), 'reference.goal_rad': list(goal),
               'reference.duration_s': 2.0}
     with_ff, without = armed(**params, **{'friction.coulomb_nm': list(coulomb)}), armed(**params)
     q_path = HOME_Q + 0.5 * (goal - HOME_Q)                        # on the path at mid-motion: dq_d is large
-    for ctrl in (with_ff, without):
-        ctrl.step(1.0, q_path, np.zeros(7))
-    np.testing.assert_allclose(with_ff.tau - without.tau, coulomb * np.sign(goal - HOME_Q), rtol=1e-6)
+    step_nm = coulomb / FEEDFORWARD_TRANSITION_S * 0.001
+    ramp_ticks = round(FEEDFORWARD_TRANSITION_S / 0.001)
+    previous = np.zeros(7)
+    for k in range(2 * ramp_ticks):
+        for ctrl in (with_ff, without):
+            ctrl.step(0.96 + 0.001 * k, q_path, np.zeros(7))
+        feedforward = with_ff.tau - without.tau
+        assert np.all(np.abs(feedforward - previous) <= step_nm * (1 + 1e-9)), k
+        if k < ramp_ticks - 1:                                     # still on its ramp
+            np.testing.assert_allclose(np.abs(feedforward), (k + 1) * step_nm, rtol=1e-6)
+        previous = feedforward
+    np.testing.assert_allclose(feedforward, coulomb * np.sign(goal - HOME_Q), rtol=1e-6)
 
 
 def test_first_torque_is_zero_with_friction_on_whatever_the_arm_does_at_arming():
@@ -120,7 +131,8 @@ def test_first_torque_is_zero_with_friction_on_whatever_the_arm_does_at_arming()
     the arm moves at arming."""
     ctrl = SitController(ControllerConfig.from_parameters({
         **HOLD, 'reference.type': 'quintic', 'reference.goal_rad': list(HOME_Q + 0.1), 'reference.duration_s': 2.0,
-        'disturbance_estimate.rate': 8.0, 'friction.coulomb_nm': [1.0] * 7}))
+        'disturbance_estimate.rate': 8.0,
+        'friction.coulomb_nm': [1.0, 1.0, 1.0, 1.0, 0.5, 0.4, 0.2]}))
     q, dq = HOME_Q + 0.05, np.full(7, 0.3)
     ctrl.arm(0.0, q, dq)
     np.testing.assert_allclose(ctrl.step(0.0, q, dq), 0.0, atol=1e-12)

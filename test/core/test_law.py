@@ -8,6 +8,7 @@ import pytest
 from sit_controller.core.config import ControllerConfig
 from sit_controller.core.constraints import ConstraintLaw
 from sit_controller.core.law import SitController, sit_tick
+from sit_controller.core.law_tick import FEEDFORWARD_TRANSITION_S, FRICTION_SMOOTHING_RAD_S
 from sit_controller.core.param_spec import ConfigError
 from sit_controller.models import HOME_Q, Q_MAX_TIGHT_RAD, Q_MIN_TIGHT_RAD
 from sit_controller.models.velocity_limits import lower_joint_velocity_limits_rad_s, upper_joint_velocity_limits_rad_s
@@ -227,10 +228,11 @@ def test_a_step_on_bound_buffers_is_the_dispatched_step_bit_for_bit(space):
     assert np.abs(u_bound).max() > 0.1             # the law was commanding
 
 
-def _formula_tick(ctrl, t_rel_s, dt_s, q, dq, w, w_dot, d_hat, held):
+def _formula_tick(ctrl, t_rel_s, dt_s, q, dq, w, w_dot, d_hat, held, feedforward):
     """The law of docs/theory.md ("The law") written out in plain numpy, from the controller's parameters, the
-    constraint integrator state (w, w_dot) and the disturbance estimate d_hat of the previous tick, and
-    the joints the limiter clipped or rate-limited on it (held): (tau, w, w_dot, d_hat)."""
+    constraint integrator state (w, w_dot), the disturbance estimate d_hat and the friction feed-forward of the
+    previous tick, and the joints the limiter clipped or rate-limited on it (held): (tau, w, w_dot, d_hat,
+    feed-forward)."""
     from sit_controller.core.generators import h1_h2
     g, lim, task = ctrl.config.gains, ctrl.config.limits, ctrl.task
     x, x_dot = task.x.copy(), task.x_dot.copy()
@@ -258,9 +260,11 @@ def _formula_tick(ctrl, t_rel_s, dt_s, q, dq, w, w_dot, d_hat, held):
     step = dt_s * p['disturbance_estimate.rate'] * 4.0 * g.rho / g.omega
     d_hat = np.where(held | breach, d_hat, np.clip(d_hat - step * direction, -d_max, d_max))
     dq_desired = task.W @ ctrl.reference.x_dot
-    friction = p['friction.coulomb_nm'] * np.tanh(dq_desired / 0.003)
+    step_max = p['friction.coulomb_nm'] / FEEDFORWARD_TRANSITION_S * ctrl.config.control_period_s
+    target = p['friction.coulomb_nm'] * np.tanh(dq_desired / FRICTION_SMOOTHING_RAD_S)
+    friction = feedforward + np.clip(target - feedforward, -step_max, step_max)
     tau = -coefficient * direction + d_hat + friction
-    return tau, sigma + s * zeta, g.beta * (g.alpha * s * zeta - xi), d_hat
+    return tau, sigma + s * zeta, g.beta * (g.alpha * s * zeta - xi), d_hat, friction
 
 
 @pytest.mark.parametrize('space', ['joint', 'task'])
@@ -292,16 +296,18 @@ def test_compiled_tick_equals_the_law_written_in_numpy(space):
         w, w_dot = ctrl.constraints.w.copy(), ctrl.constraints.w_dot.copy()
         previous_u = ctrl.u.copy()
         d_hat, held = ctrl.disturbance_estimate.copy(), ctrl.limiter.saturated | ctrl.limiter.rate_limited
+        feedforward = ctrl.friction_feedforward.copy()
         dt_s = t_s - ctrl.t_prev_s
         q_seen, dq_seen = filtered + gain * (np.stack([q, dq]) - filtered) if gain < 1.0 else (q, dq)
         filtered = np.stack([q_seen, dq_seen])
         ctrl.step(t_s, q, dq)
-        tau, w_next, w_dot_next, d_hat_next = _formula_tick(ctrl, t_s - ctrl.t_armed_s, dt_s, q_seen, dq_seen, w,
-                                                             w_dot, d_hat, held)
+        tau, w_next, w_dot_next, d_hat_next, feedforward_next = _formula_tick(
+            ctrl, t_s - ctrl.t_armed_s, dt_s, q_seen, dq_seen, w, w_dot, d_hat, held, feedforward)
         np.testing.assert_allclose(ctrl.tau, tau, rtol=1e-9, atol=1e-12)
         np.testing.assert_allclose(ctrl.constraints.w, w_next, rtol=1e-9, atol=1e-12)
         np.testing.assert_allclose(ctrl.constraints.w_dot, w_dot_next, rtol=1e-9, atol=1e-12)
         np.testing.assert_allclose(ctrl.disturbance_estimate, d_hat_next, rtol=1e-9, atol=1e-12)
+        np.testing.assert_allclose(ctrl.friction_feedforward, feedforward_next, rtol=1e-9, atol=1e-12)
         du = ctrl.limiter.du_max_nm
         expected_u = np.clip(np.clip(tau, -ctrl.limiter.tau_max_nm, ctrl.limiter.tau_max_nm),
                              previous_u - du, previous_u + du)

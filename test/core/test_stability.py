@@ -5,6 +5,7 @@ import pytest
 
 from sit_controller.core import stability
 from sit_controller.core.config import ControllerConfig
+from sit_controller.core.gain_bounds import sliding_gain_max
 from sit_controller.core.param_spec import ConfigError
 from sit_controller.core.params_file import read_node_parameters
 from sit_controller.core.warmup import CONFIG_DIR
@@ -80,6 +81,15 @@ def shipped(name):
     return read_node_parameters(CONFIG_DIR / name)
 
 
+def _shipped_k_sliding_max() -> float:
+    p = ControllerConfig.from_parameters(shipped('controller_joint_space.yaml')).parameters
+    return sliding_gain_max(p['control_period_s'], p['limits.tau_max_nm'], p['limits.dtau_max_nm_s'],
+                            p['limits.worst_case_delay_ticks'], p['friction.coulomb_nm'])
+
+
+SHIPPED_K_SLIDING_MAX = _shipped_k_sliding_max()   # with the shipped friction feed-forward's rate
+
+
 @pytest.mark.parametrize('name', ['controller_joint_space.yaml', 'controller_task_space.yaml'])
 def test_shipped_gains_are_inside_the_set_with_headroom_for_the_barrier(name):
     config = ControllerConfig.from_parameters(shipped(name))
@@ -89,7 +99,7 @@ def test_shipped_gains_are_inside_the_set_with_headroom_for_the_barrier(name):
 @pytest.mark.parametrize('change, words', [
     ({'filter.cutoff_hz': 56.0}, ['gains.rho', 'rho <=', 'filter.cutoff_hz = 56']),
     ({'limits.worst_case_delay_ticks': 3}, ['gains.K[0]', 'worst_case_delay_ticks = 3', 'phase margin']),
-    ({'gains.K': [26.0] * 7}, ['gains.K[0]', '[0.1, 25.86]']),
+    ({'gains.K': [26.0] * 7}, ['gains.K[0]', f'[0.1, {SHIPPED_K_SLIDING_MAX:.4g}]', 'feed-forward']),
     ({'gains.K': [100.001] * 7}, ['gains.K[0]', '[0.1, 100]']),
 ])
 def test_a_set_just_outside_a_bound_is_refused_in_one_line(change, words):

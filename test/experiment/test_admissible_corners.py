@@ -24,7 +24,8 @@ DIVERGED = 0.5   # error after T (rad, or m and 1 in task space) past which a ru
 def k_at_its_bound(params) -> float:
     return sliding_gain_max(params.get('control_period_s', SPECS['control_period_s'].default),
                             SPECS['limits.tau_max_nm'].default, SPECS['limits.dtau_max_nm_s'].default,
-                            params.get('limits.worst_case_delay_ticks', WORST_DELAY_TICKS))
+                            params.get('limits.worst_case_delay_ticks', WORST_DELAY_TICKS),
+                            params.get('friction.coulomb_nm', SPECS['friction.coulomb_nm'].default))
 
 
 def rho_at_its_bound(params) -> float:

@@ -6,6 +6,7 @@ from pathlib import Path
 import numpy as np
 import pytest
 
+from sit_controller.core.law_tick import feedforward_rate_nm_s
 from sit_controller.experiment import compare
 from sit_controller.experiment.metrics import summarize
 from sit_controller.experiment.runner import run_in_process
@@ -39,6 +40,20 @@ def test_case_b_sit_meets_the_bounds(comparison):
     assert summary['max_pos_err_after_T_m'] <= 0.002
     assert summary['max_posture_err_after_T'] <= 0.01
     assert_within_limits(summary)
+
+
+def test_case_b_sit_asks_no_torque_step_the_robot_must_rate_limit(comparison):
+    """Case b undisturbed: the law's rate stays below half the robot's limit and no larger than the
+    baselines' largest, the limiter never acts before T, and the feed-forward moves at most f_c / t_f."""
+    results = comparison[1]['results']['task_space']
+    summary = results['sit']
+    assert summary['max_torque_rate_nm_s'] < 0.5 * RATE_LIMIT_NM_S
+    assert summary['max_torque_rate_nm_s'] <= max(results['pd']['max_torque_rate_nm_s'],
+                                                  results['ctc']['max_torque_rate_nm_s'])
+    assert summary['rate_limited_fraction_before_T'] == 0.0
+    coulomb = load_scenario(SCENARIOS / 'task_space.yaml').controller_config().parameters['friction.coulomb_nm']
+    rates = summary['max_torque_rate_per_term_nm_s']
+    assert 0.0 < rates['feedforward'] <= float(np.max(feedforward_rate_nm_s(coulomb))) * (1 + 1e-9)
 
 
 def test_case_b_settles_per_task_by_T_each_in_its_own_unit(comparison):

@@ -85,3 +85,36 @@ def test_an_error_never_back_within_tolerance_has_no_recovery_time():
     never = recovery_summary(_one_joint_recording(T_RECOVERY, np.where(T_RECOVERY > 2.0, 0.5, 0.0),
                                                   {'disturbance_end_s': 2.3}), 0.01)
     assert never['recovered_within_s'] is None and never['final_err'] == 0.5
+
+
+def test_rate_limited_fraction_before_T_counts_only_the_ticks_before_the_horizon():
+    rec = task_space_recording()
+    rec.series['rate_limited'][:100] = True                 # 100 of the 1000 ticks before T = 1 s
+    rec.series['rate_limited'][2500:] = True                # 500 of the 2000 after
+    summary = summarize(rec, scenario='s', controller='c', tolerance=TOLERANCES, wall_time_s=0.0)
+    assert summary['rate_limited_fraction_before_T'] == pytest.approx(0.1)
+    assert summary['rate_limited_fraction_after_T'] == pytest.approx(0.25)
+
+
+def test_torque_rate_per_term_splits_tau_into_barrier_estimate_and_feedforward():
+    """tau = barrier + d_hat + feedforward: each term's peak rate (Nm/s), the first tick against zero."""
+    rec = task_space_recording()
+    ticks = rec.t_s.size
+    feedforward = np.zeros((ticks, 7))
+    feedforward[:, 2] = np.minimum(np.arange(ticks) * 0.05, 1.0)      # a 50 Nm/s ramp to 1 Nm
+    d_hat = np.zeros((ticks, 7))
+    d_hat[:, 1] = np.arange(ticks) * 0.002                             # 2 Nm/s
+    barrier = np.zeros((ticks, 7))
+    barrier[1500:, 4] = 0.3                                            # one 0.3 Nm step: 300 Nm/s
+    rec.series.update(d_hat=d_hat, feedforward=feedforward, tau=barrier + d_hat + feedforward)
+    summary = summarize(rec, scenario='s', controller='c', tolerance=TOLERANCES, wall_time_s=0.0)
+    assert summary['max_torque_rate_per_term_nm_s'] == pytest.approx(
+        {'barrier': 300.0, 'estimate': 2.0, 'feedforward': 50.0})
+
+
+def test_torque_rate_per_term_is_absent_for_a_controller_without_the_terms():
+    rec = task_space_recording()
+    rec.series.update(d_hat=np.full((rec.t_s.size, 7), np.nan), feedforward=np.full((rec.t_s.size, 7), np.nan),
+                      tau=np.zeros((rec.t_s.size, 7)))
+    summary = summarize(rec, scenario='s', controller='pd', tolerance=TOLERANCES, wall_time_s=0.0)
+    assert 'max_torque_rate_per_term_nm_s' not in summary
