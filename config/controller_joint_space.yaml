@@ -12,14 +12,15 @@
       omega: 0.5
       alpha: 0.01
       beta: 50.0
-      joint_scale: [1.0, 1.0, 1.0, 1.0, 0.4, 0.3, 0.15]
+      joint_scale: [1.0, 1.0, 1.0, 1.0, 0.16, 0.18, 0.15]
     barrier:
       min_margin_fraction: 0.02
     disturbance_estimate:
       # d_hat: the integral of the law's torque direction at omega_d c_0 = 8 x 48 Nm s/rad per s, i.e. integral
       # action at 8 1/s on the law's stiffness; rejects the payload and the friction left (docs/theory.md)
       rate: 8.0
-      max_fraction: 0.25    # |d_hat_i| <= 0.25 tau_max_i: 21.75 Nm on joints 1-4, 3 Nm on 5-7
+      # max_nm (|d_hat_i| <= d_max_i, Nm) not set: sized from the rated 3 kg payload's largest gravity torque in
+      # the tight limits plus the model's Coulomb friction (1.1, 26.2, 19.0, 16.7, 4.8, 4.5, 0.2 Nm)
     friction:
       coulomb_nm: [1.137, 1.137, 1.137, 1.137, 0.763, 0.44, 0.248]   # the FR3 model file's frictionloss
     filter:

@@ -19,10 +19,11 @@
     barrier:
       min_margin_fraction: 0.02
     disturbance_estimate:
-      # off in task space by default: at 8 1/s it moves case b's posture task past T (1.557 s > 1.5 s);
-      # a scenario with an unknown load turns it on (experiments/task_space_suspended_2kg.yaml)
-      rate: 0.0
-      max_fraction: 0.25    # |d_hat_i| <= 0.25 tau_max_i: 21.75 Nm on joints 1-4, 3 Nm on 5-7
+      # d_hat: integral action at 8 1/s on the law's stiffness, as in joint space: rejects a load nobody
+      # modelled (case c's suspended loads; docs/theory-task-space.md)
+      rate: 8.0
+      # max_nm (|d_hat_i| <= d_max_i, Nm) not set: sized from the rated 3 kg payload's largest gravity torque in
+      # the tight limits plus the model's Coulomb friction (1.1, 26.2, 19.0, 16.7, 4.8, 4.5, 0.2 Nm)
     friction:
       coulomb_nm: [1.137, 1.137, 1.137, 1.137, 0.763, 0.44, 0.248]   # the FR3 model file's frictionloss
     filter:

@@ -1,5 +1,6 @@
 """Hypothesis strategies drawn from the parameter table and its admissible set (gain_bounds.check_admissible_gains),
 so tests follow both."""
+import numpy as np
 from hypothesis import strategies as st
 
 from sit_controller.core import stability
@@ -12,19 +13,24 @@ from sit_controller.core.gain_bounds import (
     SLACK_STEP_MAX,
     estimate_rate_max,
     nominal_loop_gain_max,
+    sampled_gain_max,
     sliding_gain_max,
 )
+from sit_controller.core.input_bounds import INPUT_MARGIN_FRACTION, largest_input_nm
 from sit_controller.core.law_tick import FEEDFORWARD_TRANSITION_S
 from sit_controller.core.param_spec import ConfigError
-from sit_controller.core.parameters import SPECS
-from sit_controller.models import JOINT_INERTIA_FLOOR_KG_M2
+from sit_controller.core.parameters import PARAMETERS, SPECS
+from sit_controller.models import JOINT_INERTIA_FLOOR_KG_M2, TAU_MAX_NM
+from sit_controller.models.rated_payload import coulomb_friction_nm
 
 LIVE_GAINS = ('gains.K', 'gains.rho', 'gains.omega', 'gains.alpha', 'gains.beta', 'gains.joint_scale',
               'barrier.min_margin_fraction', 'constraints.kappa', 'constraints.margin_c', 'filter.cutoff_hz',
-              'disturbance_estimate.rate', 'disturbance_estimate.max_fraction')
+              'disturbance_estimate.rate', 'disturbance_estimate.max_nm')
 PERIOD_S = SPECS['control_period_s'].default
-COULOMB_MAX_NM = [FEEDFORWARD_RATE_SHARE_MAX * rate * FEEDFORWARD_TRANSITION_S   # check_feedforward_rate's bound
-                  for rate in SPECS['limits.dtau_max_nm_s'].default]
+# the friction feed-forward up to the friction the plant has (the model file's): more pushes the arm with a law
+# whose feedback gain is drawn near zero; and within check_feedforward_rate's bound
+COULOMB_MAX_NM = np.minimum(coulomb_friction_nm(), FEEDFORWARD_RATE_SHARE_MAX * FEEDFORWARD_TRANSITION_S
+                            * np.asarray(SPECS['limits.dtau_max_nm_s'].default))
 CUTOFF_MIN_HZ = 20.0   # drawn cutoffs: lower ones leave almost no admissible rho at K = 100 1/s
 
 
@@ -68,7 +74,25 @@ def _admissible(draw):
     values['gains.rho'] = min(max(draw(st.floats(0.0, 1.0)) * rho_max, spec.low), spec.high)
     rate_max = min(estimate_rate_max(values), SPECS['disturbance_estimate.rate'].high)
     values['disturbance_estimate.rate'] = draw(st.just(0.0) | st.floats(0.0, 0.999).map(lambda f: f * rate_max))
-    values['disturbance_estimate.max_fraction'] = draw(_floats('disturbance_estimate.max_fraction'))
+    values['disturbance_estimate.max_nm'] = draw(st.just([]) | st.tuples(*(
+        st.floats(0.0, 0.5 * (1.0 - INPUT_MARGIN_FRACTION) * tau) for tau in TAU_MAX_NM)).map(list))
+    return inside_the_input_limits(values, draw(st.floats(0.5, 0.999)))
+
+
+def inside_the_input_limits(values, fraction):
+    """values with each G_i lowered where needed so that the barrier term takes at most `fraction` of the room
+    input_bounds.largest_input_nm leaves it (the input feasibility check), repeated while lowering the joint of
+    max_i G_i / m_i raises c_max."""
+    for _ in range(4):
+        p = {spec.name: spec.coerce(values.get(spec.name, spec.default)) for spec in PARAMETERS}
+        if p['task.space'] != 'joint':
+            break
+        barrier = sampled_gain_max(p) * p['gains.joint_scale'] * p['gains.omega']
+        room = (1.0 - INPUT_MARGIN_FRACTION) * TAU_MAX_NM - (largest_input_nm(p) - barrier)
+        if np.all(barrier <= room):
+            break
+        values['gains.joint_scale'] = list(np.minimum(p['gains.joint_scale'],
+                                                      fraction * room / (barrier / p['gains.joint_scale'])))
     return values
 
 

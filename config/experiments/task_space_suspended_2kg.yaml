@@ -12,8 +12,6 @@ scenario:
 controller:
   params_file: ../controller_task_space.yaml
   parameters:
-    disturbance_estimate:
-      rate: 8.0          # integral action on the law's stiffness: rejects the unknown 2 kg load
     tbg:
       T_s: [4.0]
     reference:

@@ -15,6 +15,7 @@ from typing import Any
 import numpy as np
 
 from sit_controller.core.gain_bounds import check_admissible_gains, sampled_gain_max
+from sit_controller.core.input_bounds import check_input_feasibility
 from sit_controller.core.param_spec import ConfigError
 from sit_controller.core.parameters import N_JOINTS, PARAMETERS, SPECS, TASK_SIZES
 
@@ -108,6 +109,7 @@ def _check_consistency(p: Mapping[str, Any]) -> None:
         raise ConfigError(f'limits.q_min_rad[{i}]', float(q_min[i]),
                           f'a value below limits.q_max_rad[{i}] = {q_max[i]}')
     check_admissible_gains(p)
+    check_input_feasibility(p)
     if len(set(p['joint_names'])) != len(p['joint_names']):
         raise ConfigError('joint_names', list(p['joint_names']), 'distinct names')
     if p['task.space'] == 'task':

@@ -15,15 +15,7 @@ from sit_controller.core import stability
 from sit_controller.core.law_tick import FEEDFORWARD_TRANSITION_S, feedforward_rate_nm_s
 from sit_controller.core.param_spec import ConfigError
 from sit_controller.core.parameters import SPECS
-from sit_controller.models import (
-    FLANGE_SITE_NAME,
-    FR3_MJCF_PATH,
-    JOINT_INERTIA_FLOOR_KG_M2,
-    PAYLOAD_RADIUS_M,
-    Q_MAX_TIGHT_RAD,
-    Q_MIN_TIGHT_RAD,
-    RATED_PAYLOAD_KG,
-)
+from sit_controller.models import JOINT_INERTIA_FLOOR_KG_M2, RATED_PAYLOAD_KG, rated_payload
 
 EPS_SAMPLES_MIN = 10      # K_i dt <= 1 / EPS_SAMPLES_MIN: eps settles over at least 10 samples
 SLACK_STEP_MAX = 1.0      # beta dt <= 1: the explicit Euler step of w is monotone
@@ -33,8 +25,8 @@ RATE_LIMIT_CUTOFF_HZ = 100.0  # ... and as a first-order lag no faster than this
                               # 1-2 Nm step lags like y += g (x - y) with g ~ 0.47 (docs/theory.md)
 BARRIER_HEADROOM_MIN = 1.35  # c_max >= 1.35 c_lo: the barrier may raise the gain 35 % before the cap
 SURFACE_PHASE_MARGIN_RAD = math.radians(50.0)   # of the sliding loop e_dot = -K e behind the reversal delay
-INERTIA_POSTURES = 3000   # postures, uniform in the tight joint limits (seeded), over which M(q) is bounded
-INERTIA_POSTURE_SEED = 0
+INERTIA_POSTURES = rated_payload.POSTURES   # postures (uniform in the tight joint limits, seeded) bounding M(q)
+INERTIA_POSTURE_SEED = rated_payload.POSTURE_SEED
 
 
 def sliding_gain_max(period_s: float, tau_max_nm: np.ndarray, dtau_max_nm_s: np.ndarray, delay_ticks: int,
@@ -97,20 +89,13 @@ def _cutoff_min_hz(p: Mapping[str, Any]) -> float:
 
 @functools.cache
 def rated_payload_inertias() -> np.ndarray:
-    """M(q) (kg m^2, shape (INERTIA_POSTURES, 7, 7)) of the model file (Pinocchio, armature included) with the
-    rated payload RATED_PAYLOAD_KG at the flange (a solid sphere of PAYLOAD_RADIUS_M centred there), at
-    INERTIA_POSTURES postures drawn uniformly in [Q_MIN_TIGHT_RAD, Q_MAX_TIGHT_RAD] (seed INERTIA_POSTURE_SEED)."""
+    """M(q) (kg m^2, shape (INERTIA_POSTURES, 7, 7)) of the model file with the rated payload at the flange
+    (rated_payload.arm_model), at the postures of rated_payload.postures (uniform in the tight limits, seeded)."""
     import pinocchio
-    model = pinocchio.buildModelFromMJCF(str(FR3_MJCF_PATH))
-    flange = model.frames[model.getFrameId(FLANGE_SITE_NAME)]
-    sphere_kg_m2 = 0.4 * RATED_PAYLOAD_KG * PAYLOAD_RADIUS_M ** 2 * np.eye(3)
-    payload = pinocchio.Inertia(RATED_PAYLOAD_KG, np.zeros(3), sphere_kg_m2)
-    model.inertias[flange.parentJoint] = model.inertias[flange.parentJoint] + flange.placement.act(payload)
+    model = rated_payload.arm_model()
     data = model.createData()
-    postures = np.random.default_rng(INERTIA_POSTURE_SEED).uniform(Q_MIN_TIGHT_RAD, Q_MAX_TIGHT_RAD,
-                                                                   (INERTIA_POSTURES, model.nv))
     inertias = np.empty((INERTIA_POSTURES, model.nv, model.nv))
-    for k, q in enumerate(postures):
+    for k, q in enumerate(rated_payload.postures()):
         upper = pinocchio.crba(model, data, q)        # the upper triangle
         inertias[k] = np.triu(upper) + np.triu(upper, 1).T
     return inertias

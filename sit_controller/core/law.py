@@ -31,6 +31,7 @@ from sit_controller.core.config import ControllerConfig
 from sit_controller.core.constraints import D_NORM, ConstraintLaw
 from sit_controller.core.controller import TrackingController, build_joint_reference
 from sit_controller.core.generators import TimeBasedGenerator
+from sit_controller.core.input_bounds import disturbance_max_nm
 from sit_controller.core.jit import compiled_entry
 from sit_controller.core.law_tick import (
     E_DOT,
@@ -137,9 +138,8 @@ class SitController(TrackingController):
         record['rho'], record['omega'], record['min_margin'], record['gain_max'] = (
             g.rho, g.omega, self.min_margin, self.gain_max)
         rate = config.parameters['disturbance_estimate.rate']
-        fraction = config.parameters['disturbance_estimate.max_fraction']
         record['estimate_gain'] = rate * 4.0 * g.rho / g.omega
-        record['estimate_max'] = fraction * config.limits.tau_max_nm
+        record['estimate_max'] = disturbance_max_nm(config.parameters)
         record['coulomb_nm'] = config.parameters['friction.coulomb_nm']
         record['feedforward_step_nm'] = feedforward_rate_nm_s(record['coulomb_nm']) * config.control_period_s
         np.clip(self.disturbance_estimate, -record['estimate_max'], record['estimate_max'],

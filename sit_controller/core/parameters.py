@@ -8,6 +8,8 @@ from __future__ import annotations
 
 import math
 
+import numpy as np
+
 from sit_controller.core.param_spec import ParamSpec
 from sit_controller.models import (
     DQ_MAX_RAD_S,
@@ -60,10 +62,12 @@ PARAMETERS: tuple[ParamSpec, ...] = (
     ParamSpec('gains.beta', 'double', 50.0, 'beta (1/s): convergence rate of xi in the constraint law (8).',
               0.0, 1e5, rationale='beta dt <= 1 keeps the explicit Euler step of the slack monotone '
                                   '(gain_bounds.SLACK_STEP_MAX).'),
-    _joint_array('gains.joint_scale', [1.0] * N_JOINTS,
-                 'G (1): positive per-joint scaling of the torque direction in tau = -c G W zeta.', 1e-6, 1e3,
+    _joint_array('gains.joint_scale', TAU_MAX_NM / np.max(TAU_MAX_NM),
+                 'G (1): positive per-joint scaling of the torque direction in tau = -c G W zeta; default '
+                 'tau_max_i / max_j tau_max_j.', 1e-6, 1e3,
                  rationale='Our addition (G = I is the paper): it evens the joint damping c G_i / m_i over '
-                           'joints of very different inertia.'),
+                           'joints of very different inertia, and the largest input the barrier can ask, '
+                           'c_max G_i omega, over joints of very different torque limits (input_bounds).'),
     ParamSpec('barrier.min_margin_fraction', 'double', 0.02,
               'Floor on omega - |zeta| as a fraction of omega (1); reaching it counts as a barrier breach.',
               1e-6, 0.5),
@@ -74,9 +78,13 @@ PARAMETERS: tuple[ParamSpec, ...] = (
               rationale="d_hat integrates the law's torque direction G W zeta with gain omega_d c_0, c_0 = 4 rho / "
                         "omega (the law at zeta = 0): integral action omega_d x the law's stiffness on eps "
                         '(docs/theory.md, disturbance estimate).'),
-    ParamSpec('disturbance_estimate.max_fraction', 'double', 0.25,
-              'Bound of the disturbance estimate as a fraction of the torque limit: |d_hat_i| <= this * tau_max_i (1).',
-              0.0, 1.0),
+    ParamSpec('disturbance_estimate.max_nm', 'double_array', [],
+              'Bound d_max_i of the disturbance estimate, |d_hat_i| <= d_max_i (Nm); empty = sized from the rated '
+              'payload: its largest gravity torque over the tight limits plus the model\'s Coulomb friction.',
+              0.0, 87.0, length=(0, N_JOINTS),
+              rationale='Empty: input_bounds.rated_disturbance_nm (25.0 + 1.1 Nm on joint 2 for the rated 3 kg), so '
+                        'the rated payload is held anywhere in the tight limits; the input check counts d_max in the '
+                        'largest torque the law can ask (docs/theory.md, input feasibility).'),
     _joint_array('friction.coulomb_nm', [0.0] * N_JOINTS,
                  'f_c (Nm): Coulomb friction feed-forward f_c tanh(dq_d / 0.003 rad/s) at the reference joint rate, '
                  'followed at no more than f_c / 20 ms (0 = off).', 0.0, 87.0,

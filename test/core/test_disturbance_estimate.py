@@ -9,10 +9,14 @@ from sit_controller.core.gain_bounds import estimate_rate_max, heaviest_mode_ine
 from sit_controller.core.law import SitController
 from sit_controller.core.law_tick import FEEDFORWARD_TRANSITION_S
 from sit_controller.core.param_spec import ConfigError
+from sit_controller.core.parameters import SPECS
+from sit_controller.core.params_file import read_node_parameters
+from sit_controller.core.warmup import CONFIG_DIR
 from sit_controller.models import HOME_Q, TAU_MAX_NM
 
-HOLD = {'reference.type': 'hold', 'tbg.T_s': [2.0], 'gains.rho': 6.0, 'gains.omega': 0.5,
-        'gains.K': [25.0] * 7, 'gains.joint_scale': [1.0, 1.0, 1.0, 1.0, 0.4, 0.3, 0.15]}
+SHIPPED = read_node_parameters(CONFIG_DIR / 'controller_joint_space.yaml')
+HOLD = {'reference.type': 'hold', 'tbg.T_s': [2.0],
+        **{name: SHIPPED[name] for name in ('gains.rho', 'gains.omega', 'gains.K', 'gains.joint_scale')}}
 G = np.array(HOLD['gains.joint_scale'])
 
 
@@ -54,9 +58,35 @@ def test_off_keeps_the_estimate_at_zero_and_the_law_unchanged():
 
 
 def test_estimate_stays_inside_its_bound():
-    ctrl = armed(**{'disturbance_estimate.rate': 8.0, 'disturbance_estimate.max_fraction': 0.02})
+    ctrl = armed(**{'disturbance_estimate.rate': 8.0, 'disturbance_estimate.max_nm': list(0.02 * TAU_MAX_NM)})
     hold_offset(ctrl, np.full(7, 3e-3), 400)
     np.testing.assert_allclose(np.abs(ctrl.disturbance_estimate), 0.02 * TAU_MAX_NM, rtol=1e-12)
+
+
+def test_estimate_bound_defaults_to_the_rated_payloads_gravity_plus_the_model_friction():
+    """An empty disturbance_estimate.max_nm sizes d_max from the rated payload: its gravity torque at the flange,
+    recomputed here with a frame Jacobian (J^T m g, MuJoCo's plant-side model, not the law's Pinocchio one) at
+    the same postures, plus the model file's frictionloss."""
+    import mujoco
+
+    from sim_bridge.model import build_model
+    from sit_controller.models import FLANGE_SITE_NAME, RATED_PAYLOAD_KG
+    from sit_controller.models.rated_payload import postures
+    model = build_model()
+    data = mujoco.MjData(model)
+    site = model.site(FLANGE_SITE_NAME).id
+    jacobian = np.zeros((3, model.nv))
+    largest = np.zeros(7)
+    for q in postures():
+        data.qpos[:7] = q
+        mujoco.mj_kinematics(model, data)
+        mujoco.mj_comPos(model, data)
+        mujoco.mj_jacSite(model, data, jacobian, None, site)
+        largest = np.maximum(largest, np.abs(jacobian[:, :7].T @ np.array([0.0, 0.0, -RATED_PAYLOAD_KG * 9.81])))
+    expected = largest + model.dof_frictionloss[:7]
+    ctrl = armed(**{'disturbance_estimate.rate': 8.0})
+    np.testing.assert_allclose(ctrl.params['estimate_max'][0], expected, rtol=2e-3)
+    assert expected[1] > 0.25 * TAU_MAX_NM[1]      # joint 2 needs more than the old 0.25 tau_max
 
 
 def test_estimate_is_held_while_the_barrier_is_breached():
@@ -86,14 +116,15 @@ def test_rearming_and_turning_off_clear_the_estimate():
     ctrl.arm(1.0, HOME_Q, np.zeros(7))
     assert np.all(ctrl.disturbance_estimate == 0.0)
     hold_offset(ctrl, np.full(7, 1e-3), 50, t0_s=1.0)
-    ctrl.apply_parameters({'disturbance_estimate.max_fraction': 0.001})     # live: projected at once
+    ctrl.apply_parameters({'disturbance_estimate.max_nm': list(0.001 * TAU_MAX_NM)})     # live: projected at once
     assert np.all(np.abs(ctrl.disturbance_estimate) <= 0.001 * TAU_MAX_NM)
     ctrl.apply_parameters({'disturbance_estimate.rate': 0.0})
     assert np.all(ctrl.disturbance_estimate == 0.0)
 
 
 @pytest.mark.parametrize('name, value', [('disturbance_estimate.rate', -1.0), ('disturbance_estimate.rate', 25.0),
-                                         ('disturbance_estimate.max_fraction', 1.5),
+                                         ('disturbance_estimate.max_nm', [-1.0] * 7),
+                                         ('disturbance_estimate.max_nm', [1.0] * 6),
                                          ('friction.coulomb_nm', [-0.1] * 7)])
 def test_values_outside_the_ranges_are_refused_naming_the_field(name, value):
     with pytest.raises(ConfigError, match=name.replace('.', r'\.')):
@@ -138,6 +169,9 @@ def test_first_torque_is_zero_with_friction_on_whatever_the_arm_does_at_arming()
     np.testing.assert_allclose(ctrl.step(0.0, q, dq), 0.0, atol=1e-12)
 
 
+TAU_RATIO_G_RHO_2 = {'gains.rho': 2.0, 'gains.joint_scale': list(SPECS['gains.joint_scale'].default)}
+
+
 def heaviest_mode_roots(params, rate):
     """Roots of m s^3 + c_0 (s + K)(s + omega_d) (the law near zeta = 0 with the estimate, on the heaviest mode
     m under the rated payload, c_0 = 4 rho / omega)."""
@@ -146,7 +180,7 @@ def heaviest_mode_roots(params, rate):
     return np.roots([m, c0, c0 * (k + rate), c0 * k * rate])
 
 
-@pytest.mark.parametrize('changes', [{}, {'gains.K': [10.0] * 7}, {'gains.rho': 2.0, 'gains.joint_scale': [1.0] * 7}])
+@pytest.mark.parametrize('changes', [{}, {'gains.K': [10.0] * 7}, TAU_RATIO_G_RHO_2])
 def test_the_estimate_rate_bound_is_where_the_heaviest_mode_under_the_rated_payload_loses_stability(changes):
     params = ControllerConfig.from_parameters({**HOLD, **changes}).parameters
     rate_max = estimate_rate_max(params)

@@ -167,7 +167,7 @@ def test_in_breach_a_set_that_tightens_the_barrier_is_refused_naming_omega():
 
 
 def test_gains_K_that_would_put_the_state_outside_the_barrier_is_refused_by_name():
-    ctrl = make_controller(**{'gains.omega': 2.0, 'gains.K': [1.0] * 7})
+    ctrl = make_controller(**{'gains.omega': 1.2, 'gains.K': [1.0] * 7})
     ctrl.arm(0.0, HOME_Q, np.zeros(7))
     ctrl.step(0.001, HOME_Q + 0.1, np.zeros(7))     # zeta = K eps: |zeta| = 0.1 sqrt(7) K = 0.26 K
     with pytest.raises(ConfigError, match="'gains.K'"):
@@ -228,6 +228,9 @@ def test_a_step_on_bound_buffers_is_the_dispatched_step_bit_for_bit(space):
     assert np.abs(u_bound).max() > 0.1             # the law was commanding
 
 
+SMALL_D_MAX_NM = [0.087] * 4 + [0.012] * 3     # 0.1 % of tau_max: the estimate's bound acts within a few ticks
+
+
 def _formula_tick(ctrl, t_rel_s, dt_s, q, dq, w, w_dot, d_hat, held, feedforward):
     """The law of docs/theory.md ("The law") written out in plain numpy, from the controller's parameters, the
     constraint integrator state (w, w_dot), the disturbance estimate d_hat and the friction feed-forward of the
@@ -256,7 +259,7 @@ def _formula_tick(ctrl, t_rel_s, dt_s, q, dq, w, w_dot, d_hat, held, feedforward
     coefficient = min(g.rho * (gamma + np.sqrt(2.0) * np.linalg.norm(xi)) / margin, c_max)
     p = ctrl.config.parameters
     direction = g.joint_scale * (task.W @ zeta)
-    d_max = p['disturbance_estimate.max_fraction'] * lim.tau_max_nm
+    d_max = p['disturbance_estimate.max_nm']
     step = dt_s * p['disturbance_estimate.rate'] * 4.0 * g.rho / g.omega
     d_hat = np.where(held | breach, d_hat, np.clip(d_hat - step * direction, -d_max, d_max))
     dq_desired = task.W @ ctrl.reference.x_dot
@@ -276,11 +279,12 @@ def test_compiled_tick_equals_the_law_written_in_numpy(space):
         from sit_controller.core.warmup import CONFIG_DIR
         flat = read_node_parameters(CONFIG_DIR / 'controller_task_space.yaml')
         ctrl = SitController(ControllerConfig.from_parameters({**flat, 'disturbance_estimate.rate': 8.0,
-                                                                'disturbance_estimate.max_fraction': 0.001}))
+                                                                'disturbance_estimate.max_nm': SMALL_D_MAX_NM}))
     else:
         ctrl = make_controller(**{'reference.type': 'quintic', 'reference.goal_rad': list(HOME_Q + 0.2),
-                                  'reference.duration_s': 3.0, 'gains.omega': 2.0, 'gains.rho': 10.0,
-                                  'disturbance_estimate.rate': 4.0, 'disturbance_estimate.max_fraction': 0.002,
+                                  'reference.duration_s': 3.0, 'gains.omega': 1.0, 'gains.rho': 7.0,
+                                  'disturbance_estimate.rate': 3.0,
+                                  'disturbance_estimate.max_nm': [2 * d for d in SMALL_D_MAX_NM],
                                   'friction.coulomb_nm': [1.0, 0.9, 0.8, 0.7, 0.6, 0.5, 0.4]})
     rng = np.random.default_rng(11)
     q, dq = HOME_Q + rng.uniform(-0.05, 0.05, 7), rng.uniform(-0.1, 0.1, 7)
@@ -289,7 +293,7 @@ def test_compiled_tick_equals_the_law_written_in_numpy(space):
     gain = 1.0 - np.exp(-2.0 * np.pi * cutoff_hz * ctrl.config.control_period_s) if cutoff_hz else 1.0
     filtered = np.stack([q, dq])
     checked = capped = estimated = projected = 0
-    d_max = ctrl.config.parameters['disturbance_estimate.max_fraction'] * ctrl.config.limits.tau_max_nm
+    d_max = ctrl.config.parameters['disturbance_estimate.max_nm']
     for k in range(1, 40):
         t_s = 0.001 * k + (0.5 if k > 20 else 0.0)                      # a dt jump too
         q, dq = q + 0.001 * dq, dq + rng.normal(scale=0.05, size=7)

@@ -16,6 +16,8 @@ from sit_controller.core.parameters import SPECS
 from sit_controller.experiment.scenario import load_scenario
 from sit_controller.paths import config_dir
 
+from strategies import inside_the_input_limits
+
 SCENARIOS = config_dir() / 'experiments'
 WORST_DELAY_TICKS = SPECS['limits.worst_case_delay_ticks'].default
 DIVERGED = 0.5   # error after T (rad, or m and 1 in task space) past which a run has diverged (they reach 3-5)
@@ -44,11 +46,16 @@ def estimate_rate_at_its_bound(params) -> float:
 
 def corner(scenario, **changes):
     """The scenario's gains with `changes`, then K, rho and the estimate's rate at their bounds (in that order:
-    rho's bound depends on K, the rate's on both)."""
+    rho's bound depends on K, the rate's on both), each G_i in joint space at most the input check's bound."""
     params = {**scenario.controller_parameters, **changes}
     params['gains.K'] = [k_at_its_bound(params)] * 7
-    params['gains.rho'] = rho_at_its_bound(params)
+    rate = params.get('disturbance_estimate.rate', 0.0)
+    for _ in range(2):      # joint space: G lowered to the input check's bound raises rho's
+        params['gains.rho'] = rho_at_its_bound(params)
+        params = inside_the_input_limits(params, 0.999)
     params['disturbance_estimate.rate'] = estimate_rate_at_its_bound(params)
+    if rate == 0.0 and params['disturbance_estimate.rate'] > 0.0:    # the estimate's range joins the input check
+        params = inside_the_input_limits(params, 0.999)
     return params
 
 
