@@ -53,6 +53,8 @@ def test_case_a_over_ros_meets_the_bounds_and_matches_in_process(ros_run):
     assert summary['max_err_after_T'] == pytest.approx(in_process['max_err_after_T'], abs=1e-6)
     assert summary['settle_time_s'] == in_process['settle_time_s']
     assert summary['replans'] == in_process['replans'] is not None      # carried by the telemetry
+    for key in ('command_delay_ticks', 'friction_residual_fraction'):     # the same simulated robot
+        assert summary[key] == in_process[key] is not None
 
 
 def test_a_run_that_cannot_progress_ends_within_its_duration_plus_60_s_naming_the_reason(tmp_path, monkeypatch):
