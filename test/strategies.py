@@ -2,22 +2,18 @@
 so tests follow both."""
 from hypothesis import strategies as st
 
-from sit_controller.core import stability
 from sit_controller.core.config import ControllerConfig
 from sit_controller.core.gain_bounds import (
     EPS_SAMPLES_MIN,
     FEEDFORWARD_RATE_SHARE_MAX,
-    RATE_LIMIT_CUTOFF_HZ,
-    RATE_LIMIT_DELAY_TICKS,
     SLACK_STEP_MAX,
     estimate_rate_max,
-    nominal_loop_gain_max,
+    rho_bounds,
     sliding_gain_max,
 )
 from sit_controller.core.law_tick import FEEDFORWARD_TRANSITION_S
 from sit_controller.core.param_spec import ConfigError
 from sit_controller.core.parameters import SPECS
-from sit_controller.models import JOINT_INERTIA_FLOOR_KG_M2
 
 LIVE_GAINS = ('gains.K', 'gains.rho', 'gains.omega', 'gains.alpha', 'gains.beta', 'gains.joint_scale',
               'barrier.min_margin_fraction', 'constraints.kappa', 'constraints.margin_c', 'filter.cutoff_hz',
@@ -39,9 +35,9 @@ def _per_joint(name: str, high: float | None = None):
 
 @st.composite
 def _admissible(draw):
-    """Every live gain in its range, then rho at a fraction of its sampled-data bound for the drawn
-    omega and joint_scale, then the disturbance estimate off or its rate at a fraction of its bound under the
-    rated payload for those (the cross-parameter limits that couple them)."""
+    """Every live gain in its range, then rho in its sampled-data range (gain_bounds.rho_bounds) for the drawn
+    omega, K, filter and joint_scale, then the disturbance estimate off or its rate at a fraction of its bound
+    (gain_bounds.estimate_rate_max) for those (the cross-parameter limits that couple them)."""
     coulomb = [draw(st.floats(0.0, float(bound))) for bound in COULOMB_MAX_NM]
     k_sliding_max = sliding_gain_max(PERIOD_S, SPECS['limits.tau_max_nm'].default,
                                      SPECS['limits.dtau_max_nm_s'].default,
@@ -58,15 +54,11 @@ def _admissible(draw):
         'constraints.margin_c': draw(_floats('constraints.margin_c')),
         'filter.cutoff_hz': draw(st.just(0.0) | st.floats(CUTOFF_MIN_HZ, 500.0)),
     }
-    scale = max(g / m for g, m in zip(values['gains.joint_scale'], JOINT_INERTIA_FLOOR_KG_M2, strict=True))
-    loop_gain_max = nominal_loop_gain_max(max(values['gains.K']) * PERIOD_S,
-                                          min(stability.filter_gain(values['filter.cutoff_hz'], PERIOD_S),
-                                              stability.filter_gain(RATE_LIMIT_CUTOFF_HZ, PERIOD_S)),
-                                          SPECS['limits.worst_case_delay_ticks'].default + RATE_LIMIT_DELAY_TICKS)
-    rho_max = loop_gain_max * values['gains.omega'] / (4.0 * PERIOD_S * scale)
+    defaults = {name: spec.default for name, spec in SPECS.items()}
+    rho_min, rho_max = rho_bounds({**defaults, **values, 'gains.rho': 1.0})
     spec = SPECS['gains.rho']
-    values['gains.rho'] = min(max(draw(st.floats(0.0, 1.0)) * rho_max, spec.low), spec.high)
-    rate_max = min(estimate_rate_max(values), SPECS['disturbance_estimate.rate'].high)
+    values['gains.rho'] = min(max(rho_min + draw(st.floats(0.0, 1.0)) * (rho_max - rho_min), spec.low), spec.high)
+    rate_max = min(estimate_rate_max({**defaults, **values}), SPECS['disturbance_estimate.rate'].high)
     values['disturbance_estimate.rate'] = draw(st.just(0.0) | st.floats(0.0, 0.999).map(lambda f: f * rate_max))
     values['disturbance_estimate.max_fraction'] = draw(_floats('disturbance_estimate.max_fraction'))
     return values

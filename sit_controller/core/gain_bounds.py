@@ -1,13 +1,14 @@
 """Admissible gains of the sampled FR3 loop (docs/theory.md, admissible set): the cap c_max on the
-law's coefficient c, derived by the circle criterion of core.stability for the filter and the declared
-worst-case delay, the disturbance estimate's rate bound under the rated payload, and the checks
-`ControllerConfig.from_parameters` applies to a parameter set."""
+law's coefficient c, derived by the circle criterion of core.stability for the filter and the rate limiter's
+lag in series, the declared worst-case delay and the disturbance estimate in the loop, on every mode of M^-1 G
+from the lightest (rotor floor) to the heaviest under the rated payload; the disturbance estimate's discrete
+rate bound; and the checks `ControllerConfig.from_parameters` applies to a parameter set."""
 from __future__ import annotations
 
 import functools
 import math
 from collections.abc import Mapping
-from typing import Any
+from typing import Any, NamedTuple
 
 import numpy as np
 
@@ -27,10 +28,9 @@ from sit_controller.models import (
 
 EPS_SAMPLES_MIN = 10      # K_i dt <= 1 / EPS_SAMPLES_MIN: eps settles over at least 10 samples
 SLACK_STEP_MAX = 1.0      # beta dt <= 1: the explicit Euler step of w is monotone
-INERTIA_RATIO_MAX = 1.0   # modes of M^-1 G checked: the lightest (rotor floor) one only (docs/theory.md)
 RATE_LIMIT_DELAY_TICKS = 1   # the torque-rate limiter counted as one more tick of delay (docs/theory.md)
-RATE_LIMIT_CUTOFF_HZ = 100.0  # ... and as a first-order lag no faster than this: a 1 Nm/tick ramp through a
-                              # 1-2 Nm step lags like y += g (x - y) with g ~ 0.47 (docs/theory.md)
+RATE_LIMIT_CUTOFF_HZ = 100.0  # ... and as a first-order lag in series with the filter: a 1 Nm/tick ramp through
+                              # a 1-2 Nm step lags like y += g (x - y) with g ~ 0.47 (docs/theory.md)
 BARRIER_HEADROOM_MIN = 1.35  # c_max >= 1.35 c_lo: the barrier may raise the gain 35 % before the cap
 SURFACE_PHASE_MARGIN_RAD = math.radians(50.0)   # of the sliding loop e_dot = -K e behind the reversal delay
 INERTIA_POSTURES = 3000   # postures, uniform in the tight joint limits (seeded), over which M(q) is bounded
@@ -53,39 +53,121 @@ def sliding_gain_max(period_s: float, tau_max_nm: np.ndarray, dtau_max_nm_s: np.
     return (0.5 * math.pi - SURFACE_PHASE_MARGIN_RAD) / reversal_s
 
 
-def damping_loop(p: Mapping[str, Any]) -> tuple[float, float, float, int, float]:
-    """The sampled damping loop the gains make (core.stability): (nominal loop gain dt c_lo mu_max with
-    c_lo = 4 rho / omega, K_max dt, the filter gain of the slower of filter.cutoff_hz and RATE_LIMIT_CUTOFF_HZ,
-    delay in ticks = limits.worst_case_delay_ticks + RATE_LIMIT_DELAY_TICKS, mu_max = max_i G_i / m_i)."""
+class DampingLoop(NamedTuple):
+    """The sampled damping loop a parameter set makes (core.stability), in ticks."""
+
+    loop_gain_lo: float    # dt c_lo mu_max: the lightest mode's nominal loop gain, c_lo = 4 rho / omega
+    k_dt: float            # max_i K_i dt
+    filter_gain: float     # g of the measurement low-pass (1: off)
+    limiter_gain: float    # r of the rate limiter's first-order lag, in series with the filter
+    delay_ticks: int       # limits.worst_case_delay_ticks + RATE_LIMIT_DELAY_TICKS
+    mu_max: float          # max_i G_i / m_i (1 / (kg m^2)), m = JOINT_INERTIA_FLOOR_KG_M2: the lightest mode
+    inertia_ratio: float   # mu_max m_G (heaviest_mode_inertia): the heaviest mode is this many times heavier
+    estimate_rate: float   # omega_d dt (0: the estimate off)
+
+
+def mode_inertia_ratio(joint_scale: Any) -> float:
+    """mu_max m_G: from the lightest mode of M^-1 G (mu_max = max_i G_i / m_i, the rotor floor) to the heaviest
+    (1 / m_G, heaviest_mode_inertia under the rated payload); at least 1."""
+    scale = tuple(float(g) for g in np.asarray(joint_scale, dtype=float))
+    mu_max = float(np.max(np.asarray(scale) / JOINT_INERTIA_FLOOR_KG_M2))
+    return max(1.0, mu_max * heaviest_mode_inertia(scale))
+
+
+def damping_loop(p: Mapping[str, Any], estimate_rate: float | None = None) -> DampingLoop:
+    """The sampled damping loop the gains make (core.stability): the nominal loop gain dt c_lo mu_max, K_max dt,
+    the filter.cutoff_hz gain and the RATE_LIMIT_CUTOFF_HZ lag in series, the delay
+    limits.worst_case_delay_ticks + RATE_LIMIT_DELAY_TICKS, mu_max = max_i G_i / m_i, the modes down to the
+    heaviest (mode_inertia_ratio), and omega_d dt (disturbance_estimate.rate, or estimate_rate 1/s when given)."""
     dt = p['control_period_s']
-    mu_max = float(np.max(p['gains.joint_scale'] / JOINT_INERTIA_FLOOR_KG_M2))
-    loop_gain_lo = dt * 4.0 * p['gains.rho'] / p['gains.omega'] * mu_max
-    gain = min(stability.filter_gain(p['filter.cutoff_hz'], dt), stability.filter_gain(RATE_LIMIT_CUTOFF_HZ, dt))
-    return (loop_gain_lo, float(np.max(p['gains.K'])) * dt, gain,
-            int(p['limits.worst_case_delay_ticks']) + RATE_LIMIT_DELAY_TICKS, mu_max)
+    mu_max = float(np.max(np.asarray(p['gains.joint_scale'], dtype=float) / JOINT_INERTIA_FLOOR_KG_M2))
+    rate = p['disturbance_estimate.rate'] if estimate_rate is None else estimate_rate
+    return DampingLoop(loop_gain_lo=dt * 4.0 * p['gains.rho'] / p['gains.omega'] * mu_max,
+                       k_dt=float(np.max(p['gains.K'])) * dt,
+                       filter_gain=stability.filter_gain(p['filter.cutoff_hz'], dt),
+                       limiter_gain=stability.filter_gain(RATE_LIMIT_CUTOFF_HZ, dt),
+                       delay_ticks=int(p['limits.worst_case_delay_ticks']) + RATE_LIMIT_DELAY_TICKS,
+                       mu_max=mu_max, inertia_ratio=mode_inertia_ratio(p['gains.joint_scale']),
+                       estimate_rate=float(rate) * dt)
+
+
+def _loop_gain_max(loop: DampingLoop) -> float:
+    return stability.loop_gain_max(loop.loop_gain_lo, loop.k_dt, loop.filter_gain, loop.delay_ticks,
+                                   loop.inertia_ratio, loop.limiter_gain, loop.estimate_rate)
 
 
 def sampled_gain_max(p: Mapping[str, Any]) -> float:
     """c_max = L* / (dt mu_max): L* = stability.loop_gain_max, the largest loop gain up to which the circle
-    criterion holds for every coefficient in [4 rho / omega, c_max] on the lightest mode of M^-1 G (M >= diag(m),
-    m = JOINT_INERTIA_FLOOR_KG_M2), with the filter and the delay of damping_loop."""
-    loop_gain_lo, k_dt, gain, delay, mu_max = damping_loop(p)
-    loop_gain_max = stability.loop_gain_max(loop_gain_lo, k_dt, gain, delay, INERTIA_RATIO_MAX)
-    return loop_gain_max / (p['control_period_s'] * mu_max)
+    criterion holds for every coefficient in [4 rho / omega, c_max] on every mode of M^-1 G from the lightest
+    (M >= diag(m), m = JOINT_INERTIA_FLOOR_KG_M2) to the heaviest under the rated payload, with the filter and the
+    rate limiter's lag in series, the delay of damping_loop and the disturbance estimate (when on) in the loop."""
+    loop = damping_loop(p)
+    return _loop_gain_max(loop) / (p['control_period_s'] * loop.mu_max)
 
 
-def nominal_loop_gain_max(k_dt: float, gain: float, delay: int) -> float:
-    """The largest nominal loop gain dt c_lo mu_max whose bound L* leaves BARRIER_HEADROOM_MIN: the
-    circle criterion holds on [L, BARRIER_HEADROOM_MIN L] (stability.loop_gain_max_for_ratio)."""
-    ratio = 1.0 / BARRIER_HEADROOM_MIN
-    return stability.loop_gain_max_for_ratio(ratio, k_dt, gain, delay) * ratio
+def _holds(loop: DampingLoop) -> bool:
+    """The damping loop leaves the barrier its headroom: c_max >= BARRIER_HEADROOM_MIN c_lo on every mode."""
+    return _loop_gain_max(loop) >= BARRIER_HEADROOM_MIN * loop.loop_gain_lo
+
+
+def rho_bounds(p: Mapping[str, Any]) -> tuple[float, float]:
+    """[rho_min, rho_max] with which the damping loop without the estimate leaves the barrier its headroom on
+    every mode, the other gains as in p: the nominal loop gain of every mode, dt 4 rho / omega mu for mu in
+    [mu_max / inertia_ratio, mu_max], inside stability.admissible_loop_gains (an interval [l_min, l_max]), i.e.
+    rho in [l_min inertia_ratio, l_max] omega / (4 dt mu_max); (0, 0) when that is empty."""
+    loop = damping_loop(p, 0.0)
+    low, high = stability.admissible_loop_gains(BARRIER_HEADROOM_MIN, loop.k_dt, loop.filter_gain, loop.delay_ticks,
+                                                loop.limiter_gain)
+    to_rho = p['gains.omega'] / (4.0 * p['control_period_s'] * loop.mu_max)
+    if low * loop.inertia_ratio > high:
+        return 0.0, 0.0
+    return low * loop.inertia_ratio * to_rho, high * to_rho
+
+
+def _rate_bound(p: Mapping[str, Any], holds) -> float:
+    """The largest omega_d (1/s) with holds(damping_loop(p, omega_d)): bracketed by doubling from 1 1/s, then
+    bisection to 1e-4 relative (holds is taken to fail from its bound on); inf when it holds up to
+    omega_d dt = 1."""
+    rate_cap = 1.0 / p['control_period_s']
+    low, high = 0.0, 1.0
+    while holds(damping_loop(p, high)):
+        if high >= rate_cap:
+            return math.inf
+        low, high = high, min(2.0 * high, rate_cap)
+    while high - low > 1e-4 * high:
+        middle = 0.5 * (low + high)
+        low, high = (middle, high) if holds(damping_loop(p, middle)) else (low, middle)
+    return low
+
+
+def estimate_rate_stable_max(p: Mapping[str, Any]) -> float:
+    """The largest disturbance_estimate.rate omega_d (1/s) with which the discrete loop with the estimate, at the
+    nominal coefficient c_0 = 4 rho / omega, is stable (stability.closed_loop_matrix, spectral radius < 1) on
+    every mode from the lightest to the heaviest under the rated payload (stability.mode_scales), at the declared
+    delay and the lags of damping_loop; 0 when the loop without the estimate is unstable."""
+    def stable(loop):
+        return all(stability.linear_loop_stable(float(s * loop.loop_gain_lo), loop.k_dt, loop.filter_gain,
+                                                loop.delay_ticks, loop.limiter_gain,
+                                                float(loop.estimate_rate * s * loop.loop_gain_lo))
+                   for s in stability.mode_scales(loop.inertia_ratio))
+    return _rate_bound(p, stable)
+
+
+def estimate_rate_max(p: Mapping[str, Any]) -> float:
+    """The largest disturbance_estimate.rate omega_d (1/s) the admissible set accepts with the other gains of p:
+    the circle criterion with the estimate in the loop (stability.loop_transfer's H_e, its integrator at the fixed
+    gain omega_d c_0) leaves the barrier its headroom on every mode, c_max >= BARRIER_HEADROOM_MIN c_0 (which
+    includes the stability of estimate_rate_stable_max); 0 when the loop without the estimate already fails."""
+    if not _holds(damping_loop(p, 0.0)):
+        return 0.0
+    return _rate_bound(p, _holds)
 
 
 def _cutoff_min_hz(p: Mapping[str, Any]) -> float:
-    """The lowest filter.cutoff_hz with which p's damping loop is admissible (bisection to 0.1 Hz)."""
+    """The lowest filter.cutoff_hz with which p's damping loop without the estimate is admissible (bisection to
+    0.1 Hz)."""
     def admissible(cutoff_hz):
-        loop_gain_lo, k_dt, gain, delay, _ = damping_loop({**p, 'filter.cutoff_hz': cutoff_hz})
-        return stability.loop_gain_max(loop_gain_lo, k_dt, gain, delay) >= BARRIER_HEADROOM_MIN * loop_gain_lo
+        return _holds(damping_loop({**p, 'filter.cutoff_hz': cutoff_hz}, 0.0))
     cutoff_max_hz = SPECS['filter.cutoff_hz'].high
     assert cutoff_max_hz is not None                 # the table bounds the cutoff
     low, high = p['filter.cutoff_hz'], cutoff_max_hz
@@ -124,26 +206,13 @@ def heaviest_mode_inertia(joint_scale: tuple[float, ...]) -> float:
     return float(np.max(np.linalg.eigvalsh(rated_payload_inertias() * scale[:, None] * scale[None, :])))
 
 
-def estimate_rate_max(p: Mapping[str, Any]) -> float:
-    """The largest disturbance_estimate.rate omega_d with which every mode of the law near zeta = 0 is stable under
-    the rated payload (docs/theory.md, disturbance estimate): a mode of inertia m with damping c_0 = 4 rho / omega,
-    m s^3 + c_0 (s + K)(s + omega_d) = 0, is stable iff a = c_0 / m > K omega_d / (K + omega_d); with m = m_G
-    (heaviest_mode_inertia) and K = max_i K_i (the right side grows with K) that is omega_d < a K / (K - a),
-    any omega_d when K <= a (returns inf)."""
-    damping_rate = 4.0 * p['gains.rho'] / p['gains.omega'] / heaviest_mode_inertia(
-        tuple(float(g) for g in p['gains.joint_scale']))
-    k = float(np.max(p['gains.K']))
-    return math.inf if k <= damping_rate else damping_rate * k / (k - damping_rate)
-
-
 def check_admissible_gains(p: Mapping[str, Any]) -> None:
     """The gains the sampled FR3 loop is proven stable with (docs/theory.md, admissible set); raises ConfigError
     naming the parameter, the value and the allowed range:
       K_i dt <= 1 / EPS_SAMPLES_MIN,   K_i <= sliding_gain_max,   beta dt <= SLACK_STEP_MAX,
       f_c,i / t_f <= FEEDFORWARD_RATE_SHARE_MAX dtau_max_i (check_feedforward_rate),
-      sampled_gain_max >= BARRIER_HEADROOM_MIN 4 rho / omega: the circle criterion holds on
-      [4 rho / omega, c_max] with that much room for the barrier, given K, the filter and the delay;
-      disturbance_estimate.rate < estimate_rate_max (when on): stable under the rated payload."""
+      check_damping_loop: sampled_gain_max >= BARRIER_HEADROOM_MIN 4 rho / omega on every mode, without and
+      with the disturbance estimate in the loop."""
     dt = p['control_period_s']
     k_max = 1.0 / (EPS_SAMPLES_MIN * dt)
     for i in np.flatnonzero(p['gains.K'] > k_max):
@@ -163,17 +232,6 @@ def check_admissible_gains(p: Mapping[str, Any]) -> None:
         raise ConfigError('gains.beta', p['gains.beta'],
                           f'a value in [0, {SLACK_STEP_MAX / dt:g}] 1/s at control_period_s = {dt:g} (beta dt <= 1)')
     check_damping_loop(p)
-    rate = p['disturbance_estimate.rate']
-    if rate > 0.0:
-        rate_max = estimate_rate_max(p)
-        if rate >= rate_max:
-            raise ConfigError('disturbance_estimate.rate', rate,
-                              f'0 (off) or a value in (0, {rate_max:.4g}) 1/s with gains.rho = {p["gains.rho"]:g}, '
-                              f'gains.omega = {p["gains.omega"]:g}, max gains.K = {float(np.max(p["gains.K"])):g}: the '
-                              f'heaviest mode with the rated {RATED_PAYLOAD_KG:g} kg payload (m = '
-                              f'{heaviest_mode_inertia(tuple(float(g) for g in p["gains.joint_scale"])):.3g} kg m^2) '
-                              f'needs 4 rho / omega / m > K omega_d / (K + omega_d) (docs/theory.md, disturbance '
-                              f'estimate)')
 
 
 FEEDFORWARD_RATE_SHARE_MAX = 0.1   # the friction feed-forward may take at most this share of the rate limit
@@ -192,27 +250,42 @@ def check_feedforward_rate(p: Mapping[str, Any]) -> None:
 
 
 def check_damping_loop(p: Mapping[str, Any]) -> None:
-    """sampled_gain_max >= BARRIER_HEADROOM_MIN 4 rho / omega, else ConfigError naming gains.rho and its bound (or
-    filter.cutoff_hz and its lowest value when its lag leaves no rho)."""
+    """The damping loop leaves the barrier its headroom, sampled_gain_max >= BARRIER_HEADROOM_MIN 4 rho / omega on
+    every mode (lightest to heaviest), first without the estimate, else ConfigError naming gains.rho and its
+    range rho_bounds (or filter.cutoff_hz and its lowest value when no rho is left); then with the estimate in
+    the loop, else ConfigError naming disturbance_estimate.rate and estimate_rate_max."""
     dt = p['control_period_s']
-    loop_gain_lo, k_dt, gain, delay, mu_max = damping_loop(p)   # delay: + RATE_LIMIT_DELAY_TICKS
-    loop_gain_hi = stability.loop_gain_max(loop_gain_lo, k_dt, gain, delay, INERTIA_RATIO_MAX)
-    if loop_gain_hi >= BARRIER_HEADROOM_MIN * loop_gain_lo:
-        return
-    omega = p['gains.omega']
-    rho_max = nominal_loop_gain_max(k_dt, gain, delay) * omega / (4.0 * dt * mu_max)
-    if rho_max < SPECS['gains.rho'].low:   # the filter's lag leaves no rho: name the cutoff and its bound
-        cutoff_min_hz = _cutoff_min_hz(p)
-        raise ConfigError('filter.cutoff_hz', p['filter.cutoff_hz'],
-                          f'0 (off) or a value in [{cutoff_min_hz:.4g}, 500] Hz with gains.rho = {p["gains.rho"]:g}, '
-                          f'max gains.K = {k_dt / dt:g} and limits.worst_case_delay_ticks = '
-                          f'{delay - RATE_LIMIT_DELAY_TICKS}: at {p["filter.cutoff_hz"]:g} Hz the filter\'s lag '
-                          'leaves no '
-                          f'admissible rho (sampled-data bound, docs/theory.md)')
-    raise ConfigError('gains.rho', p['gains.rho'],
-                      f'rho <= {rho_max:.4g} with gains.omega = {omega:g}, max gains.K = {k_dt / dt:g}, '
-                      f'filter.cutoff_hz = {p["filter.cutoff_hz"]:g}, max G_i / m_i = {mu_max:.4g} 1/(kg m^2) and '
-                      f'limits.worst_case_delay_ticks = {delay - RATE_LIMIT_DELAY_TICKS}: the nominal loop gain '
-                      'dt 4 rho / omega '
-                      f'G_i / m_i = {loop_gain_lo:.3g} must leave the circle-criterion bound {loop_gain_hi:.3g} '
-                      f'{BARRIER_HEADROOM_MIN} times above it (sampled-data bound, docs/theory.md)')
+    loop = damping_loop(p, 0.0)
+    declared = loop.delay_ticks - RATE_LIMIT_DELAY_TICKS
+    k_max = loop.k_dt / dt
+    heaviest = heaviest_mode_inertia(tuple(float(g) for g in p['gains.joint_scale']))
+    if not _holds(loop):
+        rho_min, rho_max = rho_bounds(p)
+        rho_floor = SPECS['gains.rho'].low
+        assert rho_floor is not None                     # the table bounds rho
+        if rho_max < max(rho_min, rho_floor):   # the lags leave no rho: name the cutoff and its bound
+            raise ConfigError('filter.cutoff_hz', p['filter.cutoff_hz'],
+                              f'0 (off) or a value in [{_cutoff_min_hz(p):.4g}, 500] Hz with gains.rho = '
+                              f'{p["gains.rho"]:g}, max gains.K = {k_max:g} and limits.worst_case_delay_ticks = '
+                              f'{declared}: at {p["filter.cutoff_hz"]:g} Hz the filter\'s lag, in series with the '
+                              f'rate limiter\'s, leaves no admissible rho (sampled-data bound, docs/theory.md)')
+        raise ConfigError('gains.rho', p['gains.rho'],
+                          f'rho >= {rho_min:.4g} and rho <= {rho_max:.4g} with gains.omega = {p["gains.omega"]:g}, '
+                          f'max gains.K = {k_max:g}, filter.cutoff_hz = {p["filter.cutoff_hz"]:g} in series with '
+                          f'the rate limiter\'s {RATE_LIMIT_CUTOFF_HZ:g} Hz lag, limits.worst_case_delay_ticks = '
+                          f'{declared} and the modes of M^-1 G from max G_i / m_i = {loop.mu_max:.4g} 1/(kg m^2) to '
+                          f'the heaviest under the rated payload (m = {heaviest:.3g} kg m^2): the circle criterion '
+                          f'must leave the barrier {BARRIER_HEADROOM_MIN} times its nominal coefficient on every mode '
+                          f'(c_max = {sampled_gain_max({**p, "disturbance_estimate.rate": 0.0}):.4g} against '
+                          f'4 rho / omega = {4.0 * p["gains.rho"] / p["gains.omega"]:.4g} Nm s/rad; sampled-data '
+                          f'bound, docs/theory.md)')
+    rate = p['disturbance_estimate.rate']
+    if rate > 0.0 and not _holds(damping_loop(p)):
+        raise ConfigError('disturbance_estimate.rate', rate,
+                          f'0 (off) or a value in (0, {estimate_rate_max(p):.4g}) 1/s with gains.rho = '
+                          f'{p["gains.rho"]:g}, gains.omega = {p["gains.omega"]:g}, max gains.K = {k_max:g} and '
+                          f'limits.worst_case_delay_ticks = {declared}: with the estimate in the discrete loop '
+                          f'(stable on every mode up to {estimate_rate_stable_max(p):.4g} 1/s, the heaviest under '
+                          f'the rated {RATED_PAYLOAD_KG:g} kg payload m = {heaviest:.3g} kg m^2) the circle '
+                          f'criterion must leave the barrier {BARRIER_HEADROOM_MIN} times 4 rho / omega on every mode '
+                          f'(docs/theory.md, disturbance estimate)')
