@@ -11,8 +11,10 @@ from sit_controller.core.law_tick import FEEDFORWARD_TRANSITION_S
 from sit_controller.core.param_spec import ConfigError
 from sit_controller.models import HOME_Q, TAU_MAX_NM
 
-HOLD = {'reference.type': 'hold', 'tbg.T_s': [2.0], 'gains.rho': 6.0, 'gains.omega': 0.5,
+HOLD = {'reference.type': 'hold', 'tbg.T_s': [2.0], 'gains.rho': 4.4, 'gains.omega': 0.5,
         'gains.K': [25.0] * 7, 'gains.joint_scale': [1.0, 1.0, 1.0, 1.0, 0.4, 0.3, 0.15]}
+ESTIMATE_RATE = 3.0     # 1/s, inside gain_bounds.estimate_rate_max at HOLD (test_stability recomputes the bound)
+C0 = 4.0 * HOLD['gains.rho'] / HOLD['gains.omega']
 G = np.array(HOLD['gains.joint_scale'])
 
 
@@ -30,18 +32,18 @@ def hold_offset(ctrl, offset_rad, ticks, t0_s=0.0):
 
 def test_estimate_integrates_the_torque_direction_at_rate_times_nominal_gain():
     """A constant error eps with eps_dot = 0: zeta = K eps, d_hat_i = -t omega_d (4 rho / omega) G_i K eps_i."""
-    rate, ticks = 5.0, 100
+    rate, ticks = ESTIMATE_RATE, 100
     ctrl = armed(**{'disturbance_estimate.rate': rate, 'tbg.T_s': [0.01]})
     offset = np.full(7, 1e-4)
     hold_offset(ctrl, offset, ticks, t0_s=0.02)        # after T: r = 0, eps = e
-    c0 = 4.0 * 6.0 / 0.5
+    c0 = C0
     integrated_s = 0.021 + (ticks - 1) * 0.001                  # the first tick integrates the 21 ms since arming
     np.testing.assert_allclose(ctrl.disturbance_estimate, -integrated_s * rate * c0 * G * 25.0 * offset, rtol=1e-9)
     assert np.all(ctrl.tau < -c0 * G * 25.0 * offset * 0.99)    # d_hat adds to the restoring torque
 
 
 def test_off_keeps_the_estimate_at_zero_and_the_law_unchanged():
-    on, off = armed(**{'disturbance_estimate.rate': 8.0}), armed()
+    on, off = armed(**{'disturbance_estimate.rate': ESTIMATE_RATE}), armed()
     assert off.config.parameters['disturbance_estimate.rate'] == 0.0      # off unless a file turns it on
     offset = np.full(7, 2e-3)
     hold_offset(on, offset, 50)
@@ -54,13 +56,13 @@ def test_off_keeps_the_estimate_at_zero_and_the_law_unchanged():
 
 
 def test_estimate_stays_inside_its_bound():
-    ctrl = armed(**{'disturbance_estimate.rate': 8.0, 'disturbance_estimate.max_fraction': 0.02})
+    ctrl = armed(**{'disturbance_estimate.rate': ESTIMATE_RATE, 'disturbance_estimate.max_fraction': 0.02})
     hold_offset(ctrl, np.full(7, 3e-3), 400)
     np.testing.assert_allclose(np.abs(ctrl.disturbance_estimate), 0.02 * TAU_MAX_NM, rtol=1e-12)
 
 
 def test_estimate_is_held_while_the_barrier_is_breached():
-    ctrl = armed(**{'disturbance_estimate.rate': 8.0})
+    ctrl = armed(**{'disturbance_estimate.rate': ESTIMATE_RATE})
     hold_offset(ctrl, np.full(7, 1e-3), 20)
     before = ctrl.disturbance_estimate.copy()
     assert np.all(before != 0.0)
@@ -70,9 +72,9 @@ def test_estimate_is_held_while_the_barrier_is_breached():
 
 
 def test_estimate_is_held_on_a_joint_whose_command_was_rate_limited():
-    ctrl = armed(**{'disturbance_estimate.rate': 8.0})
+    ctrl = armed(**{'disturbance_estimate.rate': ESTIMATE_RATE})
     offset = np.zeros(7)
-    offset[0] = 0.015                          # zeta_1 = 0.375 < omega: no breach, tau_1 ~ 27 Nm: rate-limited
+    offset[0] = 0.015                          # zeta_1 = 0.375 < omega: no breach, tau_1 ~ 13 Nm: rate-limited
     ctrl.step(0.001, HOME_Q + offset, np.zeros(7))
     assert ctrl.limiter.rate_limited[0] and not ctrl.in_breach
     held = ctrl.disturbance_estimate[0]
@@ -81,7 +83,7 @@ def test_estimate_is_held_on_a_joint_whose_command_was_rate_limited():
 
 
 def test_rearming_and_turning_off_clear_the_estimate():
-    ctrl = armed(**{'disturbance_estimate.rate': 8.0})
+    ctrl = armed(**{'disturbance_estimate.rate': ESTIMATE_RATE})
     hold_offset(ctrl, np.full(7, 1e-3), 50)
     ctrl.arm(1.0, HOME_Q, np.zeros(7))
     assert np.all(ctrl.disturbance_estimate == 0.0)
@@ -131,7 +133,7 @@ def test_first_torque_is_zero_with_friction_on_whatever_the_arm_does_at_arming()
     the arm moves at arming."""
     ctrl = SitController(ControllerConfig.from_parameters({
         **HOLD, 'reference.type': 'quintic', 'reference.goal_rad': list(HOME_Q + 0.1), 'reference.duration_s': 2.0,
-        'disturbance_estimate.rate': 8.0,
+        'disturbance_estimate.rate': ESTIMATE_RATE,
         'friction.coulomb_nm': [1.0, 1.0, 1.0, 1.0, 0.5, 0.4, 0.2]}))
     q, dq = HOME_Q + 0.05, np.full(7, 0.3)
     ctrl.arm(0.0, q, dq)
@@ -139,19 +141,20 @@ def test_first_torque_is_zero_with_friction_on_whatever_the_arm_does_at_arming()
 
 
 def heaviest_mode_roots(params, rate):
-    """Roots of m s^3 + c_0 (s + K)(s + omega_d) (the law near zeta = 0 with the estimate, on the heaviest mode
-    m under the rated payload, c_0 = 4 rho / omega)."""
+    """Roots of m s^3 + c_0 (s + K)(s + omega_d) (the law near zeta = 0 with the estimate in continuous time, no
+    delay, no lag, on the heaviest mode m under the rated payload, c_0 = 4 rho / omega)."""
     m = heaviest_mode_inertia(tuple(params['gains.joint_scale']))
     c0, k = 4.0 * params['gains.rho'] / params['gains.omega'], max(params['gains.K'])
     return np.roots([m, c0, c0 * (k + rate), c0 * k * rate])
 
 
-@pytest.mark.parametrize('changes', [{}, {'gains.K': [10.0] * 7}, {'gains.rho': 2.0, 'gains.joint_scale': [1.0] * 7}])
-def test_the_estimate_rate_bound_is_where_the_heaviest_mode_under_the_rated_payload_loses_stability(changes):
+@pytest.mark.parametrize('changes', [{}, {'gains.K': [10.0] * 7}, {'limits.worst_case_delay_ticks': 0}])
+def test_the_continuous_cubic_would_accept_rates_the_discrete_bound_refuses(changes):
+    """The sampled loop's delay and lags take margin the continuous Routh condition does not see: just above
+    estimate_rate_max the cubic is still stable, and the rate is refused naming it and the bound."""
     params = ControllerConfig.from_parameters({**HOLD, **changes}).parameters
     rate_max = estimate_rate_max(params)
-    assert np.all(heaviest_mode_roots(params, 0.99 * rate_max).real < 0.0)
-    assert np.max(heaviest_mode_roots(params, 1.01 * rate_max).real) > 0.0
+    assert np.all(heaviest_mode_roots(params, 1.01 * rate_max).real < 0.0)
     ControllerConfig.from_parameters({**HOLD, **changes, 'disturbance_estimate.rate': 0.99 * rate_max})
     with pytest.raises(ConfigError) as refused:
         ControllerConfig.from_parameters({**HOLD, **changes, 'disturbance_estimate.rate': 1.01 * rate_max})
