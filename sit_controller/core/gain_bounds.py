@@ -207,8 +207,9 @@ def heaviest_mode_inertia(joint_scale: tuple[float, ...]) -> float:
 
 
 def check_admissible_gains(p: Mapping[str, Any]) -> None:
-    """The gains the sampled FR3 loop is proven stable with (docs/theory.md, admissible set); raises ConfigError
-    naming the parameter, the value and the allowed range:
+    """The gains the admissible set accepts (docs/theory.md, admissible set): the linear sampled loop near zeta = 0
+    satisfies the circle criterion with them; raises ConfigError naming the parameter, the value and the allowed
+    range:
       K_i dt <= 1 / EPS_SAMPLES_MIN,   K_i <= sliding_gain_max,   beta dt <= SLACK_STEP_MAX,
       f_c,i / t_f <= FEEDFORWARD_RATE_SHARE_MAX dtau_max_i (check_feedforward_rate),
       check_damping_loop: sampled_gain_max >= BARRIER_HEADROOM_MIN 4 rho / omega on every mode, without and
