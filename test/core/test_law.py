@@ -275,12 +275,14 @@ def test_compiled_tick_equals_the_law_written_in_numpy(space):
         from sit_controller.core.params_file import read_node_parameters
         from sit_controller.core.warmup import CONFIG_DIR
         flat = read_node_parameters(CONFIG_DIR / 'controller_task_space.yaml')
-        ctrl = SitController(ControllerConfig.from_parameters({**flat, 'disturbance_estimate.rate': 8.0,
+        # rho and the rate explicit, inside the admissible set (the shipped rho 6 is outside it until retuned)
+        ctrl = SitController(ControllerConfig.from_parameters({**flat, 'gains.rho': 4.4,
+                                                                'disturbance_estimate.rate': 3.5,
                                                                 'disturbance_estimate.max_fraction': 0.001}))
     else:
         ctrl = make_controller(**{'reference.type': 'quintic', 'reference.goal_rad': list(HOME_Q + 0.2),
                                   'reference.duration_s': 3.0, 'gains.omega': 2.0, 'gains.rho': 10.0,
-                                  'disturbance_estimate.rate': 4.0, 'disturbance_estimate.max_fraction': 0.002,
+                                  'disturbance_estimate.rate': 3.0, 'disturbance_estimate.max_fraction': 0.002,
                                   'friction.coulomb_nm': [1.0, 0.9, 0.8, 0.7, 0.6, 0.5, 0.4]})
     rng = np.random.default_rng(11)
     q, dq = HOME_Q + rng.uniform(-0.05, 0.05, 7), rng.uniform(-0.1, 0.1, 7)
