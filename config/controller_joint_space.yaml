@@ -4,27 +4,30 @@
     joint_names: [fr3_joint1, fr3_joint2, fr3_joint3, fr3_joint4, fr3_joint5, fr3_joint6, fr3_joint7]
     control_period_s: 0.001
     gains:
-      # Tuning (docs/theory.md): near zeta = 0 the law is a PD with damping 4 rho G / omega and
-      # stiffness K times that: 48 Nm s/rad and 1200 Nm/rad on joints 1-4, scaled down on 5-7 in
-      # the ratio of Franka's joint impedance example (d = 30, 30, 30, 30, 10, 10, 5).
+      # Tuning (docs/theory.md, tuning): near zeta = 0 the law is a PD with damping 4 rho G / omega and
+      # stiffness K times that: 38.5 Nm s/rad and 964 Nm/rad on joints 1-4. rho inside its admissible range
+      # [0.67, 6.13] (the sampled loop with the filter, the rate limiter's lag, the estimate and 2 ticks of
+      # declared delay, every mode down to the rated payload's heaviest); G_5, G_6 at the input check's bound
+      # (c_max G_i omega + d_max_i + f_c,i <= 0.95 tau_max_i: 12 Nm on the wrist).
       K: [25.0, 25.0, 25.0, 25.0, 25.0, 25.0, 25.0]
-      rho: 6.0
-      omega: 0.5
+      rho: 5.3
+      omega: 0.55
       alpha: 0.01
       beta: 50.0
       joint_scale: [1.0, 1.0, 1.0, 1.0, 0.16, 0.18, 0.15]
     barrier:
       min_margin_fraction: 0.02
     disturbance_estimate:
-      # d_hat: the integral of the law's torque direction at omega_d c_0 = 8 x 48 Nm s/rad per s, i.e. integral
-      # action at 8 1/s on the law's stiffness; rejects the payload and the friction left (docs/theory.md)
-      rate: 8.0
+      # d_hat: the integral of the law's torque direction at omega_d c_0 = 4 x 38.5 Nm s/rad per s, i.e.
+      # integral action at 4 1/s on the law's stiffness; rejects the payload and the friction left; inside its
+      # discrete bound 4.26 1/s at these gains (docs/theory.md, disturbance estimate)
+      rate: 4.0
       # max_nm (|d_hat_i| <= d_max_i, Nm) not set: sized from the rated 3 kg payload's largest gravity torque in
       # the tight limits plus the model's Coulomb friction (1.1, 26.2, 19.0, 16.7, 4.8, 4.5, 0.2 Nm)
     friction:
       coulomb_nm: [1.137, 1.137, 1.137, 1.137, 0.763, 0.44, 0.248]   # the FR3 model file's frictionloss
     filter:
-      cutoff_hz: 100.0     # low-pass on q, dq: 1.14 ms group delay, 20 deg lag at the 350 rad/s gain bound (docs/theory.md)
+      cutoff_hz: 150.0     # low-pass on q, dq: 0.64 ms group delay; its lag is in the admissible-set check (docs/theory.md)
     constraints:
       kappa: [5.0, 5.0, 5.0, 5.0, 5.0, 5.0, 5.0]
       margin_c: 0.05

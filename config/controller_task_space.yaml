@@ -6,28 +6,28 @@
     joint_names: [fr3_joint1, fr3_joint2, fr3_joint3, fr3_joint4, fr3_joint5, fr3_joint6, fr3_joint7]
     control_period_s: 0.001
     gains:
-      # Tuning: the joint-space gains, unchanged. Near zeta = 0 the law is a PD in task coordinates,
-      # damping 4 rho G / omega = 48 (joints 1-4) mapped by W, stiffness K times that; |W| ~ 2-3 rad/m
-      # on the position rows makes the position task 2-3x stiffer than a joint: 0.95 mm after T in
-      # case b and 2.7 mm with the 1 kg suspended load, at <= 30 % of tau_max and |zeta| <= 0.75 omega.
+      # Tuning (docs/theory-task-space.md): near zeta = 0 the law is a PD in task coordinates, damping
+      # 4 rho G / omega = 40.7 Nm s/rad (joints 1-4) mapped by W, stiffness K times that; rho inside its
+      # admissible range [0.65, 5.82] at this G (the wrist's G is not held to the joint-space input check,
+      # which does not cover W: docs/theory.md, input feasibility).
       K: [25.0, 25.0, 25.0, 25.0, 25.0, 25.0, 25.0]
-      rho: 6.0
-      omega: 0.5
+      rho: 5.6
+      omega: 0.55
       alpha: 0.01
       beta: 50.0
       joint_scale: [1.0, 1.0, 1.0, 1.0, 0.4, 0.3, 0.15]
     barrier:
       min_margin_fraction: 0.02
     disturbance_estimate:
-      # d_hat: integral action at 8 1/s on the law's stiffness, as in joint space: rejects a load nobody
-      # modelled (case c's suspended loads; docs/theory-task-space.md)
-      rate: 8.0
+      # d_hat: integral action at 4.5 1/s on the law's stiffness (its discrete bound 4.72 at these gains):
+      # rejects a load nobody modelled (case c's suspended loads; docs/theory-task-space.md)
+      rate: 4.5
       # max_nm (|d_hat_i| <= d_max_i, Nm) not set: sized from the rated 3 kg payload's largest gravity torque in
       # the tight limits plus the model's Coulomb friction (1.1, 26.2, 19.0, 16.7, 4.8, 4.5, 0.2 Nm)
     friction:
       coulomb_nm: [1.137, 1.137, 1.137, 1.137, 0.763, 0.44, 0.248]   # the FR3 model file's frictionloss
     filter:
-      cutoff_hz: 100.0     # low-pass on q, dq: 1.14 ms group delay, 20 deg lag at the 350 rad/s gain bound (docs/theory.md)
+      cutoff_hz: 150.0     # low-pass on q, dq: 0.64 ms group delay; its lag is in the admissible-set check (docs/theory.md)
     constraints:
       kappa: [5.0, 5.0, 5.0, 5.0, 5.0, 5.0, 5.0]
       margin_c: 0.05

@@ -278,8 +278,8 @@ def test_compiled_tick_equals_the_law_written_in_numpy(space):
         from sit_controller.core.params_file import read_node_parameters
         from sit_controller.core.warmup import CONFIG_DIR
         flat = read_node_parameters(CONFIG_DIR / 'controller_task_space.yaml')
-        ctrl = SitController(ControllerConfig.from_parameters({**flat, 'disturbance_estimate.rate': 8.0,
-                                                                'disturbance_estimate.max_nm': SMALL_D_MAX_NM}))
+        ctrl = SitController(ControllerConfig.from_parameters({**flat, 'disturbance_estimate.max_nm': SMALL_D_MAX_NM}))
+        assert ctrl.config.parameters['disturbance_estimate.rate'] > 0.0          # on as shipped
     else:
         ctrl = make_controller(**{'reference.type': 'quintic', 'reference.goal_rad': list(HOME_Q + 0.2),
                                   'reference.duration_s': 3.0, 'gains.omega': 1.0, 'gains.rho': 7.0,
