@@ -28,7 +28,8 @@ PERIOD_S = SPECS['control_period_s'].default
 # whose feedback gain is drawn near zero; and within check_feedforward_rate's bound
 COULOMB_MAX_NM = np.minimum(coulomb_friction_nm(), FEEDFORWARD_RATE_SHARE_MAX * FEEDFORWARD_TRANSITION_S
                             * np.asarray(SPECS['limits.dtau_max_nm_s'].default))
-CUTOFF_MIN_HZ = 20.0   # drawn cutoffs: lower ones leave almost no admissible rho at K = 100 1/s
+OMEGA_MAX = 4.0     # drawn omegas: past a few, the input check leaves no G that the rho range admits
+CUTOFF_MIN_HZ = 80.0   # drawn cutoffs: with the rate limiter's lag in series, lower ones leave no rho at K ~ 25
 
 
 def _floats(name: str, high: float | None = None):
@@ -42,9 +43,10 @@ def _per_joint(name: str, high: float | None = None):
 
 @st.composite
 def _admissible(draw):
-    """Every live gain in its range, then rho in its sampled-data range (gain_bounds.rho_bounds) for the drawn
-    omega, K, filter and joint_scale, then the disturbance estimate off or its rate at a fraction of its bound
-    (gain_bounds.estimate_rate_max) for those (the cross-parameter limits that couple them)."""
+    """Every live gain in its range (joint_scale: _joint_scale), then rho in its sampled-data range
+    (gain_bounds.rho_bounds) for the drawn omega, K, filter and joint_scale, G lowered to the input check's bound
+    (inside_the_input_limits) and rho placed again, then the disturbance estimate off or its rate at a fraction
+    of its bound (gain_bounds.estimate_rate_max) for those (the cross-parameter limits that couple them)."""
     coulomb = [draw(st.floats(0.0, float(bound))) for bound in COULOMB_MAX_NM]
     k_sliding_max = sliding_gain_max(PERIOD_S, SPECS['limits.tau_max_nm'].default,
                                      SPECS['limits.dtau_max_nm_s'].default,
@@ -52,24 +54,43 @@ def _admissible(draw):
     values = {
         'friction.coulomb_nm': coulomb,
         'gains.K': draw(_per_joint('gains.K', min(1.0 / (EPS_SAMPLES_MIN * PERIOD_S), k_sliding_max))),
-        'gains.omega': draw(_floats('gains.omega')),
+        'gains.omega': draw(_floats('gains.omega', OMEGA_MAX)),
         'gains.alpha': draw(_floats('gains.alpha')),
         'gains.beta': draw(_floats('gains.beta', SLACK_STEP_MAX / PERIOD_S)),
-        'gains.joint_scale': draw(_per_joint('gains.joint_scale')),
+        'gains.joint_scale': _joint_scale(draw),
         'barrier.min_margin_fraction': draw(_floats('barrier.min_margin_fraction')),
         'constraints.kappa': draw(_per_joint('constraints.kappa')),
         'constraints.margin_c': draw(_floats('constraints.margin_c')),
         'filter.cutoff_hz': draw(st.just(0.0) | st.floats(CUTOFF_MIN_HZ, 500.0)),
     }
-    defaults = {name: spec.default for name, spec in SPECS.items()}
-    rho_min, rho_max = rho_bounds({**defaults, **values, 'gains.rho': 1.0})
-    spec = SPECS['gains.rho']
-    values['gains.rho'] = min(max(rho_min + draw(st.floats(0.0, 1.0)) * (rho_max - rho_min), spec.low), spec.high)
-    rate_max = min(estimate_rate_max({**defaults, **values}), SPECS['disturbance_estimate.rate'].high)
-    values['disturbance_estimate.rate'] = draw(st.just(0.0) | st.floats(0.0, 0.999).map(lambda f: f * rate_max))
     values['disturbance_estimate.max_nm'] = draw(st.just([]) | st.tuples(*(
         st.floats(0.0, 0.5 * (1.0 - INPUT_MARGIN_FRACTION) * tau) for tau in TAU_MAX_NM)).map(list))
-    return inside_the_input_limits(values, draw(st.floats(0.5, 0.999)))
+    estimate_share = draw(st.just(0.0) | st.floats(0.0, 0.999))
+    rho_share, barrier_share = draw(st.floats(0.0, 1.0)), draw(st.floats(0.5, 0.999))
+    defaults = {name: spec.default for name, spec in SPECS.items()}
+    spec = SPECS['gains.rho']
+    # on (its range counted, c_max at its largest: the estimate's rate near 0) or off, for the input check
+    values['disturbance_estimate.rate'] = 1e-9 if estimate_share else 0.0
+    for _ in range(3):       # G lowered to the input check's bound moves rho's range: place rho in it again
+        rho_min, rho_max = rho_bounds({**defaults, **values, 'gains.rho': 1.0})
+        values['gains.rho'] = min(max(rho_min + (0.01 + 0.98 * rho_share) * (rho_max - rho_min), spec.low), spec.high)
+        scale = list(values['gains.joint_scale'])
+        values = inside_the_input_limits(values, barrier_share)
+        if values['gains.joint_scale'] == scale:
+            break
+    rate_max = min(estimate_rate_max({**defaults, **values, 'disturbance_estimate.rate': 0.0}),
+                   SPECS['disturbance_estimate.rate'].high)
+    values['disturbance_estimate.rate'] = estimate_share * rate_max
+    return values
+
+
+def _joint_scale(draw) -> list[float]:
+    """G_i = g s_i tau_max_i / max tau_max: a level g over two decades and a shape s_i within a factor 4 of the
+    torque limits' ratio (a spread the sampled loop's mode range leaves room for; a smaller level moves rho's range
+    past its table bound)."""
+    level = draw(st.floats(0.1, 10.0))
+    return [min(max(level * draw(st.floats(0.25, 4.0)) * tau / float(max(TAU_MAX_NM)), SPECS['gains.joint_scale'].low),
+                SPECS['gains.joint_scale'].high) for tau in TAU_MAX_NM]
 
 
 def inside_the_input_limits(values, fraction):

@@ -4,16 +4,27 @@ import numpy as np
 import pytest
 
 from sit_controller.core.config import ControllerConfig
+from sit_controller.core.gain_bounds import check_admissible_gains
 from sit_controller.core.input_bounds import INPUT_MARGIN_FRACTION, disturbance_max_nm, largest_input_nm
 from sit_controller.core.law import SitController
 from sit_controller.core.param_spec import ConfigError
+from sit_controller.core.parameters import PARAMETERS
 from sit_controller.core.params_file import read_node_parameters
 from sit_controller.core.warmup import CONFIG_DIR
 from sit_controller.experiment.scenario import scenario_from_document
 from sit_controller.models import HOME_Q
 
 SHIPPED_JOINT = read_node_parameters(CONFIG_DIR / 'controller_joint_space.yaml')
-WIDE_BARRIER = {'gains.omega': 2.0, 'gains.rho': 24.0}     # the same c_lo = 4 rho / omega = 48 Nm s/rad as shipped
+ISSUE_CASE = {'gains.omega': 2.0, 'gains.rho': 24.0}       # c_lo = 4 rho / omega = 48 Nm s/rad, thrown by a push
+# omega 2 with the shipped c_lo = 4 rho / omega, which the sampled loop admits: only the input check refuses it
+WIDE_BARRIER = {'gains.omega': 2.0, 'gains.rho': 2.0 / SHIPPED_JOINT['gains.omega'] * SHIPPED_JOINT['gains.rho']}
+
+
+def test_the_issues_wide_barrier_is_refused_in_one_line_naming_a_gain():
+    with pytest.raises(ConfigError) as refused:
+        ControllerConfig.from_parameters({**SHIPPED_JOINT, **ISSUE_CASE})
+    message = str(refused.value)
+    assert '\n' not in message and ("'gains.rho'" in message or "'gains.omega'" in message)
 
 
 def test_shipped_joint_space_file_leaves_every_joint_its_margin():
@@ -22,6 +33,8 @@ def test_shipped_joint_space_file_leaves_every_joint_its_margin():
 
 
 def test_a_wide_barrier_at_the_shipped_damping_is_refused_in_one_line_naming_omega():
+    loop_only = {**SHIPPED_JOINT, **WIDE_BARRIER}
+    check_admissible_gains({spec.name: spec.coerce(loop_only.get(spec.name, spec.default)) for spec in PARAMETERS})
     with pytest.raises(ConfigError) as refused:
         ControllerConfig.from_parameters({**SHIPPED_JOINT, **WIDE_BARRIER})
     message = str(refused.value)
