@@ -18,7 +18,7 @@ $(STAMP): requirements.txt setup.py $(INTERFACE_SOURCES)
 	interfaces/build.sh $(VENV) build/interfaces
 	$(BIN)/python -m pip install --quiet --no-deps -e .
 	$(BIN)/python -m sit_controller.core.warmup
-	$(BIN)/python -m sit_controller.ros.warmup
+	$(BIN)/python -m sit_controller.ros.loop.warmup
 	touch $(STAMP)
 
 demo: $(STAMP)

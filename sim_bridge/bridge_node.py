@@ -45,7 +45,9 @@ from sim_bridge.recovery import ErrorRecoveryServer
 from sim_bridge.robot_state import RobotStatePublisher
 from sim_bridge.velocity_reflex import VelocityReflex
 from sit_controller.models import JOINT_NAMES
-from sit_controller.ros import cdr, live_parameters, node_main, params, rt
+from sit_controller.ros import node_main
+from sit_controller.ros.loop import cdr, rt
+from sit_controller.ros.parameters import declaration, live
 
 NODE_NAME = 'sim_bridge'
 QOS = QoSProfile(depth=10, reliability=ReliabilityPolicy.RELIABLE)
@@ -67,9 +69,9 @@ class BridgeNode(Node):
 
     def __init__(self, **node_kwargs):
         super().__init__(NODE_NAME, **node_kwargs)
-        params.declare(self, BRIDGE_PARAMETERS)
-        params.check_no_unknown_parameters(self)   # a typo in a parameter file is refused, not ignored
-        self.parameter_values = values = params.read(self, BRIDGE_PARAMETERS)
+        declaration.declare(self, BRIDGE_PARAMETERS)
+        declaration.check_no_unknown_parameters(self)   # a typo in a parameter file is refused, not ignored
+        self.parameter_values = values = declaration.read(self, BRIDGE_PARAMETERS)
         self.plant = plant_from_parameters(values)
         self.mode = values['mode']
         self.dt_s = self.plant.dt_s
@@ -96,7 +98,7 @@ class BridgeNode(Node):
         self.controllers = ControllerManagerServices(self, self.forwarder, self._lock, values['controller_name'],
                                                      joint_names)
         specs = {spec.name: spec for spec in BRIDGE_PARAMETERS}
-        self.add_on_set_parameters_callback(lambda parameters: live_parameters.refuse_live_changes(specs, parameters))
+        self.add_on_set_parameters_callback(lambda parameters: live.refuse_live_changes(specs, parameters))
         self.create_timer(values['diagnostics_period_s'], self._publish_diagnostics,
                           clock=Clock(clock_type=ClockType.STEADY_TIME))
         self.loop_stats = LoopStatistics()   # latency, periods, deadline misses (sim_bridge.loop_stats)

@@ -22,7 +22,7 @@ import time
 from collections import Counter
 from pathlib import Path
 
-from sit_controller.ros.rt import SampleRing
+from sit_controller.ros.loop.rt import SampleRing
 from sit_controller.stats import percentile_summary
 
 STATS_WARMUP_COMMANDS = 500        # the statistics start at this accepted command

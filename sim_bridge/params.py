@@ -1,6 +1,6 @@
 """The bridge node's parameters (sim_bridge.bridge_node): the simulated FR3 behind franka_ros2's topics.
 
-ParamSpecs like the controller's (sit_controller.core.param_spec); sit_controller.ros.params declares
+ParamSpecs like the controller's (sit_controller.core.param_spec); sit_controller.ros.parameters.declaration declares
 and reads them. No rclpy import: the table is data, and `plant_from_parameters` the plant it describes.
 """
 from __future__ import annotations

@@ -14,8 +14,8 @@ from pathlib import Path
 import pytest
 import rclpy
 
+from sit_controller import processes
 from sit_controller.core.warmup import warm_up
-from sit_controller.ros import processes
 
 os.environ['FASTRTPS_DEFAULT_PROFILES_FILE'] = str(Path(__file__).with_name('fastdds_udp_loopback.xml'))
 os.environ.pop('FASTDDS_DEFAULT_PROFILES_FILE', None)

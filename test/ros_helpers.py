@@ -1,6 +1,6 @@
 """Launch-free ROS test helpers: a domain per test, node subprocesses, a probe node in a thread.
 
-Every test gets its own ROS_DOMAIN_ID (sit_controller.ros.processes: the test range 1..49, or
+Every test gets its own ROS_DOMAIN_ID (sit_controller.processes: the test range 1..49, or
 $SIT_TEST_DOMAIN_RANGE) with localhost-only discovery; node processes run in their own process group
 and are always killed by the fixture's finalizer. The probe is an rclpy node in its own Context,
 spun in a background thread.
@@ -20,10 +20,9 @@ from rclpy.context import Context
 from rclpy.parameter import Parameter, parameter_value_to_python
 from rclpy.qos import QoSProfile, ReliabilityPolicy
 
-from sit_controller import models
-from sit_controller.ros import processes
-from sit_controller.ros.processes import NodeProcess
-from sit_controller.ros.rt import ExecutorThread
+from sit_controller import models, processes
+from sit_controller.processes import NodeProcess
+from sit_controller.ros.loop.rt import ExecutorThread
 
 ROOT = Path(__file__).resolve().parents[1]
 CONTROLLER_PARAMS = ROOT / 'config' / 'controller_joint_space.yaml'

@@ -98,9 +98,26 @@ def test_the_check_catches_a_core_module_importing_rclpy_even_inside_a_function(
     assert len(found) == 1 and 'rclpy' in found[0] and ':4 ' in found[0]
     assert violations('sit_controller.core.law', 'from ..ros import controller_node\n', RULES)   # relative
     assert violations('sit_controller.bag.replay', 'from sit_controller.ros import controller_node\n', RULES)
-    assert violations('sit_controller.ros.arming', 'import rclpy\n', RULES)      # shared by the node and replay
+    assert violations('sit_controller.ros.decisions.arming', 'import rclpy\n', RULES)   # node and replay
     assert not violations('sit_controller.bench.cli', 'import rclpy\n', RULES)
     assert violations('sim_bridge.forwarder', 'from sim_bridge.plant import Fr3Plant\n', RULES)   # no simulator
+
+
+def test_the_check_holds_each_folder_of_ros_to_its_rule():
+    assert violations('sit_controller.ros.decisions.supervisor', 'from rclpy.node import Node\n', RULES)
+    assert violations('sit_controller.ros.decisions.supervisor', 'from sit_controller.ros.loop import rt\n', RULES)
+    assert violations('sit_controller.ros.loop.transport', 'from sit_controller.ros import controller_node\n', RULES)
+    assert violations('sit_controller.ros.loop.rt', 'from sit_controller.ros.parameters import declaration\n', RULES)
+    assert violations('sit_controller.ros.robot_stop.controller_stop', 'import sit_controller.ros.command_guard\n',
+                      RULES)
+    assert violations('sit_controller.processes', 'import numpy as np\n', RULES)
+    assert not violations('sit_controller.ros.controller_node', 'from sit_controller.ros.loop import rt\n', RULES)
+
+
+def test_every_folder_of_ros_has_a_rule_of_its_own():
+    folders = sorted(p.parent.name for p in (ROOT / 'sit_controller' / 'ros').glob('*/__init__.py'))
+    subjects = {subject for names, _ in RULES for subject in names}
+    assert folders and [f for f in folders if f'sit_controller.ros.{f}' not in subjects] == []
 
 
 def private_imports(path: Path) -> list[str]:

@@ -4,7 +4,7 @@ from pathlib import Path
 from sim_bridge.params import BRIDGE_PARAMETERS
 from sit_controller import parameter_docs
 from sit_controller.core.parameters import PARAMETERS
-from sit_controller.ros.node_parameters import CONTROLLER_NODE_PARAMETERS
+from sit_controller.ros.parameters.tables import CONTROLLER_NODE_PARAMETERS
 
 DOCS = Path(__file__).resolve().parents[1] / 'docs' / 'parameters.md'
 

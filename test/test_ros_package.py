@@ -9,7 +9,7 @@ import xml.etree.ElementTree as ET
 from configparser import ConfigParser
 from pathlib import Path
 
-from sit_controller.ros import processes
+from sit_controller import processes
 
 from ros_helpers import ROOT, next_domain_id
 

@@ -3,7 +3,7 @@
 Topics (names as the node uses them; `<node>` is the node's fully qualified name):
     <state_topic>          sensor_msgs/msg/JointState        each state as received
     <command_topic>        std_msgs/msg/Float64MultiArray    each command as sent (Nm)
-    <node>/telemetry       std_msgs/msg/Float64MultiArray    per tick, layout sit_controller.ros.telemetry
+    <node>/telemetry       std_msgs/msg/Float64MultiArray    per tick, layout sit_controller.ros.loop.telemetry
                            (t_s, t_since_arming_s, q, dq, e, e_dot, eps, eps_dot, zeta, x_ref, tau, u,
                            |zeta|, omega - |zeta|, a(t), |xi|, flags; layout: one dim labelled with the blocks)
     <node>/parameters      std_msgs/msg/String               all core parameters (ROS params-file
@@ -21,7 +21,7 @@ holds the shift (log time - node time; 0 on the system clock) for tools that wan
 back (`sit-replay --clock`). Header stamps and telemetry keep the node's time. The per-tick calls
 take what the node has at hand, cheapest first: the serialized bytes it received or published (the fast path:
 enqueue only), a numpy array (command, telemetry: written into a preallocated CDR buffer,
-sit_controller.ros.cdr, ~1 us), or a message object (rclpy serialize_message, ~20 us).
+sit_controller.ros.loop.cdr, ~1 us), or a message object (rclpy serialize_message, ~20 us).
 """
 from __future__ import annotations
 
@@ -41,7 +41,7 @@ from sit_controller.bag.reader import BagError, BagReader
 from sit_controller.bag.writer import BagWriter, TopicSpec
 from sit_controller.core.parameters import SPECS
 from sit_controller.core.params_file import CONTROLLER_NODE_NAME, node_parameters, parameters_document, read_yaml
-from sit_controller.ros import cdr, telemetry
+from sit_controller.ros.loop import cdr, telemetry
 
 ROLE_KEYS = {'state': 'sit_controller.state_topic', 'command': 'sit_controller.command_topic',
              'telemetry': 'sit_controller.telemetry_topic', 'parameters': 'sit_controller.parameters_topic'}

@@ -1,7 +1,7 @@
 """`sit-plot BAG --out DIR`: the paper's figures (experiment.plots.plot_recording, as sit-experiment
 draws them) from a controller log or any bag holding the controller's telemetry topic.
 
-The Recording's series come from the telemetry ticks (layout sit_controller.ros.telemetry), on one
+The Recording's series come from the telemetry ticks (layout sit_controller.ros.loop.telemetry), on one
 time axis with t = 0 at the last arming; a bag with several armings has a gap (a NaN row) before each
 later arming, so that no line joins two armings. Limits,
 omega, the horizon and the Theorem-1 bound from the recorded parameters (the first parameters
@@ -47,7 +47,7 @@ def recording_from_bag(bag: str | Path, params_file: str | Path | None = None) -
 def armings_apart(rows: np.ndarray) -> tuple[np.ndarray, dict[str, np.ndarray]]:
     """(t_s - the last arming's instant, Recording series) of telemetry rows, with a NaN row (False
     for flags) inserted before every arming but the first."""
-    from sit_controller.ros import telemetry
+    from sit_controller.ros.loop import telemetry
 
     t_since_s, series = telemetry.recording_series(rows)
     t_state_s = telemetry.unpack_rows(rows)['t_s']

@@ -8,7 +8,7 @@ log recorded under sim time, the recorded node (sim) time (custom_data sit_contr
 Reads our bags and bags written by rosbag2 (storage mcap).
 
 Offline (see `offline_replay`): every recorded telemetry tick is recomputed by SitController from
-the recorded JointStates judged as the node judges them (ros.state_input.StateInput.check on the
+the recorded JointStates judged as the node judges them (ros.decisions.state_input.StateInput.check on the
 header stamp: validity, names, stamp order, safe set, fault latch; see `recorded_states`), arming
 where the recorded controller armed; DIR/replay.npz holds recorded and recomputed commands,
 DIR/replay.json `max_abs_diff_nm`, `ticks_compared` and `states_judged` (the judgement's counts).
@@ -143,7 +143,7 @@ def offline_replay(bag: str | Path, out_dir: str | Path, params_file: str | Path
     the recorded ones: the first parameters message, then each recorded change applied before the
     first tick logged after it. Arming: wherever the recorded t_since_arming_s is 0 or drops (a
     re-arm), on the recorded state at t_s - t_since_arming_s, by the node's rules
-    (ros.arming.ArmingTracker.arm_as_recorded: the limiter from zero after unanswered states or at
+    (ros.decisions.arming.ArmingTracker.arm_as_recorded: the limiter from zero after unanswered states or at
     the start of the log, else u continuous); ticks before the first arming cannot be reproduced and
     are skipped (counted).
     """
@@ -176,7 +176,7 @@ class OfflineReplay:
 
     def run(self) -> None:
         """Every recorded parameters message and telemetry tick, in log order."""
-        from sit_controller.ros import telemetry
+        from sit_controller.ros.loop import telemetry
 
         tick_topics = [self.roles[r] for r in ('telemetry', 'parameters') if r in self.roles]
         for message, msg in self.reader.decoded(tick_topics):
@@ -205,8 +205,8 @@ class OfflineReplay:
         """The law of the base parameters, and the recorded states judged as the node judged them."""
         from sit_controller.core.config import ControllerConfig
         from sit_controller.core.law import SitController
-        from sit_controller.ros import telemetry
-        from sit_controller.ros.arming import ArmingTracker
+        from sit_controller.ros.decisions.arming import ArmingTracker
+        from sit_controller.ros.loop import telemetry
 
         if self.base is None:
             raise BagError(f'{self.reader.path}: no recorded parameters topic; give --params-file')
@@ -270,7 +270,7 @@ class OfflineReplay:
 def recorded_states(reader: BagReader, topic: str, config, tick_stamps: set[float]
                     ) -> tuple[dict[float, tuple[np.ndarray, np.ndarray, int]], dict[str, int]]:
     """(t_s -> (q, dq, index), verdict counts) of the recorded JointStates, judged as the node judges
-    them: StateInput.check of sit_controller.ros.state_input (validity, names, stamp order, the safe
+    them: StateInput.check of sit_controller.ros.decisions.state_input (validity, names, stamp order, the safe
     set and its fault latch) with the node's limits and the recorded arm prefix, on the header stamp.
 
     Kept: the states the judgement takes q, dq from (every verdict but IGNORE), indexed in order, so
@@ -281,8 +281,8 @@ def recorded_states(reader: BagReader, topic: str, config, tick_stamps: set[floa
     q, dq like an accepted state, and the re-arming it causes is read from the recorded telemetry.
     The counts are keyed like the node's /diagnostics counters.
     """
-    from sit_controller.ros.state_input import StateInput, stamp_s
-    from sit_controller.ros.state_verdicts import Action
+    from sit_controller.ros.decisions.state_input import StateInput, stamp_s
+    from sit_controller.ros.decisions.state_verdicts import Action
 
     prefix = reader.custom_data.get('sit_controller.arm_prefix', '')
     lim = config.limits

@@ -27,7 +27,7 @@ from mcap.writer import CompressionType, Writer
 
 from sit_controller.bag.msgdefs import full_message_definition, type_description_hash
 from sit_controller.bag.qos import dump_yaml, profiles_to_yaml
-from sit_controller.ros.threads import lower_this_thread_priority
+from sit_controller.ros.loop.threads import lower_this_thread_priority
 
 METADATA_VERSION = 9
 ROS_DISTRO = 'jazzy'

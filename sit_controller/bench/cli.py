@@ -66,11 +66,11 @@ from pathlib import Path
 
 import yaml
 
+from sit_controller import processes
 from sit_controller.bench import paired
 from sit_controller.bench.paired import paired_runs
 from sit_controller.paths import config_dir
-from sit_controller.ros import processes
-from sit_controller.ros.threads import ROBOT_PC_FIFO_PRIORITY, realtime_launch_prefix
+from sit_controller.ros.loop.threads import ROBOT_PC_FIFO_PRIORITY, realtime_launch_prefix
 from sit_controller.stats import figure_at
 
 CONFIG = config_dir()

@@ -35,9 +35,11 @@ from std_msgs.msg import Float64MultiArray
 
 from sim_bridge.bridge_node import QOS as BRIDGE_QOS
 from sim_bridge.loop_stats import LoopStatistics, wait_for_tick, write_results_json
+from sit_controller import processes
 from sit_controller.models import HOME_Q, JOINT_NAMES
-from sit_controller.ros import cdr, node_main, processes, rt
+from sit_controller.ros import node_main
 from sit_controller.ros.controller_node import COMMAND_QOS, STATE_QOS
+from sit_controller.ros.loop import cdr, rt
 from sit_controller.stats import percentile_summary
 
 STATE_TOPIC = '/franka/joint_states'
@@ -187,7 +189,7 @@ def main(argv: list[str] | None = None) -> int:
     if args.role is not None:
         node = FloorPing if args.role == 'ping' else FloorPong
         return node_main.run_node(node.__name__, node, [sys.argv[0], *ros_args])
-    from sit_controller.ros.threads import ROBOT_PC_FIFO_PRIORITY, realtime_launch_prefix
+    from sit_controller.ros.loop.threads import ROBOT_PC_FIFO_PRIORITY, realtime_launch_prefix
     prefix, scheduler = realtime_launch_prefix(ROBOT_PC_FIFO_PRIORITY if args.fifo_priority is None
                                                else args.fifo_priority)
     domain_id = processes.domain_id('bench')

@@ -1,7 +1,7 @@
 """Logging overhead on the controller's path, for the benchmark suite (sit-bench): per tick the node
 hands ControllerLog the state, the command and the telemetry. On the fast path all three are the
 serialized bytes the node received or published anyway (enqueue only); on the stock path the
-command and telemetry are numpy arrays written into preallocated CDR buffers (sit_controller.ros.cdr)."""
+command and telemetry are numpy arrays written into preallocated CDR buffers (sit_controller.ros.loop.cdr)."""
 from __future__ import annotations
 
 import tempfile
@@ -12,7 +12,7 @@ from rclpy.serialization import serialize_message
 from sensor_msgs.msg import JointState
 
 from sit_controller.bag.controller_log import ControllerLog
-from sit_controller.ros import cdr, telemetry
+from sit_controller.ros.loop import cdr, telemetry
 
 
 def measure_logging_overhead(n_ticks: int = 5000, period_s: float = 0.001) -> dict:

@@ -18,7 +18,7 @@ whole), for --rounds pairs of rounds. Figures are wall time and the thread's CPU
 (time.thread_time_ns: preemption does not inflate it), medians and p99 in us.
 
 The `whole` rounds also give the node's own samples of the same ticks (`node_path_us`: state taken
--> command published, `node_tick_us`: the whole tick; ros.transport), so that their ratio is
+-> command published, `node_tick_us`: the whole tick; ros.loop.transport), so that their ratio is
 measured in one process, under one load. (Instruction counts under callgrind are not a way out of
 a loaded machine here: numba does not find its cache for valgrind's CPU and compiles the kernels
 again, for tens of minutes.)
@@ -40,9 +40,10 @@ from sensor_msgs.msg import JointState
 from std_msgs.msg import Float64MultiArray
 
 from sim_bridge.bridge_node import QOS as BRIDGE_QOS
+from sit_controller import processes
 from sit_controller.models import JOINT_NAMES
 from sit_controller.paths import config_dir
-from sit_controller.ros import cdr, processes, rt
+from sit_controller.ros.loop import cdr, rt
 from sit_controller.stats import percentile_summary
 
 STATE_TOPIC = '/franka/joint_states'

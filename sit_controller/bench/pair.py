@@ -29,7 +29,7 @@ from pathlib import Path
 import numpy as np
 from tqdm import tqdm
 
-from sit_controller.ros import processes
+from sit_controller import processes
 
 
 class Condition(StrEnum):

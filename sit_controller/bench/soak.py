@@ -17,7 +17,7 @@ Reported (JSON, also printed):
   pass        memory growth < 20 MB per process, rate >= 995 Hz, no lost log message
 
 Both nodes run in their own ROS_DOMAIN_ID ($SIT_ROS_DOMAIN_ID, else one of 90..99:
-sit_controller.ros.processes) with localhost discovery; their logs go next to the JSON. Nothing here
+sit_controller.processes) with localhost discovery; their logs go next to the JSON. Nothing here
 changes how the nodes run: they are started as a user would on a robot PC, under `chrt -f 10`
 where this user may (--fifo-priority 0: not; the report says which).
 """
@@ -35,10 +35,10 @@ from pathlib import Path
 
 import yaml
 
+from sit_controller import processes
 from sit_controller.paths import config_dir
 from sit_controller.progress import progress
-from sit_controller.ros import processes
-from sit_controller.ros.threads import ROBOT_PC_FIFO_PRIORITY, realtime_launch_prefix
+from sit_controller.ros.loop.threads import ROBOT_PC_FIFO_PRIORITY, realtime_launch_prefix
 
 CONTROLLER_PARAMS = config_dir() / 'controller_joint_space.yaml'
 MEMORY_LIMIT_MB = 20.0
@@ -64,7 +64,7 @@ class DiagnosticsWatcher:
         from diagnostic_msgs.msg import DiagnosticArray
         from rclpy.context import Context
 
-        from sit_controller.ros.rt import ExecutorThread
+        from sit_controller.ros.loop.rt import ExecutorThread
         self._rclpy = rclpy
         self.context = Context()
         rclpy.init(context=self.context, domain_id=domain_id)

@@ -17,12 +17,13 @@ import numpy as np
 import yaml
 
 from sim_bridge.plant import MODEL_FRICTION_RESIDUAL_FRACTION
+from sit_controller import processes
 from sit_controller.core.params_file import CONTROLLER_NODE_NAME
 from sit_controller.experiment.metrics import disturbance_end_s
 from sit_controller.experiment.recording import Recording, recording_for
 from sit_controller.experiment.scenario import Scenario
-from sit_controller.ros import cdr, processes, rt, telemetry
-from sit_controller.ros.params import ros_parameters_document
+from sit_controller.ros.loop import cdr, rt, telemetry
+from sit_controller.ros.parameters.declaration import ros_parameters_document
 
 BRIDGE_NODE_NAME = 'sim_bridge'
 TELEMETRY_TOPIC = f'/{CONTROLLER_NODE_NAME}/telemetry'

@@ -114,7 +114,7 @@ def best_gain_set(axes: Sequence[Axis], runs: Sequence[Run], results: Mapping[st
 
 def write_parameter_file(run: Run, path: Path, note: str) -> Path:
     """The run's controller parameters in the node's standard form, `sit_controller: ros__parameters:`."""
-    from sit_controller.ros.params import ros_parameters_document  # rclpy: only when a file is written
+    from sit_controller.ros.parameters.declaration import ros_parameters_document  # rclpy: only when a file is written
     document = ros_parameters_document(CONTROLLER_NODE_NAME, run.scenario.controller_parameters)
     path.write_text(''.join(f'# {line}\n' for line in note.splitlines()) + yaml.safe_dump(document, sort_keys=False))
     return path

@@ -42,9 +42,11 @@ from rclpy.node import Node
 from rclpy.qos import QoSProfile, ReliabilityPolicy
 from std_msgs.msg import Float64MultiArray
 
-from sit_controller.ros import cdr, live_parameters, node_main, params, rt
-from sit_controller.ros.forwarder_switch import ForwarderSwitch
-from sit_controller.ros.node_parameters import GUARD_PARAMETERS
+from sit_controller.ros import node_main
+from sit_controller.ros.loop import cdr, rt
+from sit_controller.ros.parameters import declaration, live
+from sit_controller.ros.parameters.tables import GUARD_PARAMETERS
+from sit_controller.ros.robot_stop.forwarder_switch import ForwarderSwitch
 
 NODE_NAME = 'command_guard'
 QOS = QoSProfile(depth=10, reliability=ReliabilityPolicy.RELIABLE)   # the forwarder's SystemDefaults
@@ -57,11 +59,11 @@ class CommandGuard(Node):
 
     def __init__(self, **node_kwargs):
         super().__init__(NODE_NAME, **node_kwargs)
-        params.declare(self, GUARD_PARAMETERS)
-        params.check_no_unknown_parameters(self)
-        p = params.read(self, GUARD_PARAMETERS)
+        declaration.declare(self, GUARD_PARAMETERS)
+        declaration.check_no_unknown_parameters(self)
+        p = declaration.read(self, GUARD_PARAMETERS)
         specs = {spec.name: spec for spec in GUARD_PARAMETERS}
-        self.add_on_set_parameters_callback(lambda parameters: live_parameters.refuse_live_changes(specs, parameters))
+        self.add_on_set_parameters_callback(lambda parameters: live.refuse_live_changes(specs, parameters))
         self.topic = p['command_topic']
         self.timeout_ns = round(p['command_timeout_s'] * 1e9)
         self.joint_count = p['joint_count']

@@ -3,23 +3,23 @@
     sub  state_topic    sensor_msgs/JointState (default /franka/joint_states), matched by name
     pub  command_topic  std_msgs/Float64MultiArray efforts (Nm) in joint_names order, reliable
                         (default /effort_controller/commands: the ros2_control forwarder)
-    pub  ~/telemetry    std_msgs/Float64MultiArray, one per tick (layout: sit_controller.ros.telemetry)
+    pub  ~/telemetry    std_msgs/Float64MultiArray, one per tick (layout: sit_controller.ros.loop.telemetry)
     pub  ~/parameters   std_msgs/String, the law's parameters (params-file YAML), transient local: at
-                        start and after each accepted change (ros.parameters_topic; the bag records it)
+                        start and after each accepted change (ros.parameters.topic; the bag records it)
     pub  /diagnostics   diagnostic_msgs/DiagnosticArray every diagnostics_period_s (ros.diagnostics)
     srv  ~/rearm        std_srvs/Trigger: clear every latched fault, re-arm from the present state
     cli  <controller_manager>/switch_controller  the robot's stop at a latched fault and at shutdown, its
                                                  start at ~/rearm
 
-The life cycle is ros.supervisor's state machine: the node feeds it the judged states
-(ros.state_input), ticks, stale checks and service calls, and carries out the operations it
-returns; states come in and commands go out through ros.transport (fast or stock; an armed node's
-usual tick in one compiled call, ros.good_path). An exception in a tick commands zero first, is
+The life cycle is ros.decisions.supervisor's state machine: the node feeds it the judged states
+(ros.decisions.state_input), ticks, stale checks and service calls, and carries out the operations it
+returns; states come in and commands go out through ros.loop.transport (fast or stock; an armed node's
+usual tick in one compiled call, ros.loop.good_path). An exception in a tick commands zero first, is
 counted (`tick_exceptions`), logged and latched until ~/rearm. A latched fault commands zero and stops
-the robot (ros.robot_stop: the forwarder deactivated, the robot holds the arm whatever its payload;
+the robot (ros.robot_stop.controller_stop: the forwarder deactivated, the robot holds the arm whatever its payload;
 zero alone where no manager answers, and the log says so); so does a shutdown (SIGINT, SIGTERM), after
 its zero; ~/rearm while not armed starts the robot and arms the law on the held posture when the manager
-answers. Parameters: core.parameters.PARAMETERS plus node_parameters.CONTROLLER_NODE_PARAMETERS, a set
+answers. Parameters: core.parameters.PARAMETERS plus ros.parameters.tables.CONTROLLER_NODE_PARAMETERS, a set
 validated as a whole and applied at the next tick.
 """
 from __future__ import annotations
@@ -43,18 +43,20 @@ from sit_controller.core.law import SitController
 from sit_controller.core.param_spec import ConfigError
 from sit_controller.core.parameters import PARAMETERS
 from sit_controller.core.params_file import CONTROLLER_NODE_NAME as NODE_NAME
-from sit_controller.ros import cdr, diagnostics, live_parameters, node_main, params
-from sit_controller.ros.arming import ArmingTracker
+from sit_controller.ros import diagnostics, node_main
 from sit_controller.ros.command_guard import NODE_NAME as GUARD
-from sit_controller.ros.commanders import CommanderWatch
+from sit_controller.ros.decisions.arming import ArmingTracker
+from sit_controller.ros.decisions.commanders import CommanderWatch
+from sit_controller.ros.decisions.state_input import StateInput
+from sit_controller.ros.decisions.state_verdicts import Action, Reporter
+from sit_controller.ros.decisions.supervisor import Operation, Supervisor
+from sit_controller.ros.loop import cdr
+from sit_controller.ros.loop.transport import TRANSPORTS
 from sit_controller.ros.node_bag import NodeBag
-from sit_controller.ros.node_parameters import CONTROLLER_NODE_PARAMETERS
-from sit_controller.ros.parameters_topic import PARAMETERS_QOS, ParametersTopic
-from sit_controller.ros.robot_stop import RobotStop
-from sit_controller.ros.state_input import StateInput
-from sit_controller.ros.state_verdicts import Action, Reporter
-from sit_controller.ros.supervisor import Operation, Supervisor
-from sit_controller.ros.transport import TRANSPORTS
+from sit_controller.ros.parameters import declaration, live
+from sit_controller.ros.parameters.tables import CONTROLLER_NODE_PARAMETERS
+from sit_controller.ros.parameters.topic import PARAMETERS_QOS, ParametersTopic
+from sit_controller.ros.robot_stop.controller_stop import RobotStop
 
 COMMAND_QOS = QoSProfile(depth=10, reliability=ReliabilityPolicy.RELIABLE)   # SystemDefaults-compatible
 STATE_QOS = QoSProfile(depth=1, reliability=ReliabilityPolicy.RELIABLE)    # keep last 1: no stale queue
@@ -70,12 +72,12 @@ class ControllerNode(Node):
     def __init__(self, **node_kwargs):
         super().__init__(NODE_NAME, **node_kwargs)
         self._ros_time_active = self.get_clock().ros_time_is_active   # use_sim_time is read-only: read once
-        params.declare(self, PARAMETERS)
-        params.declare(self, CONTROLLER_NODE_PARAMETERS)
-        params.check_no_unknown_parameters(self)   # a typo in a parameter file is refused, not ignored
+        declaration.declare(self, PARAMETERS)
+        declaration.declare(self, CONTROLLER_NODE_PARAMETERS)
+        declaration.check_no_unknown_parameters(self)   # a typo in a parameter file is refused, not ignored
         # validate the full set once: ConfigError -> the node refuses to start
-        config = ControllerConfig.from_parameters(params.read(self, PARAMETERS))
-        wiring = params.read(self, CONTROLLER_NODE_PARAMETERS)
+        config = ControllerConfig.from_parameters(declaration.read(self, PARAMETERS))
+        wiring = declaration.read(self, CONTROLLER_NODE_PARAMETERS)
         self.controller = SitController(config)
         self.controller.warm_up()          # the compiled kernels loaded now, not on the first tick
         self.arming = ArmingTracker(self.controller)   # which arming is a re-arming; what a disarm resets
@@ -156,7 +158,7 @@ class ControllerNode(Node):
 
     def _on_state(self, message) -> None:
         """One received state: logged, judged, the supervisor's operations done (armed, the usual one in
-        one compiled call: ros.good_path). Guarded as by _guarded, inline: one Python call less."""
+        one compiled call: ros.loop.good_path). Guarded as by _guarded, inline: one Python call less."""
         try:
             if self.bag:
                 self.bag.state(message)
@@ -237,7 +239,7 @@ class ControllerNode(Node):
         self.transport.publish_zero()
 
     def _check_commanders(self) -> None:
-        """Other publishers on the command topic (ros.commanders): no commanding while they last."""
+        """Other publishers on the command topic (ros.decisions.commanders): no commanding while they last."""
         others = self._commanders.others(self.get_publishers_info_by_topic(self._command_topic), time.monotonic())
         self._carry_out(self.supervisor.commanders_seen(others))
 
@@ -258,7 +260,7 @@ class ControllerNode(Node):
         return response
 
     def _on_set_parameters(self, parameters) -> SetParametersResult:
-        result, core, node = live_parameters.apply(self.controller, parameters)
+        result, core, node = live.apply(self.controller, parameters)
         if core:
             document = self.parameters_topic.publish(self.controller.config.parameters)
             if self.bag:
@@ -284,8 +286,8 @@ class ControllerNode(Node):
 
     def run(self) -> None:
         """Spin until stopped, then the safe stop: zero torque (acknowledged by the reader, up to 1 s), the
-        robot stopped (the forwarder deactivated: ros.robot_stop), the results, the bag finalized (or its
-        failure reported)."""
+        robot stopped (the forwarder deactivated: ros.robot_stop.controller_stop), the results, the bag
+        finalized (or its failure reported)."""
         self.transport.spin(lambda: self.stop_requested)
         self.publish_zero()
         self.transport.command_pub.wait_for_all_acked(Duration(seconds=1.0))

@@ -10,7 +10,7 @@ from __future__ import annotations
 import numpy as np
 from diagnostic_msgs.msg import DiagnosticArray, DiagnosticStatus, KeyValue
 
-from sit_controller.ros.state_verdicts import COUNTERS as STATE_COUNTERS
+from sit_controller.ros.decisions.state_verdicts import COUNTERS as STATE_COUNTERS
 
 LEVELS = {'OK': DiagnosticStatus.OK, 'WARN': DiagnosticStatus.WARN, 'ERROR': DiagnosticStatus.ERROR}
 

@@ -40,8 +40,8 @@ from sensor_msgs.msg import JointState
 from std_msgs.msg import Float64MultiArray, String
 
 from sit_controller.bag.msgdefs import full_message_definition
-from sit_controller.ros import rt
-from sit_controller.ros.node_parameters import CONTROLLER_NODE_PARAMETERS
+from sit_controller.ros.loop import rt
+from sit_controller.ros.parameters.tables import CONTROLLER_NODE_PARAMETERS
 
 NODE_NAME = 'foxglove_relay'
 DEFAULT_PORT = 8765

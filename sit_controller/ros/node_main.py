@@ -6,7 +6,7 @@ import sys
 from collections.abc import Callable
 
 from sit_controller.core.param_spec import ConfigError
-from sit_controller.ros import parameter_files
+from sit_controller.ros.parameters import arguments
 
 
 def install_stop_handlers(request_stop: Callable[[], None]) -> None:
@@ -32,13 +32,13 @@ def run_node(node_name: str, node_factory: Callable, args: list[str] | None = No
 
     argv = list(sys.argv if args is None else args)
     try:        # files that would start the node on its defaults without a word, refused before rcl reads them
-        parameter_files.check_parameter_files(argv, node_name)
+        arguments.check_parameter_files(argv, node_name)
     except ConfigError as err:
-        return _refuse(node_name, parameter_files.refusal_line(err))
+        return _refuse(node_name, arguments.refusal_line(err))
     try:
         rclpy.init(args=args, signal_handler_options=SignalHandlerOptions.NO)
     except Exception as err:  # noqa: BLE001  (rclpy's RCLError, not public: e.g. a --params-file that is not YAML)
-        return _refuse(node_name, parameter_files.unreadable_file_problem(argv) or str(err))
+        return _refuse(node_name, arguments.unreadable_file_problem(argv) or str(err))
     try:
         try:
             node = node_factory()

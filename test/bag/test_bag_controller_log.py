@@ -12,7 +12,7 @@ from sit_controller.bag.controller_log import LOG_TIME_OFFSET_KEY, ROLE_KEYS, Co
 from sit_controller.bag.plot import recording_from_bag
 from sit_controller.bag.reader import BagReader
 from sit_controller.core.config import ControllerConfig
-from sit_controller.ros import telemetry
+from sit_controller.ros.loop import telemetry
 
 
 def test_controller_log_topics_roles_and_parameters(tmp_path):

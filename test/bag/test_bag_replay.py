@@ -14,9 +14,9 @@ from sit_controller.core.config import ControllerConfig
 from sit_controller.core.law import SitController
 from sit_controller.models import HOME_Q, JOINT_NAMES
 from sit_controller.paths import config_dir
-from sit_controller.ros import telemetry
-from sit_controller.ros.state_input import StateInput
-from sit_controller.ros.state_verdicts import Action
+from sit_controller.ros.decisions.state_input import StateInput
+from sit_controller.ros.decisions.state_verdicts import Action
+from sit_controller.ros.loop import telemetry
 
 from ros_helpers import joint_state
 

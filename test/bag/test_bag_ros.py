@@ -16,9 +16,9 @@ from rclpy.serialization import serialize_message
 from std_msgs.msg import Float64MultiArray, String
 from std_srvs.srv import Trigger
 
+from sit_controller import processes
 from sit_controller.bag.reader import BagReader
 from sit_controller.bag.writer import BagWriter, TopicSpec
-from sit_controller.ros import processes
 
 from ros_helpers import CONTROLLER_PARAMS, diagnostics_values, next_domain_id, wait_for
 

@@ -5,7 +5,7 @@ import numpy as np
 import pytest
 
 from sit_controller.bench import node_tick
-from sit_controller.ros import rt
+from sit_controller.ros.loop import rt
 
 from ros_helpers import next_domain_id
 

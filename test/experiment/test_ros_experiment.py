@@ -62,8 +62,8 @@ def test_a_run_that_cannot_progress_ends_within_its_duration_plus_60_s_naming_th
     import dataclasses
     import time
 
+    from sit_controller import processes
     from sit_controller.experiment import ros_runner
-    from sit_controller.ros import processes
 
     scenario = dataclasses.replace(load_scenario(SCENARIO), duration_s=1.0)
     start_node = ros_runner._start_node

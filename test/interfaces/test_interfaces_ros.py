@@ -13,7 +13,7 @@ from franka_msgs.action import ErrorRecovery
 from rclpy.action import ActionClient
 from test_type_hashes import UPSTREAM, type_hashes_of_definitions
 
-from sit_controller.ros import processes
+from sit_controller import processes
 
 from ros_helpers import Probe, next_domain_id, wait_for
 

@@ -1,4 +1,4 @@
-"""The node's arming rules (sit_controller.ros.arming) on the real law, without ROS: which arming is a
+"""The node's arming rules (sit_controller.ros.decisions.arming) on the real law, without ROS: which arming is a
 re-arming, what a disarm resets, and how the offline replay reads an arming from a log."""
 import numpy as np
 import pytest
@@ -9,7 +9,7 @@ from sit_controller.core.law import SitController
 from sit_controller.core.param_spec import ConfigError
 from sit_controller.models import HOME_Q
 from sit_controller.paths import config_dir
-from sit_controller.ros.arming import ArmingTracker
+from sit_controller.ros.decisions.arming import ArmingTracker
 
 CONTROLLER_PARAMS = config_dir() / 'controller_joint_space.yaml'   # a quintic from HOME_Q
 PERIOD_S = 0.001

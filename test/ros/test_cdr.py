@@ -6,7 +6,7 @@ from rosgraph_msgs.msg import Clock
 from sensor_msgs.msg import JointState
 from std_msgs.msg import Float64MultiArray
 
-from sit_controller.ros import cdr, telemetry
+from sit_controller.ros.loop import cdr, telemetry
 
 NAMES = [f'fr3_joint{i}' for i in range(1, 8)]
 

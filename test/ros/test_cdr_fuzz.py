@@ -12,7 +12,7 @@ from rclpy.serialization import deserialize_message, serialize_message
 from sensor_msgs.msg import JointState
 from std_msgs.msg import Float64MultiArray, MultiArrayDimension
 
-from sit_controller.ros import cdr
+from sit_controller.ros.loop import cdr
 
 NAMES = [f'fr3_joint{i}' for i in range(1, 8)]
 

@@ -16,9 +16,10 @@ import pytest
 from rclpy.qos import DurabilityPolicy, QoSProfile, ReliabilityPolicy
 from std_msgs.msg import String
 
+from sit_controller import processes
 from sit_controller.bag import foxglove
 from sit_controller.bag.controller_log import parameters_file, recorded_parameters
-from sit_controller.ros import foxglove_relay, processes
+from sit_controller.ros import foxglove_relay
 
 from ros_helpers import CONTROLLER_PARAMS, JOINTS, ROOT, wait_for
 

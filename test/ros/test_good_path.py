@@ -1,4 +1,4 @@
-"""ros.good_path: the usual tick in one compiled call gives what the two-step path (RawStateJudge,
+"""ros.loop.good_path: the usual tick in one compiled call gives what the two-step path (RawStateJudge,
 then SitController.step) gives, bit for bit, on a closed loop of the MuJoCo FR3 with bad, late and
 re-ordered states among the good ones: the same commands, telemetry, held state and judgement; and
 it does take the usual ticks."""
@@ -14,11 +14,11 @@ from sit_controller.core.params_file import read_node_parameters
 from sit_controller.experiment.runner import build_plant
 from sit_controller.experiment.scenario import load_scenario
 from sit_controller.paths import config_dir
-from sit_controller.ros import cdr, telemetry
-from sit_controller.ros.good_path import GoodPath
-from sit_controller.ros.raw_state import RawStateJudge
-from sit_controller.ros.state_input import StateInput
-from sit_controller.ros.state_verdicts import Action
+from sit_controller.ros.decisions.state_input import StateInput
+from sit_controller.ros.decisions.state_verdicts import Action
+from sit_controller.ros.loop import cdr, telemetry
+from sit_controller.ros.loop.good_path import GoodPath
+from sit_controller.ros.loop.raw_state import RawStateJudge
 
 NAMES = [f'fr3_joint{i}' for i in range(1, 8)]
 ORDER = [3, 1, 0, 2, 6, 5, 4]

@@ -1,10 +1,10 @@
-"""ros.parameter_files and ros.live_parameters without a node: the remaps rcl applies to a node's
+"""ros.parameters.arguments and ros.parameters.live without a node: the remaps rcl applies to a node's
 name, the parameter-file refusals (each names the file), the live-change refusals (each names the field)."""
 import pytest
 
 from sit_controller.core.param_spec import ConfigError
-from sit_controller.ros import live_parameters, parameter_files
-from sit_controller.ros.node_parameters import CONTROLLER_NODE_PARAMETERS
+from sit_controller.ros.parameters import arguments, live
+from sit_controller.ros.parameters.tables import CONTROLLER_NODE_PARAMETERS
 
 NODE = 'sit_controller'
 
@@ -18,7 +18,7 @@ NODE = 'sit_controller'
     (['prog', '-r', '__ns:=/outside', '--ros-args', '--', '-r', '__ns:=/after'], '/sit_controller'),  # not ROS args
 ])
 def test_the_fully_qualified_name_follows_the_remaps_rcl_applies_to_this_node(argv, expected):
-    assert parameter_files.node_fully_qualified_name(argv, NODE) == expected
+    assert arguments.node_fully_qualified_name(argv, NODE) == expected
 
 
 def write(tmp_path, text: str) -> str:
@@ -34,7 +34,7 @@ def write(tmp_path, text: str) -> str:
 ])
 def test_a_file_with_a_section_for_the_node_is_taken(tmp_path, key, fully_qualified_name):
     path = write(tmp_path, f'{key}:\n  ros__parameters:\n    gains.rho: 8.0\n')
-    parameter_files.check_parameter_file(path, fully_qualified_name)
+    arguments.check_parameter_file(path, fully_qualified_name)
 
 
 @pytest.mark.parametrize(('text', 'found'), [
@@ -46,24 +46,24 @@ def test_a_file_with_a_section_for_the_node_is_taken(tmp_path, key, fully_qualif
 def test_a_file_that_would_start_the_node_on_its_defaults_is_refused_naming_it(tmp_path, text, found):
     path = write(tmp_path, text)
     with pytest.raises(ConfigError) as refused:
-        parameter_files.check_parameter_file(path, '/left/sit_controller')
+        arguments.check_parameter_file(path, '/left/sit_controller')
     assert refused.value.field == path and refused.value.value == found
-    line = parameter_files.refusal_line(refused.value)
+    line = arguments.refusal_line(refused.value)
     assert path in line and found in line and "'/left/sit_controller'" in line
 
 
 def test_a_section_without_a_ros_parameters_mapping_is_refused_naming_the_section(tmp_path):
     path = write(tmp_path, 'sit_controller:\n  gains.rho: 8.0\n')
     with pytest.raises(ConfigError) as refused:
-        parameter_files.check_parameter_file(path, '/sit_controller')
+        arguments.check_parameter_file(path, '/sit_controller')
     assert refused.value.field == f'{path}: sit_controller'
 
 
 def test_a_missing_file_is_refused_before_rcl_reads_it(tmp_path):
     argv = ['prog', '--ros-args', '--params-file', str(tmp_path / 'absent.yaml')]
     with pytest.raises(ConfigError) as refused:
-        parameter_files.check_parameter_files(argv, NODE)
-    assert parameter_files.refusal_line(refused.value).startswith(f'cannot read the parameter file {tmp_path}')
+        arguments.check_parameter_files(argv, NODE)
+    assert arguments.refusal_line(refused.value).startswith(f'cannot read the parameter file {tmp_path}')
 
 
 def test_the_unreadable_file_problem_names_the_first_file_that_is_not_yaml(tmp_path):
@@ -71,33 +71,33 @@ def test_the_unreadable_file_problem_names_the_first_file_that_is_not_yaml(tmp_p
     bad = tmp_path / 'bad.yaml'
     bad.write_text('sit_controller:\n  ros__parameters: [unclosed\n')
     argv = ['prog', '--ros-args', '--params-file', good, '--params-file', str(bad)]
-    assert parameter_files.parameter_file_paths(argv) == [good, str(bad)]
-    problem = parameter_files.unreadable_file_problem(argv)
+    assert arguments.parameter_file_paths(argv) == [good, str(bad)]
+    problem = arguments.unreadable_file_problem(argv)
     assert problem.startswith(f'cannot read the parameter file {bad}:3:1')       # line and column
-    assert parameter_files.unreadable_file_problem(['prog', '--ros-args', '--params-file', good]) == ''
+    assert arguments.unreadable_file_problem(['prog', '--ros-args', '--params-file', good]) == ''
 
 
 SPECS = {spec.name: spec for spec in CONTROLLER_NODE_PARAMETERS}
 
 
 def test_a_live_change_of_a_read_only_parameter_is_refused_with_its_reason():
-    refusal = live_parameters.live_change_refusal(SPECS, 'state_topic', '/other')
+    refusal = live.live_change_refusal(SPECS, 'state_topic', '/other')
     assert refusal is not None and refusal.field == 'state_topic'
     assert SPECS['state_topic'].read_only_reason in str(refusal)
 
 
 @pytest.mark.parametrize(('name', 'reason'), [
-    ('use_sim_time', live_parameters.RCLPY_PARAMETERS['use_sim_time']),
+    ('use_sim_time', live.RCLPY_PARAMETERS['use_sim_time']),
     ('gains.rhoo', "a parameter of this node's table"),
 ])
 def test_a_live_change_of_a_name_outside_the_table_is_refused_naming_it(name, reason):
-    refusal = live_parameters.live_change_refusal(SPECS, name, 1.0)
+    refusal = live.live_change_refusal(SPECS, name, 1.0)
     assert refusal is not None and refusal.field == name and reason in str(refusal)
 
 
 def test_a_node_with_no_live_parameters_refuses_the_first_and_accepts_an_empty_set():
     class Set:
         name, value = 'diagnostics_period_s', 1.0
-    result = live_parameters.refuse_live_changes(SPECS, [Set()])
+    result = live.refuse_live_changes(SPECS, [Set()])
     assert not result.successful and 'diagnostics_period_s' in result.reason
-    assert live_parameters.refuse_live_changes(SPECS, []).successful
+    assert live.refuse_live_changes(SPECS, []).successful

@@ -6,8 +6,8 @@ from types import SimpleNamespace
 
 import pytest
 
-from sit_controller.ros import rt
-from sit_controller.ros.rt import PeriodicTake
+from sit_controller.ros.loop import rt
+from sit_controller.ros.loop.rt import PeriodicTake
 
 PERIOD_NS = 2_000_000
 TIMEOUT_NS = 10_000_000

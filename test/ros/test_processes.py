@@ -1,4 +1,4 @@
-"""sit_controller.ros.processes: the domain-id policy (ranges, environment overrides, errors) and the
+"""sit_controller.processes: the domain-id policy (ranges, environment overrides, errors) and the
 node launcher's clean-up (SIGINT first, then SIGKILL of the whole process group). No ROS process."""
 import signal
 import sys
@@ -7,7 +7,7 @@ from pathlib import Path
 
 import pytest
 
-from sit_controller.ros import processes
+from sit_controller import processes
 
 RUN_PURPOSES = ('experiment', 'bench', 'soak')
 

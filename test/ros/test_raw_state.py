@@ -14,9 +14,9 @@ from rclpy.serialization import serialize_message
 from sensor_msgs.msg import JointState
 
 from sit_controller.core.config import ControllerConfig
-from sit_controller.ros import cdr
-from sit_controller.ros.raw_state import RawStateJudge
-from sit_controller.ros.state_input import StateInput
+from sit_controller.ros.decisions.state_input import StateInput
+from sit_controller.ros.loop import cdr
+from sit_controller.ros.loop.raw_state import RawStateJudge
 
 LIM = ControllerConfig.from_parameters({'reference.type': 'hold'}).limits
 NAMES = [f'fr3_joint{i}' for i in range(1, 8)]

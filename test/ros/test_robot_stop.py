@@ -1,12 +1,12 @@
-"""ros.robot_stop's rules on a scripted controller manager (no ROS context: the client is a stand-in whose
-answers the test gives): one switch at a time, and a stop asked while a start is pending is sent once
+"""ros.robot_stop.controller_stop's rules on a scripted controller manager (no ROS context: the client is a
+stand-in whose answers the test gives): one switch at a time, and a stop asked while a start is pending is sent once
 that start is answered, never dropped; a clean shutdown leaves a robot the node stopped as it is."""
 from collections import Counter
 
 from controller_manager_msgs.srv import SwitchController
 from rclpy.task import Future
 
-from sit_controller.ros.robot_stop import RobotStop
+from sit_controller.ros.robot_stop.controller_stop import RobotStop
 
 
 class ScriptedClient:

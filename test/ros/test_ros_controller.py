@@ -8,7 +8,7 @@ from diagnostic_msgs.msg import DiagnosticArray
 from std_msgs.msg import Float64MultiArray
 from std_srvs.srv import Trigger
 
-from sit_controller.ros import telemetry
+from sit_controller.ros.loop import telemetry
 
 from ros_helpers import CONTROLLER_PARAMS, HOME_Q, JOINTS, StateFeeder, diagnostics_values, wait_for
 

@@ -11,7 +11,8 @@ from sensor_msgs.msg import JointState
 from std_msgs.msg import Float64MultiArray
 from std_srvs.srv import Trigger
 
-from sit_controller.ros import controller_node, rt
+from sit_controller.ros import controller_node
+from sit_controller.ros.loop import rt
 
 from ros_helpers import CONTROLLER_PARAMS, HOME_Q, JOINTS, Probe, next_domain_id, wait_for
 
@@ -23,7 +24,7 @@ ZERO = [0.0] * 7
 
 def inject_failure(node, calls: dict, monkeypatch) -> None:
     """The 6th law tick raises: the law ticks in controller.step, and on the fast path's usual states in
-    the good path's one call (ros.good_path)."""
+    the good path's one call (ros.loop.good_path)."""
     def failing(law_tick):
         def tick(*args):
             calls['n'] += 1

@@ -12,7 +12,7 @@ from diagnostic_msgs.msg import DiagnosticArray
 from std_msgs.msg import Float64MultiArray
 
 from sit_controller.bag.reader import BagReader
-from sit_controller.ros import telemetry
+from sit_controller.ros.loop import telemetry
 
 from ros_helpers import CONTROLLER_PARAMS, diagnostics_values, wait_for
 

@@ -23,8 +23,8 @@ from std_msgs.msg import Float64MultiArray
 from std_srvs.srv import Trigger
 
 from sit_controller.models import DQ_MAX_RAD_S, Q_MAX_TIGHT_RAD, Q_MIN_TIGHT_RAD
-from sit_controller.ros import telemetry
-from sit_controller.ros.threads import ROBOT_PC_FIFO_PRIORITY, realtime_launch_prefix
+from sit_controller.ros.loop import telemetry
+from sit_controller.ros.loop.threads import ROBOT_PC_FIFO_PRIORITY, realtime_launch_prefix
 
 from ros_helpers import CONTROLLER_PARAMS, diagnostics_array, diagnostics_values, wait_for
 
@@ -146,8 +146,8 @@ def test_guard_repeats_its_zero_until_a_command_comes_and_ignores_its_own_echo(r
     import rclpy
     from rclpy.context import Context
 
-    from sit_controller.ros import cdr
     from sit_controller.ros.command_guard import ZERO_REPEATS, CommandGuard
+    from sit_controller.ros.loop import cdr
     domain_id, _, _ = ros_domain
     context = Context()
     rclpy.init(context=context, domain_id=domain_id)
@@ -228,9 +228,9 @@ def test_guard_stops_through_switch_controller_and_commands_zero_only_if_refused
     import rclpy
     from rclpy.context import Context
 
-    from sit_controller.ros import cdr
     from sit_controller.ros.command_guard import ZERO_REPEATS, CommandGuard
-    from sit_controller.ros.rt import ExecutorThread
+    from sit_controller.ros.loop import cdr
+    from sit_controller.ros.loop.rt import ExecutorThread
     domain_id, _, probe = ros_domain
     requests = []
 

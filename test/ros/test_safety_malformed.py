@@ -11,7 +11,7 @@ from rclpy.serialization import serialize_message
 from sensor_msgs.msg import JointState
 from std_msgs.msg import Float64MultiArray
 
-from sit_controller.ros import cdr, telemetry
+from sit_controller.ros.loop import cdr, telemetry
 
 from ros_helpers import CONTROLLER_PARAMS, HOME_Q, JOINTS, diagnostics_values, wait_for
 

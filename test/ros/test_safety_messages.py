@@ -10,7 +10,7 @@ from sensor_msgs.msg import JointState
 from std_msgs.msg import Float64MultiArray
 from std_srvs.srv import Trigger
 
-from sit_controller.ros import telemetry
+from sit_controller.ros.loop import telemetry
 
 from ros_helpers import CONTROLLER_PARAMS, HOME_Q, JOINTS, diagnostics_values, joint_state, wait_for
 

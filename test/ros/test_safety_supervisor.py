@@ -24,7 +24,7 @@ from std_msgs.msg import Float64MultiArray
 from std_srvs.srv import Trigger
 
 from sit_controller.models import Q_MAX_TIGHT_RAD, Q_MIN_TIGHT_RAD
-from sit_controller.ros import telemetry
+from sit_controller.ros.loop import telemetry
 
 from ros_helpers import CONTROLLER_PARAMS, HOME_Q, StateFeeder, diagnostics_values, wait_for
 

@@ -11,8 +11,8 @@ from hypothesis import strategies as st
 from sit_controller.core.config import ControllerConfig
 from sit_controller.core.law import SitController
 from sit_controller.core.param_spec import ConfigError
-from sit_controller.ros.state_input import StateInput, stamp_s
-from sit_controller.ros.state_verdicts import ACCEPTED, VERDICTS, Action, Reporter
+from sit_controller.ros.decisions.state_input import StateInput, stamp_s
+from sit_controller.ros.decisions.state_verdicts import ACCEPTED, VERDICTS, Action, Reporter
 
 from strategies import valid_gains
 

@@ -1,12 +1,12 @@
-"""The controller node's life cycle (sit_controller.ros.supervisor) without ROS: every state and
+"""The controller node's life cycle (sit_controller.ros.decisions.supervisor) without ROS: every state and
 transition, the operations each event returns, the counters and the diagnostics level."""
 from collections import Counter
 
 import pytest
 
-from sit_controller.ros import supervisor as sv
-from sit_controller.ros.state_verdicts import Action
-from sit_controller.ros.supervisor import Mode, Operation
+from sit_controller.ros.decisions import supervisor as sv
+from sit_controller.ros.decisions.state_verdicts import Action
+from sit_controller.ros.decisions.supervisor import Mode, Operation
 
 TIMEOUT_S = 0.02
 MS = 1_000_000                      # ns
@@ -220,12 +220,12 @@ def test_another_commander_disarms_blocks_arming_and_rearm_while_it_lasts():
 
 
 def test_other_commanders_skip_this_node_the_guard_and_a_writer_not_yet_named_for_its_grace():
-    """What the node's graph check feeds commanders_seen (ros.commanders): its own writer (once) and the
+    """What the node's graph check feeds commanders_seen (ros.decisions.commanders): its own writer (once) and the
     guard's are not others; an unnamed writer (the graph has not yet received its node's name) counts only
     once it has stayed unnamed for UNNAMED_GRACE_S over successive checks."""
     from types import SimpleNamespace
 
-    from sit_controller.ros.commanders import UNNAMED, UNNAMED_GRACE_S, CommanderWatch, other_commanders
+    from sit_controller.ros.decisions.commanders import UNNAMED, UNNAMED_GRACE_S, CommanderWatch, other_commanders
     endpoint = lambda ns, name: SimpleNamespace(node_namespace=ns, node_name=name)
     publishers = [endpoint('/', 'sit_controller'), endpoint('/', 'command_guard'), endpoint('/', UNNAMED),
                   endpoint('/left', 'sit_controller'), endpoint('/', 'sit_controller')]

@@ -7,11 +7,11 @@ import sys
 
 import pytest
 
-from sit_controller.ros.threads import realtime_launch_prefix
+from sit_controller.ros.loop.threads import realtime_launch_prefix
 
 PROBE = '''
 import os, threading
-from sit_controller.ros.threads import lower_this_thread_priority
+from sit_controller.ros.loop.threads import lower_this_thread_priority
 seen = {}
 def background():
     seen['lowered'] = lower_this_thread_priority()
@@ -59,7 +59,7 @@ def test_run_in_thread_calls_in_the_spinning_thread_and_raises_on_a_timeout(ros_
     import rclpy
     from rclpy.context import Context
 
-    from sit_controller.ros.rt import ExecutorThread
+    from sit_controller.ros.loop.rt import ExecutorThread
     domain_id, _, _ = ros_domain
     context = Context()
     rclpy.init(context=context, domain_id=domain_id)

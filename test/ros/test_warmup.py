@@ -1,4 +1,4 @@
-"""`python -m sit_controller.ros.warmup` (run by `make` after core.warmup) fills numba's cache with the
+"""`python -m sit_controller.ros.loop.warmup` (run by `make` after core.warmup) fills numba's cache with the
 controller node's own compiled entries: in a fresh cache, a controller node built after the two
 warm-ups, in another process, loads both of its fast-path entries and compiles neither."""
 import json
@@ -7,16 +7,16 @@ import sys
 
 import pytest
 
+from sit_controller import processes
 from sit_controller.paths import config_dir
-from sit_controller.ros import processes
 
 PARAMS = config_dir() / 'controller_joint_space.yaml'
 NODE_PROBE = f'''
 import json, rclpy
 from rclpy.context import Context
 from sit_controller.ros.controller_node import ControllerNode
-from sit_controller.ros.good_path import good_path_tick
-from sit_controller.ros.raw_state import gather_known_state
+from sit_controller.ros.loop.good_path import good_path_tick
+from sit_controller.ros.loop.raw_state import gather_known_state
 context = Context()
 rclpy.init(context=context)
 node = ControllerNode(context=context, cli_args=['--ros-args', '--params-file', {str(PARAMS)!r}])
@@ -33,7 +33,7 @@ rclpy.shutdown(context=context)
 def test_a_node_built_after_the_warmups_compiles_none_of_its_entries(tmp_path):
     env = processes.ros_environment(processes.domain_id('test'))
     env['SIT_NUMBA_CACHE_DIR'] = str(tmp_path / 'numba')
-    for module in ('sit_controller.core.warmup', 'sit_controller.ros.warmup'):
+    for module in ('sit_controller.core.warmup', 'sit_controller.ros.loop.warmup'):
         subprocess.run([sys.executable, '-m', module, str(PARAMS)], env=env, check=True, timeout=600,
                        capture_output=True)
     probe = subprocess.run([sys.executable, '-c', NODE_PROBE], env=env, check=True, timeout=300,

@@ -16,7 +16,7 @@ from rosgraph_msgs.msg import Clock
 from sensor_msgs.msg import JointState
 from std_msgs.msg import Float64MultiArray
 
-from sit_controller.ros.state_input import stamp_s
+from sit_controller.ros.decisions.state_input import stamp_s
 
 from ros_helpers import diagnostics_array, diagnostics_values, wait_for
 

@@ -1,7 +1,7 @@
-"""python -m sit_controller.ros.warmup [PARAMS_FILE ...]: compile the controller node's own kernels now.
+"""python -m sit_controller.ros.loop.warmup [PARAMS_FILE ...]: compile the controller node's own kernels now.
 
-The node compiles, at construction, the fast path's compiled entries (`ros.raw_state.RawStateJudge`:
-gather_known_state; `ros.good_path.GoodPath`: good_path_tick) beside the core's (`core.warmup`). A
+The node compiles, at construction, the fast path's compiled entries (`ros.loop.raw_state.RawStateJudge`:
+gather_known_state; `ros.loop.good_path.GoodPath`: good_path_tick) beside the core's (`core.warmup`). A
 first start after an install or an edit of a kernel source would compile them for seconds (8 s on
 this project's VM) before its first command; `make` runs this after `core.warmup` so that it loads
 them from numba's cache. Default: the shipped joint- and task-space parameter files (`core.warmup`).
@@ -15,10 +15,10 @@ from sit_controller.core.config import ControllerConfig
 from sit_controller.core.law import SitController
 from sit_controller.core.params_file import read_node_parameters
 from sit_controller.core.warmup import DEFAULT_FILES, run_warm_up
-from sit_controller.ros import cdr
-from sit_controller.ros.good_path import GoodPath
-from sit_controller.ros.raw_state import RawStateJudge
-from sit_controller.ros.state_input import StateInput
+from sit_controller.ros.decisions.state_input import StateInput
+from sit_controller.ros.loop import cdr
+from sit_controller.ros.loop.good_path import GoodPath
+from sit_controller.ros.loop.raw_state import RawStateJudge
 
 
 def warm_up(params_files=DEFAULT_FILES) -> float:

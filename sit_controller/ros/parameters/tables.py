@@ -1,5 +1,5 @@
 """The node-only parameter tables (ROS wiring, not control law): the controller node's and the
-command guard's. ParamSpecs like the law's (sit_controller.core.parameters.PARAMETERS); ros.params
+command guard's. ParamSpecs like the law's (sit_controller.core.parameters.PARAMETERS); ros.parameters.declaration
 declares and reads them."""
 from __future__ import annotations
 
@@ -9,7 +9,7 @@ from sit_controller.models import JOINT_NAMES
 _WIRING = 'topics and loop wiring are fixed for the node lifetime; remap or restart'
 _WATCHDOG = 'the stale-state watchdog is fixed for the node lifetime; edit the parameter file and restart'
 
-# --- the robot's stop through the controller manager (ros.forwarder_switch): the controller's at a latched
+# --- the robot's stop through the controller manager (ros.robot_stop.forwarder_switch): the controller's at a latched
 # fault, the guard's when the commands stop
 ROBOT_STOP_PARAMETERS: tuple[ParamSpec, ...] = (
     ParamSpec('controller_manager', 'string', '/controller_manager',

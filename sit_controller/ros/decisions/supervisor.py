@@ -8,7 +8,8 @@ The node feeds events in and carries out the operations each one returns, in ord
     FORGET   the state judgement forgets the last stamp (the next valid state arms, whatever its stamp)
     REPORT   publish /diagnostics now (a fault is reported at once, not at the next period)
     STOP     stop the robot (a fault has latched): the forwarder deactivated through the controller manager,
-             the robot holds the arm (ros.forwarder_switch); the zero before it is the stop where none answers
+             the robot holds the arm (ros.robot_stop.forwarder_switch); the zero before it is the stop where
+             none answers
     START    start the robot (~/rearm while not armed): the forwarder activated through the controller
              manager; the node reports back `started()` on its answer (at once where none answers), which
              arms on the held state: torque control and the law start together
@@ -49,7 +50,7 @@ States (`Mode`) and transitions (event -> `Operation`s; the state events are sta
 "held": a valid state is held that the law may step on (cleared by DISARM, stale, a refused
 arming). The tick follows every used state when `step_on_state` (loop_mode on_state); otherwise
 (loop_mode timer) it is the node's timer. What an ARM or a DISARM does to the law (which arming
-is a re-arming, when the command starts from zero) is ros.arming's.
+is a re-arming, when the command starts from zero) is ros.decisions.arming's.
 Counters (a shared Counter): stale_events, rearms_after_stale, rearms_service, faults_cleared,
 arm_failures, tick_exceptions, not_following_faults, foreign_commander_events.
 
@@ -67,7 +68,7 @@ import enum
 from collections import Counter
 from collections.abc import Callable
 
-from sit_controller.ros.state_verdicts import Action
+from sit_controller.ros.decisions.state_verdicts import Action
 
 
 class Mode(enum.StrEnum):
@@ -124,7 +125,7 @@ class Supervisor:
     @property
     def steps_every_state(self) -> bool:
         """Armed, and the tick follows every used state: a usual state is held and stepped at once, so the
-        node may run that tick itself before telling `state` (ros.good_path)."""
+        node may run that tick itself before telling `state` (ros.loop.good_path)."""
         return self.mode is Mode.ARMED and self.step_on_state
 
     def age_s(self, now_ns: int) -> float:

@@ -1,5 +1,5 @@
 """The controller node's stop of the robot at a latched fault and at its shutdown, and its start at ~/rearm
-(the supervisor's STOP and START operations; `stop_at_shutdown`), over ros.forwarder_switch: requested from
+(the supervisor's STOP and START operations; `stop_at_shutdown`), over ros.robot_stop.forwarder_switch: requested from
 the loop or the service, answered in the executor thread, logged and counted (robot_stops, robot_starts,
 robot_switch_failures, robot_stop_unavailable); one switch at a time, a stop asked meanwhile sent after it.
 A start's answer, whatever it is (a forwarder already active refuses it), calls `on_started` (the law then
@@ -12,7 +12,7 @@ from __future__ import annotations
 import time
 from collections import Counter
 
-from sit_controller.ros.forwarder_switch import ForwarderSwitch
+from sit_controller.ros.robot_stop.forwarder_switch import ForwarderSwitch
 
 
 class RobotStop:

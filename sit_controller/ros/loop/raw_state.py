@@ -16,10 +16,10 @@ import numpy as np
 from sit_controller.core import jit
 from sit_controller.core.bounds import all_inside
 from sit_controller.core.jit import kernel
-from sit_controller.ros import cdr
-from sit_controller.ros.cdr import COUNT_AT, COUNTS, DATA_AT, HEADER, LENGTH, NAMES_AT, NAMES_LENGTH
-from sit_controller.ros.state_input import StateInput
-from sit_controller.ros.state_verdicts import StateVerdict
+from sit_controller.ros.decisions.state_input import StateInput
+from sit_controller.ros.decisions.state_verdicts import StateVerdict
+from sit_controller.ros.loop import cdr
+from sit_controller.ros.loop.cdr import COUNT_AT, COUNTS, DATA_AT, HEADER, LENGTH, NAMES_AT, NAMES_LENGTH
 
 UNKNOWN_LAYOUT, GATHERED_INSIDE, GATHERED_OUTSIDE = 0, 1, 2     # gather_known_state's status
 

@@ -1,7 +1,7 @@
 """Declaring and reading ParamSpecs on a node: descriptors built from each spec, overrides checked.
 
 The controller's law parameters live in `sit_controller.core.parameters.PARAMETERS`, the nodes' wiring
-in `ros.node_parameters`, the bridge's in `sim_bridge.params`; all are `ParamSpec`s, so every
+in `ros.parameters.tables`, the bridge's in `sim_bridge.params`; all are `ParamSpec`s, so every
 validation message reads the same way, and this module declares and reads any of them.
 
 ROS 2 cannot express a range on an array parameter (FloatingPointRange applies to scalars), so

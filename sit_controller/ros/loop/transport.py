@@ -2,7 +2,7 @@
 two paths (parameter `executor`, docs/realtime.md).
 
     FastTransport    the dedicated loop: waits (GIL released) on the state subscription alone, takes
-                     the serialized bytes, decodes them in place (sit_controller.ros.cdr) and publishes
+                     the serialized bytes, decodes them in place (sit_controller.ros.loop.cdr) and publishes
                      serialized commands; the node's other entities spin in an executor thread
     StockTransport   rclpy's executor: the subscription callback gets the serialized bytes,
                      deserialized by rclpy's serializer in `contents`
@@ -31,11 +31,11 @@ from rclpy.serialization import deserialize_message
 from sensor_msgs.msg import JointState
 from std_msgs.msg import Float64MultiArray, MultiArrayDimension
 
-from sit_controller.ros import cdr, rt, telemetry
-from sit_controller.ros.good_path import GoodPath
-from sit_controller.ros.raw_state import RawStateJudge
-from sit_controller.ros.state_input import stamp_s
-from sit_controller.ros.state_verdicts import StateVerdict
+from sit_controller.ros.decisions.state_input import stamp_s
+from sit_controller.ros.decisions.state_verdicts import StateVerdict
+from sit_controller.ros.loop import cdr, rt, telemetry
+from sit_controller.ros.loop.good_path import GoodPath
+from sit_controller.ros.loop.raw_state import RawStateJudge
 from sit_controller.stats import percentile_summary
 
 MIN_CHECK_PERIOD_S = 0.005
@@ -128,7 +128,7 @@ class Transport:
         return state_input.check(*self.contents(message))
 
     def good_path(self, state_input, controller) -> GoodPath | None:
-        """The usual tick in one compiled call (ros.good_path, then publish_command_buffer), or None."""
+        """The usual tick in one compiled call (ros.loop.good_path, then publish_command_buffer), or None."""
         return None
 
     def publish_command(self, u: np.ndarray) -> None:

@@ -25,8 +25,8 @@ import numpy as np
 from sit_controller.core.buffer_table import block_at, buffer_table, matrix_at, vector_at
 from sit_controller.core.jit import compiled_entry, kernel
 from sit_controller.core.law import SitController, joint_sit_tick
-from sit_controller.ros.raw_state import GATHERED_INSIDE, RawStateJudge, gather_known_state
-from sit_controller.ros.state_input import StateInput
+from sit_controller.ros.decisions.state_input import StateInput
+from sit_controller.ros.loop.raw_state import GATHERED_INSIDE, RawStateJudge, gather_known_state
 
 _NOT_USUAL = (False, 0.0, 0.0, 0.0, 0.0, 0.0, False, False, False, False)
 

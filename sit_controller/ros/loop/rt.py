@@ -4,7 +4,7 @@ Why not the executor: rclpy's SingleThreadedExecutor rebuilds a wait set over ev
 node (parameter services, timers, ...) and deserializes into Python message objects on each
 wake-up; measured here, that is most of the ~2.4 ms round trip of a stock ping-pong. A dedicated
 loop waits on ONE subscription (plus a guard condition to stop it), takes the serialized bytes and
-decodes them itself (sit_controller.ros.cdr). Everything else of the node (parameter services,
+decodes them itself (sit_controller.ros.loop.cdr). Everything else of the node (parameter services,
 ~/rearm, diagnostics, /clock of use_sim_time) stays on a regular SingleThreadedExecutor spun in
 a second thread: it sleeps in rcl_wait (GIL released) and wakes only for that slow traffic.
 
@@ -34,7 +34,7 @@ from rclpy.callback_groups import CallbackGroup
 from rclpy.guard_condition import GuardCondition
 from rclpy.impl.implementation_singleton import rclpy_implementation as _rclpy
 
-from sit_controller.ros.threads import lower_this_thread_priority
+from sit_controller.ros.loop.threads import lower_this_thread_priority
 
 
 class DedicatedGroup(CallbackGroup):

@@ -13,8 +13,8 @@ from rcl_interfaces.msg import SetParametersResult
 
 from sit_controller.core.param_spec import ConfigError, ParamSpec
 from sit_controller.core.parameters import SPECS
-from sit_controller.ros import params
-from sit_controller.ros.node_parameters import CONTROLLER_NODE_PARAMETERS
+from sit_controller.ros.parameters import declaration
+from sit_controller.ros.parameters.tables import CONTROLLER_NODE_PARAMETERS
 
 NODE_SPECS = {spec.name: spec for spec in CONTROLLER_NODE_PARAMETERS}
 
@@ -55,12 +55,12 @@ def apply(controller, parameters) -> tuple[SetParametersResult, dict, dict]:
         for parameter in parameters:
             name = parameter.name
             if name in SPECS:
-                core[name] = params.from_ros(SPECS[name], parameter.value)
+                core[name] = declaration.from_ros(SPECS[name], parameter.value)
                 continue
             refusal = live_change_refusal(NODE_SPECS, name, parameter.value)
             if refusal is not None:
                 raise refusal
-            node[name] = NODE_SPECS[name].coerce(params.from_ros(NODE_SPECS[name], parameter.value))
+            node[name] = NODE_SPECS[name].coerce(declaration.from_ros(NODE_SPECS[name], parameter.value))
         if core:
             controller.apply_parameters(core)   # all or nothing
     except ConfigError as err:

@@ -4,7 +4,7 @@
 sequence of str; stamp in seconds; position / velocity: sequences or numpy arrays, as rclpy or a
 raw CDR decoder gives them), matches the configured joints by name (any order; extra names are
 ignored and counted), and returns a `state_verdicts.StateVerdict` saying what the controller must
-do (its `Action`: STEP, IGNORE, RESTART, FAULT, ZERO; the table in ros/state_verdicts.py).
+do (its `Action`: STEP, IGNORE, RESTART, FAULT, ZERO; the table in ros/decisions/state_verdicts.py).
 
 Checks, in this order (the first failing one names the verdict): stamp finite; names distinct
 (`duplicate_joints`) and containing every configured joint (`missing_joints`); position length =
@@ -25,7 +25,7 @@ from collections.abc import Sequence
 import numpy as np
 
 from sit_controller.core.bounds import all_inside, gather_inside
-from sit_controller.ros.state_verdicts import ACCEPTED, VERDICTS, StateVerdict
+from sit_controller.ros.decisions.state_verdicts import ACCEPTED, VERDICTS, StateVerdict
 
 VELOCITY_FACTOR = 2.0          # |dq| above this multiple of dq_max is not a speed the robot can have
 POSITION_TOLERANCE_RAD = 0.0   # the configured limits are already the tighter table (models.Q_MIN_TIGHT_RAD)
@@ -231,7 +231,7 @@ class StateInput:
 
     def accept_gathered(self, stamp_s: float) -> StateVerdict:
         """The ACCEPTED case of check_gathered, for a caller that has itself tested it in a compiled call
-        (ros.good_path): the gathered state inside the safe set, stamp_s newer than t_s and at most
+        (ros.loop.good_path): the gathered state inside the safe set, stamp_s newer than t_s and at most
         max_gap_s after it, no fault latched, and the state copied into `held`."""
         self._last_unsafe = False
         self.t_s = stamp_s
