@@ -146,8 +146,9 @@ def test_guard_repeats_its_zero_until_a_command_comes_and_ignores_its_own_echo(r
     import rclpy
     from rclpy.context import Context
 
-    from sit_controller.ros.command_guard import ZERO_REPEATS, CommandGuard
+    from sit_controller.ros.command_guard import CommandGuard
     from sit_controller.ros.loop import cdr
+    from sit_controller.ros.robot_stop.guard import ZERO_REPEATS
     domain_id, _, _ = ros_domain
     context = Context()
     rclpy.init(context=context, domain_id=domain_id)
@@ -167,14 +168,16 @@ def test_guard_repeats_its_zero_until_a_command_comes_and_ignores_its_own_echo(r
             guard.check(t_ns)
             if published and len(published) <= ZERO_REPEATS:
                 guard.on_command(published[-1], t_ns)        # the echo of its own zero
-        assert zeros() == [[0.0] * 7] * ZERO_REPEATS and guard.deadline_ns is None
-        assert guard.counts['zeros_commanded'] == 1 and guard.counts['controller_stops'] == 0   # no manager here
+        assert zeros() == [[0.0] * 7] * ZERO_REPEATS and guard.rules.deadline_ns is None
+        counts = guard.rules.counts
+        assert counts['zeros_commanded'] == 1 and counts['controller_stops'] == 0   # no manager here
         # a controller back mid-way: its command ends the repeats and re-arms the watch
         published.clear()
         guard.on_command(command.to_bytes(), t_ns)
         guard.check(t_ns + timeout_ns)
         guard.on_command(command.to_bytes(), t_ns + timeout_ns + 1)
-        assert len(published) == 1 and guard.zeros_due == 0 and guard.deadline_ns == t_ns + 2 * timeout_ns + 1
+        rules = guard.rules
+        assert len(published) == 1 and rules.zeros_due == 0 and rules.deadline_ns == t_ns + 2 * timeout_ns + 1
         guard.destroy_node()
     finally:
         rclpy.shutdown(context=context)
@@ -228,9 +231,10 @@ def test_guard_stops_through_switch_controller_and_commands_zero_only_if_refused
     import rclpy
     from rclpy.context import Context
 
-    from sit_controller.ros.command_guard import ZERO_REPEATS, CommandGuard
+    from sit_controller.ros.command_guard import CommandGuard
     from sit_controller.ros.loop import cdr
     from sit_controller.ros.loop.rt import ExecutorThread
+    from sit_controller.ros.robot_stop.guard import ZERO_REPEATS
     domain_id, _, probe = ros_domain
     requests = []
 
@@ -258,12 +262,12 @@ def test_guard_stops_through_switch_controller_and_commands_zero_only_if_refused
         assert wait_for(lambda: (guard.check(t_ns + guard.timeout_ns + 1), not guard.switch.pending)[1])
         assert requests == [(['effort_controller'], [], SwitchController.Request.BEST_EFFORT)]
         if manager_ok:
-            assert guard.counts['controller_stops'] == 1 and guard.counts['zeros_commanded'] == 0
-            assert published == [] and guard.deadline_ns is None
+            assert guard.rules.counts['controller_stops'] == 1 and guard.rules.counts['zeros_commanded'] == 0
+            assert published == [] and guard.rules.deadline_ns is None
         else:
-            assert guard.counts['controller_stops'] == 0 and guard.counts['zeros_commanded'] == 1
+            assert guard.rules.counts['controller_stops'] == 0 and guard.rules.counts['zeros_commanded'] == 1
             assert [cdr.float64_array_data(raw).tolist() for raw in published] == [[0.0] * 7]
-            assert guard.zeros_due == ZERO_REPEATS - 1
+            assert guard.rules.zeros_due == ZERO_REPEATS - 1
         spinner.stop()
         guard.destroy_node()
     finally:
