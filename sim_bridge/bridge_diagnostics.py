@@ -5,9 +5,10 @@ import time
 
 import numpy as np
 from builtin_interfaces.msg import Time
-from diagnostic_msgs.msg import DiagnosticArray, DiagnosticStatus, KeyValue
+from diagnostic_msgs.msg import DiagnosticArray
 
-from sim_bridge.forwarder import Health
+from sit_controller.contract.health import Level
+from sit_controller.ros import diagnostics
 
 LOCKSTEP_MISSES_ERROR = 3          # lockstep: consecutive unanswered states reported as the controller gone
 
@@ -15,10 +16,6 @@ LOCKSTEP_MISSES_ERROR = 3          # lockstep: consecutive unanswered states rep
 def tick_stamp(t_s: float, dt_s: float) -> tuple[int, int]:
     """(sec, nanosec) of sim time rounded to the tick: t = k dt_s, no float drift."""
     return divmod(round(round(t_s / dt_s) * dt_s * 1e9), 1_000_000_000)
-
-
-DIAGNOSTIC_LEVELS = {Health.OK: DiagnosticStatus.OK, Health.WARN: DiagnosticStatus.WARN,
-                     Health.ERROR: DiagnosticStatus.ERROR}
 
 
 def diagnostic_values(bridge) -> dict:
@@ -38,15 +35,11 @@ def diagnostic_values(bridge) -> dict:
     return values
 
 
-
 def diagnostic_array(bridge) -> DiagnosticArray:
     """One DiagnosticStatus of the simulated FR3, its level from the forwarder's health, stamped in sim time."""
-    status = DiagnosticStatus(name=f'{bridge.get_name()}: simulated FR3', hardware_id='mujoco_fr3')
-    status.values = [KeyValue(key=k, value=str(v)) for k, v in diagnostic_values(bridge).items()]
-    health, message = bridge.forwarder.health(LOCKSTEP_MISSES_ERROR if bridge.mode == 'lockstep' else None)
-    status.level = DIAGNOSTIC_LEVELS[health]
-    status.message = 'finished' if health is Health.OK and bridge.finished else message
-    array = DiagnosticArray(status=[status])
+    values = diagnostic_values(bridge)
+    level, message = bridge.forwarder.health(LOCKSTEP_MISSES_ERROR if bridge.mode == 'lockstep' else None)
+    message = 'finished' if level is Level.OK and bridge.finished else message
     sec, nanosec = tick_stamp(bridge.plant.time_s, bridge.dt_s)
-    array.header.stamp = Time(sec=sec, nanosec=nanosec)
-    return array
+    return diagnostics.array(diagnostics.status(f'{bridge.get_name()}: simulated FR3', 'mujoco_fr3', level, message,
+                                                values), Time(sec=sec, nanosec=nanosec))

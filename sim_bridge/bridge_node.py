@@ -31,7 +31,6 @@ import numpy as np
 from diagnostic_msgs.msg import DiagnosticArray
 from rclpy.clock import Clock, ClockType
 from rclpy.node import Node
-from rclpy.qos import QoSProfile, ReliabilityPolicy
 from rosgraph_msgs.msg import Clock as ClockMsg
 from sensor_msgs.msg import JointState
 from std_msgs.msg import Float64MultiArray
@@ -44,24 +43,17 @@ from sim_bridge.params import BRIDGE_PARAMETERS, plant_from_parameters
 from sim_bridge.recovery import ErrorRecoveryServer
 from sim_bridge.robot_state import RobotStatePublisher
 from sim_bridge.velocity_reflex import VelocityReflex
+from sit_controller.contract.topics import CLOCK_TOPIC, DIAGNOSTICS_TOPIC
 from sit_controller.models import JOINT_NAMES
 from sit_controller.ros import node_main
 from sit_controller.ros.loop import cdr, rt
 from sit_controller.ros.parameters import declaration, live
+from sit_controller.ros.qos import COMMAND_QOS, ROBOT_QOS
 
 NODE_NAME = 'sim_bridge'
-QOS = QoSProfile(depth=10, reliability=ReliabilityPolicy.RELIABLE)
 FIRST_COMMAND_REPUBLISH_NS = 10_000_000   # lockstep: re-publish the initial state at ~100 Hz until commanded
 PEER_SETTLE_S = 1.0                # lockstep: wait this long after the peers matched here before state 0
 POLL_NS = 10_000_000               # the loop's longest wait: matching and the end of the run are polled
-
-
-def command_values(raw: bytes) -> np.ndarray | None:
-    """The data of a serialized Float64MultiArray; None if unreadable."""
-    try:
-        return cdr.float64_array_data(raw)
-    except cdr.CdrError:
-        return None
 
 
 class BridgeNode(Node):
@@ -87,11 +79,11 @@ class BridgeNode(Node):
         self.velocity_reflex = VelocityReflex(self.forwarder, enabled=values['joint_velocity_reflex'])
         self._clock = cdr.ClockEncoder()
         self._clock_every = values['clock_every_ticks']
-        self.state_pub = self.create_publisher(JointState, values['state_topic'], QOS)
-        self.clock_pub = self.create_publisher(ClockMsg, '/clock', 10)
-        self.diagnostics_pub = self.create_publisher(DiagnosticArray, '/diagnostics', 10)
+        self.state_pub = self.create_publisher(JointState, values['state_topic'], ROBOT_QOS)
+        self.clock_pub = self.create_publisher(ClockMsg, CLOCK_TOPIC, 10)
+        self.diagnostics_pub = self.create_publisher(DiagnosticArray, DIAGNOSTICS_TOPIC, 10)
         self.command_sub = self.create_subscription(Float64MultiArray, values['command_topic'], lambda msg: None,
-                                                    QOS, raw=True, callback_group=rt.DedicatedGroup())
+                                                    COMMAND_QOS, raw=True, callback_group=rt.DedicatedGroup())
         self._waiter = rt.RawSubscriptionWaiter(self.command_sub, self.context)
         self._lock = threading.Lock()     # the forwarder: commands and stepping vs. error recovery
         self.recovery = ErrorRecoveryServer(self, self.forwarder, self._lock, values['arm_prefix'])
@@ -128,7 +120,7 @@ class BridgeNode(Node):
     def _take_commands(self) -> None:
         while (raw := self._waiter.take()) is not None:
             taken_ns = time.monotonic_ns()       # before the decode: where the floor's ping stamps its answers
-            self.on_command(command_values(raw), taken_ns)
+            self.on_command(cdr.float64_array_or_none(raw), taken_ns)
 
     # ---------------------------------------------------------------- stepping
     def publish_state(self) -> None:

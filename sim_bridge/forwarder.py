@@ -6,7 +6,8 @@ Rules (one `Forwarder`, driven by the bridge node; its lock serialises the calls
 - `command(values)`: a command is judged on arrival. Discarded while the controller is inactive;
   of the wrong size: rejected (by default `wrong_size_deactivates`, as controller_manager does on Jazzy
   when the forwarder's update() returns ERROR: the controller goes inactive); with NaN/Inf: dropped;
-  while the robot is in a reflex: refused. Otherwise it replaces the held command.
+  while the robot is in a reflex: refused. Otherwise it replaces the held command. The size and
+  finiteness rule is sit_controller.contract.effort_command's (the command guard judges by it too).
 - `tick(position_rad)` once per plant step returns the torque to apply: the last accepted command,
   held for ever (zero before the first one, after activation and after a reflex). With
   `comms_loss_ticks` set (bare libfranka), that many consecutive ticks without a new command once
@@ -26,27 +27,29 @@ Rules (one `Forwarder`, driven by the bridge node; its lock serialises the calls
 from __future__ import annotations
 
 from collections import Counter
-from enum import Enum
+from enum import StrEnum
 from typing import NamedTuple
 
 import numpy as np
 
-from sit_controller.core.joint_vectors import all_finite, any_nonzero, extend_envelope
+from sit_controller.contract.effort_command import CommandFault, command_fault
+from sit_controller.contract.health import Level
+from sit_controller.core.joint_vectors import any_nonzero, extend_envelope
 
 
-class ControllerState(str, Enum):
+class ControllerState(StrEnum):
     """controller_manager's state of the forwarder."""
     ACTIVE = 'active'
     INACTIVE = 'inactive'
 
 
-class RobotMode(str, Enum):
+class RobotMode(StrEnum):
     """libfranka's robot mode, as far as the forwarder sees it: moving under torque, or stopped by a reflex."""
     MOVE = 'move'
     REFLEX = 'reflex'
 
 
-class RobotError(str, Enum):
+class RobotError(StrEnum):
     """The libfranka error (franka_msgs/Errors flag) that put the robot in a reflex."""
     COMMUNICATION_CONSTRAINTS_VIOLATION = 'communication_constraints_violation'
     JOINT_VELOCITY_VIOLATION = 'joint_velocity_violation'
@@ -56,7 +59,7 @@ _REFLEX_COUNTER = {RobotError.COMMUNICATION_CONSTRAINTS_VIOLATION: 'comms_violat
                    RobotError.JOINT_VELOCITY_VIOLATION: 'velocity_violations'}
 
 
-class CommandVerdict(str, Enum):
+class CommandVerdict(StrEnum):
     """What happened to one command; the value is the counter it increments."""
     ACCEPTED = 'commands_accepted'
     REJECTED_INACTIVE = 'rejected_while_inactive'
@@ -68,21 +71,16 @@ class CommandVerdict(str, Enum):
 COUNTERS = tuple(v.value for v in CommandVerdict) + (*_REFLEX_COUNTER.values(), 'deactivations')
 """The forwarder's counters, each under its diagnostic key."""
 _COUNTER_OF = {verdict: verdict.value for verdict in CommandVerdict}   # Enum.value is slow at 1 kHz
+_VERDICT_OF_FAULT = {CommandFault.WRONG_SIZE: CommandVerdict.REJECTED_WRONG_SIZE,
+                     CommandFault.NON_FINITE: CommandVerdict.DROPPED_NON_FINITE}
 
 
-class TickVerdict(str, Enum):
+class TickVerdict(StrEnum):
     """What one tick saw of the command stream."""
     IDLE = 'idle'              # no command expected: none yet (since start, activation, recovery), or stopped
     ANSWERED = 'answered'      # a new command since the last tick
     MISSED = 'missed'          # none: the held command is applied again
     REFLEX = 'reflex'          # a miss that reached comms_loss_ticks: the robot stopped on this tick
-
-
-class Health(str, Enum):
-    """The forwarder's state as a diagnostic level."""
-    OK = 'ok'
-    WARN = 'warn'
-    ERROR = 'error'
 
 
 class Tick(NamedTuple):
@@ -144,10 +142,9 @@ class Forwarder:
     def _judge(self, values) -> CommandVerdict:
         if self.state is ControllerState.INACTIVE:
             return CommandVerdict.REJECTED_INACTIVE
-        if values is None or len(values) != self._held_nm.size:
-            return CommandVerdict.REJECTED_WRONG_SIZE
-        if not all_finite(np.asarray(values, dtype=float)):
-            return CommandVerdict.DROPPED_NON_FINITE
+        fault = command_fault(values, self._held_nm.size)      # the forwarder's accept rule
+        if fault is not None:
+            return _VERDICT_OF_FAULT[fault]
         if self.stopped:
             return CommandVerdict.REJECTED_WHILE_STOPPED
         return CommandVerdict.ACCEPTED
@@ -235,22 +232,22 @@ class Forwarder:
         self.commanded = self.new_command = False
         self.consecutive_missed = 0
 
-    def health(self, missed_ticks_error: int | None) -> tuple[Health, str]:
+    def health(self, missed_ticks_error: int | None) -> tuple[Level, str]:
         """ERROR in a reflex; with missed_ticks_error set (misses judged: a dead controller's command
         is held), ERROR from that many consecutive misses, WARN from one; WARN once a command was
         dropped or rejected; else OK."""
         missed = self.consecutive_missed
         if self.stopped:
-            return Health.ERROR, self.current_error.value
+            return Level.ERROR, self.current_error.value
         if missed_ticks_error is not None and missed >= missed_ticks_error:
-            return Health.ERROR, (f'no command for the last {missed} states: stepping with the held command '
+            return Level.ERROR, (f'no command for the last {missed} states: stepping with the held command '
                                   'once every lockstep_timeout_s')
         if missed_ticks_error is not None and missed:
-            return Health.WARN, f'{missed} states unanswered: stepped with the held command'
+            return Level.WARN, f'{missed} states unanswered: stepped with the held command'
         if any(self.counts[verdict.value] for verdict in (CommandVerdict.DROPPED_NON_FINITE,
                                                           CommandVerdict.REJECTED_WRONG_SIZE)):
-            return Health.WARN, 'bad commands were dropped or rejected'
-        return Health.OK, 'running'
+            return Level.WARN, 'bad commands were dropped or rejected'
+        return Level.OK, 'running'
 
     def status(self) -> dict:
         """The forwarder's figures under the bridge's diagnostic keys."""

@@ -11,6 +11,7 @@ import numpy as np
 
 from sim_bridge.model import build_model
 from sim_bridge.plant import Fr3Plant, WrenchPulse
+from sit_controller.contract.topics import COMMAND_TOPIC, ROBOT_STATE_TOPIC, STATE_TOPIC
 from sit_controller.core.param_spec import ConfigError, ParamSpec
 from sit_controller.models import HOME_Q, JOINT_NAMES
 
@@ -42,9 +43,9 @@ BRIDGE_PARAMETERS: tuple[ParamSpec, ...] = (
     ParamSpec('mode', 'string', 'lockstep',
               'lockstep: publish state k, wait for its command (deterministic); realtime: wall-clock 1 kHz, '
               'zero-order hold', choices=('lockstep', 'realtime'), read_only_reason=_WIRING),
-    ParamSpec('state_topic', 'string', '/franka/joint_states', 'sensor_msgs/JointState output at 1 kHz',
+    ParamSpec('state_topic', 'string', STATE_TOPIC, 'sensor_msgs/JointState output at 1 kHz',
               read_only_reason=_WIRING),
-    ParamSpec('command_topic', 'string', '/effort_controller/commands',
+    ParamSpec('command_topic', 'string', COMMAND_TOPIC,
               'std_msgs/Float64MultiArray effort input (Nm beyond gravity), fr3_joint1..7 order',
               read_only_reason=_WIRING),
     ParamSpec('controller_name', 'string', 'effort_controller',
@@ -79,7 +80,7 @@ BRIDGE_PARAMETERS: tuple[ParamSpec, ...] = (
               '(0 = fully compensated: never kinder than the robot for holding and drift; 1 = the model\'s '
               'Menagerie friction, kinder than the robot: see docs/ros.md, Sim vs robot)',
               *PLANT_SETTING_RANGES['friction_residual_fraction'], read_only_reason=_BUILT_AT_START),
-    ParamSpec('robot_state_topic', 'string', '/franka_robot_state_broadcaster/robot_state',
+    ParamSpec('robot_state_topic', 'string', ROBOT_STATE_TOPIC,
               'franka_msgs/FrankaRobotState output (robot mode, current errors, q, dq, tau_J)',
               read_only_reason=_WIRING),
     ParamSpec('robot_state_every_ticks', 'integer', 1,

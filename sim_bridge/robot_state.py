@@ -19,14 +19,12 @@ import struct
 
 import numpy as np
 from franka_msgs.msg import Errors, FrankaRobotState
-from rclpy.qos import qos_profile_system_default
 from rclpy.serialization import serialize_message
 
 from sim_bridge.forwarder import ControllerState, Forwarder, RobotError
 from sit_controller.models import JOINT_NAMES
+from sit_controller.ros.qos import ROBOT_STATE_QOS
 
-TOPIC = '/franka_robot_state_broadcaster/robot_state'
-QOS = qos_profile_system_default          # rclcpp::SystemDefaultsQoS(), as the broadcaster's publisher
 BASE_FRAME = 'fr3_link0'
 _STAMP = struct.Struct('<iI')
 _SENTINEL_STAMP = (0x1234_5678, 0x1ABC_DEF0)
@@ -134,7 +132,7 @@ class RobotStatePublisher:
         prefix = parameters['arm_prefix']
         self.encoder = RobotStateEncoder([prefix + name for name in JOINT_NAMES], prefix + BASE_FRAME)
         self.every_ticks = parameters['robot_state_every_ticks']
-        self.publisher = node.create_publisher(FrankaRobotState, parameters['robot_state_topic'], QOS)
+        self.publisher = node.create_publisher(FrankaRobotState, parameters['robot_state_topic'], ROBOT_STATE_QOS)
         self._mode = (None, None)
 
     def publish(self, tick: int, stamp: tuple[int, int], time_s: float, q, dq, tau_j,

@@ -20,12 +20,14 @@ from __future__ import annotations
 import json
 import sys
 
+from sit_controller.contract import topics
+from sit_controller.contract.topics import own_topic
 from sit_controller.core.parameters import SPECS
 from sit_controller.ros.loop import telemetry
 
 NODE = '/sit_controller'
-TELEMETRY_TOPIC = f'{NODE}/telemetry'
-PARAMETERS_TOPIC = f'{NODE}/parameters'
+TELEMETRY_TOPIC = own_topic(NODE, topics.TELEMETRY_TOPIC)
+PARAMETERS_TOPIC = own_topic(NODE, topics.PARAMETERS_TOPIC)
 SCRIPT_TOPIC = '/studio_script/sit_controller'
 SCRIPT_FIELDS = ('e_norm', 'eps_bound', 'zeta_norm', 'omega', 'u_over_tau_max', 'q_in_limits', 'dq_over_dq_max')
 N = telemetry.N

@@ -26,8 +26,7 @@ from pathlib import Path
 import numpy as np
 
 from sit_controller.bag.reader import BagError, BagReader, message_class
-
-CLOCK_TOPIC = '/clock'
+from sit_controller.contract.topics import CLOCK_TOPIC
 
 
 # ---------------------------------------------------------------------------------------- online

@@ -33,17 +33,15 @@ from rclpy.node import Node
 from sensor_msgs.msg import JointState
 from std_msgs.msg import Float64MultiArray
 
-from sim_bridge.bridge_node import QOS as BRIDGE_QOS
 from sim_bridge.loop_stats import LoopStatistics, wait_for_tick, write_results_json
 from sit_controller import processes
+from sit_controller.contract.topics import COMMAND_TOPIC, STATE_TOPIC
 from sit_controller.models import HOME_Q, JOINT_NAMES
 from sit_controller.ros import node_main
-from sit_controller.ros.controller_node import COMMAND_QOS, STATE_QOS
 from sit_controller.ros.loop import cdr, rt
+from sit_controller.ros.qos import COMMAND_QOS, ROBOT_QOS, STATE_QOS
 from sit_controller.stats import percentile_summary
 
-STATE_TOPIC = '/franka/joint_states'
-COMMAND_TOPIC = '/effort_controller/commands'
 DT_NS = 1_000_000
 PEER_WAIT_S = 60.0
 
@@ -58,8 +56,8 @@ class FloorPing(Node):
         self.results_path = self.declare_parameter('results_path', '').value
         self.state = cdr.JointStateEncoder(JOINT_NAMES)
         self.state.position[:] = HOME_Q
-        self.state_pub = self.create_publisher(JointState, STATE_TOPIC, BRIDGE_QOS)
-        self.command_sub = self.create_subscription(Float64MultiArray, COMMAND_TOPIC, lambda msg: None, BRIDGE_QOS,
+        self.state_pub = self.create_publisher(JointState, STATE_TOPIC, ROBOT_QOS)
+        self.command_sub = self.create_subscription(Float64MultiArray, COMMAND_TOPIC, lambda msg: None, ROBOT_QOS,
                                                     raw=True, callback_group=rt.DedicatedGroup())
         self.waiter = rt.RawSubscriptionWaiter(self.command_sub, self.context)
         self.stats = LoopStatistics()

@@ -12,6 +12,7 @@ from rclpy.serialization import serialize_message
 from sensor_msgs.msg import JointState
 
 from sit_controller.bag.controller_log import ControllerLog
+from sit_controller.contract.topics import COMMAND_TOPIC, STATE_TOPIC
 from sit_controller.ros.loop import cdr, telemetry
 
 
@@ -28,8 +29,8 @@ def measure_logging_overhead(n_ticks: int = 5000, period_s: float = 0.001) -> di
     stock_s = np.empty(n_ticks)
     with tempfile.TemporaryDirectory() as tmp:
         log, stock_log = (ControllerLog(f'{tmp}/{name}', node_name='sit_controller',
-                                        fully_qualified_name='/sit_controller', state_topic='/franka/joint_states',
-                                        command_topic='/effort_controller/commands', qos={}, clock_ns=time.time_ns)
+                                        fully_qualified_name='/sit_controller', state_topic=STATE_TOPIC,
+                                        command_topic=COMMAND_TOPIC, qos={}, clock_ns=time.time_ns)
                           for name in ('overhead', 'overhead_stock'))
         next_tick = time.perf_counter()
         for k in range(n_ticks):

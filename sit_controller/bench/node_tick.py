@@ -39,15 +39,14 @@ from rclpy.node import Node
 from sensor_msgs.msg import JointState
 from std_msgs.msg import Float64MultiArray
 
-from sim_bridge.bridge_node import QOS as BRIDGE_QOS
 from sit_controller import processes
+from sit_controller.contract.topics import COMMAND_TOPIC, STATE_TOPIC
 from sit_controller.models import JOINT_NAMES
 from sit_controller.paths import config_dir
 from sit_controller.ros.loop import cdr, rt
+from sit_controller.ros.qos import ROBOT_QOS
 from sit_controller.stats import percentile_summary
 
-STATE_TOPIC = '/franka/joint_states'
-COMMAND_TOPIC = '/effort_controller/commands'
 MATCH_WAIT_S = 30.0
 WAIT_NS = 1_000_000_000
 
@@ -103,8 +102,8 @@ class Peer(Node):
         super().__init__('sit_node_tick_peer', context=context)
         self.plant = build_plant(load_scenario(config_dir() / 'experiments' / 'joint_space.yaml'))
         self.state = cdr.JointStateEncoder(JOINT_NAMES)
-        self.state_pub = self.create_publisher(JointState, STATE_TOPIC, BRIDGE_QOS)
-        self.command_sub = self.create_subscription(Float64MultiArray, COMMAND_TOPIC, lambda msg: None, BRIDGE_QOS,
+        self.state_pub = self.create_publisher(JointState, STATE_TOPIC, ROBOT_QOS)
+        self.command_sub = self.create_subscription(Float64MultiArray, COMMAND_TOPIC, lambda msg: None, ROBOT_QOS,
                                                     raw=True, callback_group=rt.DedicatedGroup())
         self.commands = rt.RawSubscriptionWaiter(self.command_sub, context)
 

@@ -35,21 +35,21 @@ from __future__ import annotations
 import sys
 import time
 
-from diagnostic_msgs.msg import DiagnosticArray, DiagnosticStatus, KeyValue
+from diagnostic_msgs.msg import DiagnosticArray
 from rclpy.clock import Clock, ClockType
 from rclpy.node import Node
-from rclpy.qos import QoSProfile, ReliabilityPolicy
 from std_msgs.msg import Float64MultiArray
 
-from sit_controller.ros import node_main
+from sit_controller.contract.topics import DIAGNOSTICS_TOPIC
+from sit_controller.ros import diagnostics, node_main
 from sit_controller.ros.loop import cdr, rt
 from sit_controller.ros.parameters import declaration, live
 from sit_controller.ros.parameters.tables import GUARD_PARAMETERS
+from sit_controller.ros.qos import COMMAND_QOS
 from sit_controller.ros.robot_stop.forwarder_switch import ForwarderSwitch
 from sit_controller.ros.robot_stop.guard import GuardRules
 
 NODE_NAME = 'command_guard'
-QOS = QoSProfile(depth=10, reliability=ReliabilityPolicy.RELIABLE)   # the forwarder's SystemDefaults
 IDLE_WAIT_NS = 50_000_000          # wait while nothing non-zero is held (stop and diagnostics stay prompt)
 
 
@@ -68,14 +68,14 @@ class CommandGuard(Node):
         self.timeout_ns = round(p['command_timeout_s'] * 1e9)
         self.switch = ForwarderSwitch(self, p['controller_manager'], p['controller_name'], p['switch_timeout_s'])
         self._zero = cdr.Float64ArrayEncoder(p['joint_count']).to_bytes()
-        self.publisher = self.create_publisher(Float64MultiArray, self.topic, QOS)
-        self.subscription = self.create_subscription(Float64MultiArray, self.topic, lambda msg: None, QOS, raw=True,
-                                                     callback_group=rt.DedicatedGroup())
+        self.publisher = self.create_publisher(Float64MultiArray, self.topic, COMMAND_QOS)
+        self.subscription = self.create_subscription(Float64MultiArray, self.topic, lambda msg: None, COMMAND_QOS,
+                                                     raw=True, callback_group=rt.DedicatedGroup())
         self._waiter = rt.RawSubscriptionWaiter(self.subscription, self.context)
         self.rules = GuardRules(self.timeout_ns, p['joint_count'], self.topic, self.switch, self.get_logger(),
                                 lambda: self.publisher.publish(self._zero), self._waiter.wake)
         self.stop_requested = False
-        self.diagnostics_pub = self.create_publisher(DiagnosticArray, '/diagnostics', 10)
+        self.diagnostics_pub = self.create_publisher(DiagnosticArray, DIAGNOSTICS_TOPIC, 10)
         self.create_timer(p['diagnostics_period_s'], self._publish_diagnostics,
                           clock=Clock(clock_type=ClockType.STEADY_TIME))
         self.get_logger().info(f"watching '{self.topic}': after {p['command_timeout_s'] * 1e3:.1f} ms without a "
@@ -83,12 +83,8 @@ class CommandGuard(Node):
                                f"'{self.switch.service}' (zero where it does not answer)")
 
     def on_command(self, raw: bytes, now_ns: int) -> None:
-        """One serialized message on the topic, decoded and handed to the rules."""
-        try:
-            values = cdr.float64_array_data(raw)
-        except cdr.CdrError:
-            values = None
-        self.rules.command(values, now_ns)
+        """One serialized message on the topic, decoded (None: unreadable) and handed to the rules."""
+        self.rules.command(cdr.float64_array_or_none(raw), now_ns)
 
     def check(self, now_ns: int) -> None:
         """The rules' check at now_ns: the robot's stop past the deadline, zeros where no manager answers."""
@@ -122,13 +118,8 @@ class CommandGuard(Node):
         level, message, values = self.rules.status(
             time.monotonic_ns(), forwarders=max(self.publisher.get_subscription_count() - 1, 0),
             publishers=self.subscription.get_publisher_count(), manager_ready=self.switch.ready())
-        status = DiagnosticStatus(name=f'{self.get_name()}: command watchdog', hardware_id=self.topic,
-                                  level=DiagnosticStatus.OK if level == 'OK' else DiagnosticStatus.WARN,
-                                  message=message)
-        status.values = [KeyValue(key=k, value=str(v)) for k, v in values.items()]
-        array = DiagnosticArray(status=[status])
-        array.header.stamp = self.get_clock().now().to_msg()
-        self.diagnostics_pub.publish(array)
+        status = diagnostics.status(f'{self.get_name()}: command watchdog', self.topic, level, message, values)
+        self.diagnostics_pub.publish(diagnostics.array(status, self.get_clock().now().to_msg()))
 
 
 def main(args: list[str] | None = None) -> int:

@@ -35,9 +35,9 @@ from rclpy.clock import Clock, ClockType
 from rclpy.duration import Duration
 from rclpy.executors import SingleThreadedExecutor
 from rclpy.node import Node
-from rclpy.qos import QoSProfile, ReliabilityPolicy
 from std_srvs.srv import Trigger
 
+from sit_controller.contract.topics import DIAGNOSTICS_TOPIC
 from sit_controller.core.config import ControllerConfig
 from sit_controller.core.law import SitController
 from sit_controller.core.param_spec import ConfigError
@@ -55,14 +55,10 @@ from sit_controller.ros.loop.transport import TRANSPORTS
 from sit_controller.ros.node_bag import NodeBag
 from sit_controller.ros.parameters import declaration, live
 from sit_controller.ros.parameters.tables import CONTROLLER_NODE_PARAMETERS
-from sit_controller.ros.parameters.topic import PARAMETERS_QOS, ParametersTopic
+from sit_controller.ros.parameters.topic import ParametersTopic
+from sit_controller.ros.qos import CONTROLLER_QOS
 from sit_controller.ros.robot_stop.controller_stop import RobotStop
 
-COMMAND_QOS = QoSProfile(depth=10, reliability=ReliabilityPolicy.RELIABLE)   # SystemDefaults-compatible
-STATE_QOS = QoSProfile(depth=1, reliability=ReliabilityPolicy.RELIABLE)    # keep last 1: no stale queue
-TELEMETRY_QOS = QoSProfile(depth=100, reliability=ReliabilityPolicy.RELIABLE)
-QOS = {'state': STATE_QOS, 'command': COMMAND_QOS, 'telemetry': TELEMETRY_QOS,
-       'parameters': PARAMETERS_QOS}
 COMMANDERS_CHECK_PERIOD_S = 0.5    # steady clock; a graph query, not per tick
 
 
@@ -91,15 +87,15 @@ class ControllerNode(Node):
         self.supervisor = Supervisor(wiring['state_timeout_s'], self.get_logger(), self.counts,
                                      step_on_state=wiring['loop_mode'] == 'on_state')
         self.transport = TRANSPORTS[wiring['executor']](self, wiring['state_topic'], wiring['command_topic'],
-                                                        len(config.joint_names), QOS)
+                                                        len(config.joint_names), CONTROLLER_QOS)
         self.transport.expect_states(config.control_period_s, wiring['spin_before_state_us'])
         self.good_path = self.transport.good_path(self.state_input, self.controller)   # None: two steps always
-        self.diagnostics_pub = self.create_publisher(DiagnosticArray, '/diagnostics', 10)
+        self.diagnostics_pub = self.create_publisher(DiagnosticArray, DIAGNOSTICS_TOPIC, 10)
         self._rate, self._results_path = diagnostics.LoopRate(time.monotonic()), wiring['results_path']
         self.stop_requested = False
         self.parameters_topic = ParametersTopic(self, NODE_NAME)
         self.node_bag = NodeBag(wiring, node_name=NODE_NAME, fully_qualified_name=self.get_fully_qualified_name(),
-                                qos=QOS, clock_ns=self._now_ns,
+                                qos=CONTROLLER_QOS, clock_ns=self._now_ns,
                                 parameters=self.parameters_topic.publish(config.parameters),
                                 logger=self.get_logger(), counts=self.counts,
                                 sim_time=self.get_parameter('use_sim_time').value)

@@ -1,4 +1,6 @@
-"""The controller node's /diagnostics status: one DiagnosticStatus 'sit_controller: control loop'.
+"""/diagnostics of every node: `status()` builds a DiagnosticStatus from a Level (the one vocabulary,
+sit_controller.contract.health), a message and key-values, `array()` the message of one; and the controller
+node's own status, one DiagnosticStatus 'sit_controller: control loop'.
 
 Level and message: the supervisor's life cycle first (fault latched, stale: ERROR; not armed:
 WARN), then a barrier breach (WARN), then a logging failure (WARN), else OK 'armed'. Values: the
@@ -7,12 +9,24 @@ node's counters, the bag's state.
 """
 from __future__ import annotations
 
+from collections.abc import Mapping
+from typing import Any
+
 import numpy as np
 from diagnostic_msgs.msg import DiagnosticArray, DiagnosticStatus, KeyValue
 
+from sit_controller.contract.health import Level
 from sit_controller.ros.decisions.state_verdicts import COUNTERS as STATE_COUNTERS
 
-LEVELS = {'OK': DiagnosticStatus.OK, 'WARN': DiagnosticStatus.WARN, 'ERROR': DiagnosticStatus.ERROR}
+LEVELS = {Level.OK: DiagnosticStatus.OK, Level.WARN: DiagnosticStatus.WARN, Level.ERROR: DiagnosticStatus.ERROR}
+"""DiagnosticStatus's level byte of each Level."""
+
+
+def status(name: str, hardware_id: str, level: Level, message: str, values: Mapping[str, Any]) -> DiagnosticStatus:
+    """One DiagnosticStatus: the level's byte, the message, each value as KeyValue(key, str(value)) in order."""
+    built = DiagnosticStatus(name=name, hardware_id=hardware_id, level=LEVELS[level], message=message)
+    built.values = [KeyValue(key=k, value=str(v)) for k, v in values.items()]
+    return built
 
 
 class LoopRate:
@@ -55,18 +69,15 @@ def controller_status(name: str, controller, state_input, supervisor, counts, *,
     for key in STATE_COUNTERS:                 # every state-judgement counter, 0 if it never fired
         values.setdefault(key, counts[key])
     level, message = supervisor.status()
-    if level == 'OK' and c.in_breach:
-        level, message = 'WARN', 'barrier breach: |zeta| at the margin floor'
-    if level == 'OK' and log_error:
-        level, message = 'WARN', f'armed; logging failed: {log_error}'
-    status = DiagnosticStatus(name=f'{name}: control loop', hardware_id='sit_controller', level=LEVELS[level],
-                              message=message)
-    status.values = [KeyValue(key=k, value=str(v)) for k, v in values.items()]
-    return status
+    if level is Level.OK and c.in_breach:
+        level, message = Level.WARN, 'barrier breach: |zeta| at the margin floor'
+    if level is Level.OK and log_error:
+        level, message = Level.WARN, f'armed; logging failed: {log_error}'
+    return status(f'{name}: control loop', 'sit_controller', level, message, values)
 
 
-def array(status: DiagnosticStatus, stamp) -> DiagnosticArray:
+def array(one: DiagnosticStatus, stamp) -> DiagnosticArray:
     """A DiagnosticArray of one status, stamped `stamp`."""
-    message = DiagnosticArray(status=[status])
+    message = DiagnosticArray(status=[one])
     message.header.stamp = stamp
     return message

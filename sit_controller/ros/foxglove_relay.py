@@ -34,22 +34,22 @@ import rclpy
 from diagnostic_msgs.msg import DiagnosticArray
 from rclpy.executors import ExternalShutdownException, SingleThreadedExecutor
 from rclpy.node import Node
-from rclpy.qos import DurabilityPolicy, QoSProfile, ReliabilityPolicy
 from rclpy.utilities import remove_ros_args
 from sensor_msgs.msg import JointState
 from std_msgs.msg import Float64MultiArray, String
 
 from sit_controller.bag.msgdefs import full_message_definition
+from sit_controller.contract.topics import DIAGNOSTICS_TOPIC
 from sit_controller.ros.loop import rt
 from sit_controller.ros.parameters.tables import CONTROLLER_NODE_PARAMETERS
+from sit_controller.ros.qos import CAPPED_QOS, PARAMETERS_QOS, ROBOT_QOS
 
 NODE_NAME = 'foxglove_relay'
 DEFAULT_PORT = 8765
 DEFAULT_CAP_HZ = 100.0        # on the 1 kHz topics (state, command, telemetry)
 _WIRING = {spec.name: spec.default for spec in CONTROLLER_NODE_PARAMETERS}
-CAPPED_QOS = QoSProfile(depth=1, reliability=ReliabilityPolicy.BEST_EFFORT)
-EVERY_QOS = QoSProfile(depth=10, reliability=ReliabilityPolicy.RELIABLE)
-LATCHED_QOS = QoSProfile(depth=1, reliability=ReliabilityPolicy.RELIABLE, durability=DurabilityPolicy.TRANSIENT_LOCAL)
+EVERY_QOS = ROBOT_QOS            # every message: reliable, keep last 10
+LATCHED_QOS = PARAMETERS_QOS     # the latched parameter document: transient local
 
 
 @dataclasses.dataclass(frozen=True)
@@ -75,7 +75,7 @@ def role_topics(state_topic: str, command_topic: str, controller: str) -> dict[s
     """role -> topic, the controller's own topics under its fully qualified name."""
     base = controller.rstrip('/')
     return {'state': state_topic, 'command': command_topic, 'telemetry': f'{base}/telemetry',
-            'diagnostics': '/diagnostics', 'parameters': f'{base}/parameters'}
+            'diagnostics': DIAGNOSTICS_TOPIC, 'parameters': f'{base}/parameters'}
 
 
 def parse_rate_caps(items: list[str], topics: dict[str, str]) -> dict[str, float]:

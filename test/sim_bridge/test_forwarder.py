@@ -9,11 +9,11 @@ from sim_bridge.forwarder import (
     CommandVerdict,
     ControllerState,
     Forwarder,
-    Health,
     RobotError,
     RobotMode,
     TickVerdict,
 )
+from sit_controller.contract.health import Level
 from sit_controller.models import HOME_Q, JOINT_NAMES
 
 N = len(JOINT_NAMES)
@@ -176,7 +176,7 @@ def test_velocity_reflex_stops_the_robot_with_its_own_error_until_recovery():
     assert forwarder.current_error is RobotError.JOINT_VELOCITY_VIOLATION
     assert np.array_equal(forwarder.tick(Q0).torque_nm, np.zeros(N))
     assert forwarder.command(effort(4.0)) is CommandVerdict.REJECTED_WHILE_STOPPED
-    assert forwarder.health(None) == (Health.ERROR, 'joint_velocity_violation')
+    assert forwarder.health(None) == (Level.ERROR, 'joint_velocity_violation')
     status = forwarder.status()
     assert status['current_error'] == 'joint_velocity_violation' and not status['comms_violation']
     assert (forwarder.counts['velocity_violations'], forwarder.counts['comms_violations']) == (1, 0)
@@ -260,14 +260,14 @@ def test_drift_keeps_its_reference_across_zero_commands():
 def test_health_is_error_in_a_reflex():
     forwarder = commanded(2.0, comms_loss_ticks=LOSS_TICKS)
     miss(forwarder, LOSS_TICKS + 1)
-    assert forwarder.health(None) == (Health.ERROR, 'communication_constraints_violation')
+    assert forwarder.health(None) == (Level.ERROR, 'communication_constraints_violation')
 
 
 def test_health_warns_from_one_judged_miss():
     forwarder = commanded(2.0)
     forwarder.tick(Q0)
     miss(forwarder, 1)
-    assert forwarder.health(3)[0] is Health.WARN
+    assert forwarder.health(3)[0] is Level.WARN
 
 
 def test_health_errors_once_the_judged_misses_reach_the_threshold():
@@ -275,19 +275,19 @@ def test_health_errors_once_the_judged_misses_reach_the_threshold():
     forwarder.tick(Q0)
     miss(forwarder, 3)
     level, message = forwarder.health(3)
-    assert level is Health.ERROR and 'no command for the last 3' in message
+    assert level is Level.ERROR and 'no command for the last 3' in message
 
 
 def test_health_ignores_misses_when_they_are_not_judged():
     forwarder = commanded(2.0)
     miss(forwarder, 100)
-    assert forwarder.health(None) == (Health.OK, 'running')
+    assert forwarder.health(None) == (Level.OK, 'running')
 
 
 def test_health_warns_once_a_command_was_rejected():
     forwarder = commanded(2.0)
     forwarder.command(np.ones(2))
-    assert forwarder.health(None)[0] is Health.WARN
+    assert forwarder.health(None)[0] is Level.WARN
 
 
 def test_status_reports_every_counter_under_its_key():

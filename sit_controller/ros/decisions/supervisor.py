@@ -68,6 +68,7 @@ import enum
 from collections import Counter
 from collections.abc import Callable
 
+from sit_controller.contract.health import Level
 from sit_controller.ros.decisions.state_verdicts import Action
 
 
@@ -132,19 +133,19 @@ class Supervisor:
         """Age of the last fresh state on the node clock (inf before the first one)."""
         return float('inf') if self.rx_ns is None else (now_ns - self.rx_ns) * 1e-9
 
-    def status(self) -> tuple[str, str]:
-        """(level 'OK' | 'WARN' | 'ERROR', message) of the life cycle for /diagnostics."""
+    def status(self) -> tuple[Level, str]:
+        """(level, message) of the life cycle for /diagnostics."""
         if self.mode == Mode.FAULTED:
             first, detail = next(iter(self.faults.items()))
             more = f' (+ {", ".join(list(self.faults)[1:])})' if len(self.faults) > 1 else ''
-            return 'ERROR', f'safety fault {first}{more}: zero torque until ~/rearm ({detail})'
+            return Level.ERROR, f'safety fault {first}{more}: zero torque until ~/rearm ({detail})'
         if self.commanders:
-            return 'ERROR', f'another publisher on the command topic ({self.commanders}): zero torque, not arming'
+            return Level.ERROR, f'another publisher on the command topic ({self.commanders}): zero torque, not arming'
         if self.mode == Mode.STALE:
-            return 'ERROR', 'state stale: zero torque, disarmed'
+            return Level.ERROR, 'state stale: zero torque, disarmed'
         if self.mode == Mode.WAITING:
-            return 'WARN', 'not armed: zero torque (waiting for a valid state)'
-        return 'OK', 'armed'
+            return Level.WARN, 'not armed: zero torque (waiting for a valid state)'
+        return Level.OK, 'armed'
 
     # ------------------------------------------------------------------ events
     def state(self, action: Action, reason: str | None, detail: str, rx_ns: int) -> tuple[Operation, ...]:

@@ -222,6 +222,15 @@ def float64_array_data(raw: bytes) -> np.ndarray:
     return np.frombuffer(raw, np.float64, count, data)
 
 
+def float64_array_or_none(raw: bytes) -> np.ndarray | None:
+    """float64_array_data(raw), or None where the bytes are not a readable Float64MultiArray (a command the
+    forwarder cannot read: the bridge and the guard judge it as the wrong size)."""
+    try:
+        return float64_array_data(raw)
+    except CdrError:
+        return None
+
+
 class JointStateEncoder:
     """A serialized sensor_msgs/JointState with fixed names (empty frame_id), written in place.
 

@@ -31,6 +31,7 @@ from rclpy.serialization import deserialize_message
 from sensor_msgs.msg import JointState
 from std_msgs.msg import Float64MultiArray, MultiArrayDimension
 
+from sit_controller.contract.topics import TELEMETRY_TOPIC
 from sit_controller.ros.decisions.state_input import stamp_s
 from sit_controller.ros.decisions.state_verdicts import StateVerdict
 from sit_controller.ros.loop import cdr, rt, telemetry
@@ -56,7 +57,7 @@ class Transport:
         self._command_published_ns = 0    # perf_counter_ns just after the last command publish
         self.tuning: dict = {}
         self.command_pub = node.create_publisher(Float64MultiArray, command_topic, qos['command'])
-        self.telemetry_pub = node.create_publisher(Float64MultiArray, '~/telemetry', qos['telemetry'])
+        self.telemetry_pub = node.create_publisher(Float64MultiArray, TELEMETRY_TOPIC, qos['telemetry'])
         self._state_topic, self._state_qos, self._n = state_topic, qos['state'], n_joints
         self._on_state: Callable = lambda message: None
         self._check_timeout: Callable = lambda: None

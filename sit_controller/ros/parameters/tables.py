@@ -3,6 +3,7 @@ command guard's. ParamSpecs like the law's (sit_controller.core.parameters.PARAM
 declares and reads them."""
 from __future__ import annotations
 
+from sit_controller.contract.topics import COMMAND_TOPIC, STATE_TOPIC
 from sit_controller.core.param_spec import ParamSpec
 from sit_controller.models import JOINT_NAMES
 
@@ -24,10 +25,10 @@ ROBOT_STOP_PARAMETERS: tuple[ParamSpec, ...] = (
 
 # --- controller node: ROS wiring, not control law
 CONTROLLER_NODE_PARAMETERS: tuple[ParamSpec, ...] = (
-    ParamSpec('state_topic', 'string', '/franka/joint_states',
+    ParamSpec('state_topic', 'string', STATE_TOPIC,
               'sensor_msgs/JointState input (the robot\'s 1 kHz joint_state_broadcaster topic)',
               read_only_reason=_WIRING),
-    ParamSpec('command_topic', 'string', '/effort_controller/commands',
+    ParamSpec('command_topic', 'string', COMMAND_TOPIC,
               'std_msgs/Float64MultiArray effort output (Nm), in joint_names order (ros2_control forwarder)',
               read_only_reason=_WIRING),
     ParamSpec('arm_prefix', 'string', '',
@@ -65,7 +66,7 @@ CONTROLLER_NODE_PARAMETERS: tuple[ParamSpec, ...] = (
 
 # --- command guard node: zero on the forwarder's topic when the controller's commands stop
 GUARD_PARAMETERS: tuple[ParamSpec, ...] = (
-    ParamSpec('command_topic', 'string', '/effort_controller/commands',
+    ParamSpec('command_topic', 'string', COMMAND_TOPIC,
               "the forwarder's std_msgs/Float64MultiArray effort topic (the controller's command_topic)",
               read_only_reason=_WIRING),
     ParamSpec('command_timeout_s', 'double', 0.01,

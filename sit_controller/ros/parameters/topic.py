@@ -12,13 +12,11 @@ from __future__ import annotations
 from collections.abc import Mapping
 from typing import Any
 
-from rclpy.qos import DurabilityPolicy, QoSProfile, ReliabilityPolicy
 from std_msgs.msg import String
 
 from sit_controller.bag.controller_log import parameters_message
-
-PARAMETERS_QOS = QoSProfile(depth=1, reliability=ReliabilityPolicy.RELIABLE,
-                            durability=DurabilityPolicy.TRANSIENT_LOCAL)
+from sit_controller.contract.topics import PARAMETERS_TOPIC
+from sit_controller.ros.qos import PARAMETERS_QOS
 
 
 class ParametersTopic:
@@ -26,7 +24,7 @@ class ParametersTopic:
 
     def __init__(self, node, node_name: str):
         self._node_name = node_name
-        self.publisher = node.create_publisher(String, '~/parameters', PARAMETERS_QOS)
+        self.publisher = node.create_publisher(String, PARAMETERS_TOPIC, PARAMETERS_QOS)
 
     def publish(self, flat: Mapping[str, Any]) -> bytes:
         """Publish the parameter document of `flat` (the bag's format); returns the serialized message."""

@@ -2,8 +2,9 @@
 guard then does; ros.command_guard wires them to the topic, the controller manager and /diagnostics.
 
 Rules (times in ns of one monotonic clock, `command_timeout_s` = timeout_ns):
-- `command(values, now_ns)`: one message on the command topic, judged as the forwarder judges it (finite,
-  joint_count values; anything else it drops, holding the previous command: counted `ignored`). A
+- `command(values, now_ns)`: one message on the command topic, judged as the forwarder judges it
+  (sit_controller.contract.effort_command: joint_count finite values; anything else it drops, holding the
+  previous command: counted `ignored`). A
   non-zero command sets the deadline now + timeout_ns and ends any zero repeats; a zero ends the watch
   (deadline None: a held zero is not the torque of a dead controller), except while zeros are still due
   (the guard's own zero, echoed back to it, does not end its repeats).
@@ -24,6 +25,9 @@ from collections import Counter
 
 import numpy as np
 
+from sit_controller.contract.effort_command import command_fault
+from sit_controller.contract.health import Level
+
 ZERO_REPEATS = 10                  # zeros per loss of commands, command_timeout_s apart (idempotent: zero is held)
 COUNTERS = ('commands', 'zero_commands_seen', 'ignored', 'controller_stops', 'zeros_commanded')
 """The guard's counters, each under its diagnostic key."""
@@ -43,7 +47,7 @@ class GuardRules:
 
     def command(self, values: np.ndarray | None, now_ns: int) -> None:
         """One message on the topic (None: unreadable), judged as the forwarder judges it."""
-        if values is None or values.size != self.joint_count or not np.isfinite(values).all():
+        if command_fault(values, self.joint_count) is not None:
             self.counts['ignored'] += 1           # the forwarder drops it and holds the previous command
             return
         if values.any():
@@ -109,8 +113,8 @@ class GuardRules:
         self._logger.error(f'{reason}: zero commanded (the arm floats in the robot\'s gravity compensation; '
                            'a payload it does not know falls)')
 
-    def status(self, now_ns: int, *, forwarders: int, publishers: int, manager_ready: bool) -> tuple[str, str, dict]:
-        """(level 'OK' or 'WARN', message, values) of one diagnostics report: WARN after a stop (until the
+    def status(self, now_ns: int, *, forwarders: int, publishers: int, manager_ready: bool) -> tuple[Level, str, dict]:
+        """(level OK or WARN, message, values) of one diagnostics report: WARN after a stop (until the
         next watch), with no forwarder matched, or with no controller manager; else OK."""
         age_s = (now_ns - self.last_command_ns) * 1e-9 if self.last_command_ns else float('inf')
         values = {'watching': self.deadline_ns is not None, 'command_age_s': age_s,
@@ -120,11 +124,11 @@ class GuardRules:
                   **{key: self.counts[key] for key in COUNTERS}}
         stops, zeros = self.counts['controller_stops'], self.counts['zeros_commanded']
         if (stops or zeros) and self.deadline_ns is None:
-            return 'WARN', (f"commands stopped {stops + zeros} time(s): robot stopped {stops} time(s) "
+            return Level.WARN, (f"commands stopped {stops + zeros} time(s): robot stopped {stops} time(s) "
                             f"('{self.switch.controller_name}' deactivated), zero commanded {zeros} time(s)"), values
         if not forwarders:
-            return 'WARN', f"no subscriber of '{self.topic}' matched: a zero would reach no forwarder", values
+            return Level.WARN, f"no subscriber of '{self.topic}' matched: a zero would reach no forwarder", values
         if not manager_ready:
-            return 'WARN', (f"no controller manager answers at '{self.switch.service}': the stop would be a zero "
+            return Level.WARN, (f"no controller manager answers at '{self.switch.service}': the stop would be a zero "
                             'command (the arm floats; a payload the robot does not know falls)'), values
-        return 'OK', 'watching' if self.deadline_ns else 'no non-zero command held', values
+        return Level.OK, 'watching' if self.deadline_ns else 'no non-zero command held', values
