@@ -31,6 +31,7 @@ from sim_bridge.model import (
     build_model,
     place_load_below_flange,
 )
+from sim_bridge.robot_hold import RobotHold
 from sit_controller.core.joint_vectors import all_finite
 from sit_controller.core.saturation import InputLimiter
 from sit_controller.models import DTAU_MAX_NM_S, FLANGE_SITE_NAME, HOME_Q, JOINT_NAMES, TAU_MAX_NM
@@ -40,13 +41,6 @@ COMMAND_DELAY_TICKS_RANGE = range(4)      # 0 (the command acts on the tick it a
 # offline experiments (docs/comparison.md). The bridge, as the robot's stack, defaults to the robot's 0
 # (sim_bridge.params: its motor-friction compensation leaves an unknown residual; 0 is never kinder).
 MODEL_FRICTION_RESIDUAL_FRACTION = 1.0
-# The robot's own stop (franka_hardware stopRobot, libfranka Robot::stop; docs/safety.md): its joint
-# controllers hold the posture. Modelled as a joint-space PD around the stop posture, stiffness that of
-# libfranka's examples' setJointImpedance, damped critically on the inertia at the stop posture.
-HOLD_STIFFNESS_NM_RAD = (3000.0, 3000.0, 3000.0, 2500.0, 2500.0, 2000.0, 2000.0)
-HOLD_DAMPING_RATIO = 1.0
-# a joint faster than this at the stop is braked (the damping alone) until it is slower, then held there
-HOLD_REST_RAD_S = 0.05
 
 
 @dataclass(frozen=True)
@@ -118,11 +112,7 @@ class Fr3Plant:
         self._q_obs_rad, self._dq_obs_rad_s = self._state_obs
         self._noise = np.zeros((2, n))
         self._tau_obs_nm = np.zeros(n)
-        self._hold_q_rad = None              # the stop posture while the robot holds the arm (set_holding)
-        self._hold_stiffness_nm_rad = np.array(HOLD_STIFFNESS_NM_RAD)
-        self._hold_damping_nms_rad = np.zeros(n)
-        self._hold_nm = np.zeros(n)
-        self._hold_braking = np.zeros(n, bool)   # joints still braking towards rest (set_holding)
+        self._hold = RobotHold(n)            # the robot's own stop while it holds the arm (set_holding)
         self.reset(HOME_Q)
 
     def _set_up_loads(self, payload_mass_kg, payload_attach_time_s, wrench_pulses):
@@ -155,7 +145,7 @@ class Fr3Plant:
             place_load_below_flange(self.model, self.data)
         self._set_payload(self._payload_mass_kg if self._payload_attach_tick <= 0 else 0.0)
         self._tick = 0
-        self._hold_q_rad = None
+        self._hold.release()
         self._limiter.reset()
         self._delay_line.fill(0.0)
         self.clipped_ticks = 0
@@ -175,8 +165,8 @@ class Fr3Plant:
             raise ValueError(f"expected {len(JOINT_NAMES)} torques, got shape {command.shape}")
         if not all_finite(command):
             raise ValueError(f"non-finite torque command {command.tolist()}")
-        if self._hold_q_rad is not None:             # stopped: the robot's hold replaces the command
-            applied_nm = self._hold_torque_nm()
+        if self._hold.active:                        # stopped: the robot's hold replaces the command
+            applied_nm = self._hold.torque(self._qpos, self._qvel, self._limiter.tau_max_nm, self._applied_nm)
             self._delay_line.fill(0.0)                # what a stopped robot was sent never acts
         else:
             acting_nm = command
@@ -204,43 +194,23 @@ class Fr3Plant:
     @property
     def holding(self):
         """The robot is stopped and its joint controllers hold the stop posture (set_holding)."""
-        return self._hold_q_rad is not None
+        return self._hold.active
 
     def set_holding(self, holding):
         """The robot's stop (True) or the start of torque control (False); no-op if already so.
 
-        Stopped, every step applies tau = clip(K (q_s - q) - D dq, +-tau_max) instead of the command:
-        K = HOLD_STIFFNESS_NM_RAD, D_i = 2 HOLD_DAMPING_RATIO sqrt(K_i M_ii(q_s)), q_s the posture at the
-        stop; a joint faster than HOLD_REST_RAD_S then is braked first (q_s_i follows q_i: the damping
-        alone) and held where it came below that speed, as the robot brakes to a stop without swinging
-        back. Released, torque control starts from zero: the next command is rate-limited against 0.
+        Stopped, every step applies the robot's hold (sim_bridge.robot_hold: a PD around the posture at the
+        stop, tau = clip(K (q_s - q) - D dq, +-tau_max)) instead of the command, written as the applied
+        torque (the limiter's last u). Released, torque control starts from zero: the next command is
+        rate-limited against 0.
         """
         if holding == self.holding:
             return
         if not holding:
-            self._hold_q_rad = None
+            self._hold.release()
             self._limiter.reset()
             return
-        dofs = arm_slices(self.model)[1]
-        mass_matrix = np.zeros((self.model.nv, self.model.nv))
-        mujoco.mj_fullM(self.model, self.data, mass_matrix)
-        self._hold_damping_nms_rad[:] = 2.0 * HOLD_DAMPING_RATIO * np.sqrt(
-            self._hold_stiffness_nm_rad * mass_matrix.diagonal()[dofs])
-        self._hold_q_rad = self._qpos.copy()
-        np.greater(np.abs(self._qvel), HOLD_REST_RAD_S, out=self._hold_braking)
-
-    def _hold_torque_nm(self):
-        """The holding torque of this tick, written as the applied torque (the limiter's last u)."""
-        hold, applied, braking = self._hold_nm, self._applied_nm, self._hold_braking
-        if braking.any():          # a joint below HOLD_REST_RAD_S once is held from then on
-            braking &= np.abs(self._qvel) > HOLD_REST_RAD_S
-            np.copyto(self._hold_q_rad, self._qpos, where=braking)
-        np.subtract(self._hold_q_rad, self._qpos, out=hold)
-        hold *= self._hold_stiffness_nm_rad
-        np.multiply(self._hold_damping_nms_rad, self._qvel, out=applied)
-        hold -= applied
-        np.clip(hold, -self._limiter.tau_max_nm, self._limiter.tau_max_nm, out=applied)
-        return applied
+        self._hold.start(self.model, self.data, self._qpos, self._qvel)
 
     def observe(self):
         """(t_s, q_rad, dq_rad_s, tau_measured_nm) of the current state.

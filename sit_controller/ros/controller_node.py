@@ -6,7 +6,7 @@
     pub  ~/telemetry    std_msgs/Float64MultiArray, one per tick (layout: sit_controller.ros.loop.telemetry)
     pub  ~/parameters   std_msgs/String, the law's parameters (params-file YAML), transient local: at
                         start and after each accepted change (ros.parameters.topic; the bag records it)
-    pub  /diagnostics   diagnostic_msgs/DiagnosticArray every diagnostics_period_s (ros.diagnostics)
+    pub  /diagnostics   diagnostic_msgs/DiagnosticArray every diagnostics_period_s (ros.controller_reports)
     srv  ~/rearm        std_srvs/Trigger: clear every latched fault, re-arm from the present state
     cli  <controller_manager>/switch_controller  the robot's stop at a latched fault and at shutdown, its
                                                  start at ~/rearm
@@ -29,22 +29,20 @@ import time
 import traceback
 from collections import Counter
 
-from diagnostic_msgs.msg import DiagnosticArray
-from rcl_interfaces.msg import SetParametersResult
 from rclpy.clock import Clock, ClockType
 from rclpy.duration import Duration
 from rclpy.executors import SingleThreadedExecutor
 from rclpy.node import Node
 from std_srvs.srv import Trigger
 
-from sit_controller.contract.topics import DIAGNOSTICS_TOPIC
 from sit_controller.core.config import ControllerConfig
 from sit_controller.core.law import SitController
 from sit_controller.core.param_spec import ConfigError
 from sit_controller.core.parameters import PARAMETERS
 from sit_controller.core.params_file import CONTROLLER_NODE_NAME as NODE_NAME
-from sit_controller.ros import diagnostics, node_main
+from sit_controller.ros import node_main
 from sit_controller.ros.command_guard import NODE_NAME as GUARD
+from sit_controller.ros.controller_reports import ControllerReports
 from sit_controller.ros.decisions.arming import ArmingTracker
 from sit_controller.ros.decisions.commanders import CommanderWatch
 from sit_controller.ros.decisions.state_input import StateInput
@@ -52,10 +50,8 @@ from sit_controller.ros.decisions.state_verdicts import Action, Reporter
 from sit_controller.ros.decisions.supervisor import Operation, Supervisor
 from sit_controller.ros.loop import cdr
 from sit_controller.ros.loop.transport import TRANSPORTS
-from sit_controller.ros.node_bag import NodeBag
-from sit_controller.ros.parameters import declaration, live
+from sit_controller.ros.parameters import declaration
 from sit_controller.ros.parameters.tables import CONTROLLER_NODE_PARAMETERS
-from sit_controller.ros.parameters.topic import ParametersTopic
 from sit_controller.ros.qos import CONTROLLER_QOS
 from sit_controller.ros.robot_stop.controller_stop import RobotStop
 
@@ -63,25 +59,44 @@ COMMANDERS_CHECK_PERIOD_S = 0.5    # steady clock; a graph query, not per tick
 
 
 class ControllerNode(Node):
-    """The node; `run` runs it to its safe stop, `publish_zero` is the safe output."""
+    """The node, built from named parts: the law, the loop, the reports, the robot's stop; `run` to its safe stop."""
 
     def __init__(self, **node_kwargs):
         super().__init__(NODE_NAME, **node_kwargs)
         self._ros_time_active = self.get_clock().ros_time_is_active   # use_sim_time is read-only: read once
+        config, wiring = self._read_parameters()
+        self._build_law(config, wiring)
+        self._build_loop(config, wiring)
+        self._results_path, self.stop_requested = wiring['results_path'], False
+        self.reports = ControllerReports(self, NODE_NAME, config, wiring, self.counts, self._now_ns)
+        self.bag = self.transport.bag = self.reports.bag
+        self.robot_stop = RobotStop(self, wiring['controller_manager'], wiring['controller_name'],
+                                    wiring['switch_timeout_s'], self.counts,
+                                    lambda: self._carry_out(self.supervisor.started()), self.transport.locked)
+        self._connect(config, wiring)
+
+    def _read_parameters(self):
+        """(config, wiring): the law's set validated as a whole (ConfigError: the node refuses to start)."""
         declaration.declare(self, PARAMETERS)
         declaration.declare(self, CONTROLLER_NODE_PARAMETERS)
         declaration.check_no_unknown_parameters(self)   # a typo in a parameter file is refused, not ignored
-        # validate the full set once: ConfigError -> the node refuses to start
         config = ControllerConfig.from_parameters(declaration.read(self, PARAMETERS))
-        wiring = declaration.read(self, CONTROLLER_NODE_PARAMETERS)
+        return config, declaration.read(self, CONTROLLER_NODE_PARAMETERS)
+
+    def _build_law(self, config, wiring) -> None:
+        """The law (kernels loaded now, not on the first tick), its arming rules and the state judgement
+        whose buffers it steps on."""
         self.controller = SitController(config)
-        self.controller.warm_up()          # the compiled kernels loaded now, not on the first tick
+        self.controller.warm_up()
         self.arming = ArmingTracker(self.controller)   # which arming is a re-arming; what a disarm resets
-        prefixed = tuple(wiring['arm_prefix'] + name for name in config.joint_names)
+        self._joints = tuple(wiring['arm_prefix'] + name for name in config.joint_names)
         lim = config.limits
-        self.state_input = StateInput(prefixed, lim.q_min_rad, lim.q_max_rad, lim.dq_max_rad_s,
+        self.state_input = StateInput(self._joints, lim.q_min_rad, lim.q_max_rad, lim.dq_max_rad_s,
                                       max_gap_s=wiring['state_timeout_s'])   # all state judgement: state_input.py
-        self.controller.bind_state_buffers(self.state_input.q, self.state_input.dq)   # the law steps on them
+        self.controller.bind_state_buffers(self.state_input.q, self.state_input.dq)
+
+    def _build_loop(self, config, wiring) -> None:
+        """The life cycle (supervisor), the transport of states and commands, the compiled usual tick."""
         self._reporter = Reporter(period_s=1.0)                          # one log line per reason per second
         self.counts = Counter()           # invalid_<reason>, not_newer, ticks, zero_commands, ... + the supervisor's
         self.supervisor = Supervisor(wiring['state_timeout_s'], self.get_logger(), self.counts,
@@ -90,26 +105,17 @@ class ControllerNode(Node):
                                                         len(config.joint_names), CONTROLLER_QOS)
         self.transport.expect_states(config.control_period_s, wiring['spin_before_state_us'])
         self.good_path = self.transport.good_path(self.state_input, self.controller)   # None: two steps always
-        self.diagnostics_pub = self.create_publisher(DiagnosticArray, DIAGNOSTICS_TOPIC, 10)
-        self._rate, self._results_path = diagnostics.LoopRate(time.monotonic()), wiring['results_path']
-        self.stop_requested = False
-        self.parameters_topic = ParametersTopic(self, NODE_NAME)
-        self.node_bag = NodeBag(wiring, node_name=NODE_NAME, fully_qualified_name=self.get_fully_qualified_name(),
-                                qos=CONTROLLER_QOS, clock_ns=self._now_ns,
-                                parameters=self.parameters_topic.publish(config.parameters),
-                                logger=self.get_logger(), counts=self.counts,
-                                sim_time=self.get_parameter('use_sim_time').value)
-        self.bag = self.transport.bag = self.node_bag.bag
-        self.robot_stop = RobotStop(self, wiring['controller_manager'], wiring['controller_name'],
-                                    wiring['switch_timeout_s'], self.counts,
-                                    lambda: self._carry_out(self.supervisor.started()), self.transport.locked)
 
+    def _connect(self, config, wiring) -> None:
+        """The callbacks, under the transport's lock: states, the stale check, ~/rearm, live parameters,
+        the timers (ticks in loop_mode timer, diagnostics, other commanders)."""
         locked = self.transport.locked
         self.transport.start(self._on_state,
                              self._guarded(lambda: self._carry_out(self.supervisor.timeout(self._now_ns()))),
                              lambda: self.supervisor.timeout_s / 2.0)
         self.create_service(Trigger, '~/rearm', locked(self._on_rearm))
-        self.add_on_set_parameters_callback(locked(self._on_set_parameters))
+        self.add_on_set_parameters_callback(
+            locked(lambda changes: self.reports.parameters_set(self.controller, changes)))
         if wiring['loop_mode'] == 'timer':
             self.create_timer(config.control_period_s,
                               locked(self._guarded(lambda: self._carry_out(self.supervisor.tick()))))
@@ -119,9 +125,9 @@ class ControllerNode(Node):
         self._commanders = CommanderWatch(self.get_fully_qualified_name(), GUARD)
         self.create_timer(COMMANDERS_CHECK_PERIOD_S, locked(self._guarded(self._check_commanders)), clock=steady)
         topics = [self.resolve_topic_name(wiring[key]) for key in ('state_topic', 'command_topic')]
-        self.get_logger().info(f"armed on the first valid state on '{topics[0]}' (joints {prefixed[0]}..), commanding "
-                               f"'{topics[1]}', loop_mode={wiring['loop_mode']}, executor={wiring['executor']}, "
-                               f"state_timeout_s={wiring['state_timeout_s']}")
+        self.get_logger().info(f"armed on the first valid state on '{topics[0]}' (joints {self._joints[0]}..), "
+                               f"commanding '{topics[1]}', loop_mode={wiring['loop_mode']}, executor="
+                               f"{wiring['executor']}, state_timeout_s={wiring['state_timeout_s']}")
 
     def _now_ns(self) -> int:
         return self.get_clock().now().nanoseconds
@@ -255,26 +261,13 @@ class ControllerNode(Node):
             f're-armed at t = {self.state_input.t_s:.6f} s' if response.success else 'arming refused (see the log)')
         return response
 
-    def _on_set_parameters(self, parameters) -> SetParametersResult:
-        result, core, node = live.apply(self.controller, parameters)
-        if core:
-            document = self.parameters_topic.publish(self.controller.config.parameters)
-            if self.bag:
-                self.bag.parameters(document)
-        if core or node:
-            self.get_logger().info(f'parameters set: {sorted(core) + sorted(node)}')
-        return result
-
     # ---------------------------------------------------------------- diagnostics and the safe stop
     def _publish_diagnostics(self) -> None:
         if self.robot_stop.pending:
             self.robot_stop.answered()         # past its deadline: reported as unanswered
-        status = diagnostics.controller_status(
-            self.get_name(), self.controller, self.state_input, self.supervisor, self.counts,
-            rate_hz=self._rate.rate_hz(self.counts['ticks'], time.monotonic()),
-            age_s=self.supervisor.age_s(self._now_ns()), bag=self.bag, log_error=self.node_bag.error(),
-            state_publishers=self.transport.state_publishers())
-        self.diagnostics_pub.publish(diagnostics.array(status, self.get_clock().now().to_msg()))
+        self.reports.publish_diagnostics(self.controller, self.state_input, self.supervisor, self.counts,
+                                         age_s=self.supervisor.age_s(self._now_ns()),
+                                         state_publishers=self.transport.state_publishers())
 
     def request_stop(self) -> None:
         """Ask the loop to stop (from a signal handler); it then commands zero and returns."""
@@ -295,11 +288,10 @@ class ControllerNode(Node):
         finally:
             executor.remove_node(self)
             self.transport.write_results(self._results_path, self.counts)
-            self.node_bag.close()
+            self.reports.close()
 
 def main(args: list[str] | None = None) -> int:
-    """`python -m sit_controller.ros.controller_node [--ros-args ...]`: run the controller; returns the exit
-    status."""
+    """`python -m sit_controller.ros.controller_node [--ros-args ...]`: run the controller; its exit status."""
     return node_main.run_node(NODE_NAME, ControllerNode, args)
 
 

@@ -212,7 +212,7 @@ def test_the_robots_stop_holds_the_posture_against_an_unknown_payload():
     applying the command: a 3 kg payload the gravity compensation does not know sags the arm by
     about its torque over the hold stiffness, not the fall of a floating arm; released, torque
     control starts from zero (rate-limited from 0)."""
-    from sim_bridge.plant import HOLD_STIFFNESS_NM_RAD
+    from sim_bridge.robot_hold import HOLD_STIFFNESS_NM_RAD
     floating, held = Fr3Plant(payload_mass_kg=3.0), Fr3Plant(payload_mass_kg=3.0)
     held.set_holding(True)
     assert held.holding
@@ -235,7 +235,7 @@ def test_the_robots_stop_holds_the_posture_against_an_unknown_payload():
 def test_the_hold_brakes_a_fast_joint_to_a_stop_without_swinging_back():
     """Joint 7 at 5 rad/s when the robot stops (a velocity reflex): braked at its torque limit to rest,
     then held there; a hold around the stop posture would pull it back at ~3 rad/s."""
-    from sim_bridge.plant import HOLD_REST_RAD_S
+    from sim_bridge.robot_hold import HOLD_REST_RAD_S
     plant = Fr3Plant()
     plant.reset(HOME_Q, np.array([0.0] * 6 + [5.0]))
     plant.set_holding(True)
