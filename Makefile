@@ -26,7 +26,7 @@ demo: $(STAMP)
 	$(BIN)/sit-experiment config/experiments/joint_space_payload.yaml --out $(RESULTS)/joint_space_payload
 	@echo "Results: $(RESULTS)/joint_space/ and $(RESULTS)/joint_space_payload/ (summary.json, *.png)"
 
-# ruff (ruff.toml) on every file, then mypy (mypy.ini) on the core, the supervisor and the state input
+# ruff (ruff.toml) on every file, then mypy (mypy.ini) on the typed layers it lists (the core, ros/decisions/, ...)
 lint: $(STAMP)
 	$(BIN)/ruff check .
 	$(BIN)/python -m mypy

@@ -4,7 +4,7 @@ from pathlib import Path
 from sim_bridge.params import BRIDGE_PARAMETERS
 from sit_controller import parameter_docs
 from sit_controller.core.parameters import PARAMETERS
-from sit_controller.ros.parameters.tables import CONTROLLER_NODE_PARAMETERS
+from sit_controller.ros.parameters.tables import CONTROLLER_NODE_PARAMETERS, GUARD_PARAMETERS
 
 DOCS = Path(__file__).resolve().parents[1] / 'docs' / 'parameters.md'
 
@@ -18,6 +18,12 @@ def test_every_parameter_of_every_table_has_one_row():
     text = parameter_docs.document()
     for spec in PARAMETERS + CONTROLLER_NODE_PARAMETERS + BRIDGE_PARAMETERS:
         assert f'| `{spec.name}` |' in text, spec.name
+
+
+def test_the_command_guard_has_a_table_of_its_own():
+    section = parameter_docs.document().split('## Command guard (`command_guard`)', 1)[1].split('\n## ', 1)[0]
+    rows = [line for line in section.splitlines() if line.startswith('| `')]
+    assert [row.split('`')[1] for row in rows] == [spec.name for spec in GUARD_PARAMETERS]
 
 
 def test_law_descriptions_are_one_sentence_and_the_rationale_is_kept_apart():

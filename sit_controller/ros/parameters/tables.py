@@ -64,14 +64,16 @@ CONTROLLER_NODE_PARAMETERS: tuple[ParamSpec, ...] = (
     *ROBOT_STOP_PARAMETERS,
 )
 
-# --- command guard node: zero on the forwarder's topic when the controller's commands stop
+# --- command guard node: the robot's stop when the controller's commands stop (the forwarder deactivated;
+# zero on its topic where no controller manager answers)
 GUARD_PARAMETERS: tuple[ParamSpec, ...] = (
     ParamSpec('command_topic', 'string', COMMAND_TOPIC,
               "the forwarder's std_msgs/Float64MultiArray effort topic (the controller's command_topic)",
               read_only_reason=_WIRING),
     ParamSpec('command_timeout_s', 'double', 0.01,
-              'wall time (s) after the last non-zero command the forwarder would apply after which zero is '
-              'commanded (the forwarder holds the last command for ever)', 0.002, 1.0, read_only_reason=_WATCHDOG),
+              'wall time (s) after the last non-zero command the forwarder would apply after which the robot is '
+              'stopped (the forwarder deactivated, zero where no controller manager answers: the forwarder holds '
+              'the last command for ever)', 0.002, 1.0, read_only_reason=_WATCHDOG),
     ParamSpec('joint_count', 'integer', len(JOINT_NAMES),
               'number of efforts in a command the forwarder applies (its joints parameter)', 1, 64,
               read_only_reason=_WIRING),

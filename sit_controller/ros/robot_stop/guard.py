@@ -47,7 +47,7 @@ class GuardRules:
 
     def command(self, values: np.ndarray | None, now_ns: int) -> None:
         """One message on the topic (None: unreadable), judged as the forwarder judges it."""
-        if command_fault(values, self.joint_count) is not None:
+        if values is None or command_fault(values, self.joint_count) is not None:
             self.counts['ignored'] += 1           # the forwarder drops it and holds the previous command
             return
         if values.any():
