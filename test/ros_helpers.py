@@ -28,6 +28,7 @@ ROOT = Path(__file__).resolve().parents[1]
 CONTROLLER_PARAMS = ROOT / 'config' / 'controller_joint_space.yaml'
 HOME_Q = [float(v) for v in models.HOME_Q]
 JOINTS = list(models.JOINT_NAMES)
+ZERO = [0.0] * len(JOINTS)              # the zero command, as a list of efforts
 
 processes.use_discovery_range()
 RELIABLE = QoSProfile(depth=1000, reliability=ReliabilityPolicy.RELIABLE)

@@ -134,3 +134,15 @@ def private_imports(path: Path) -> list[str]:
 def test_no_module_imports_another_modules_private_names():
     files = list(MODULES.values()) + sorted((ROOT / 'test').rglob('*.py'))
     assert [hit for path in files for hit in private_imports(path)] == []
+
+
+def test_the_ros_tests_live_apart_from_the_pure_ones():
+    """test/ros/ itself holds the tests that start a ROS process or context (marked ros); its folders,
+    one per folder of sit_controller/ros/, the pure ones."""
+    ros_folder = ROOT / 'test' / 'ros'
+    marked = {p.name: 'pytest.mark.ros' in p.read_text() for p in ros_folder.rglob('test_*.py')}
+    at_top = {p.name for p in ros_folder.glob('test_*.py')}
+    assert [name for name in at_top if not marked[name]] == []
+    assert [name for name, ros in marked.items() if ros and name not in at_top] == []
+    folders = {p.name for p in ros_folder.iterdir() if p.is_dir() and p.name != '__pycache__'}
+    assert folders <= {p.parent.name for p in (ROOT / 'sit_controller' / 'ros').glob('*/__init__.py')}

@@ -37,7 +37,7 @@ def test_no_function_is_over_the_line_limit(path):
     assert long_functions(path.read_text()) == []
 
 
-def test_the_check_catches_a_long_method_and_passes_a_short_one():
+def test_the_check_catches_only_the_long_method():
     body = ''.join(f'        x{i} = {i}\n' for i in range(MAX_FUNCTION_LINES - 1))
     source = f'class A:\n    def long(self):\n{body}        return x0\n\n    def short(self):\n        return 1\n'
     assert long_functions(source) == [f'long:2 ({MAX_FUNCTION_LINES + 1} lines)']

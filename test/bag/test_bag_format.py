@@ -162,12 +162,14 @@ from rclpy.serialization import serialize_message
 from std_msgs.msg import String
 from sit_controller.bag.writer import BagWriter, TopicSpec
 writer = BagWriter(sys.argv[1], [TopicSpec('/count', 'std_msgs/msg/String')], custom_data={'run': 'killed'})
-k = 0
+k, first_ns, told = 0, time.time_ns(), False
 while True:
     writer.write('/count', serialize_message(String(data=str(k))), time.time_ns())
     k += 1
     if k == 200:
         print('writing', flush=True)
+    if not told and time.time_ns() - first_ns >= 2_000_000_000:
+        told = print('written for 2 s', flush=True) or True
     time.sleep(0.001)
 '''
 
@@ -177,7 +179,7 @@ def test_sigkill_then_repair_keeps_everything_older_than_one_second(tmp_path):
     proc = subprocess.Popen([sys.executable, '-c', _KILLED_WRITER, str(bag)], stdout=subprocess.PIPE, text=True)
     try:
         assert proc.stdout.readline().strip() == 'writing'
-        time.sleep(2.0)
+        assert proc.stdout.readline().strip() == 'written for 2 s'     # the writer says when, no sleep here
         kill_ns = time.time_ns()
         os.kill(proc.pid, signal.SIGKILL)
     finally:

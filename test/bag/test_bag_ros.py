@@ -19,12 +19,14 @@ from std_srvs.srv import Trigger
 from sit_controller import processes
 from sit_controller.bag.reader import BagReader
 from sit_controller.bag.writer import BagWriter, TopicSpec
+from sit_controller.ros.loop.telemetry import SLICES
 
 from ros_helpers import CONTROLLER_PARAMS, diagnostics_values, next_domain_id, wait_for
 
 pytestmark = pytest.mark.ros          # starts ROS processes / contexts (make test-fast skips)
 
 STATE, COMMAND, TELEMETRY = '/franka/joint_states', '/effort_controller/commands', '/sit_controller/telemetry'
+DT_S = 0.001                          # the bridge's tick
 
 
 @pytest.fixture
@@ -72,10 +74,9 @@ def closed_loop_bag(ros_domain, cli, tmp_path):
     assert probe.call(Trigger, '/sit_controller/rearm', Trigger.Request()).success
     # the run is over when the bridge says so (its 8000 steps done), not after a quiet second
     assert wait_for(lambda: diagnostics_values(diagnostics, 'sim_bridge').get('finished') == 'True', 300.0)
-    count = -1
-    while count != len(telemetry):               # then the last messages in flight are drained
-        count = len(telemetry)
-        time.sleep(1.0)
+    # then the answer to the bridge's last state (stamped one tick before its final sim time) has come
+    last_state_s = float(diagnostics_values(diagnostics, 'sim_bridge')['sim_time_s']) - DT_S
+    assert wait_for(lambda: telemetry[-1].data[SLICES['t_s'].start] >= last_state_s - DT_S / 2, 60.0)
     assert _finish(recorder) == 0
     return bag
 

@@ -14,7 +14,7 @@ def defaults(table):
     return {spec.name: spec.default for spec in table}
 
 
-def test_the_controller_and_the_bridge_default_to_the_same_topics():
+def test_the_bridge_defaults_to_the_controllers_topics():
     controller, bridge = defaults(CONTROLLER_NODE_PARAMETERS), defaults(BRIDGE_PARAMETERS)
     assert controller['state_topic'] == bridge['state_topic'] == STATE_TOPIC
     assert controller['command_topic'] == bridge['command_topic'] == COMMAND_TOPIC

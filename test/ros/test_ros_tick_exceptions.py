@@ -14,12 +14,11 @@ from std_srvs.srv import Trigger
 from sit_controller.ros import controller_node
 from sit_controller.ros.loop import rt
 
-from ros_helpers import CONTROLLER_PARAMS, HOME_Q, JOINTS, Probe, next_domain_id, wait_for
+from ros_helpers import CONTROLLER_PARAMS, HOME_Q, JOINTS, ZERO, Probe, next_domain_id, wait_for
 
 pytestmark = pytest.mark.ros          # starts ROS processes / contexts (make test-fast skips)
 Q_OFF = list(HOME_Q)
 Q_OFF[1] += 0.005
-ZERO = [0.0] * 7
 
 
 def inject_failure(node, calls: dict, monkeypatch) -> None:

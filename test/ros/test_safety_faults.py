@@ -14,11 +14,10 @@ from std_msgs.msg import Float64MultiArray
 from sit_controller.bag.reader import BagReader
 from sit_controller.ros.loop import telemetry
 
-from ros_helpers import CONTROLLER_PARAMS, diagnostics_values, wait_for
+from ros_helpers import CONTROLLER_PARAMS, ZERO, diagnostics_values, wait_for
 
 pytestmark = pytest.mark.ros          # starts ROS processes / contexts (make test-fast skips)
 
-ZERO = [0.0] * 7
 DU_MAX_NM = 20.0 * 0.001            # the torque-rate limit per 1 ms tick (limits.dtau_max_nm_s below)
 # tolerant thresholds on a shared 2-core machine: a hiccup must not look like the fault under test
 BRIDGE = ['-p', 'mode:=realtime', '-p', 'diagnostics_period_s:=0.1', '-p', 'on_command_loss:=reflex_stop',

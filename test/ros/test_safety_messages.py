@@ -12,7 +12,7 @@ from std_srvs.srv import Trigger
 
 from sit_controller.ros.loop import telemetry
 
-from ros_helpers import CONTROLLER_PARAMS, HOME_Q, JOINTS, diagnostics_values, joint_state, wait_for
+from ros_helpers import CONTROLLER_PARAMS, HOME_Q, JOINTS, ZERO, diagnostics_values, joint_state, wait_for
 
 pytestmark = pytest.mark.ros          # starts ROS processes / contexts (make test-fast skips)
 
@@ -20,7 +20,6 @@ MODULE = 'sit_controller.ros.controller_node'
 Q_OFF = list(HOME_Q)
 Q_OFF[1] += 0.005
 DQ = [0.0] * 7
-ZERO = [0.0] * 7
 
 
 def replace(values, i, value):

@@ -24,12 +24,12 @@ from std_msgs.msg import Float64MultiArray
 from std_srvs.srv import Trigger
 
 from sit_controller.models import Q_MAX_TIGHT_RAD, Q_MIN_TIGHT_RAD
+from sit_controller.ros.decisions.state_input import stamp_s
 from sit_controller.ros.loop import telemetry
 
-from ros_helpers import CONTROLLER_PARAMS, HOME_Q, StateFeeder, diagnostics_values, wait_for
+from ros_helpers import CONTROLLER_PARAMS, HOME_Q, ZERO, StateFeeder, diagnostics_values, wait_for
 
 pytestmark = pytest.mark.ros          # starts ROS processes / contexts (make test-fast skips)
-ZERO = [0.0] * 7
 DU_MAX_NM = 1000.0 * 0.001          # the default torque-rate limit per tick
 
 
@@ -84,7 +84,8 @@ def _recovered(run: SimpleNamespace) -> tuple[np.ndarray, np.ndarray]:
     n_states = len(run.states)
     assert run.probe.error_recovery() == GoalStatus.STATUS_SUCCEEDED
     assert wait_for(lambda: len(run.states) > n_states + 100)
-    time.sleep(1.0)
+    assert wait_for(lambda: stamp_s(run.states[-1].header.stamp) - stamp_s(run.states[n_states].header.stamp) >= 1.0,
+                    60.0)                                     # a second of states, by their stamps
     return (np.array([s.position for s in run.states[n_states:]]),
             np.array([s.velocity for s in run.states[n_states:]]))
 

@@ -74,7 +74,7 @@ def test_silence_after_a_non_zero_command_deactivates_the_forwarder():
     assert 'stopping the robot' in logger.errors[-1]
 
 
-def test_an_ok_answer_counts_a_robot_stop_and_ends_the_watch():
+def test_an_ok_answer_is_a_robot_stop_that_ends_the_watch():
     rules, switch, logger, zeros = guard(manager_ready=True)
     rules.command(COMMAND, T0_NS)
     rules.check(T0_NS + TIMEOUT_NS)
@@ -97,7 +97,7 @@ def test_a_refusal_or_no_answer_falls_back_to_the_zero(answer):
     assert ('refused: unknown controller' if answer else 'no answer') in logger.errors[-1]
 
 
-def test_without_a_manager_the_zero_is_repeated_and_its_echo_does_not_end_the_repeats():
+def test_without_a_manager_the_zero_is_repeated_through_its_own_echo():
     rules, switch, logger, zeros = guard(manager_ready=False)
     rules.command(COMMAND, T0_NS)
     t_ns = T0_NS
@@ -109,7 +109,7 @@ def test_without_a_manager_the_zero_is_repeated_and_its_echo_does_not_end_the_re
     assert rules.counts['zeros_commanded'] == 1 and "no controller manager answers at" in logger.errors[0]
 
 
-def test_a_non_zero_command_ends_the_zero_repeats_and_restarts_the_watch():
+def test_a_non_zero_command_restarts_the_watch_over_the_zero_repeats():
     rules, _, _, zeros = guard(manager_ready=False)
     rules.command(COMMAND, T0_NS)
     rules.check(T0_NS + TIMEOUT_NS)
