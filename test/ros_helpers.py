@@ -21,6 +21,7 @@ from rclpy.parameter import Parameter, parameter_value_to_python
 from rclpy.qos import QoSProfile, ReliabilityPolicy
 
 from sit_controller import models, processes
+from sit_controller.contract.topics import STATE_TOPIC
 from sit_controller.processes import NodeProcess
 from sit_controller.ros.loop.rt import ExecutorThread
 
@@ -157,7 +158,7 @@ class StateFeeder:
     """Publishes a constant JointState at ~rate_hz with stamps t0 + k / rate_hz, in a thread."""
 
     def __init__(self, probe: Probe, q, *, names=JOINTS, prefix: str = '', order=None, rate_hz: float = 200.0,
-                 topic: str = '/franka/joint_states'):
+                 topic: str = STATE_TOPIC):
         from sensor_msgs.msg import JointState
         self._pub = probe.publisher(JointState, topic)
         order = list(order) if order is not None else list(range(len(names)))

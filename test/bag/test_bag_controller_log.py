@@ -11,6 +11,7 @@ from std_msgs.msg import Float64MultiArray
 from sit_controller.bag.controller_log import LOG_TIME_OFFSET_KEY, ROLE_KEYS, ControllerLog
 from sit_controller.bag.plot import recording_from_bag
 from sit_controller.bag.reader import BagReader
+from sit_controller.contract.topics import COMMAND_TOPIC, STATE_TOPIC
 from sit_controller.core.config import ControllerConfig
 from sit_controller.ros.loop import telemetry
 
@@ -18,7 +19,7 @@ from sit_controller.ros.loop import telemetry
 def test_controller_log_topics_roles_and_parameters(tmp_path):
     clock = iter(range(1_000_000_000, 2_000_000_000, 1_000_000))
     log = ControllerLog(tmp_path / 'log', node_name='sit_controller', fully_qualified_name='/sit_controller',
-                        state_topic='/franka/joint_states', command_topic='/effort_controller/commands',
+                        state_topic=STATE_TOPIC, command_topic=COMMAND_TOPIC,
                         qos={}, clock_ns=lambda: next(clock))
     config = ControllerConfig.from_parameters({'gains.rho': 2.5})
     assert log.parameters(config.parameters)
@@ -40,7 +41,7 @@ def test_sit_plot_breaks_lines_between_two_armings(tmp_path):
     (NaN) between them, so no line joins the last tick of the first to the first of the second."""
     clock = iter(range(1_000_000_000, 9_000_000_000, 1_000_000))
     log = ControllerLog(tmp_path / 'log', node_name='sit_controller', fully_qualified_name='/sit_controller',
-                        state_topic='/franka/joint_states', command_topic='/effort_controller/commands',
+                        state_topic=STATE_TOPIC, command_topic=COMMAND_TOPIC,
                         qos={}, clock_ns=lambda: next(clock))
     log.parameters(ControllerConfig.from_parameters({}).parameters)
     row = np.zeros(telemetry.SIZE)
@@ -68,7 +69,7 @@ def test_sim_time_log_is_dated_by_the_wall_clock_and_keeps_the_node_timeline(tmp
     sim_ns = iter(range(0, 1_000_000_000, 1_000_000))          # sim clock: 0, 1 ms, 2 ms, ...
     before_ns = time.time_ns()
     log = ControllerLog(tmp_path / 'log', node_name='sit_controller', fully_qualified_name='/sit_controller',
-                        state_topic='/franka/joint_states', command_topic='/effort_controller/commands',
+                        state_topic=STATE_TOPIC, command_topic=COMMAND_TOPIC,
                         qos={}, clock_ns=lambda: next(sim_ns), sim_time=True)
     for _ in range(5):
         log.telemetry(np.zeros(telemetry.SIZE))

@@ -17,6 +17,7 @@ from std_msgs.msg import Float64MultiArray
 from sit_controller.bag.reader import BagReader
 from sit_controller.bag.repair import repair
 from sit_controller.bag.replay import offline_replay
+from sit_controller.contract.topics import COMMAND_TOPIC, DIAGNOSTICS_TOPIC
 
 from ros_helpers import CONTROLLER_PARAMS, ROOT, diagnostics_values, wait_for
 
@@ -33,7 +34,7 @@ def run_logged_loop(ros_domain, bag, sim_time_s: float, results=None):
     slow machine can produce mid-run."""
     _, start, probe = ros_domain
     probe.collect(Float64MultiArray, TELEMETRY)             # matched below: the controller is up
-    diagnostics = probe.collect(DiagnosticArray, '/diagnostics')
+    diagnostics = probe.collect(DiagnosticArray, DIAGNOSTICS_TOPIC)
     results_args = [] if results is None else ['-p', f'results_path:={results}']
     controller = start('sit_controller.ros.controller_node',
                        ['--params-file', str(CONTROLLER_PARAMS), '-p', 'use_sim_time:=true',
@@ -68,7 +69,7 @@ def test_signal_finalizes_the_node_bag_and_replay_is_exact(ros_domain, tmp_path,
     # and every command: one per tick, and each zero the node counted (the shutdown's; a stale gap's on a
     # machine loaded enough to stall the bridge that long: the node's answer to it, not a lost message)
     assert node['zero_commands'] >= 1
-    assert counts['/effort_controller/commands'] == node['ticks'] + node['zero_commands'], node
+    assert counts[COMMAND_TOPIC] == node['ticks'] + node['zero_commands'], node
     assert counts['/sit_controller/parameters'] >= 1
     result = offline_replay(bag, tmp_path / 'replay')       # recorded parameters, no params file
     assert result['ticks_compared'] == 2000 and result['max_abs_diff_nm'] == 0.0
@@ -82,7 +83,7 @@ def test_signal_finalizes_the_node_bag_and_replay_is_exact(ros_domain, tmp_path,
 
 def test_sigkill_leaves_a_repairable_bag(ros_domain, tmp_path):
     bag = tmp_path / 'killed'
-    diagnostics = ros_domain[2].collect(DiagnosticArray, '/diagnostics')
+    diagnostics = ros_domain[2].collect(DiagnosticArray, DIAGNOSTICS_TOPIC)
     controller = run_logged_loop(ros_domain, bag, 3.0)
 
     def all_on_disk() -> bool:

@@ -10,6 +10,7 @@ import numpy as np
 
 from sit_controller.bag.controller_log import ControllerLog, parameters_file
 from sit_controller.bag.replay import offline_replay
+from sit_controller.contract.topics import COMMAND_TOPIC, STATE_TOPIC
 from sit_controller.core.config import ControllerConfig
 from sit_controller.core.law import SitController
 from sit_controller.models import HOME_Q, JOINT_NAMES
@@ -32,7 +33,7 @@ def write_run(bag: Path) -> tuple[dict, int]:
     judge = StateInput(JOINT_NAMES, lim.q_min_rad, lim.q_max_rad, lim.dq_max_rad_s)
     clock = iter(range(1, 10**9))
     log = ControllerLog(bag, node_name='sit_controller', fully_qualified_name='/sit_controller',
-                        state_topic='/franka/joint_states', command_topic='/effort_controller/commands',
+                        state_topic=STATE_TOPIC, command_topic=COMMAND_TOPIC,
                         qos={}, clock_ns=lambda: next(clock) * 1000)
     log.parameters(parameters)
     counts, row, ticks = {}, np.zeros(telemetry.SIZE), 0

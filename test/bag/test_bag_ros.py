@@ -19,13 +19,14 @@ from std_srvs.srv import Trigger
 from sit_controller import processes
 from sit_controller.bag.reader import BagReader
 from sit_controller.bag.writer import BagWriter, TopicSpec
+from sit_controller.contract.topics import COMMAND_TOPIC, DIAGNOSTICS_TOPIC, STATE_TOPIC
 from sit_controller.ros.loop.telemetry import SLICES
 
 from ros_helpers import CONTROLLER_PARAMS, diagnostics_values, next_domain_id, wait_for
 
 pytestmark = pytest.mark.ros          # starts ROS processes / contexts (make test-fast skips)
 
-STATE, COMMAND, TELEMETRY = '/franka/joint_states', '/effort_controller/commands', '/sit_controller/telemetry'
+STATE, COMMAND, TELEMETRY = STATE_TOPIC, COMMAND_TOPIC, '/sit_controller/telemetry'
 DT_S = 0.001                          # the bridge's tick
 
 
@@ -61,7 +62,7 @@ def closed_loop_bag(ros_domain, cli, tmp_path):
     domain_id, start, probe = ros_domain
     bag = tmp_path / 'closed_loop'
     telemetry = probe.collect(Float64MultiArray, TELEMETRY)
-    diagnostics = probe.collect(DiagnosticArray, '/diagnostics')
+    diagnostics = probe.collect(DiagnosticArray, DIAGNOSTICS_TOPIC)
     recorder = cli('sit_controller.bag.record', [str(bag), '--topics', STATE, COMMAND, TELEMETRY], domain_id)
     start('sim_bridge.bridge_node', ['-p', 'mode:=lockstep', '-p', 'duration_s:=8.0'], 'bridge')
     assert wait_for(lambda: _recording(probe, STATE), 60.0), 'recorder never subscribed to the state'

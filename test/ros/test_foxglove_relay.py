@@ -19,6 +19,7 @@ from std_msgs.msg import String
 from sit_controller import processes
 from sit_controller.bag import foxglove
 from sit_controller.bag.controller_log import parameters_file, recorded_parameters
+from sit_controller.contract.topics import COMMAND_TOPIC, STATE_TOPIC
 from sit_controller.ros import foxglove_relay
 
 from ros_helpers import CONTROLLER_PARAMS, JOINTS, ROOT, wait_for
@@ -27,7 +28,7 @@ JS = ROOT / 'test' / 'js'
 CLIENT_S = 30.0
 NEW_RHO = 5.8
 LATCHED = QoSProfile(depth=1, reliability=ReliabilityPolicy.RELIABLE, durability=DurabilityPolicy.TRANSIENT_LOCAL)
-TOPICS = foxglove_relay.role_topics('/franka/joint_states', '/effort_controller/commands', '/sit_controller')
+TOPICS = foxglove_relay.role_topics(STATE_TOPIC, COMMAND_TOPIC, '/sit_controller')
 
 
 def test_rate_caps_default_per_role_and_refuse_unknown_topics_naming_the_allowed_ones():
@@ -39,7 +40,7 @@ def test_rate_caps_default_per_role_and_refuse_unknown_topics_naming_the_allowed
     for bad in ('/elsewhere=10', 'state=-1', 'state=fast', 'state', 'parameters=1'):
         with pytest.raises(ValueError, match='TOPIC=HZ') as err:
             foxglove_relay.parse_rate_caps([bad], TOPICS)
-        assert '/franka/joint_states' in str(err.value)
+        assert STATE_TOPIC in str(err.value)
 
 
 def test_the_layout_reads_only_topics_the_relay_offers_and_plots_telemetry_inside_its_layout():

@@ -8,6 +8,7 @@ from diagnostic_msgs.msg import DiagnosticArray
 from std_msgs.msg import Float64MultiArray
 from std_srvs.srv import Trigger
 
+from sit_controller.contract.topics import COMMAND_TOPIC, DIAGNOSTICS_TOPIC
 from sit_controller.ros.loop import telemetry
 
 from ros_helpers import CONTROLLER_PARAMS, HOME_Q, JOINTS, StateFeeder, diagnostics_values, wait_for
@@ -34,8 +35,8 @@ def rho_seen(row) -> float:
 
 def test_zero_until_armed_then_commands_in_joint_order_matched_by_name(ros_domain):
     _, start, probe = ros_domain
-    commands = probe.collect(Float64MultiArray, '/effort_controller/commands')
-    diagnostics = probe.collect(DiagnosticArray, '/diagnostics')
+    commands = probe.collect(Float64MultiArray, COMMAND_TOPIC)
+    diagnostics = probe.collect(DiagnosticArray, DIAGNOSTICS_TOPIC)
     start_controller(start, '-p', 'arm_prefix:=left_', '-p', 'diagnostics_period_s:=0.1')
     # states missing fr3_joint7: invalid, answered with zero torque while not armed
     bad = StateFeeder(probe, HOME_Q[:6], names=JOINTS[:6], prefix='left_')
@@ -61,7 +62,7 @@ def test_zero_until_armed_then_commands_in_joint_order_matched_by_name(ros_domai
 def test_set_parameters_live_refused_out_of_range_and_read_only(ros_domain):
     _, start, probe = ros_domain
     rows = probe.collect(Float64MultiArray, '/sit_controller/telemetry')
-    commands = probe.collect(Float64MultiArray, '/effort_controller/commands')
+    commands = probe.collect(Float64MultiArray, COMMAND_TOPIC)
     # the estimate off: on a state held still its integral grows the command whatever rho does
     start_controller(start, '-p', 'state_timeout_s:=2.0', '-p', 'disturbance_estimate.rate:=0.0')
     feeder = StateFeeder(probe, Q_OFF)
@@ -111,9 +112,9 @@ def test_set_parameters_live_refused_out_of_range_and_read_only(ros_domain):
 
 def test_stale_state_commands_zero_then_rearms(ros_domain):
     _, start, probe = ros_domain
-    commands = probe.collect(Float64MultiArray, '/effort_controller/commands')
+    commands = probe.collect(Float64MultiArray, COMMAND_TOPIC)
     rows = probe.collect(Float64MultiArray, '/sit_controller/telemetry')
-    diagnostics = probe.collect(DiagnosticArray, '/diagnostics')
+    diagnostics = probe.collect(DiagnosticArray, DIAGNOSTICS_TOPIC)
     start_controller(start, '-p', 'diagnostics_period_s:=0.1')      # default state_timeout_s: 20 ms
     feeder = StateFeeder(probe, Q_OFF)
     assert wait_for(lambda: len(commands) > 20 and abs(commands[-1].data[1]) > 0.5, 60.0)   # a node starting
@@ -142,7 +143,7 @@ def test_stale_state_commands_zero_then_rearms(ros_domain):
 @pytest.mark.parametrize('signum', [signal.SIGINT, signal.SIGTERM], ids=['SIGINT', 'SIGTERM'])
 def test_shutdown_publishes_zero(ros_domain, signum):
     _, start, probe = ros_domain
-    commands = probe.collect(Float64MultiArray, '/effort_controller/commands')
+    commands = probe.collect(Float64MultiArray, COMMAND_TOPIC)
     controller = start_controller(start, '-p', 'state_timeout_s:=5.0')
     feeder = StateFeeder(probe, Q_OFF)
     try:
@@ -163,8 +164,8 @@ def test_shutdown_stops_the_robot_through_the_controller_manager(ros_domain):
     """SIGTERM to a controller commanding the bridge: zero, then the forwarder deactivated (the robot
     holds the arm, whatever payload it carries) before the process exits 0."""
     _, start, probe = ros_domain
-    commands = probe.collect(Float64MultiArray, '/effort_controller/commands')
-    diagnostics = probe.collect(DiagnosticArray, '/diagnostics')
+    commands = probe.collect(Float64MultiArray, COMMAND_TOPIC)
+    diagnostics = probe.collect(DiagnosticArray, DIAGNOSTICS_TOPIC)
     start('sim_bridge.bridge_node', ['-p', 'mode:=realtime', '-p', 'diagnostics_period_s:=0.1'], 'bridge')
     controller = start_controller(start, '-p', 'diagnostics_period_s:=0.1')
     bridge_status = lambda: diagnostics_values(diagnostics, 'sim_bridge')

@@ -6,6 +6,7 @@ import pytest
 from sensor_msgs.msg import JointState
 from std_msgs.msg import Float64MultiArray
 
+from sit_controller.contract.topics import COMMAND_TOPIC, STATE_TOPIC
 from sit_controller.experiment.runner import CONTROLLER_FACTORIES, build_plant
 from sit_controller.experiment.scenario import load_scenario
 
@@ -43,9 +44,9 @@ def test_fast_and_stock_paths_give_identical_commands(ros_domain, tmp_path):
                        '-p', 'state_timeout_s:=10.0'], 'fast')
         sides = {}
         for name, probe in (('fast', probe_fast), ('stock', probe_stock)):
-            sides[name] = {'commands': probe.collect(Float64MultiArray, '/effort_controller/commands'),
+            sides[name] = {'commands': probe.collect(Float64MultiArray, COMMAND_TOPIC),
                            'telemetry': probe.collect(Float64MultiArray, '/sit_controller/telemetry'),
-                           'pub': probe.publisher(JointState, '/franka/joint_states')}
+                           'pub': probe.publisher(JointState, STATE_TOPIC)}
         assert wait_for(lambda: all(s['pub'].get_subscription_count() >= 1 for s in sides.values())), stock.log()
         order = list(reversed(range(7)))           # joints matched by name: a permuted message
         for k, q, dq, tau in closed_loop_states(TICKS):

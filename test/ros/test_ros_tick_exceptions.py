@@ -11,6 +11,7 @@ from sensor_msgs.msg import JointState
 from std_msgs.msg import Float64MultiArray
 from std_srvs.srv import Trigger
 
+from sit_controller.contract.topics import COMMAND_TOPIC, STATE_TOPIC
 from sit_controller.ros import controller_node
 from sit_controller.ros.loop import rt
 
@@ -48,8 +49,8 @@ def test_exception_in_a_tick_commands_zero_is_latched_and_the_loop_goes_on(execu
                      '-p', 'reference.type:=hold', '-p', 'tbg.T_s:=[0.05]', '-p', 'state_timeout_s:=5.0'])
     node = controller_node.ControllerNode(context=context)
     runner = threading.Thread(target=node.run, daemon=True)
-    commands = probe.collect(Float64MultiArray, '/effort_controller/commands')
-    pub = probe.publisher(JointState, '/franka/joint_states')
+    commands = probe.collect(Float64MultiArray, COMMAND_TOPIC)
+    pub = probe.publisher(JointState, STATE_TOPIC)
     calls = {'n': 0}
     inject_failure(node, calls, monkeypatch)
     runner.start()
@@ -65,7 +66,7 @@ def test_exception_in_a_tick_commands_zero_is_latched_and_the_loop_goes_on(execu
 
     try:
         assert wait_for(lambda: pub.get_subscription_count() >= 1 and node.transport.state_publishers() >= 1
-                        and probe.matched('/effort_controller/commands'))
+                        and probe.matched(COMMAND_TOPIC))
         for _ in range(5):
             send()
         assert abs(commands[-1].data[1]) > 0.0                  # the law commands

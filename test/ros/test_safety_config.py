@@ -7,6 +7,7 @@ import re
 import pytest
 from std_msgs.msg import Float64MultiArray
 
+from sit_controller.contract.topics import COMMAND_TOPIC
 from sit_controller.models import Q_MAX_TIGHT_RAD
 
 from ros_helpers import HOME_Q, ROOT, StateFeeder
@@ -57,7 +58,7 @@ CASES = {   # name -> (parameter file text, fragments the refusal line must cont
 
 def test_each_bad_parameter_file_is_refused_naming_key_value_and_allowed(ros_domain, tmp_path):
     _, start, probe = ros_domain
-    commands = probe.collect(Float64MultiArray, '/effort_controller/commands')
+    commands = probe.collect(Float64MultiArray, COMMAND_TOPIC)
     feeder = StateFeeder(probe, HOME_Q, rate_hz=100.0)
     try:
         nodes = {}

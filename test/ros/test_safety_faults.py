@@ -12,6 +12,7 @@ from diagnostic_msgs.msg import DiagnosticArray
 from std_msgs.msg import Float64MultiArray
 
 from sit_controller.bag.reader import BagReader
+from sit_controller.contract.topics import COMMAND_TOPIC, DIAGNOSTICS_TOPIC
 from sit_controller.ros.loop import telemetry
 
 from ros_helpers import CONTROLLER_PARAMS, ZERO, diagnostics_values, wait_for
@@ -54,8 +55,8 @@ def recover_if_stopped(probe, diagnostics):
 
 def test_bridge_killed_controller_goes_stale_commands_zero_and_reports(ros_domain):
     _, start, probe = ros_domain
-    commands = probe.collect(Float64MultiArray, '/effort_controller/commands')
-    diagnostics = probe.collect(DiagnosticArray, '/diagnostics')
+    commands = probe.collect(Float64MultiArray, COMMAND_TOPIC)
+    diagnostics = probe.collect(DiagnosticArray, DIAGNOSTICS_TOPIC)
     bridge = start('sim_bridge.bridge_node', BRIDGE, 'bridge')
     controller = start('sit_controller.ros.controller_node', CONTROLLER, 'controller')
     assert wait_for(lambda: len(commands) > 200 and any(abs(v) > 0.05 for v in commands[-1].data)), controller.log()
@@ -74,7 +75,7 @@ def test_bridge_killed_controller_goes_stale_commands_zero_and_reports(ros_domai
 def test_controller_killed_bridge_stops_recovers_and_a_restarted_controller_rearms_without_jump(ros_domain, tmp_path):
     _, start, probe = ros_domain
     rows = probe.collect(Float64MultiArray, '/sit_controller/telemetry')
-    diagnostics = probe.collect(DiagnosticArray, '/diagnostics')
+    diagnostics = probe.collect(DiagnosticArray, DIAGNOSTICS_TOPIC)
     bridge = start('sim_bridge.bridge_node', BRIDGE, 'bridge')
     first = start('sit_controller.ros.controller_node', CONTROLLER, 'controller_1')
     assert wait_for(lambda: len(rows) > 300), first.log()
@@ -106,7 +107,7 @@ def test_controller_killed_bridge_stops_recovers_and_a_restarted_controller_rear
     assert second.wait(30) == 0, second.log()
     reader = BagReader(bag)
     ticks = [telemetry.unpack(msg.data) for _, msg in reader.decoded(['/sit_controller/telemetry'])]
-    new = [list(msg.data) for _, msg in reader.decoded(['/effort_controller/commands'])]
+    new = [list(msg.data) for _, msg in reader.decoded([COMMAND_TOPIC])]
     arming = ticks[0]
     assert arming['t_since_arming_s'] == 0.0                           # generators restarted (t = 0)
     assert all(v == 0.0 for v in arming['eps']) and arming['zeta_norm'] == 0.0   # from the current state

@@ -22,6 +22,7 @@ from diagnostic_msgs.msg import DiagnosticArray
 from std_msgs.msg import Float64MultiArray
 from std_srvs.srv import Trigger
 
+from sit_controller.contract.topics import COMMAND_TOPIC, DIAGNOSTICS_TOPIC
 from sit_controller.models import DQ_MAX_RAD_S, Q_MAX_TIGHT_RAD, Q_MIN_TIGHT_RAD
 from sit_controller.ros.loop import telemetry
 from sit_controller.ros.loop.threads import ROBOT_PC_FIFO_PRIORITY, realtime_launch_prefix
@@ -74,7 +75,7 @@ def _runs_to(controller, rows: list, armed_s: float, log_mark: int) -> bool:
 def test_command_guard_stops_the_robot_and_the_arm_is_held(ros_domain, fault, payload_kg, moment):
     _, start, probe = ros_domain
     rows = probe.collect(Float64MultiArray, '/sit_controller/telemetry')
-    diagnostics = probe.collect(DiagnosticArray, '/diagnostics')
+    diagnostics = probe.collect(DiagnosticArray, DIAGNOSTICS_TOPIC)
     # as on the robot PC: the watchdog above the controller (SCHED_FIFO where this user may)
     guard = start('sit_controller.ros.command_guard', GUARD, 'guard',
                   robot_pc_prefix(ROBOT_PC_FIFO_PRIORITY + 1))
@@ -189,12 +190,12 @@ def test_a_robot_already_stopped_is_the_guards_stop_not_a_zero(ros_domain):
     commands no zero (STRICT refused it: the guard reported a failed stop, 'a payload falls', and fell back
     to zeros the inactive forwarder discards). Against the bridge."""
     _, start, probe = ros_domain
-    diagnostics = probe.collect(DiagnosticArray, '/diagnostics')
+    diagnostics = probe.collect(DiagnosticArray, DIAGNOSTICS_TOPIC)
     guard = start('sit_controller.ros.command_guard', GUARD, 'guard')
     start('sim_bridge.bridge_node', BRIDGE, 'bridge')
     guard_status = lambda: diagnostics_values(diagnostics, 'command_guard')
     assert wait_for(lambda: guard_status().get('controller_manager_ready') == 'True', 60.0), guard.log()
-    commands = probe.publisher(Float64MultiArray, '/effort_controller/commands')
+    commands = probe.publisher(Float64MultiArray, COMMAND_TOPIC)
     # the guard's and the forwarder's readers matched the probe's writer, and the guard sees it
     assert wait_for(lambda: commands.get_subscription_count() >= 2 and guard_status().get('publishers') == '2',
                     60.0), guard_status()
@@ -209,12 +210,12 @@ def test_a_robot_already_stopped_is_the_guards_stop_not_a_zero(ros_domain):
 def test_guard_warns_while_no_forwarder_is_matched(ros_domain):
     """A guard whose zero would reach nobody (no subscriber of the command topic but its own) says so."""
     _, start, probe = ros_domain
-    diagnostics = probe.collect(DiagnosticArray, '/diagnostics')
+    diagnostics = probe.collect(DiagnosticArray, DIAGNOSTICS_TOPIC)
     guard = start('sit_controller.ros.command_guard', ['-p', 'diagnostics_period_s:=0.1'], 'guard')
     guard_status = lambda: diagnostics_values(diagnostics, 'command_guard')
     assert wait_for(lambda: guard_status().get('forwarders_matched') == '0'), guard.log()
     assert guard_status()['_level'] == 1 and 'reach no forwarder' in guard_status()['_message']
-    probe.collect(Float64MultiArray, '/effort_controller/commands')     # a subscriber: a forwarder
+    probe.collect(Float64MultiArray, COMMAND_TOPIC)     # a subscriber: a forwarder
     assert wait_for(lambda: guard_status().get('forwarders_matched') == '1'), guard_status()
     # no controller manager: the stop would be a zero, and the guard says so
     assert wait_for(lambda: 'no controller manager answers' in guard_status().get('_message', '')), guard_status()

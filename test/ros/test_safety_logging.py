@@ -15,6 +15,7 @@ from std_msgs.msg import Float64MultiArray
 
 from sit_controller.bag import writer as writer_module
 from sit_controller.bag.writer import BagWriter, TopicSpec
+from sit_controller.contract.topics import COMMAND_TOPIC, DIAGNOSTICS_TOPIC
 
 from ros_helpers import CONTROLLER_PARAMS, HOME_Q, StateFeeder, diagnostics_values, wait_for
 
@@ -71,8 +72,8 @@ def test_writer_unwritable_path_is_an_oserror(tmp_path, path):
 @pytest.mark.ros
 def test_unwritable_log_path_control_goes_on_and_it_is_reported(ros_domain, tmp_path):
     _, start, probe = ros_domain
-    commands = probe.collect(Float64MultiArray, '/effort_controller/commands')
-    diagnostics = probe.collect(DiagnosticArray, '/diagnostics')
+    commands = probe.collect(Float64MultiArray, COMMAND_TOPIC)
+    diagnostics = probe.collect(DiagnosticArray, DIAGNOSTICS_TOPIC)
     (tmp_path / 'file.txt').write_text('not a directory')
     bag = tmp_path / 'file.txt' / 'bag'
     node = start(MODULE, ['--params-file', str(CONTROLLER_PARAMS), *HOLD, '-p', 'log.enabled:=true',
@@ -96,8 +97,8 @@ def test_disk_full_during_the_run_control_goes_on_and_it_is_reported(ros_domain,
     """The node's bag hits a file-size limit (RLIMIT_FSIZE: write fails with EFBIG, as with a full
     disk it fails with ENOSPC) during the run: commands go on, diagnostics and log report it."""
     domain_id, _, probe = ros_domain
-    commands = probe.collect(Float64MultiArray, '/effort_controller/commands')
-    diagnostics = probe.collect(DiagnosticArray, '/diagnostics')
+    commands = probe.collect(Float64MultiArray, COMMAND_TOPIC)
+    diagnostics = probe.collect(DiagnosticArray, DIAGNOSTICS_TOPIC)
     limit = 96 * 1024
 
     def limit_file_size():                    # Python ignores SIGXFSZ: the write raises OSError

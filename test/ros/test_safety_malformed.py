@@ -11,6 +11,7 @@ from rclpy.serialization import serialize_message
 from sensor_msgs.msg import JointState
 from std_msgs.msg import Float64MultiArray
 
+from sit_controller.contract.topics import COMMAND_TOPIC, DIAGNOSTICS_TOPIC, STATE_TOPIC
 from sit_controller.ros.loop import cdr, telemetry
 
 from ros_helpers import CONTROLLER_PARAMS, HOME_Q, JOINTS, diagnostics_values, wait_for
@@ -56,10 +57,10 @@ def ignored(status: dict) -> int:
 @pytest.mark.parametrize('executor', ['fast', 'stock'])
 def test_malformed_states_are_counted_and_the_node_stays_up(ros_domain, executor):
     _, start, probe = ros_domain
-    commands = probe.collect(Float64MultiArray, '/effort_controller/commands')
+    commands = probe.collect(Float64MultiArray, COMMAND_TOPIC)
     rows = probe.collect(Float64MultiArray, '/sit_controller/telemetry')
-    diagnostics = probe.collect(DiagnosticArray, '/diagnostics')
-    pub = probe.publisher(JointState, '/franka/joint_states')
+    diagnostics = probe.collect(DiagnosticArray, DIAGNOSTICS_TOPIC)
+    pub = probe.publisher(JointState, STATE_TOPIC)
     node = start(MODULE, ['--params-file', str(CONTROLLER_PARAMS), '-p', f'executor:={executor}',
                           '-p', 'reference.type:=hold', '-p', 'tbg.T_s:=[0.05]', '-p', 'state_timeout_s:=5.0',
                           '-p', 'diagnostics_period_s:=0.1'], 'controller')

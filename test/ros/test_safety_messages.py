@@ -10,6 +10,7 @@ from sensor_msgs.msg import JointState
 from std_msgs.msg import Float64MultiArray
 from std_srvs.srv import Trigger
 
+from sit_controller.contract.topics import COMMAND_TOPIC, DIAGNOSTICS_TOPIC, STATE_TOPIC
 from sit_controller.ros.loop import telemetry
 
 from ros_helpers import CONTROLLER_PARAMS, HOME_Q, JOINTS, ZERO, diagnostics_values, joint_state, wait_for
@@ -48,10 +49,10 @@ class Session:
     def __init__(self, ros_domain):
         _, start, probe = ros_domain
         self.probe = probe
-        self.commands = probe.collect(Float64MultiArray, '/effort_controller/commands')
+        self.commands = probe.collect(Float64MultiArray, COMMAND_TOPIC)
         self.rows = probe.collect(Float64MultiArray, '/sit_controller/telemetry')
-        self._diagnostics = probe.collect(DiagnosticArray, '/diagnostics')
-        self.pub = probe.publisher(JointState, '/franka/joint_states')
+        self._diagnostics = probe.collect(DiagnosticArray, DIAGNOSTICS_TOPIC)
+        self.pub = probe.publisher(JointState, STATE_TOPIC)
         self.node = start(MODULE, ['--params-file', str(CONTROLLER_PARAMS), '-p', 'reference.type:=hold',
                                    '-p', 'tbg.T_s:=[0.05]', '-p', 'state_timeout_s:=5.0',
                                    '-p', 'diagnostics_period_s:=0.1'], 'controller')

@@ -23,6 +23,7 @@ from sensor_msgs.msg import JointState
 from std_msgs.msg import Float64MultiArray
 from std_srvs.srv import Trigger
 
+from sit_controller.contract.topics import COMMAND_TOPIC, DIAGNOSTICS_TOPIC, STATE_TOPIC
 from sit_controller.models import Q_MAX_TIGHT_RAD, Q_MIN_TIGHT_RAD
 from sit_controller.ros.decisions.state_input import stamp_s
 from sit_controller.ros.loop import telemetry
@@ -43,9 +44,9 @@ def _stalled_until_faulted(ros_domain) -> SimpleNamespace:
     until it latches arm_not_following. Returns the nodes, the probe and the collected topics."""
     _, start, probe = ros_domain
     run = SimpleNamespace(probe=probe, rows=probe.collect(Float64MultiArray, '/sit_controller/telemetry'),
-                          commands=probe.collect(Float64MultiArray, '/effort_controller/commands'),
-                          states=probe.collect(JointState, '/franka/joint_states'))
-    diagnostics = probe.collect(DiagnosticArray, '/diagnostics')
+                          commands=probe.collect(Float64MultiArray, COMMAND_TOPIC),
+                          states=probe.collect(JointState, STATE_TOPIC))
+    diagnostics = probe.collect(DiagnosticArray, DIAGNOSTICS_TOPIC)
     run.bridge = start('sim_bridge.bridge_node', ['-p', 'mode:=realtime', '-p', 'diagnostics_period_s:=0.1',
                                                   '-p', 'on_command_loss:=reflex_stop'], 'bridge')
     run.controller = start('sit_controller.ros.controller_node',
@@ -143,9 +144,9 @@ def test_rearm_after_arm_not_following_starts_from_zero_torque_at_the_present_po
 def test_another_commander_blocks_arming_while_it_lasts_and_the_log_names_the_remapped_topic(ros_domain):
     _, start, probe = ros_domain
     rows = probe.collect(Float64MultiArray, '/sit_controller/telemetry')
-    commands = probe.collect(Float64MultiArray, '/effort_controller/commands')
-    diagnostics = probe.collect(DiagnosticArray, '/diagnostics')
-    intruder = probe.publisher(Float64MultiArray, '/effort_controller/commands')
+    commands = probe.collect(Float64MultiArray, COMMAND_TOPIC)
+    diagnostics = probe.collect(DiagnosticArray, DIAGNOSTICS_TOPIC)
+    intruder = probe.publisher(Float64MultiArray, COMMAND_TOPIC)
     controller = start('sit_controller.ros.controller_node',
                        ['--params-file', str(CONTROLLER_PARAMS), '-p', 'reference.type:=hold', '-p', 'tbg.T_s:=[0.05]',
                         '-p', 'state_timeout_s:=2.0', '-p', 'diagnostics_period_s:=0.1',

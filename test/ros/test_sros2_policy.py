@@ -6,6 +6,8 @@ from xml.etree import ElementTree
 
 import pytest
 
+from sit_controller.contract.topics import COMMAND_TOPIC
+
 from ros_helpers import ROOT, next_domain_id
 
 pytestmark = pytest.mark.ros          # starts ROS processes / contexts (make test-fast skips)
@@ -73,5 +75,5 @@ def test_policy_names_every_topic_and_service_of_each_node_and_nothing_else():
         rclpy.shutdown(context=context)
     assert policy_profiles() == derived
     assert '/sit_controller/rearm' in derived['sit_controller']['reply']      # the derivation sees them
-    assert '/effort_controller/commands' in derived['command_guard']['publish']
+    assert COMMAND_TOPIC in derived['command_guard']['publish']
     assert derived['action_server']['execute'] == {'/action_server/error_recovery'}

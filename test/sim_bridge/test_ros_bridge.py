@@ -16,6 +16,7 @@ from rosgraph_msgs.msg import Clock
 from sensor_msgs.msg import JointState
 from std_msgs.msg import Float64MultiArray
 
+from sit_controller.contract.topics import COMMAND_TOPIC, DIAGNOSTICS_TOPIC, ROBOT_STATE_TOPIC, STATE_TOPIC
 from sit_controller.ros.decisions.state_input import stamp_s
 
 from ros_helpers import diagnostics_array, diagnostics_values, wait_for
@@ -23,7 +24,6 @@ from ros_helpers import diagnostics_array, diagnostics_values, wait_for
 pytestmark = pytest.mark.ros          # starts ROS processes / contexts (make test-fast skips)
 
 MODULE = 'sim_bridge.bridge_node'
-ROBOT_STATE_TOPIC = '/franka_robot_state_broadcaster/robot_state'
 
 TICK_S = 0.001                 # the bridge's step
 
@@ -49,10 +49,10 @@ def matched_both_ways(pub, diagnostics) -> bool:
 
 def test_lockstep_forwarder_zero_start_nan_dropped_last_held(ros_domain):
     _, start, probe = ros_domain
-    states = probe.collect(JointState, '/franka/joint_states')
+    states = probe.collect(JointState, STATE_TOPIC)
     clocks = probe.collect(Clock, '/clock')
-    diagnostics = probe.collect(DiagnosticArray, '/diagnostics')
-    pub = probe.publisher(Float64MultiArray, '/effort_controller/commands')
+    diagnostics = probe.collect(DiagnosticArray, DIAGNOSTICS_TOPIC)
+    pub = probe.publisher(Float64MultiArray, COMMAND_TOPIC)
     bridge = start_bridge(start, 'lockstep', '-p', 'lockstep_timeout_s:=0.005', '-p', 'arm_prefix:=left_')
     # before the first command: the initial state, re-published, never stepped, zero torque
     assert wait_for(lambda: len(states) >= 3)
@@ -92,9 +92,9 @@ def test_wrong_size_deactivates_the_controller_the_robot_holds_the_arm_and_react
     against a 2 kg payload the gravity compensation does not know, which a floating arm drops);
     list_controllers says inactive; switch_controller activate resumes from zero torque, rate-limited."""
     _, start, probe = ros_domain
-    states = probe.collect(JointState, '/franka/joint_states')
-    diagnostics = probe.collect(DiagnosticArray, '/diagnostics')
-    pub = probe.publisher(Float64MultiArray, '/effort_controller/commands')
+    states = probe.collect(JointState, STATE_TOPIC)
+    diagnostics = probe.collect(DiagnosticArray, DIAGNOSTICS_TOPIC)
+    pub = probe.publisher(Float64MultiArray, COMMAND_TOPIC)
     bridge = start_bridge(start, 'lockstep', '-p', 'lockstep_timeout_s:=0.005', '-p', 'payload_mass_kg:=2.0')
     assert wait_for(lambda: matched_both_ways(pub, diagnostics))
     listed = list_controllers(probe)
@@ -140,9 +140,9 @@ def test_wrong_size_deactivates_the_controller_the_robot_holds_the_arm_and_react
 
 def test_realtime_default_holds_the_last_command_for_ever_like_the_forwarder(ros_domain):
     _, start, probe = ros_domain
-    states = probe.collect(JointState, '/franka/joint_states')
-    diagnostics = probe.collect(DiagnosticArray, '/diagnostics')
-    pub = probe.publisher(Float64MultiArray, '/effort_controller/commands')
+    states = probe.collect(JointState, STATE_TOPIC)
+    diagnostics = probe.collect(DiagnosticArray, DIAGNOSTICS_TOPIC)
+    pub = probe.publisher(Float64MultiArray, COMMAND_TOPIC)
     bridge = start_bridge(start, 'realtime')
     assert wait_for(lambda: matched_both_ways(pub, diagnostics) and len(states) > 5)
     pub.publish(command([2.0] + [0.0] * 6))    # then silence: the forwarder applies it for ever
@@ -159,10 +159,10 @@ def test_realtime_reflex_stop_after_20_missed_ticks_until_error_recovery(ros_dom
     """Bare libfranka: the comms reflex (zero commanded, the arm held), robot_state REFLEX with the error
     flag, recovery through the ErrorRecovery action, then commands accepted again."""
     _, start, probe = ros_domain
-    states = probe.collect(JointState, '/franka/joint_states')
+    states = probe.collect(JointState, STATE_TOPIC)
     robot_states = probe.collect(FrankaRobotState, ROBOT_STATE_TOPIC)
-    diagnostics = probe.collect(DiagnosticArray, '/diagnostics')
-    pub = probe.publisher(Float64MultiArray, '/effort_controller/commands')
+    diagnostics = probe.collect(DiagnosticArray, DIAGNOSTICS_TOPIC)
+    pub = probe.publisher(Float64MultiArray, COMMAND_TOPIC)
     bridge = start_bridge(start, 'realtime', '-p', 'on_command_loss:=reflex_stop')
     assert wait_for(lambda: matched_both_ways(pub, diagnostics) and len(states) > 5)
     assert status(diagnostics).get('comms_violation') != 'True'     # no command yet: nothing to miss
@@ -200,10 +200,10 @@ def test_joint_velocity_reflex_when_a_raw_command_drives_joint_7_into_its_end(ro
     stops (zero, commands refused) and holds the arm where it stopped instead of letting it coast,
     robot_state says so, the ErrorRecovery action clears it."""
     _, start, probe = ros_domain
-    states = probe.collect(JointState, '/franka/joint_states')
+    states = probe.collect(JointState, STATE_TOPIC)
     robot_states = probe.collect(FrankaRobotState, ROBOT_STATE_TOPIC)
-    diagnostics = probe.collect(DiagnosticArray, '/diagnostics')
-    pub = probe.publisher(Float64MultiArray, '/effort_controller/commands')
+    diagnostics = probe.collect(DiagnosticArray, DIAGNOSTICS_TOPIC)
+    pub = probe.publisher(Float64MultiArray, COMMAND_TOPIC)
     bridge = start_bridge(start, 'lockstep', '-p', 'lockstep_timeout_s:=0.002')
     assert wait_for(lambda: matched_both_ways(pub, diagnostics) and len(robot_states) > 0)
     assert robot_states[-1].robot_mode == FrankaRobotState.ROBOT_MODE_MOVE
@@ -273,8 +273,8 @@ def test_lockstep_says_so_when_the_controller_stops_answering(ros_domain):
     it must not look healthy: WARN from the first unanswered state, ERROR and an error line once
     three pile up, an info line and OK again when commands resume."""
     _, start, probe = ros_domain
-    diagnostics = probe.collect(DiagnosticArray, '/diagnostics')
-    pub = probe.publisher(Float64MultiArray, '/effort_controller/commands')
+    diagnostics = probe.collect(DiagnosticArray, DIAGNOSTICS_TOPIC)
+    pub = probe.publisher(Float64MultiArray, COMMAND_TOPIC)
     answering = [True]
     answered = []
 
@@ -283,7 +283,7 @@ def test_lockstep_says_so_when_the_controller_stops_answering(ros_domain):
             pub.publish(command([1.0] + [0.0] * 6))
             answered.append(stamp_s(state.header.stamp))
 
-    probe.node.create_subscription(JointState, '/franka/joint_states', answer, 10)
+    probe.node.create_subscription(JointState, STATE_TOPIC, answer, 10)
     bridge = start_bridge(start, 'lockstep', '-p', 'lockstep_timeout_s:=0.05')
     assert wait_for(lambda: len(answered) > 50), bridge.log()
     assert wait_for(lambda: status(diagnostics).get('_message') == 'running')

@@ -3,6 +3,7 @@ the test gives), a list for the zeros published, a list for the log lines, a clo
 import numpy as np
 import pytest
 
+from sit_controller.contract.topics import COMMAND_TOPIC
 from sit_controller.models import JOINT_NAMES
 from sit_controller.ros.robot_stop.forwarder_switch import SwitchOutcome
 from sit_controller.ros.robot_stop.guard import COUNTERS, ZERO_REPEATS, GuardRules
@@ -54,7 +55,7 @@ class Lines:
 
 def guard(manager_ready: bool):
     switch, logger, zeros = ScriptedSwitch(manager_ready), Lines(), []
-    rules = GuardRules(TIMEOUT_NS, len(JOINT_NAMES), '/effort_controller/commands', switch, logger,
+    rules = GuardRules(TIMEOUT_NS, len(JOINT_NAMES), COMMAND_TOPIC, switch, logger,
                        lambda: zeros.append(True), lambda: None)
     return rules, switch, logger, zeros
 
