@@ -36,7 +36,7 @@ from rclpy.qos import QoSProfile
 from rclpy.serialization import serialize_message
 from std_msgs.msg import String
 
-from sit_controller.bag.qos import dump_yaml, qos_to_dict
+from sit_controller.bag.qos import RECORDED_DEFAULT_QOS, dump_yaml, qos_to_dict
 from sit_controller.bag.reader import BagError, BagReader
 from sit_controller.bag.writer import BagWriter, TopicSpec
 from sit_controller.core.parameters import SPECS
@@ -106,7 +106,7 @@ class ControllerLog:
                        'telemetry': f'{base}/telemetry', 'parameters': f'{base}/parameters'}
         types = {'state': 'sensor_msgs/msg/JointState', 'command': 'std_msgs/msg/Float64MultiArray',
                  'telemetry': 'std_msgs/msg/Float64MultiArray', 'parameters': 'std_msgs/msg/String'}
-        specs = [TopicSpec(self.topics[role], types[role], (qos_to_dict(qos.get(role, QoSProfile(depth=10))),))
+        specs = [TopicSpec(self.topics[role], types[role], (qos_to_dict(qos.get(role, RECORDED_DEFAULT_QOS)),))
                  for role in types]
         custom = {ROLE_KEYS[role]: topic for role, topic in self.topics.items()}
         custom['sit_controller.node'] = fully_qualified_name

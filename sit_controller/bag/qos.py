@@ -17,6 +17,8 @@ from rclpy.qos import DurabilityPolicy, HistoryPolicy, LivelinessPolicy, QoSProf
 _POLICIES = (('history', HistoryPolicy), ('reliability', ReliabilityPolicy),
              ('durability', DurabilityPolicy), ('liveliness', LivelinessPolicy))
 _DURATIONS = ('deadline', 'lifespan', 'liveliness_lease_duration')
+RECORDED_DEFAULT_QOS = QoSProfile(depth=10)
+"""The profile recorded for a topic whose offer is not known (rclpy's defaults, keep last 10)."""
 
 
 def _duration_dict(duration: Duration) -> dict[str, int]:

@@ -71,7 +71,8 @@ def closed_loop_bag(ros_domain, cli, tmp_path):
     # the recorder subscribes when it sees each publisher: re-arm once it records all three topics
     assert wait_for(lambda: _recording(probe, COMMAND) and _recording(probe, TELEMETRY), 60.0)
     assert wait_for(lambda: len(telemetry) > 0, 60.0), 'the loop never started'   # armed, states flowing
-    time.sleep(0.3)
+    armed_for_s = lambda: telemetry[-1].data[SLICES['t_since_arming_s'].start]
+    assert wait_for(lambda: armed_for_s() >= 0.3, 60.0)          # the first arming runs 0.3 s (sim time)
     assert probe.call(Trigger, '/sit_controller/rearm', Trigger.Request()).success
     # the run is over when the bridge says so (its 8000 steps done), not after a quiet second
     assert wait_for(lambda: diagnostics_values(diagnostics, 'sim_bridge').get('finished') == 'True', 300.0)

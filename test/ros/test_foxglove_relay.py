@@ -10,7 +10,6 @@ import socket
 import subprocess
 import sys
 import threading
-import time
 
 import pytest
 from rclpy.qos import DurabilityPolicy, QoSProfile, ReliabilityPolicy
@@ -107,7 +106,10 @@ def test_foxglove_client_decodes_every_channel_and_a_late_subscriber_gets_the_pa
     try:
         started = probe.collect(String, TOPICS['parameters'], LATCHED)    # readiness: the node has started
         assert wait_for(lambda: started, 120.0), 'the controller never published its parameters'
-        time.sleep(5.0)                                               # the subscribers below come late
+        # the subscribers below come late: after the document, once the relay has subscribed to it too
+        assert wait_for(lambda: any(info.node_name == foxglove_relay.NODE_NAME for info in
+                                    probe.node.get_subscriptions_info_by_topic(TOPICS['parameters'])), 120.0), \
+            'the relay never subscribed to the parameters'
         documents = []
         probe.node.create_subscription(String, TOPICS['parameters'], documents.append, LATCHED)
         assert wait_for(lambda: documents, 30.0), 'a late DDS subscriber did not get the parameter document'
