@@ -18,7 +18,7 @@ $(STAMP): requirements.txt setup.py $(INTERFACE_SOURCES)
 	interfaces/build.sh $(VENV) build/interfaces
 	$(BIN)/python -m pip install --quiet --no-deps -e .
 	$(BIN)/python -m sit_controller.core.warmup
-	$(BIN)/python -m sit_controller.ros.warmup
+	$(BIN)/python -m sit_controller.ros.loop.warmup
 	touch $(STAMP)
 
 demo: $(STAMP)
@@ -26,7 +26,7 @@ demo: $(STAMP)
 	$(BIN)/sit-experiment config/experiments/joint_space_payload.yaml --out $(RESULTS)/joint_space_payload
 	@echo "Results: $(RESULTS)/joint_space/ and $(RESULTS)/joint_space_payload/ (summary.json, *.png)"
 
-# ruff (ruff.toml) on every file, then mypy (mypy.ini) on the core, the supervisor and the state input
+# ruff (ruff.toml) on every file, then mypy (mypy.ini) on the typed layers it lists (the core, ros/decisions/, ...)
 lint: $(STAMP)
 	$(BIN)/ruff check .
 	$(BIN)/python -m mypy

@@ -98,9 +98,26 @@ def test_the_check_catches_a_core_module_importing_rclpy_even_inside_a_function(
     assert len(found) == 1 and 'rclpy' in found[0] and ':4 ' in found[0]
     assert violations('sit_controller.core.law', 'from ..ros import controller_node\n', RULES)   # relative
     assert violations('sit_controller.bag.replay', 'from sit_controller.ros import controller_node\n', RULES)
-    assert violations('sit_controller.ros.arming', 'import rclpy\n', RULES)      # shared by the node and replay
+    assert violations('sit_controller.ros.decisions.arming', 'import rclpy\n', RULES)   # node and replay
     assert not violations('sit_controller.bench.cli', 'import rclpy\n', RULES)
     assert violations('sim_bridge.forwarder', 'from sim_bridge.plant import Fr3Plant\n', RULES)   # no simulator
+
+
+def test_the_check_holds_each_folder_of_ros_to_its_rule():
+    assert violations('sit_controller.ros.decisions.supervisor', 'from rclpy.node import Node\n', RULES)
+    assert violations('sit_controller.ros.decisions.supervisor', 'from sit_controller.ros.loop import rt\n', RULES)
+    assert violations('sit_controller.ros.loop.transport', 'from sit_controller.ros import controller_node\n', RULES)
+    assert violations('sit_controller.ros.loop.rt', 'from sit_controller.ros.parameters import declaration\n', RULES)
+    assert violations('sit_controller.ros.robot_stop.controller_stop', 'import sit_controller.ros.command_guard\n',
+                      RULES)
+    assert violations('sit_controller.processes', 'import numpy as np\n', RULES)
+    assert not violations('sit_controller.ros.controller_node', 'from sit_controller.ros.loop import rt\n', RULES)
+
+
+def test_every_folder_of_ros_has_a_rule_of_its_own():
+    folders = sorted(p.parent.name for p in (ROOT / 'sit_controller' / 'ros').glob('*/__init__.py'))
+    subjects = {subject for names, _ in RULES for subject in names}
+    assert folders and [f for f in folders if f'sit_controller.ros.{f}' not in subjects] == []
 
 
 def private_imports(path: Path) -> list[str]:
@@ -117,3 +134,15 @@ def private_imports(path: Path) -> list[str]:
 def test_no_module_imports_another_modules_private_names():
     files = list(MODULES.values()) + sorted((ROOT / 'test').rglob('*.py'))
     assert [hit for path in files for hit in private_imports(path)] == []
+
+
+def test_the_ros_tests_live_apart_from_the_pure_ones():
+    """test/ros/ itself holds the tests that start a ROS process or context (marked ros); its folders,
+    one per folder of sit_controller/ros/, the pure ones."""
+    ros_folder = ROOT / 'test' / 'ros'
+    marked = {p.name: 'pytest.mark.ros' in p.read_text() for p in ros_folder.rglob('test_*.py')}
+    at_top = {p.name for p in ros_folder.glob('test_*.py')}
+    assert [name for name in at_top if not marked[name]] == []
+    assert [name for name, ros in marked.items() if ros and name not in at_top] == []
+    folders = {p.name for p in ros_folder.iterdir() if p.is_dir() and p.name != '__pycache__'}
+    assert folders <= {p.parent.name for p in (ROOT / 'sit_controller' / 'ros').glob('*/__init__.py')}

@@ -16,15 +16,18 @@ from rclpy.serialization import serialize_message
 from std_msgs.msg import Float64MultiArray, String
 from std_srvs.srv import Trigger
 
+from sit_controller import processes
 from sit_controller.bag.reader import BagReader
 from sit_controller.bag.writer import BagWriter, TopicSpec
-from sit_controller.ros import processes
+from sit_controller.contract.topics import COMMAND_TOPIC, DIAGNOSTICS_TOPIC, STATE_TOPIC
+from sit_controller.ros.loop.telemetry import SLICES
 
 from ros_helpers import CONTROLLER_PARAMS, diagnostics_values, next_domain_id, wait_for
 
 pytestmark = pytest.mark.ros          # starts ROS processes / contexts (make test-fast skips)
 
-STATE, COMMAND, TELEMETRY = '/franka/joint_states', '/effort_controller/commands', '/sit_controller/telemetry'
+STATE, COMMAND, TELEMETRY = STATE_TOPIC, COMMAND_TOPIC, '/sit_controller/telemetry'
+DT_S = 0.001                          # the bridge's tick
 
 
 @pytest.fixture
@@ -59,7 +62,7 @@ def closed_loop_bag(ros_domain, cli, tmp_path):
     domain_id, start, probe = ros_domain
     bag = tmp_path / 'closed_loop'
     telemetry = probe.collect(Float64MultiArray, TELEMETRY)
-    diagnostics = probe.collect(DiagnosticArray, '/diagnostics')
+    diagnostics = probe.collect(DiagnosticArray, DIAGNOSTICS_TOPIC)
     recorder = cli('sit_controller.bag.record', [str(bag), '--topics', STATE, COMMAND, TELEMETRY], domain_id)
     start('sim_bridge.bridge_node', ['-p', 'mode:=lockstep', '-p', 'duration_s:=8.0'], 'bridge')
     assert wait_for(lambda: _recording(probe, STATE), 60.0), 'recorder never subscribed to the state'
@@ -68,14 +71,14 @@ def closed_loop_bag(ros_domain, cli, tmp_path):
     # the recorder subscribes when it sees each publisher: re-arm once it records all three topics
     assert wait_for(lambda: _recording(probe, COMMAND) and _recording(probe, TELEMETRY), 60.0)
     assert wait_for(lambda: len(telemetry) > 0, 60.0), 'the loop never started'   # armed, states flowing
-    time.sleep(0.3)
+    armed_for_s = lambda: telemetry[-1].data[SLICES['t_since_arming_s'].start]
+    assert wait_for(lambda: armed_for_s() >= 0.3, 60.0)          # the first arming runs 0.3 s (sim time)
     assert probe.call(Trigger, '/sit_controller/rearm', Trigger.Request()).success
     # the run is over when the bridge says so (its 8000 steps done), not after a quiet second
     assert wait_for(lambda: diagnostics_values(diagnostics, 'sim_bridge').get('finished') == 'True', 300.0)
-    count = -1
-    while count != len(telemetry):               # then the last messages in flight are drained
-        count = len(telemetry)
-        time.sleep(1.0)
+    # then the answer to the bridge's last state (stamped one tick before its final sim time) has come
+    last_state_s = float(diagnostics_values(diagnostics, 'sim_bridge')['sim_time_s']) - DT_S
+    assert wait_for(lambda: telemetry[-1].data[SLICES['t_s'].start] >= last_state_s - DT_S / 2, 60.0)
     assert _finish(recorder) == 0
     return bag
 

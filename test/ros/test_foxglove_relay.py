@@ -10,15 +10,16 @@ import socket
 import subprocess
 import sys
 import threading
-import time
 
 import pytest
 from rclpy.qos import DurabilityPolicy, QoSProfile, ReliabilityPolicy
 from std_msgs.msg import String
 
+from sit_controller import processes
 from sit_controller.bag import foxglove
 from sit_controller.bag.controller_log import parameters_file, recorded_parameters
-from sit_controller.ros import foxglove_relay, processes
+from sit_controller.contract.topics import COMMAND_TOPIC, STATE_TOPIC
+from sit_controller.ros import foxglove_relay
 
 from ros_helpers import CONTROLLER_PARAMS, JOINTS, ROOT, wait_for
 
@@ -26,7 +27,7 @@ JS = ROOT / 'test' / 'js'
 CLIENT_S = 30.0
 NEW_RHO = 5.8
 LATCHED = QoSProfile(depth=1, reliability=ReliabilityPolicy.RELIABLE, durability=DurabilityPolicy.TRANSIENT_LOCAL)
-TOPICS = foxglove_relay.role_topics('/franka/joint_states', '/effort_controller/commands', '/sit_controller')
+TOPICS = foxglove_relay.role_topics(STATE_TOPIC, COMMAND_TOPIC, '/sit_controller')
 
 
 def test_rate_caps_default_per_role_and_refuse_unknown_topics_naming_the_allowed_ones():
@@ -38,7 +39,7 @@ def test_rate_caps_default_per_role_and_refuse_unknown_topics_naming_the_allowed
     for bad in ('/elsewhere=10', 'state=-1', 'state=fast', 'state', 'parameters=1'):
         with pytest.raises(ValueError, match='TOPIC=HZ') as err:
             foxglove_relay.parse_rate_caps([bad], TOPICS)
-        assert '/franka/joint_states' in str(err.value)
+        assert STATE_TOPIC in str(err.value)
 
 
 def test_the_layout_reads_only_topics_the_relay_offers_and_plots_telemetry_inside_its_layout():
@@ -105,7 +106,10 @@ def test_foxglove_client_decodes_every_channel_and_a_late_subscriber_gets_the_pa
     try:
         started = probe.collect(String, TOPICS['parameters'], LATCHED)    # readiness: the node has started
         assert wait_for(lambda: started, 120.0), 'the controller never published its parameters'
-        time.sleep(5.0)                                               # the subscribers below come late
+        # the subscribers below come late: after the document, once the relay has subscribed to it too
+        assert wait_for(lambda: any(info.node_name == foxglove_relay.NODE_NAME for info in
+                                    probe.node.get_subscriptions_info_by_topic(TOPICS['parameters'])), 120.0), \
+            'the relay never subscribed to the parameters'
         documents = []
         probe.node.create_subscription(String, TOPICS['parameters'], documents.append, LATCHED)
         assert wait_for(lambda: documents, 30.0), 'a late DDS subscriber did not get the parameter document'

@@ -22,9 +22,10 @@ from diagnostic_msgs.msg import DiagnosticArray
 from std_msgs.msg import Float64MultiArray
 from std_srvs.srv import Trigger
 
+from sit_controller.contract.topics import COMMAND_TOPIC, DIAGNOSTICS_TOPIC
 from sit_controller.models import DQ_MAX_RAD_S, Q_MAX_TIGHT_RAD, Q_MIN_TIGHT_RAD
-from sit_controller.ros import telemetry
-from sit_controller.ros.threads import ROBOT_PC_FIFO_PRIORITY, realtime_launch_prefix
+from sit_controller.ros.loop import telemetry
+from sit_controller.ros.loop.threads import ROBOT_PC_FIFO_PRIORITY, realtime_launch_prefix
 
 from ros_helpers import CONTROLLER_PARAMS, diagnostics_array, diagnostics_values, wait_for
 
@@ -74,7 +75,7 @@ def _runs_to(controller, rows: list, armed_s: float, log_mark: int) -> bool:
 def test_command_guard_stops_the_robot_and_the_arm_is_held(ros_domain, fault, payload_kg, moment):
     _, start, probe = ros_domain
     rows = probe.collect(Float64MultiArray, '/sit_controller/telemetry')
-    diagnostics = probe.collect(DiagnosticArray, '/diagnostics')
+    diagnostics = probe.collect(DiagnosticArray, DIAGNOSTICS_TOPIC)
     # as on the robot PC: the watchdog above the controller (SCHED_FIFO where this user may)
     guard = start('sit_controller.ros.command_guard', GUARD, 'guard',
                   robot_pc_prefix(ROBOT_PC_FIFO_PRIORITY + 1))
@@ -146,8 +147,9 @@ def test_guard_repeats_its_zero_until_a_command_comes_and_ignores_its_own_echo(r
     import rclpy
     from rclpy.context import Context
 
-    from sit_controller.ros import cdr
-    from sit_controller.ros.command_guard import ZERO_REPEATS, CommandGuard
+    from sit_controller.ros.command_guard import CommandGuard
+    from sit_controller.ros.loop import cdr
+    from sit_controller.ros.robot_stop.guard import ZERO_REPEATS
     domain_id, _, _ = ros_domain
     context = Context()
     rclpy.init(context=context, domain_id=domain_id)
@@ -167,14 +169,16 @@ def test_guard_repeats_its_zero_until_a_command_comes_and_ignores_its_own_echo(r
             guard.check(t_ns)
             if published and len(published) <= ZERO_REPEATS:
                 guard.on_command(published[-1], t_ns)        # the echo of its own zero
-        assert zeros() == [[0.0] * 7] * ZERO_REPEATS and guard.deadline_ns is None
-        assert guard.counts['zeros_commanded'] == 1 and guard.counts['controller_stops'] == 0   # no manager here
+        assert zeros() == [[0.0] * 7] * ZERO_REPEATS and guard.rules.deadline_ns is None
+        counts = guard.rules.counts
+        assert counts['zeros_commanded'] == 1 and counts['controller_stops'] == 0   # no manager here
         # a controller back mid-way: its command ends the repeats and re-arms the watch
         published.clear()
         guard.on_command(command.to_bytes(), t_ns)
         guard.check(t_ns + timeout_ns)
         guard.on_command(command.to_bytes(), t_ns + timeout_ns + 1)
-        assert len(published) == 1 and guard.zeros_due == 0 and guard.deadline_ns == t_ns + 2 * timeout_ns + 1
+        rules = guard.rules
+        assert len(published) == 1 and rules.zeros_due == 0 and rules.deadline_ns == t_ns + 2 * timeout_ns + 1
         guard.destroy_node()
     finally:
         rclpy.shutdown(context=context)
@@ -186,12 +190,12 @@ def test_a_robot_already_stopped_is_the_guards_stop_not_a_zero(ros_domain):
     commands no zero (STRICT refused it: the guard reported a failed stop, 'a payload falls', and fell back
     to zeros the inactive forwarder discards). Against the bridge."""
     _, start, probe = ros_domain
-    diagnostics = probe.collect(DiagnosticArray, '/diagnostics')
+    diagnostics = probe.collect(DiagnosticArray, DIAGNOSTICS_TOPIC)
     guard = start('sit_controller.ros.command_guard', GUARD, 'guard')
     start('sim_bridge.bridge_node', BRIDGE, 'bridge')
     guard_status = lambda: diagnostics_values(diagnostics, 'command_guard')
     assert wait_for(lambda: guard_status().get('controller_manager_ready') == 'True', 60.0), guard.log()
-    commands = probe.publisher(Float64MultiArray, '/effort_controller/commands')
+    commands = probe.publisher(Float64MultiArray, COMMAND_TOPIC)
     # the guard's and the forwarder's readers matched the probe's writer, and the guard sees it
     assert wait_for(lambda: commands.get_subscription_count() >= 2 and guard_status().get('publishers') == '2',
                     60.0), guard_status()
@@ -206,12 +210,12 @@ def test_a_robot_already_stopped_is_the_guards_stop_not_a_zero(ros_domain):
 def test_guard_warns_while_no_forwarder_is_matched(ros_domain):
     """A guard whose zero would reach nobody (no subscriber of the command topic but its own) says so."""
     _, start, probe = ros_domain
-    diagnostics = probe.collect(DiagnosticArray, '/diagnostics')
+    diagnostics = probe.collect(DiagnosticArray, DIAGNOSTICS_TOPIC)
     guard = start('sit_controller.ros.command_guard', ['-p', 'diagnostics_period_s:=0.1'], 'guard')
     guard_status = lambda: diagnostics_values(diagnostics, 'command_guard')
     assert wait_for(lambda: guard_status().get('forwarders_matched') == '0'), guard.log()
     assert guard_status()['_level'] == 1 and 'reach no forwarder' in guard_status()['_message']
-    probe.collect(Float64MultiArray, '/effort_controller/commands')     # a subscriber: a forwarder
+    probe.collect(Float64MultiArray, COMMAND_TOPIC)     # a subscriber: a forwarder
     assert wait_for(lambda: guard_status().get('forwarders_matched') == '1'), guard_status()
     # no controller manager: the stop would be a zero, and the guard says so
     assert wait_for(lambda: 'no controller manager answers' in guard_status().get('_message', '')), guard_status()
@@ -228,9 +232,10 @@ def test_guard_stops_through_switch_controller_and_commands_zero_only_if_refused
     import rclpy
     from rclpy.context import Context
 
-    from sit_controller.ros import cdr
-    from sit_controller.ros.command_guard import ZERO_REPEATS, CommandGuard
-    from sit_controller.ros.rt import ExecutorThread
+    from sit_controller.ros.command_guard import CommandGuard
+    from sit_controller.ros.loop import cdr
+    from sit_controller.ros.loop.rt import ExecutorThread
+    from sit_controller.ros.robot_stop.guard import ZERO_REPEATS
     domain_id, _, probe = ros_domain
     requests = []
 
@@ -258,12 +263,12 @@ def test_guard_stops_through_switch_controller_and_commands_zero_only_if_refused
         assert wait_for(lambda: (guard.check(t_ns + guard.timeout_ns + 1), not guard.switch.pending)[1])
         assert requests == [(['effort_controller'], [], SwitchController.Request.BEST_EFFORT)]
         if manager_ok:
-            assert guard.counts['controller_stops'] == 1 and guard.counts['zeros_commanded'] == 0
-            assert published == [] and guard.deadline_ns is None
+            assert guard.rules.counts['controller_stops'] == 1 and guard.rules.counts['zeros_commanded'] == 0
+            assert published == [] and guard.rules.deadline_ns is None
         else:
-            assert guard.counts['controller_stops'] == 0 and guard.counts['zeros_commanded'] == 1
+            assert guard.rules.counts['controller_stops'] == 0 and guard.rules.counts['zeros_commanded'] == 1
             assert [cdr.float64_array_data(raw).tolist() for raw in published] == [[0.0] * 7]
-            assert guard.zeros_due == ZERO_REPEATS - 1
+            assert guard.rules.zeros_due == ZERO_REPEATS - 1
         spinner.stop()
         guard.destroy_node()
     finally:

@@ -10,9 +10,10 @@ from sensor_msgs.msg import JointState
 from std_msgs.msg import Float64MultiArray
 from std_srvs.srv import Trigger
 
-from sit_controller.ros import telemetry
+from sit_controller.contract.topics import COMMAND_TOPIC, DIAGNOSTICS_TOPIC, STATE_TOPIC
+from sit_controller.ros.loop import telemetry
 
-from ros_helpers import CONTROLLER_PARAMS, HOME_Q, JOINTS, diagnostics_values, joint_state, wait_for
+from ros_helpers import CONTROLLER_PARAMS, HOME_Q, JOINTS, ZERO, diagnostics_values, joint_state, wait_for
 
 pytestmark = pytest.mark.ros          # starts ROS processes / contexts (make test-fast skips)
 
@@ -20,7 +21,6 @@ MODULE = 'sit_controller.ros.controller_node'
 Q_OFF = list(HOME_Q)
 Q_OFF[1] += 0.005
 DQ = [0.0] * 7
-ZERO = [0.0] * 7
 
 
 def replace(values, i, value):
@@ -49,10 +49,10 @@ class Session:
     def __init__(self, ros_domain):
         _, start, probe = ros_domain
         self.probe = probe
-        self.commands = probe.collect(Float64MultiArray, '/effort_controller/commands')
+        self.commands = probe.collect(Float64MultiArray, COMMAND_TOPIC)
         self.rows = probe.collect(Float64MultiArray, '/sit_controller/telemetry')
-        self._diagnostics = probe.collect(DiagnosticArray, '/diagnostics')
-        self.pub = probe.publisher(JointState, '/franka/joint_states')
+        self._diagnostics = probe.collect(DiagnosticArray, DIAGNOSTICS_TOPIC)
+        self.pub = probe.publisher(JointState, STATE_TOPIC)
         self.node = start(MODULE, ['--params-file', str(CONTROLLER_PARAMS), '-p', 'reference.type:=hold',
                                    '-p', 'tbg.T_s:=[0.05]', '-p', 'state_timeout_s:=5.0',
                                    '-p', 'diagnostics_period_s:=0.1'], 'controller')
