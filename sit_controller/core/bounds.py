@@ -1,4 +1,4 @@
-"""The safe-set test of the state judgement (sit_controller.ros.state_input), compiled: one call per
+"""The safe-set test of the state judgement (sit_controller.ros.decisions.state_input), compiled: one call per
 state instead of a dozen numpy calls."""
 from sit_controller.core.jit import kernel
 

@@ -2,7 +2,7 @@
 
 `ControllerConfig.from_parameters` validates a flat {name: value} mapping against this table; the
 ROS node declares exactly these parameters (with descriptors built from it); docs/parameters.md is
-generated from it (`python -m sit_controller.core.parameter_docs`).
+generated from it (`python -m sit_controller.parameter_docs`).
 """
 from __future__ import annotations
 
