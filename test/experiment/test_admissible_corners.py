@@ -12,7 +12,7 @@ from test_robustness import assert_back_within_T_after_each_push, assert_inside_
 from sit_controller.core.config import ControllerConfig
 from sit_controller.core.gain_bounds import estimate_rate_max, sliding_gain_max
 from sit_controller.core.param_spec import ConfigError
-from sit_controller.core.parameters import SPECS
+from sit_controller.core.parameters import PARAMETERS, SPECS
 from sit_controller.experiment.scenario import load_scenario
 from sit_controller.paths import config_dir
 
@@ -40,8 +40,9 @@ def rho_at_its_bound(params) -> float:
 
 
 def estimate_rate_at_its_bound(params) -> float:
-    without_estimate = ControllerConfig.from_parameters({**params, 'disturbance_estimate.rate': 0.0})
-    return 0.999 * estimate_rate_max(without_estimate.parameters)
+    without_estimate = {**params, 'disturbance_estimate.rate': 0.0}
+    return 0.999 * estimate_rate_max({spec.name: spec.coerce(without_estimate.get(spec.name, spec.default))
+                                      for spec in PARAMETERS})
 
 
 def corner(scenario, **changes):
@@ -49,14 +50,15 @@ def corner(scenario, **changes):
     rho's bound depends on K, the rate's on both), each G_i in joint space at most the input check's bound."""
     params = {**scenario.controller_parameters, **changes}
     params['gains.K'] = [k_at_its_bound(params)] * 7
-    rate = params.get('disturbance_estimate.rate', 0.0)
-    for _ in range(2):      # joint space: G lowered to the input check's bound raises rho's
+    for _ in range(4):      # joint space: G lowered to the input check's bound moves rho's and the rate's bounds
+        scale = list(params['gains.joint_scale'])
+        params['disturbance_estimate.rate'] = 1e-9      # c_max at its largest (the estimate's range counted)
         params['gains.rho'] = rho_at_its_bound(params)
-        params = inside_the_input_limits(params, 0.999)
-    params['disturbance_estimate.rate'] = estimate_rate_at_its_bound(params)
-    if rate == 0.0 and params['disturbance_estimate.rate'] > 0.0:    # the estimate's range joins the input check
-        params = inside_the_input_limits(params, 0.999)
-    return params
+        params = inside_the_input_limits(params, 0.99)
+        params['disturbance_estimate.rate'] = estimate_rate_at_its_bound(params)
+        if list(params['gains.joint_scale']) == scale:
+            break
+    return inside_the_input_limits(params, 0.99)     # with the rate at its bound
 
 
 CORNERS = {   # the others at their worst: no filter gives the largest c_max, G = 1 the largest G / m

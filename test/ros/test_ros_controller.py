@@ -9,6 +9,7 @@ from std_msgs.msg import Float64MultiArray
 from std_srvs.srv import Trigger
 
 from sit_controller.contract.topics import COMMAND_TOPIC, DIAGNOSTICS_TOPIC
+from sit_controller.core.params_file import read_node_parameters
 from sit_controller.ros.loop import telemetry
 
 from ros_helpers import CONTROLLER_PARAMS, HOME_Q, JOINTS, StateFeeder, diagnostics_values, wait_for
@@ -68,7 +69,8 @@ def test_set_parameters_live_refused_out_of_range_and_read_only(ros_domain):
     feeder = StateFeeder(probe, Q_OFF)
     try:
         assert wait_for(lambda: len(rows) > 30)            # past the 50 ms horizon
-        assert rho_seen(rows[-1].data) == pytest.approx(6.0)
+        shipped_rho = read_node_parameters(CONTROLLER_PARAMS)['gains.rho']
+        assert rho_seen(rows[-1].data) == pytest.approx(shipped_rho)
         u_before = commands[-1].data[1]
 
         result, = probe.set_parameters('sit_controller', {'gains.rho': 3.0})   # (a larger rho puts a(t) on its bound)
@@ -76,11 +78,11 @@ def test_set_parameters_live_refused_out_of_range_and_read_only(ros_domain):
         n = len(rows)
         assert wait_for(lambda: len(rows) > n + 30)
         # the next tick: a row published before the set can still come after the reply (another topic), so
-        # rows[n:] is a few of rho 6 at most, then rho 3 for good
+        # rows[n:] is a few of the shipped rho at most, then rho 3 for good
         seen = [rho_seen(row.data) for row in rows[n:]]
         first = next((i for i, rho in enumerate(seen) if rho == pytest.approx(3.0)), len(seen))
         assert first <= 10, seen
-        assert all(rho == pytest.approx(6.0) for rho in seen[:first]), seen
+        assert all(rho == pytest.approx(shipped_rho) for rho in seen[:first]), seen
         assert all(rho == pytest.approx(3.0) for rho in seen[first:]), seen
         assert abs(commands[-1].data[1]) < 0.8 * abs(u_before)
         # outside the admissible set (the nominal damping beyond the sampled-data bound)

@@ -8,6 +8,7 @@ import pytest
 from std_msgs.msg import Float64MultiArray
 
 from sit_controller.contract.topics import COMMAND_TOPIC
+from sit_controller.core.params_file import read_node_parameters
 from sit_controller.models import Q_MAX_TIGHT_RAD
 
 from ros_helpers import HOME_Q, ROOT, StateFeeder
@@ -125,8 +126,9 @@ def test_shipped_configs_apply_under_a_namespace_and_a_node_keyed_file_is_refuse
     node_keyed = tmp_path / 'node_keyed.yaml'
     node_keyed.write_text(params('    gains:\n      rho: 2.0\n'))
     refused = start(MODULE, ['--params-file', str(node_keyed), *left], 'refused')
-    assert probe.get_parameters('left/sit_controller', ['gains.rho', 'gains.omega']) == {'gains.rho': 6.0,
-                                                                                         'gains.omega': 0.5}
+    shipped = read_node_parameters(ROOT / 'config' / 'controller_joint_space.yaml')
+    assert probe.get_parameters('left/sit_controller', ['gains.rho', 'gains.omega']) == {
+        name: shipped[name] for name in ('gains.rho', 'gains.omega')}
     assert probe.get_parameters('left/sim_bridge', ['mode']) == {'mode': 'realtime'}
     assert refused.wait(60.0) == 2
     assert "has the sections ['sit_controller']: expected a section for node '/left/sit_controller' (a top-level " \

@@ -13,13 +13,16 @@ from std_msgs.msg import Float64MultiArray
 
 from sit_controller.bag.reader import BagReader
 from sit_controller.contract.topics import COMMAND_TOPIC, DIAGNOSTICS_TOPIC
+from sit_controller.core.gain_bounds import rho_bounds
+from sit_controller.core.input_bounds import INPUT_MARGIN_FRACTION, largest_input_nm
+from sit_controller.core.parameters import PARAMETERS
+from sit_controller.core.params_file import read_node_parameters
 from sit_controller.ros.loop import telemetry
 
 from ros_helpers import CONTROLLER_PARAMS, ZERO, diagnostics_values, wait_for
 
 pytestmark = pytest.mark.ros          # starts ROS processes / contexts (make test-fast skips)
 
-DU_MAX_NM = 20.0 * 0.001            # the torque-rate limit per 1 ms tick (limits.dtau_max_nm_s below)
 # tolerant thresholds on a shared 2-core machine: a hiccup must not look like the fault under test
 BRIDGE = ['-p', 'mode:=realtime', '-p', 'diagnostics_period_s:=0.1', '-p', 'on_command_loss:=reflex_stop',
           '-p', 'comms_loss_ticks:=500', '-p', 'friction_residual_fraction:=1.0']
@@ -28,15 +31,38 @@ BRIDGE = ['-p', 'mode:=realtime', '-p', 'diagnostics_period_s:=0.1', '-p', 'on_c
 # machine (docs/safety.md, "Not done"). So the bridge keeps the model's joint friction (friction_residual_fraction
 # 1, where its default is the robot's 0) and the torque is kept below every joint's friction
 # (0.2 Nm < 0.248 Nm): the arm does not move. The rate limit is 20 Nm/s, so that "rate-limited" is
-# visible within 0.2 Nm (10 ticks of ramp) while the shipped K = 25 stays inside the sliding-loop bound, which
-# scales with the reversal time 2 tau_max / dtau_max (20 ms here; 10 Nm/s would allow K <= 16.2 only). The
-# controller holds a posture 0.01 rad away on joint 2, so its command is non-zero (saturated), and |zeta|
-# stays inside the barrier (<= K 0.01 + the TBG's peak rate < omega):
-# a posture the arm cannot reach would be a persistent breach, the fault arm_not_following.
-HOLD = [0.0, -0.7753981633974483, 0.0, -2.356194490192345, 0.0, 1.5707963267948966, 0.7853981633974483]
+# visible within 0.2 Nm (10 ticks of ramp). Limits that small admit only a narrow barrier (the input check:
+# c_max G_i omega within 0.95 tau_max_i) and a small K inside the sliding-loop bound, which scales with the
+# reversal time 2 tau_max / dtau_max (20 ms here): protocol_gains computes them. The controller holds a posture
+# on joint 2 at 0.6 of its barrier (past T), so its command is non-zero and |zeta| stays inside the barrier: a
+# posture the arm cannot reach would be a persistent breach, the fault arm_not_following.
+TAU_MAX_NM, DTAU_MAX_NM_S, K_PROTOCOL, T_PROTOCOL_S = 0.2, 20.0, 2.0, 2.0
+DU_MAX_NM = DTAU_MAX_NM_S * 0.001            # the torque-rate limit per 1 ms tick
+
+
+def protocol_gains() -> tuple[float, float, float]:
+    """(omega, rho, joint 2's offset in rad) for the shipped file with 0.2 Nm / 20 Nm/s limits, K = 2 1/s, the
+    estimate and the feed-forward off: rho at the middle of its range, omega at 80 % of the input check's bound
+    at that rho / omega (the bound depends on omega only through it), the offset 0.3 omega: zeta = K offset =
+    0.6 omega once the arm (which does not move) is past T, and within 0.6 + 1.875 0.3 / T = 0.88 omega before."""
+    flat = {**read_node_parameters(CONTROLLER_PARAMS), 'limits.tau_max_nm': [TAU_MAX_NM] * 7,
+            'limits.dtau_max_nm_s': [DTAU_MAX_NM_S] * 7, 'gains.K': [K_PROTOCOL] * 7,
+            'disturbance_estimate.rate': 0.0, 'friction.coulomb_nm': [0.0] * 7}
+    p = {spec.name: spec.coerce(flat.get(spec.name, spec.default)) for spec in PARAMETERS}
+    ratio = sum(rho_bounds(p)) / 2.0 / p['gains.omega']                       # rho / omega at mid-range
+    p['gains.rho'] = ratio * p['gains.omega']
+    barrier_per_omega = (largest_input_nm(p) / p['gains.omega']).max()     # c_max max_i G_i (no estimate, no f_c)
+    omega = 0.8 * (1.0 - INPUT_MARGIN_FRACTION) * TAU_MAX_NM / barrier_per_omega
+    return float(omega), float(ratio * omega), float(0.3 * omega)
+
+
+OMEGA, RHO, OFFSET_RAD = protocol_gains()
+HOLD = [0.0, -0.7853981633974483 + OFFSET_RAD, 0.0, -2.356194490192345, 0.0, 1.5707963267948966, 0.7853981633974483]
 CONTROLLER = ['--params-file', str(CONTROLLER_PARAMS), '-p', 'state_timeout_s:=0.2', '-p', 'diagnostics_period_s:=0.1',
-              '-p', 'reference.type:=hold', '-p', f'reference.start_rad:={HOLD}', '-p', 'tbg.T_s:=[0.5]',
-              '-p', f'limits.tau_max_nm:={[0.2] * 7}', '-p', f'limits.dtau_max_nm_s:={[20.0] * 7}']
+              '-p', 'reference.type:=hold', '-p', f'reference.start_rad:={HOLD}', '-p', f'tbg.T_s:=[{T_PROTOCOL_S}]',
+              '-p', f'limits.tau_max_nm:={[TAU_MAX_NM] * 7}', '-p', f'limits.dtau_max_nm_s:={[DTAU_MAX_NM_S] * 7}',
+              '-p', f'gains.K:={[K_PROTOCOL] * 7}', '-p', f'gains.omega:={OMEGA}', '-p', f'gains.rho:={RHO}',
+              '-p', 'disturbance_estimate.rate:=0.0', '-p', f'friction.coulomb_nm:={[0.0] * 7}']
 
 
 def bridge_status(diagnostics):
@@ -100,7 +126,7 @@ def test_controller_killed_bridge_stops_recovers_and_a_restarted_controller_rear
     bag = tmp_path / 'second'
     second = start('sit_controller.ros.controller_node',
                    CONTROLLER + ['-p', 'log.enabled:=true', '-p', f'log.path:={bag}'], 'controller_2')
-    assert wait_for(lambda: len(rows) > n_rows + 300), second.log()
+    assert wait_for(lambda: len(rows) > n_rows + round(1300 * T_PROTOCOL_S)), second.log()   # past its T
     assert wait_for(lambda: int(bridge_status(diagnostics).get('commands_accepted', 0)) > accepted + 100)
     assert bridge_status(diagnostics).get('comms_violation') == 'False'
     second.signal(signal.SIGINT)
