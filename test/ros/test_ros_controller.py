@@ -96,8 +96,11 @@ def test_set_parameters_live_refused_out_of_range_and_read_only(ros_domain):
         assert not result.successful
         assert 'gains.K' in result.reason and '[0.1, 500.0]' in result.reason
         # a batch with one bad value changes nothing
-        # an atomic batch with one bad value (omega below the current |zeta|) changes nothing
-        result = probe.set_parameters_atomically('sit_controller', {'gains.rho': 0.01, 'gains.omega': 0.01})
+        # an atomic batch with one bad value (omega below the current |zeta|, at the shipped c_lo = 4 rho / omega,
+        # which the admissible set keeps) changes nothing
+        shipped_omega = read_node_parameters(CONTROLLER_PARAMS)['gains.omega']
+        result = probe.set_parameters_atomically('sit_controller', {'gains.rho': 0.01 * shipped_rho / shipped_omega,
+                                                                    'gains.omega': 0.01})
         assert not result.successful and 'gains.omega' in result.reason and 'zeta' in result.reason
         # read-only
         result, = probe.set_parameters('sit_controller', {'limits.tau_max_nm': [10.0] * 7})
