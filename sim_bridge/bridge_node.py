@@ -54,6 +54,7 @@ NODE_NAME = 'sim_bridge'
 FIRST_COMMAND_REPUBLISH_NS = 10_000_000   # lockstep: re-publish the initial state at ~100 Hz until commanded
 PEER_SETTLE_S = 1.0                # lockstep: wait this long after the peers matched here before state 0
 POLL_NS = 10_000_000               # the loop's longest wait: matching and the end of the run are polled
+SHUTDOWN_GRACE_S = 2.0             # at a stop: the services answer this long at most while commands are published
 
 
 class BridgeNode(Node):
@@ -178,9 +179,25 @@ class BridgeNode(Node):
             while not self.stop_requested and self.context.ok():
                 self._waiter.wait(50_000_000)
                 self._take_commands()
+            self._hold_at_shutdown()
         finally:
             spinner.stop()
         self.write_results()             # at exit too: a run stopped before duration_s has its figures
+
+    def _hold_at_shutdown(self) -> None:
+        """At a stop (SIGINT, SIGTERM): the robot's stop, as controller_manager deactivates its controllers at
+        its own shutdown (zero, the arm held), then the services go on answering for up to SHUTDOWN_GRACE_S
+        while a node still publishes commands: a controller stopped by the same Ctrl-C (a launch file's nodes
+        all get it) finds its switch_controller answered."""
+        with self._lock:
+            active = self.forwarder.state is ControllerState.ACTIVE
+            self.forwarder.deactivate()
+        if active:
+            name = self.controllers.controller_name
+            self.get_logger().info(f"stopping: '{name}' deactivated, the robot holds the arm")
+        deadline = time.monotonic() + SHUTDOWN_GRACE_S
+        while self.command_sub.get_publisher_count() > 0 and time.monotonic() < deadline and self.context.ok():
+            time.sleep(0.01)
 
     def request_stop(self) -> None:
         """Ask run() to return: set stop_requested and wake the command wait."""
