@@ -24,6 +24,7 @@ setup(
         ('share/' + PACKAGE_NAME + '/config/sweeps', _files('config/sweeps', '*.yaml')),
         ('share/' + PACKAGE_NAME + '/config/foxglove', _files('config/foxglove', '*.json')),
         ('share/' + PACKAGE_NAME + '/models', _files('sit_controller/models', '*.xml')),
+        ('share/' + PACKAGE_NAME + '/launch', _files('launch', '*.launch.py')),
     ],
     install_requires=['setuptools'],
     zip_safe=True,
