@@ -20,9 +20,11 @@ import dataclasses
 from collections.abc import Mapping
 from pathlib import Path
 
+from sit_controller import paths
 from sit_controller.contract.topics import COMMAND_TOPIC, ROBOT_STATE_TOPIC, STATE_TOPIC
 from sit_controller.paths import config_dir
 
+PACKAGE_NAME = paths.PACKAGE_NAME               # the ROS package whose executables the launch files run
 BRIDGE, CONTROLLER, GUARD, RELAY = 'sim_bridge', 'sit_controller', 'command_guard', 'foxglove_relay'
 CONTROLLER_MANAGER = '/controller_manager'
 FORWARDER = 'effort_controller'                  # the forwarder's name in config/franka_ros2_controllers.yaml

@@ -153,6 +153,7 @@ def test_launch_files_take_every_node_and_argument_from_the_cell_description(nam
     attributes = {n.attr for n in ast.walk(tree) if isinstance(n, ast.Attribute)
                   and isinstance(n.value, ast.Name) and n.value.id == 'cell'}
     assert {table, builder, 'PACKAGE_NAME'} <= attributes
+    assert all(hasattr(cell, attribute) for attribute in attributes), attributes - set(dir(cell))
     literals = {n.value for n in ast.walk(tree) if isinstance(n, ast.Constant) and isinstance(n.value, str)}
     named = set(console_scripts()) | {a.name for a in getattr(cell, table)} | {'spawner', 'franka_bringup'}
     assert not literals & named, literals & named
