@@ -57,7 +57,7 @@ bench: $(STAMP)
 	$(BIN)/sit-bench --out $(RESULTS)/bench.json
 
 # `make ws`: the package built by colcon into ws/ as a ROS 2 workspace (`. ws/install/setup.sh`, then
-# `ros2 run sit_controller controller_node ...`). Its executables start the Python of a venv that has
+# `ros2 launch sit_controller sim.launch.py` or `ros2 run sit_controller controller_node ...`). Its executables start the Python of a venv that has
 # the project's dependencies (shebang), so MuJoCo, Pinocchio (a .pth file) and numba resolve.
 # With a ROS 2 distribution sourced (ROS_DISTRO set) that venv is ws/venv: the pinned requirements but
 # the ros-jazzy-* wheels, over the system Python, so rclpy and the messages come from the sourced
@@ -76,7 +76,7 @@ ws: $(WS_VENV)/.installed
 	mkdir -p $(WS)
 	cd $(WS) && $(abspath $(WS_VENV))/bin/python -m colcon --log-base log build --paths $(CURDIR) \
 		--build-base build --install-base install
-	@echo "Workspace: . $(WS)/install/setup.sh && ros2 run sit_controller controller_node --ros-args ..."
+	@echo "Workspace: . $(WS)/install/setup.sh && ros2 launch sit_controller sim.launch.py (or ros2 run sit_controller ...)"
 
 clean:
 	rm -rf $(VENV) $(RESULTS) $(WS) build *.egg-info $(JS)/node_modules

@@ -11,6 +11,9 @@
   <maintainer email="dev@sit-controller.invalid">sit_controller developers</maintainer>
   <license>Apache-2.0</license>
 
+  <!-- launch/*.launch.py (ros2 launch sit_controller sim.launch.py); robot.launch.py also needs franka_bringup and controller_manager, which come with franka_ros2 -->
+  <exec_depend>launch</exec_depend>
+  <exec_depend>launch_ros</exec_depend>
   <exec_depend>rclpy</exec_depend>
   <exec_depend>sensor_msgs</exec_depend>
   <exec_depend>std_msgs</exec_depend>

@@ -34,7 +34,7 @@ def test_package_xml_setup_cfg_and_resource_marker():
 
 def _imported_top_level_modules() -> set[str]:
     found = set()
-    for package in ('sit_controller', 'sim_bridge'):
+    for package in ('sit_controller', 'sim_bridge', 'launch'):      # launch/: the launch files
         for path in (ROOT / package).rglob('*.py'):
             for node in ast.walk(ast.parse(path.read_text())):
                 if isinstance(node, ast.Import):
@@ -50,7 +50,8 @@ def test_package_xml_declares_exactly_the_ros_packages_the_code_imports():
     declared = {e.text for e in ET.parse(ROOT / 'package.xml').getroot().iter('exec_depend')}
     ros_declared = {name for name in declared if not name.startswith('python3-') and name not in PIP_SIDE}
     imported = _imported_top_level_modules()
-    ros_imported = {name for name in imported if name == 'rclpy' or name.endswith(('_msgs', '_srvs', '_interfaces'))}
+    ros_imported = {name for name in imported if name in ('rclpy', 'launch', 'launch_ros')
+                    or name.endswith(('_msgs', '_srvs', '_interfaces'))}
     assert ros_imported == ros_declared
 
 
@@ -68,6 +69,8 @@ def _assert_ros2_run_layout(prefix):
     assert (prefix / 'share' / 'ament_index' / 'resource_index' / 'packages' / 'sit_controller').is_file()
     assert (prefix / 'share' / 'sit_controller' / 'package.xml').is_file()
     assert (prefix / 'share' / 'sit_controller' / 'config' / 'franka_ros2_controllers.yaml').is_file()
+    for launch_file in ('sim.launch.py', 'robot.launch.py'):      # ros2 launch sit_controller <file>
+        assert (prefix / 'share' / 'sit_controller' / 'launch' / launch_file).is_file()
 
 
 def _assert_installed_code_finds_the_installed_config(prefix, tmp_path):
