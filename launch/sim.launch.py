@@ -18,7 +18,7 @@ def node_action(node: cell.CellNode) -> Node:
     parameters = [*(str(path) for path in node.params_files), *([dict(node.parameters)] if node.parameters else [])]
     return Node(package=cell.PACKAGE_NAME, executable=node.executable,
                 namespace=node.namespace or None, parameters=parameters, arguments=list(node.arguments),
-                output='screen')
+                prefix=' '.join(node.prefix()) or None, output='screen')
 
 
 def cell_actions(context, *args, **kwargs) -> list:

@@ -33,6 +33,7 @@ FRANKA_BRINGUP = ('franka_bringup', 'launch/franka.launch.py')     # (package, f
 SPAWNER = ('controller_manager', 'spawner')                        # (package, executable)
 SPAWNER_TIMEOUT_S = '30'                         # --controller-manager-timeout, as franka_bringup's spawners
 
+MAX_CONTROLLER_PRIORITY = 97     # below franka_ros2's controller_manager (98); the guard one above the controller
 LOCKSTEP_GUARD_TIMEOUT_S = 1.0   # the guard's wall-clock watchdog over a lockstep bridge, which may stall (its maximum)
 
 Value = bool | int | float | str
@@ -60,6 +61,11 @@ class CellNode:
     parameters: Mapping[str, Value] = dataclasses.field(default_factory=dict)
     namespace: str = ''
     arguments: tuple[str, ...] = ()
+    fifo_priority: int = 0       # SCHED_FIFO priority of the process (`chrt -f`, as on a robot PC); 0: none
+
+    def prefix(self) -> list[str]:
+        """The command prefix that starts the process at its priority (`chrt -f P`; none for 0)."""
+        return ['chrt', '-f', str(self.fifo_priority)] if self.fifo_priority > 0 else []
 
     def ros_args(self) -> list[str]:
         """The command line after `--ros-args` that starts this node as launch_ros's Node action does:
@@ -70,10 +76,6 @@ class CellNode:
         if self.namespace:
             args += ['-r', f'__ns:={self.namespace}']
         return args
-
-    def argv_after_executable(self) -> list[str]:
-        """The arguments of the executable: its own (`arguments`), then `--ros-args` and ros_args()."""
-        return [*self.arguments, '--ros-args', *self.ros_args()]
 
 
 def parameter_text(value: Value) -> str:
@@ -130,6 +132,9 @@ ROBOT_ARGUMENTS: tuple[LaunchArgument, ...] = (
                    "the controller's ~/rearm"),
     LaunchArgument('log', 'false', "the controller's bag (log.enabled)"),
     LaunchArgument('log_path', '', "the bag's directory (log.path)"),
+    LaunchArgument('fifo_priority', '10',
+                   "the controller's SCHED_FIFO priority (chrt -f), the guard's one above it, as on the robot PC "
+                   '(needs an rtprio limit, as franka_ros2 does for its own threads); 0: none'),
 )
 
 
@@ -215,4 +220,10 @@ def robot_cell(arguments: Mapping[str, str] | None = None) -> RobotCell:
     spawner = [FORWARDER, '--controller-manager-timeout', SPAWNER_TIMEOUT_S]
     if not parse_bool('controller_active_at_start', args['controller_active_at_start']):
         spawner.append('--inactive')
-    return RobotCell(bringup, tuple(spawner), namespace, (_guard(args, wiring), _controller(args, wiring, {})))
+    text = args['fifo_priority']
+    priority = int(text) if text.strip().isdigit() else -1
+    if not 0 <= priority <= MAX_CONTROLLER_PRIORITY:
+        raise ValueError(f"launch argument fifo_priority:='{text}': allowed an integer in 0..{MAX_CONTROLLER_PRIORITY}")
+    guard = dataclasses.replace(_guard(args, wiring), fifo_priority=priority + 1 if priority else 0)
+    controller = dataclasses.replace(_controller(args, wiring, {}), fifo_priority=priority)
+    return RobotCell(bringup, tuple(spawner), namespace, (guard, controller))

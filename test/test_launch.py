@@ -139,6 +139,12 @@ def test_robot_launch_arguments_parse_and_spawn_the_forwarder_as_franka_bringup_
     assert '--inactive' not in cell.robot_cell().spawner_arguments
     assert [node.name for node in robot.nodes] == [cell.GUARD, cell.CONTROLLER]
     assert 'use_sim_time' not in robot.nodes[1].parameters      # the robot's clock is the wall's
+    guard, controller = robot.nodes                             # the watchdog above the controller
+    assert controller.prefix() == ['chrt', '-f', '10'] and guard.prefix() == ['chrt', '-f', '11']
+    assert [n.prefix() for n in cell.robot_cell({'fifo_priority': '0'}).nodes] == [[], []]
+    with pytest.raises(ValueError, match='fifo_priority'):
+        cell.robot_cell({'fifo_priority': '98'})
+    assert all(node.prefix() == [] for node in cell.sim_cell())  # the sim: a shared development machine
     manager = read_yaml(robot.bringup_arguments['controllers_yaml'])['/**']['controller_manager']['ros__parameters']
     assert manager[cell.FORWARDER]['type'] == 'effort_controllers/JointGroupEffortController'   # what it spawns
 
