@@ -5,6 +5,7 @@ the ErrorRecovery action, as bare libfranka does). Joint 1's axis is vertical, s
 is the applied torque (gravity compensation adds nothing there)."""
 import itertools
 import math
+import signal
 import time
 
 import pytest
@@ -318,3 +319,27 @@ def test_error_recovery_action_moves_with_the_arm_prefix_like_franka_hardware(ro
         finally:
             rclpy.shutdown(context=context)
     assert names == {'': '/action_server/error_recovery', 'left_': '/left/action_server/error_recovery'}
+
+
+def test_sigint_stops_the_robot_and_answers_switch_controller_while_commands_are_published(ros_domain):
+    """As controller_manager at its shutdown: the forwarder deactivated (the arm held); and a controller
+    stopped by the same Ctrl-C (a launch's nodes all get it) still has its switch_controller answered."""
+    _, start, probe = ros_domain
+    diagnostics = probe.collect(DiagnosticArray, DIAGNOSTICS_TOPIC)
+    pub = probe.publisher(Float64MultiArray, COMMAND_TOPIC)      # a commander still there at the stop
+    bridge = start_bridge(start, 'realtime')
+    assert wait_for(lambda: matched_both_ways(pub, diagnostics) and status(diagnostics).get('controller_state')
+                    == 'active'), bridge.log()
+    client = probe.node.create_client(SwitchController, '/controller_manager/switch_controller')
+    assert client.wait_for_service(timeout_sec=20.0)
+    bridge.signal(signal.SIGINT)
+    assert wait_for(lambda: 'stopping:' in bridge.log(), 20.0), bridge.log()
+    request = SwitchController.Request(deactivate_controllers=['effort_controller'],
+                                       strictness=SwitchController.Request.BEST_EFFORT)
+    future = client.call_async(request)
+    assert wait_for(future.done, 20.0), bridge.log()
+    assert future.result().ok                                  # already inactive: nothing to switch, answered
+    assert "stopping: 'effort_controller' deactivated, the robot holds the arm" in bridge.log()
+    assert bridge.alive()                                      # serving while the commander is there
+    probe.node.destroy_publisher(pub)                          # the commander gone: the bridge exits
+    assert bridge.wait(30.0) == 0, bridge.log()
