@@ -3,6 +3,7 @@ the description (what the tests start), and, where launch_ros is importable, by 
 itself (installed by setup.py into a prefix, run by launch's LaunchService) and stopped with SIGINT to its
 process group, as Ctrl-C does: every node ends cleanly and the controller's stop is answered (the arm held)."""
 import os
+import shutil
 import signal
 import subprocess
 import sys
@@ -35,12 +36,15 @@ def test_the_cell_started_from_its_description_comes_up_and_the_controller_arms(
 
 
 def _install(tmp_path):
-    """setup.py install into a prefix (what colcon's ament_python build does): its share/ holds the launch
-    files, its lib/sit_controller the executables launch_ros looks up through the ament index."""
-    prefix = tmp_path / 'install'
+    """setup.py install of a copy of the checkout into a prefix (what colcon's ament_python build does): its
+    share/ holds the launch files, its lib/sit_controller the executables launch_ros finds by the ament index."""
+    src, prefix = tmp_path / 'src', tmp_path / 'install'
+    shutil.copytree(ROOT, src, ignore=shutil.ignore_patterns(
+        '.venv', '.git', 'build', 'install', 'log', 'results', 'ws', '*.egg-info', '__pycache__', '.pytest_cache',
+        'node_modules'))
     subprocess.run([sys.executable, 'setup.py', '-q', 'install', '--prefix', str(prefix),
                     '--single-version-externally-managed', '--record', str(tmp_path / 'files.txt')],
-                   cwd=ROOT, check=True, capture_output=True, timeout=300)
+                   cwd=src, check=True, capture_output=True, timeout=300)
     site, = prefix.glob('lib/python*/site-packages')
     return prefix, site
 
