@@ -16,7 +16,7 @@ from sit_controller.core.gain_bounds import (
 from sit_controller.core.input_bounds import INPUT_MARGIN_FRACTION, largest_input_nm
 from sit_controller.core.law_tick import FEEDFORWARD_TRANSITION_S
 from sit_controller.core.param_spec import ConfigError
-from sit_controller.core.parameters import PARAMETERS, SPECS
+from sit_controller.core.parameters import SPECS, coerced_parameters
 from sit_controller.models import TAU_MAX_NM
 from sit_controller.models.rated_payload import coulomb_friction_nm
 
@@ -98,7 +98,7 @@ def inside_the_input_limits(values, fraction):
     input_bounds.largest_input_nm leaves it (the input feasibility check), repeated while lowering the joint of
     max_i G_i / m_i raises c_max."""
     for _ in range(4):
-        p = {spec.name: spec.coerce(values.get(spec.name, spec.default)) for spec in PARAMETERS}
+        p = coerced_parameters(values)
         if p['task.space'] != 'joint':
             break
         barrier = sampled_gain_max(p) * p['gains.joint_scale'] * p['gains.omega']

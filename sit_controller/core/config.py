@@ -17,7 +17,7 @@ import numpy as np
 from sit_controller.core.gain_bounds import check_admissible_gains, sampled_gain_max
 from sit_controller.core.input_bounds import check_input_feasibility
 from sit_controller.core.param_spec import ConfigError
-from sit_controller.core.parameters import N_JOINTS, PARAMETERS, SPECS, TASK_SIZES
+from sit_controller.core.parameters import N_JOINTS, SPECS, TASK_SIZES, coerced_parameters
 
 
 @dataclasses.dataclass(frozen=True)
@@ -67,7 +67,7 @@ class ControllerConfig:
             close = difflib.get_close_matches(name, SPECS, n=1)
             hint = f"did you mean '{close[0]}'?" if close else 'see docs/parameters.md'
             raise ConfigError(name, values[name], f'a known parameter name ({hint})')
-        p = {spec.name: spec.coerce(values.get(spec.name, spec.default)) for spec in PARAMETERS}
+        p = coerced_parameters(values)
         _check_consistency(p)
         gains = Gains(K=p['gains.K'], rho=p['gains.rho'], omega=p['gains.omega'], alpha=p['gains.alpha'],
                       beta=p['gains.beta'], joint_scale=p['gains.joint_scale'],

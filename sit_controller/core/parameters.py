@@ -7,6 +7,8 @@ generated from it (`python -m sit_controller.parameter_docs`).
 from __future__ import annotations
 
 import math
+from collections.abc import Mapping
+from typing import Any
 
 import numpy as np
 
@@ -212,3 +214,9 @@ PARAMETERS: tuple[ParamSpec, ...] = (
 )
 SPECS: dict[str, ParamSpec] = {spec.name: spec for spec in PARAMETERS}
 LIVE_PARAMETERS = tuple(spec.name for spec in PARAMETERS if not spec.read_only)
+
+
+def coerced_parameters(values: Mapping[str, Any]) -> dict[str, Any]:
+    """Every parameter of the table, coerced to its type: the value in values, else the default (no range or
+    cross-parameter check: ControllerConfig.from_parameters does those)."""
+    return {spec.name: spec.coerce(values.get(spec.name, spec.default)) for spec in PARAMETERS}

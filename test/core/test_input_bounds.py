@@ -8,7 +8,7 @@ from sit_controller.core.gain_bounds import check_admissible_gains
 from sit_controller.core.input_bounds import INPUT_MARGIN_FRACTION, disturbance_max_nm, largest_input_nm
 from sit_controller.core.law import SitController
 from sit_controller.core.param_spec import ConfigError
-from sit_controller.core.parameters import PARAMETERS
+from sit_controller.core.parameters import coerced_parameters
 from sit_controller.core.params_file import read_node_parameters
 from sit_controller.core.warmup import CONFIG_DIR
 from sit_controller.experiment.scenario import scenario_from_document
@@ -34,7 +34,7 @@ def test_shipped_joint_space_file_leaves_every_joint_its_margin():
 
 def test_a_wide_barrier_at_the_shipped_damping_is_refused_in_one_line_naming_omega():
     loop_only = {**SHIPPED_JOINT, **WIDE_BARRIER}
-    check_admissible_gains({spec.name: spec.coerce(loop_only.get(spec.name, spec.default)) for spec in PARAMETERS})
+    check_admissible_gains(coerced_parameters(loop_only))
     with pytest.raises(ConfigError) as refused:
         ControllerConfig.from_parameters({**SHIPPED_JOINT, **WIDE_BARRIER})
     message = str(refused.value)

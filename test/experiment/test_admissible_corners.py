@@ -12,7 +12,7 @@ from test_robustness import assert_back_within_T_after_each_push, assert_inside_
 from sit_controller.core.config import ControllerConfig
 from sit_controller.core.gain_bounds import estimate_rate_max, sliding_gain_max
 from sit_controller.core.param_spec import ConfigError
-from sit_controller.core.parameters import PARAMETERS, SPECS
+from sit_controller.core.parameters import SPECS, coerced_parameters
 from sit_controller.experiment.scenario import load_scenario
 from sit_controller.paths import config_dir
 
@@ -41,8 +41,7 @@ def rho_at_its_bound(params) -> float:
 
 def estimate_rate_at_its_bound(params) -> float:
     without_estimate = {**params, 'disturbance_estimate.rate': 0.0}
-    return 0.999 * estimate_rate_max({spec.name: spec.coerce(without_estimate.get(spec.name, spec.default))
-                                      for spec in PARAMETERS})
+    return 0.999 * estimate_rate_max(coerced_parameters(without_estimate))
 
 
 def corner(scenario, **changes):

@@ -15,7 +15,7 @@ from sit_controller.bag.reader import BagReader
 from sit_controller.contract.topics import COMMAND_TOPIC, DIAGNOSTICS_TOPIC
 from sit_controller.core.gain_bounds import rho_bounds
 from sit_controller.core.input_bounds import INPUT_MARGIN_FRACTION, largest_input_nm
-from sit_controller.core.parameters import PARAMETERS
+from sit_controller.core.parameters import coerced_parameters
 from sit_controller.core.params_file import read_node_parameters
 from sit_controller.ros.loop import telemetry
 
@@ -48,7 +48,7 @@ def protocol_gains() -> tuple[float, float, float]:
     flat = {**read_node_parameters(CONTROLLER_PARAMS), 'limits.tau_max_nm': [TAU_MAX_NM] * 7,
             'limits.dtau_max_nm_s': [DTAU_MAX_NM_S] * 7, 'gains.K': [K_PROTOCOL] * 7,
             'disturbance_estimate.rate': 0.0, 'friction.coulomb_nm': [0.0] * 7}
-    p = {spec.name: spec.coerce(flat.get(spec.name, spec.default)) for spec in PARAMETERS}
+    p = coerced_parameters(flat)
     ratio = sum(rho_bounds(p)) / 2.0 / p['gains.omega']                       # rho / omega at mid-range
     p['gains.rho'] = ratio * p['gains.omega']
     barrier_per_omega = (largest_input_nm(p) / p['gains.omega']).max()     # c_max max_i G_i (no estimate, no f_c)
