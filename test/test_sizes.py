@@ -9,7 +9,7 @@ from pathlib import Path
 import pytest
 
 ROOT = Path(__file__).resolve().parents[1]
-LIMITED = ('sit_controller/ros', 'sim_bridge')
+LIMITED = ('sit_controller/core', 'sit_controller/ros', 'sim_bridge')
 MAX_FILE_LINES = 300          # a file has fewer lines than this
 MAX_FUNCTION_LINES = 60       # a function has at most this many
 FILES = sorted(p for folder in LIMITED for p in (ROOT / folder).rglob('*.py'))
