@@ -77,21 +77,21 @@ def _joint_quintic_tick(t_rel_s, dt_s, q, dq, x_stacked, reference_duration_s, r
                     params, state)
 
 
-
 def feedforward_rate_nm_s(coulomb_nm: np.ndarray) -> np.ndarray:
     """r_f = f_c / t_f (Nm/s, per joint), t_f = FEEDFORWARD_TRANSITION_S: the largest torque rate the friction
     feed-forward asks, whatever the reference does (a full sign flip, 2 f_c, takes 2 t_f)."""
     return np.asarray(coulomb_nm, dtype=float) / FEEDFORWARD_TRANSITION_S
 
+
 @kernel
-def _joint_rate(i, xr_stacked, W, w_is_identity):
-    """dq_d_i = (W x_r_dot)_i (rad/s): the reference's rate in joint i."""
+def _w_row_dot(i, W, vector, w_is_identity):
+    """(W v)_i: row i of W = J^-1 times v (v_i when W is the identity, joint space)."""
     if w_is_identity:
-        return xr_stacked[1, i]
-    rate = 0.0
-    for j in range(xr_stacked.shape[1]):
-        rate += W[i, j] * xr_stacked[1, j]
-    return rate
+        return vector[i]
+    total = 0.0
+    for j in range(vector.size):
+        total += W[i, j] * vector[j]
+    return total
 
 
 @kernel
@@ -101,6 +101,7 @@ def friction_feedforward_step(feedforward_nm, coulomb_nm, dq_desired_rad_s, step
     (r_f = feedforward_rate_nm_s)."""
     change = coulomb_nm * math.tanh(dq_desired_rad_s / FRICTION_SMOOTHING_RAD_S) - feedforward_nm
     return feedforward_nm + min(max(change, -step_max_nm), step_max_nm)
+
 
 @kernel
 def sit_tick(t_rel_s, dt_s, q, dq, x_stacked, xr_stacked, W, w_is_identity, horizon_s, e0_stacked, r_stacked,
@@ -140,19 +141,13 @@ def sit_tick(t_rel_s, dt_s, q, dq, x_stacked, xr_stacked, W, w_is_identity, hori
     d_hat, saturated, rate_limited = state[0].d_hat, state[0].saturated, state[0].rate_limited   # the last tick's masks
     feedforward = state[0].feedforward
     for i in range(n):
-        if w_is_identity:
-            w_zeta = zeta_row[i]
-        else:
-            w_zeta = 0.0
-            for j in range(n):
-                w_zeta += W[i, j] * zeta_row[j]
-        direction = joint_scale[i] * w_zeta
+        direction = joint_scale[i] * _w_row_dot(i, W, zeta_row, w_is_identity)
         if g.estimate_gain > 0.0 and not breach and not (saturated[i] or rate_limited[i]):
             d_hat[i] = min(max(d_hat[i] - dt_s * g.estimate_gain * direction, -g.estimate_max[i]), g.estimate_max[i])
         if g.coulomb_nm[i] > 0.0 or feedforward[i] != 0.0:
-            feedforward[i] = friction_feedforward_step(feedforward[i], g.coulomb_nm[i], _joint_rate(i, xr_stacked, W,
-                                                       w_is_identity), g.feedforward_step_nm[i])
+            feedforward[i] = friction_feedforward_step(feedforward[i], g.coulomb_nm[i],
+                                                       _w_row_dot(i, W, xr_stacked[1], w_is_identity),
+                                                       g.feedforward_step_nm[i])
         rows[TAU, i] = -coefficient * direction + d_hat[i] + feedforward[i]
     any_saturated, any_rate_limited = limit_input(rows[TAU], params, state)
     return zeta_norm, gamma, xi_norm, coefficient, breach, capped, any_saturated, any_rate_limited
-

@@ -79,7 +79,6 @@ def summarize(rec: Recording, *, scenario: str, controller: str, tolerance: floa
     q, dq, u = s['q'], s['dq'], s['u']
     pos_violation = np.maximum(np.maximum(rec.q_min_rad - q, q - rec.q_max_rad), 0.0)
     vel_violation = np.maximum(np.abs(dq) - rec.dq_max_rad_s, 0.0)
-    u_steps = np.diff(np.vstack([np.zeros(u.shape[1]), u]), axis=0)   # the first command follows zero
     zeta = s['zeta_norm']
     settle = settle_per_task(rec, tolerance)
     never = any(value is None for value in settle.values())
@@ -95,7 +94,7 @@ def summarize(rec: Recording, *, scenario: str, controller: str, tolerance: floa
         'max_pos_violation_rad': float(pos_violation.max()),
         'max_vel_violation_rad_s': float(vel_violation.max()),
         'max_torque_ratio': float(np.max(np.abs(u) / rec.tau_max_nm)),
-        'max_torque_rate_nm_s': float(np.max(np.abs(u_steps)) / period_s),
+        'max_torque_rate_nm_s': peak_rate(u, period_s),
         'saturation_fraction_after_T': float(s['saturated'][after].mean()) if after.any() else 0.0,
         'rate_limited_fraction_after_T': float(s['rate_limited'][after].mean()) if after.any() else 0.0,
         'rate_limited_fraction_before_T': float(s['rate_limited'][~after].mean()) if (~after).any() else 0.0,
@@ -133,9 +132,12 @@ def torque_rate_per_term(series: Mapping[str, np.ndarray], period_s: float) -> d
         return {}
     terms = {'estimate': series['d_hat'], 'feedforward': series['feedforward'],
              'barrier': series['tau'] - series['d_hat'] - series['feedforward']}
-    def peak_rate(term):
-        return float(np.max(np.abs(np.diff(np.vstack([np.zeros(term.shape[1]), term]), axis=0))) / period_s)
-    return {'max_torque_rate_per_term_nm_s': {name: peak_rate(term) for name, term in terms.items()}}
+    return {'max_torque_rate_per_term_nm_s': {name: peak_rate(term, period_s) for name, term in terms.items()}}
+
+
+def peak_rate(torque_nm: np.ndarray, period_s: float) -> float:
+    """max over ticks and joints of |x_k - x_{k-1}| / period (Nm/s), x_{-1} = 0: the first command follows zero."""
+    return float(np.max(np.abs(np.diff(np.vstack([np.zeros(torque_nm.shape[1]), torque_nm]), axis=0))) / period_s)
 
 
 def disturbance_end_s(plant: Mapping) -> float | None:
