@@ -15,7 +15,7 @@ from typing import Any
 import numpy as np
 
 from sit_controller.core.gain_bounds import check_admissible_gains, sampled_gain_max
-from sit_controller.core.input_bounds import check_input_feasibility
+from sit_controller.core.input_bounds import check_disturbance_authority, check_input_feasibility
 from sit_controller.core.param_spec import ConfigError
 from sit_controller.core.parameters import N_JOINTS, SPECS, TASK_SIZES, coerced_parameters
 
@@ -110,6 +110,7 @@ def _check_consistency(p: Mapping[str, Any]) -> None:
                           f'a value below limits.q_max_rad[{i}] = {q_max[i]}')
     check_admissible_gains(p)
     check_input_feasibility(p)
+    check_disturbance_authority(p)
     if len(set(p['joint_names'])) != len(p['joint_names']):
         raise ConfigError('joint_names', list(p['joint_names']), 'distinct names')
     if p['task.space'] == 'task':

@@ -1,6 +1,7 @@
-"""The input the law can ask inside its barrier, against the torque limits (docs/theory.md, input feasibility):
-the disturbance estimate's range sized from the rated payload, and the check that keeps the loop the linear one
-the sampled-data bound covers until the barrier is breached."""
+"""The input the law can ask inside its barrier, against the torque limits (docs/theory.md, input feasibility), and
+what it must be able to hold (docs/theory.md, disturbance authority): the disturbance estimate's range sized from
+the rated payload, the check that keeps the loop the linear one the sampled-data bound covers until the barrier is
+breached, and the check that the barrier holds the rated disturbance with the error inside the reference margin."""
 from __future__ import annotations
 
 from collections.abc import Mapping
@@ -8,7 +9,7 @@ from typing import Any
 
 import numpy as np
 
-from sit_controller.core.gain_bounds import sampled_gain_max
+from sit_controller.core.gain_bounds import rated_payload_inertias, sampled_gain_max
 from sit_controller.core.param_spec import ConfigError
 from sit_controller.models import rated_payload
 
@@ -26,6 +27,31 @@ def disturbance_max_nm(p: Mapping[str, Any]) -> np.ndarray:
     """d_max (Nm, per joint): disturbance_estimate.max_nm, or rated_disturbance_nm when it is empty."""
     given = np.asarray(p['disturbance_estimate.max_nm'], dtype=float)
     return given if given.size else rated_disturbance_nm()
+
+
+def braking_rad_s2(p: Mapping[str, Any]) -> np.ndarray:
+    """a_j (rad/s^2, per joint): gains.braking_rad_s2, or when it is empty (tau_max_j - d_max_j - f_c,j) /
+    max_q M_jj(q) under the rated payload (rated_payload_inertias): the deceleration joint j has left against the
+    rated disturbance in its heaviest posture (docs/theory.md, braking surface)."""
+    given = np.asarray(p['gains.braking_rad_s2'], dtype=float)
+    if given.size:
+        return given
+    heaviest = np.max(np.diagonal(rated_payload_inertias(), axis1=1, axis2=2), axis=0)
+    room = np.asarray(p['limits.tau_max_nm']) - disturbance_max_nm(p) - np.asarray(p['friction.coulomb_nm'])
+    return np.maximum(room, 0.0) / heaviest
+
+
+def linear_surface_end_rad(p: Mapping[str, Any]) -> np.ndarray:
+    """e1_j = a_j / K_j^2 (rad): up to this |eps_j| the sliding variable is the paper's eps_dot + K eps."""
+    return braking_rad_s2(p) / np.asarray(p['gains.K']) ** 2
+
+
+def barrier_error_max_rad(p: Mapping[str, Any]) -> np.ndarray:
+    """The largest |eps_j| (rad) with |zeta| < omega and eps_j(0) = 0 on the braking surface: omega / K_j where it
+    ends inside the linear part, else omega^2 / (2 a_j) + e1_j / 2 (K phi(eps) = omega on the curve)."""
+    omega, gains_k, braking = p['gains.omega'], np.asarray(p['gains.K']), braking_rad_s2(p)
+    linear_end = linear_surface_end_rad(p)
+    return np.where(omega / gains_k <= linear_end, omega / gains_k, omega**2 / (2.0 * braking) + 0.5 * linear_end)
 
 
 def largest_input_nm(p: Mapping[str, Any]) -> np.ndarray:
@@ -59,3 +85,63 @@ def check_input_feasibility(p: Mapping[str, Any]) -> None:
                           f'a value leaving the barrier term room: {where}')
     raise ConfigError('gains.omega', omega, f'omega <= {barrier_room[i] / (c_max * scale[i]):.4g} at this rho / omega, '
                       f'or a smaller gains.joint_scale[{i}]: {where}')
+
+
+def barrier_authority_nm(p: Mapping[str, Any]) -> np.ndarray:
+    """H_i = c_max G_i omega (Nm): the largest joint torque the barrier term gives before a breach (joint space)."""
+    return sampled_gain_max(p) * np.asarray(p['gains.joint_scale']) * p['gains.omega']
+
+
+def breach_damping_nm_s(p: Mapping[str, Any]) -> np.ndarray:
+    """D_i = min(c_lo / f, c_max) G_i (Nm s/rad): the joint damping of the law on a breach, its denominator on the
+    floor f omega (c_lo = 4 rho / omega, f = barrier.min_margin_fraction)."""
+    coefficient = min(4.0 * p['gains.rho'] / p['gains.omega'] / p['barrier.min_margin_fraction'], sampled_gain_max(p))
+    return coefficient * np.asarray(p['gains.joint_scale'])
+
+
+def check_breach_damping(p: Mapping[str, Any]) -> None:
+    """D_i >= tau_max_i / dq_max_i (breach_damping_nm_s), joint and task space (W J = I: the law's joint damping is
+    c G): on a breach an external joint torque within the robot's reach, |tau_ext,i| <= tau_max_i, drives the
+    joint no faster than D_i v = tau_ext,i, inside its speed limit. Else ConfigError naming gains.joint_scale[i]
+    and its lower bound."""
+    damping = breach_damping_nm_s(p)
+    needed = np.asarray(p['limits.tau_max_nm']) / np.asarray(p['limits.dq_max_rad_s'])
+    for i in np.flatnonzero(damping < needed):
+        scale = float(np.asarray(p['gains.joint_scale'])[i])
+        raise ConfigError(f'gains.joint_scale[{i}]', scale,
+                          f'G_i >= {scale * needed[i] / damping[i]:.4g} at these rho, omega, K: on a breach the law '
+                          f'damps joint {i + 1} with min(c_lo / f, c_max) G_i = {damping[i]:.4g} Nm s/rad, less than '
+                          f'tau_max_i / dq_max_i = {needed[i]:.4g}: a push the robot can resist would drive the joint '
+                          f'past its speed limit (docs/theory.md, disturbance authority)')
+
+
+def check_disturbance_authority(p: Mapping[str, Any]) -> None:
+    """Joint space, whether the estimate is on or not: H_i >= d_max_i (the barrier alone holds the rated disturbance,
+    the estimate's range, without a breach: its static zeta_i = d_max_i / (c G_i) stays below omega) and
+    omega / K_i <= constraints.reference_margin_rad (while |zeta| < omega, eps_i' = -K_i eps_i + zeta_i from
+    eps_i(0) = 0 keeps |eps_i| < omega / K_i, inside the margin every reference keeps from the limits). Else
+    ConfigError naming gains.K[i], or gains.omega and its lower bound at this rho / omega. On the braking surface
+    the error bound is barrier_error_max_rad. Then, in both spaces, check_breach_damping."""
+    check_breach_damping(p)
+    if p['task.space'] != 'joint':
+        return
+    omega, gains_k = p['gains.omega'], np.asarray(p['gains.K'])
+    margin = p['constraints.reference_margin_rad']
+    for i in np.flatnonzero(barrier_error_max_rad(p) > margin):
+        raise ConfigError(f'gains.K[{i}]', float(gains_k[i]),
+                          f'a larger K_i (or a smaller omega): inside the barrier |eps_i| stays below '
+                          f'{barrier_error_max_rad(p)[i]:.4g} rad (omega / K_i on the linear part of the surface, '
+                          f'omega^2 / (2 a_i) + a_i / (2 K_i^2) past it), more than the margin {margin:g} rad every '
+                          f'reference keeps from the limits (constraints.reference_margin_rad; docs/theory.md, '
+                          f'disturbance authority)')
+    held, rated = barrier_authority_nm(p), disturbance_max_nm(p)
+    short = held < rated
+    if not np.any(short):
+        return
+    i = int(np.argmax(np.where(short, rated / np.maximum(held, 1e-300), 0.0)))
+    omega_min = float(np.max(rated / (held / omega)))
+    raise ConfigError('gains.omega', omega,
+                      f'omega >= {omega_min:.4g} at this rho / omega, or a larger gains.joint_scale[{i}]: the barrier '
+                      f'holds at most c_max G_i omega = {held[i]:.4g} Nm on joint {i + 1} before a breach, less than '
+                      f'the rated disturbance d_max_i = {rated[i]:.4g} Nm (disturbance_estimate.max_nm, empty: the '
+                      f'rated payload and friction; docs/theory.md, disturbance authority)')

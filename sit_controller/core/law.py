@@ -1,6 +1,6 @@
 """The SIT control law (9) with the TBG filtered error (7), the constraint law (8) and input limits.
 
-    e = x - x_r,  e_dot = J dq - x_r_dot,  eps = e - r(t),  zeta = eps_dot + K eps
+    e = x - x_r,  e_dot = J dq - x_r_dot,  eps = e - r(t),  zeta = eps_dot + K phi(eps)
     gamma = 4 max(1, |eps|, |eps_dot|, |eps| |eps_dot|)
     c = min(rho (gamma + |D| |xi|) / max(omega - |zeta|, f omega), c_max),   W = J^-1, |D| = sqrt(2)
     tau = -c G W zeta + d_hat + f,   u = rate_limit(clip(tau, -tau_max, tau_max))
@@ -14,6 +14,9 @@ at no more than r_f = f_c / FEEDFORWARD_TRANSITION_S, zero at arming (docs/theor
 q and dq are first low-passed when filter.cutoff_hz > 0. The denominator is floored at f omega
 (f = min_margin_fraction); a tick on the floor is a barrier breach (counted, never a NaN). c_max is
 the sampled-data gain bound (gain_bounds.sampled_gain_max): the recovery from a breach (docs/theory.md).
+K phi(eps) is K eps up to |eps| = a / K^2 and the braking curve past it (law_tick.braking_surface, a per row:
+law_tick.row_braking of gains.braking_rad_s2), so a return from far off the path asks a speed the joints can
+brake from (docs/theory.md, braking surface).
 t = 0 of the generators is the arming instant.
 A tick is one compiled call (core.law_tick): sit_tick after the task and reference are evaluated,
 or, for the joint-space task tracking a joint quintic, joint_sit_tick with the low-pass, the task and
@@ -31,7 +34,7 @@ from sit_controller.core.config import ControllerConfig
 from sit_controller.core.constraints import D_NORM, ConstraintLaw
 from sit_controller.core.controller import TrackingController, build_joint_reference
 from sit_controller.core.generators import TimeBasedGenerator
-from sit_controller.core.input_bounds import disturbance_max_nm
+from sit_controller.core.input_bounds import braking_rad_s2, disturbance_max_nm
 from sit_controller.core.jit import compiled_entry
 from sit_controller.core.law_tick import (
     E_DOT,
@@ -40,10 +43,12 @@ from sit_controller.core.law_tick import (
     TAU,
     ZETA,
     E,
+    braking_surface,
     feedforward_rate_nm_s,
     joint_sit_tick,
     low_pass,
     params_dtype,
+    row_braking,
     sit_tick,
     state_dtype,
 )
@@ -142,6 +147,7 @@ class SitController(TrackingController):
         record['estimate_max'] = disturbance_max_nm(config.parameters)
         record['coulomb_nm'] = config.parameters['friction.coulomb_nm']
         record['feedforward_step_nm'] = feedforward_rate_nm_s(record['coulomb_nm']) * config.control_period_s
+        record['braking'] = braking_rad_s2(config.parameters)
         np.clip(self.disturbance_estimate, -record['estimate_max'], record['estimate_max'],
                 out=self.disturbance_estimate)
         if rate == 0.0:
@@ -237,7 +243,7 @@ class SitController(TrackingController):
 
         Read-only parameters are refused with ConfigError, and so is a change of the barrier
         (gains.omega, gains.K, barrier.min_margin_fraction) that leaves the present state outside it
-        and closer to it than before: headroom = omega (1 - m) - |K eps + eps_dot| (this tick's eps,
+        and closer to it than before: headroom = omega (1 - m) - |zeta| (zeta of this tick's eps,
         eps_dot) < 0 and smaller than the present headroom. Other gains (e.g. gains.rho) change
         even while the barrier is breached: they do not move the state against it.
         """
@@ -252,15 +258,19 @@ class SitController(TrackingController):
             zeta_norm = new_config.gains.omega * (1.0 - new_config.gains.min_margin_fraction) - headroom
             raise ConfigError(' + '.join(touched), changes[touched[0]] if len(touched) == 1 else
                               {name: changes[name] for name in touched},
-                              f'a value that keeps the present state inside the barrier: |zeta| = |K eps + eps_dot| = '
-                              f'{zeta_norm:.6g} must stay below omega (1 - barrier.min_margin_fraction) = '
-                              f'{zeta_norm + headroom:.6g}')
+                              f'a value that keeps the present state inside the barrier: |zeta| = '
+                              f'|K phi(eps) + eps_dot| = {zeta_norm:.6g} must stay below omega '
+                              f'(1 - barrier.min_margin_fraction) = {zeta_norm + headroom:.6g}')
         self.config = new_config
         self._set_gains(new_config)
 
     def _barrier_headroom(self, config: ControllerConfig) -> float:
-        """omega (1 - m) - |K eps + eps_dot| with config's gains and this tick's eps, eps_dot: how far
-        the present state is inside the barrier config draws (< 0: outside, a breach)."""
+        """omega (1 - m) - |zeta| with config's gains and this tick's eps, eps_dot (zeta on the braking surface at
+        this tick's W): how far the present state is inside the barrier config draws (< 0: outside, a breach)."""
         g = config.gains
-        zeta_norm = float(np.linalg.norm(g.K * self.eps + self.eps_dot))
+        braking = braking_rad_s2(config.parameters)
+        zeta = [braking_surface(float(self.eps[i]), float(g.K[i]),
+                                row_braking(i, self.task.W, braking, self.task.is_identity)) + float(self.eps_dot[i])
+                for i in range(self.eps.size)]
+        zeta_norm = float(np.linalg.norm(zeta))
         return g.omega * (1.0 - g.min_margin_fraction) - zeta_norm

@@ -31,7 +31,7 @@ def params_dtype(n: int) -> np.dtype:
     the law's gains, the constraint law's and the limiter's parameters."""
     return np.dtype([('K', 'f8', (n,)), ('joint_scale', 'f8', (n,)), ('rho', 'f8'), ('omega', 'f8'),
                      ('min_margin', 'f8'), ('gain_max', 'f8'), ('estimate_gain', 'f8'), ('estimate_max', 'f8', (n,)),
-                     ('coulomb_nm', 'f8', (n,)), ('feedforward_step_nm', 'f8', (n,)),
+                     ('coulomb_nm', 'f8', (n,)), ('feedforward_step_nm', 'f8', (n,)), ('braking', 'f8', (n,)),
                      *constraints.param_fields(n),
                      *saturation.param_fields(n)])
 
@@ -95,6 +95,29 @@ def _w_row_dot(i, W, vector, w_is_identity):
 
 
 @kernel
+def braking_surface(eps, gain_k, braking):
+    """K phi(eps): K eps up to |eps| = e1 = a / K^2, then sign(eps) sqrt(2 a (|eps| - e1 / 2)), the speed from
+    which a deceleration a stops within |eps| - e1 / 2 (continuous with its slope K at e1)."""
+    linear_end = braking / (gain_k * gain_k)
+    if abs(eps) <= linear_end:
+        return gain_k * eps
+    return math.copysign(math.sqrt(2.0 * braking * (abs(eps) - 0.5 * linear_end)), eps)
+
+
+@kernel
+def row_braking(i, W, braking, w_is_identity):
+    """a_i of task row i: min_j a_j / |W_ji|, the largest acceleration along row i every joint can give (a_i
+    itself when W is the identity, joint space)."""
+    if w_is_identity:
+        return braking[i]
+    least = math.inf
+    for j in range(braking.size):
+        if W[j, i] != 0.0:
+            least = min(least, braking[j] / abs(W[j, i]))
+    return least
+
+
+@kernel
 def friction_feedforward_step(feedforward_nm, coulomb_nm, dq_desired_rad_s, step_max_nm):
     """f+ = f + clip(f_c tanh(dq_d / v_f) - f, -r_f dt, r_f dt) (Nm): the Coulomb feed-forward at the
     reference's joint rate, moving toward its target by at most step_max_nm = r_f dt a tick
@@ -120,7 +143,7 @@ def sit_tick(t_rel_s, dt_s, q, dq, x_stacked, xr_stacked, W, w_is_identity, hori
         e_dot = x_stacked[1, i] - xr_stacked[1, i]
         eps = e - r_stacked[0, i]
         eps_dot = e_dot - r_stacked[1, i]
-        zeta = K[i] * eps + eps_dot
+        zeta = braking_surface(eps, K[i], row_braking(i, W, g.braking, w_is_identity)) + eps_dot
         rows[E, i], rows[E_DOT, i], rows[EPS, i], rows[EPS_DOT, i], rows[ZETA, i] = e, e_dot, eps, eps_dot, zeta
         eps_sq += eps * eps
         eps_dot_sq += eps_dot * eps_dot

@@ -10,8 +10,6 @@ import math
 from collections.abc import Mapping
 from typing import Any
 
-import numpy as np
-
 from sit_controller.core.param_spec import ParamSpec
 from sit_controller.models import (
     DQ_MAX_RAD_S,
@@ -43,17 +41,17 @@ PARAMETERS: tuple[ParamSpec, ...] = (
               rationale='The torque-rate limit per tick is limits.dtau_max_nm_s * control_period_s, and the '
                         'admissible gains (K, rho, beta, filter.cutoff_hz) scale with it.'),
     # --- the law (9): tau = -rho (gamma + |D| |xi|) / (omega - |zeta|) * G W zeta
-    _joint_array('gains.K', [8.0] * N_JOINTS,
+    _joint_array('gains.K', [25.0] * N_JOINTS,
                  'K (1/s): diagonal of the filtered-error gain in zeta = eps_dot + K eps.', 0.1, 500.0,
                  rationale='K dt <= 0.1: the error eps settles over at least 10 control periods '
                            '(gain_bounds.EPS_SAMPLES_MIN); K <= gain_bounds.sliding_gain_max (25.9 1/s at 2 ticks '
                            'of worst-case delay, 25.6 with the shipped friction feed-forward): the sliding loop '
                            'behind a torque reversal keeps its phase margin.'),
-    ParamSpec('gains.rho', 'double', 1.0, 'rho (Nm s/rad): barrier gain scale.', 1e-6, 1e4,
+    ParamSpec('gains.rho', 'double', 5.3, 'rho (Nm s/rad): barrier gain scale.', 1e-6, 1e4,
               rationale='Bounded by the circle criterion of the sampled, filtered, delayed damping loop: the '
                         'coefficient may range over [4 rho / omega, c_max] with c_max >= 1.35 (4 rho / omega) '
                         '(gain_bounds.check_admissible_gains; docs/theory.md, admissible set).'),
-    ParamSpec('gains.omega', 'double', 1.0, 'omega (rad/s): barrier radius that |zeta| is kept below.', 1e-4, 1e3,
+    ParamSpec('gains.omega', 'double', 0.55, 'omega (rad/s): barrier radius that |zeta| is kept below.', 1e-4, 1e3,
               rationale='Theorem 1 bounds the tracking error by sqrt((omega / K_min)^2 + omega^2 (1 + K_max / '
                         'K_min)^2) (ControllerConfig.theorem_error_bound).'),
     ParamSpec('gains.alpha', 'double', 0.01, 'alpha (1): coupling of zeta into the constraint law (8).',
@@ -64,9 +62,9 @@ PARAMETERS: tuple[ParamSpec, ...] = (
     ParamSpec('gains.beta', 'double', 50.0, 'beta (1/s): convergence rate of xi in the constraint law (8).',
               0.0, 1e5, rationale='beta dt <= 1 keeps the explicit Euler step of the slack monotone '
                                   '(gain_bounds.SLACK_STEP_MAX).'),
-    _joint_array('gains.joint_scale', TAU_MAX_NM / np.max(TAU_MAX_NM),
+    _joint_array('gains.joint_scale', [1.0, 1.0, 1.0, 1.0, 0.16, 0.18, 0.15],
                  'G (1): positive per-joint scaling of the torque direction in tau = -c G W zeta; default '
-                 'tau_max_i / max_j tau_max_j.', 1e-6, 1e3,
+                 'the shipped joint-space tuning.', 1e-6, 1e3,
                  rationale='Our addition (G = I is the paper): it evens the joint damping c G_i / m_i over '
                            'joints of very different inertia, and the largest input the barrier can ask, '
                            'c_max G_i omega, over joints of very different torque limits (input_bounds).'),
@@ -87,6 +85,16 @@ PARAMETERS: tuple[ParamSpec, ...] = (
               rationale='Empty: input_bounds.rated_disturbance_nm (25.0 + 1.1 Nm on joint 2 for the rated 3 kg), so '
                         'the rated payload is held anywhere in the tight limits; the input check counts d_max in the '
                         'largest torque the law can ask (docs/theory.md, input feasibility).'),
+    ParamSpec('gains.braking_rad_s2', 'double_array', [],
+              'a_j (rad/s^2): the deceleration each joint is asked for when returning from far off its path: '
+              'zeta = eps_dot + K phi(eps), phi linear up to |eps| = a / K^2, then the braking curve '
+              'sqrt(2 a (|eps| - a / (2 K^2))) / K; empty = sized from the robot.',
+              1e-3, 1e4, length=(0, N_JOINTS),
+              rationale='Empty: input_bounds.braking_default_rad_s2, (tau_max_j - d_max_j - f_c,j) / max_q M_jj(q) '
+                        'under the rated payload: what joint j has left against the rated disturbance in its '
+                        'heaviest posture. A push the barrier cannot hold saturates the law; with the linear surface '
+                        'a saturated, rate-limited return overshoots and diverged (docs/theory.md, braking '
+                        'surface). In task space row i brakes at min_j a_j / |W_ji|.'),
     _joint_array('friction.coulomb_nm', [0.0] * N_JOINTS,
                  'f_c (Nm): Coulomb friction feed-forward f_c tanh(dq_d / 0.003 rad/s) at the reference joint rate, '
                  'followed at no more than f_c / 20 ms (0 = off).', 0.0, 87.0,

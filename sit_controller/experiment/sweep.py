@@ -1,7 +1,7 @@
 """Sweep files: a base scenario, the axes to vary, and the verdict every run is judged by.
 
-    sweep:     {name, base: <scenario file, relative to this file>, controller (default sit),
-                sampling: grid | random | latin_hypercube, samples, seed, repeats, scaling_runs,
+    sweep:     {name, base: <scenario file, relative to this file, or a list of them>, controller (default sit),
+                sampling: grid | random | latin_hypercube | accepted_set, samples, seed, repeats, scaling_runs,
                 heatmap_bins}
     overrides: {scenario: {...}, controller: {parameters: {...}}, plant: {...}}   merged into the base
     axes:      - {key: plant.payload_mass_kg, values: [0.0, 1.5, 3.0], label: 'payload [kg]'}
@@ -14,6 +14,10 @@ indices and sub-fields where the value is nested (`plant.wrench_pulses[0].force_
 `values` (a grid axis) or `range` [low, high] (a sampled axis: `samples` points drawn with `seed`,
 uniformly at random or by Latin-hypercube, on a log scale with `log: true`). The runs are the
 product of the grid axes, times the sample points, times `repeats` seeds (scenario.seed + 0, 1, ..).
+With `sampling: accepted_set` there are no range axes: each of the `samples` runs per grid point draws its own
+gain set from the whole accepted set on its worker (core.accepted_set.draw_accepted_gains, seeded by the sweep's
+seed and the run's index), and the row records the drawn gains as `drawn.<parameter>`. With a list of bases the
+runs are planned on each (the `base` column), the overrides and the axes applied to every one.
 Every run's scenario is validated by the scenario loader before anything runs, so a bad value is
 refused with one line naming the sweep file, the axis and the value (ConfigError).
 
@@ -47,7 +51,7 @@ from sit_controller.experiment.scenario import Scenario, scenario_from_document
 
 SWEEP_KEYS = {'name', 'base', 'controller', 'sampling', 'samples', 'seed', 'repeats', 'scaling_runs',
               'heatmap_bins'}
-SAMPLINGS = ('grid', 'random', 'latin_hypercube')
+SAMPLINGS = ('grid', 'random', 'latin_hypercube', 'accepted_set')
 AXIS_SECTIONS = ('controller', 'plant', 'scenario')
 # verdict key -> (summary key, what the bound accepts besides a number >= 0, the run's value it names)
 VERDICT_RULES = {
@@ -61,18 +65,22 @@ VERDICT_RULES = {
     'recover_within_s': ('recovered_within_s', 'T', 'T_s'),    # a run without a disturbance passes it
     'max_replans': ('replans', None, None),
 }
+BASE_AXIS_KEY = 'sweep.base'    # the run's base scenario, with a list of bases
+DRAW_KEY = 'draw'               # the run's index in the accepted-set draws
 _SEGMENT = re.compile(r'([A-Za-z_][A-Za-z0-9_]*)((?:\[\d+\])*)')
 
 
 @dataclasses.dataclass(frozen=True)
 class Axis:
-    """One swept key: grid `values`, or a sampled `range` (log scale when `log`)."""
+    """One swept key: grid `values` (structured ones, lists or mappings, named by `labels`), or a sampled `range`
+    (log scale when `log`)."""
 
     key: str
     label: str
     values: tuple | None = None
     range: tuple[float, float] | None = None
     log: bool = False
+    labels: tuple[str, ...] | None = None
 
     @property
     def section(self) -> str:
@@ -87,12 +95,14 @@ class Axis:
 
 @dataclasses.dataclass(frozen=True)
 class Run:
-    """One point of the sweep: its axis values and seed, the validated scenario, and its key."""
+    """One point of the sweep: its axis values and seed, the validated scenario, and its key; `draw` (the
+    sweep's seed, the run's index) when its gains are drawn from the accepted set on the worker."""
 
     params: dict[str, Any]
     seed: int
     scenario: Scenario
     key: str
+    draw: tuple[int, int] | None = None
 
 
 @dataclasses.dataclass(frozen=True)
@@ -136,6 +146,11 @@ class Sweep:
     base: Scenario
     scaling_runs: int
     heatmap_bins: int
+
+    @property
+    def draws(self) -> bool:
+        """Whether the runs draw their gains from the accepted set."""
+        return any(run.draw is not None for run in self.runs)
 
 
 def _integer(section: Mapping, key: str, default: int, low: int, high: int, where: str) -> int:
@@ -251,8 +266,8 @@ def _load_axis(raw: Any, where: str, sampled: bool) -> Axis:
     if not isinstance(raw, Mapping):
         raise ConfigError(where, raw, 'a mapping {key, values} or {key, range, log}')
     for name in raw:
-        if name not in ('key', 'values', 'range', 'log', 'label'):
-            raise ConfigError(f'{where}.{name}', raw[name], 'one of the keys key, values, range, log, label')
+        if name not in ('key', 'values', 'labels', 'range', 'log', 'label'):
+            raise ConfigError(f'{where}.{name}', raw[name], 'one of the keys key, values, labels, range, log, label')
     key = raw.get('key')
     if not isinstance(key, str) or key.split('.', 1)[0] not in AXIS_SECTIONS or '.' not in key:
         raise ConfigError(f'{where}.key', key, 'a key controller.<parameter>, plant.<field> or scenario.<field>')
@@ -262,22 +277,39 @@ def _load_axis(raw: Any, where: str, sampled: bool) -> Axis:
     if ('values' in raw) == ('range' in raw):
         raise ConfigError(where, dict(raw), 'exactly one of values (a grid axis) or range (a sampled axis)')
     if 'values' in raw:
-        return Axis(key=key, label=label, values=_grid_values(raw, where))
+        values = _grid_values(raw, where)
+        return Axis(key=key, label=label, values=values, labels=_value_labels(raw, values, where))
     span, log = _sampled_range(raw, where, sampled)
     return Axis(key=key, label=label, range=span, log=log)
 
 
 def _grid_values(raw: Mapping, where: str) -> tuple:
-    """A grid axis's values: a non-empty list of distinct numbers, booleans or strings, all of one kind."""
+    """A grid axis's values: a non-empty list of distinct numbers, booleans or strings, all of one kind, or of
+    lists or mappings (with labels)."""
     values = raw['values']
     if not isinstance(values, list) or not values or len(set(map(repr, values))) != len(values):
         raise ConfigError(f'{where}.values', values, 'a non-empty list of distinct values')
     kinds = {'number' if _is_number(v) else type(v).__name__ for v in values}
-    if len(kinds) != 1 or kinds - {'number', 'bool', 'str'}:
-        raise ConfigError(f'{where}.values', values, 'numbers, booleans or strings, all of one kind')
+    structured = kinds <= {'list', 'dict'}
+    if len(kinds) != 1 or not (structured or kinds <= {'number', 'bool', 'str'}):
+        raise ConfigError(f'{where}.values', values, 'numbers, booleans or strings, all of one kind, or lists or '
+                          'mappings (named by labels)')
+    if structured and 'labels' not in raw:
+        raise ConfigError(f'{where}.labels', None, 'a list of names, one per value (the values are lists or mappings)')
     if 'log' in raw:
         raise ConfigError(f'{where}.log', raw['log'], 'log only on a range axis')
     return tuple(values)
+
+
+def _value_labels(raw: Mapping, values: tuple, where: str) -> tuple[str, ...] | None:
+    """A grid axis's optional labels: distinct strings, one per value."""
+    if 'labels' not in raw:
+        return None
+    labels = raw['labels']
+    if (not isinstance(labels, list) or len(labels) != len(values) or not all(isinstance(x, str) for x in labels)
+            or len(set(labels)) != len(labels)):
+        raise ConfigError(f'{where}.labels', labels, f'{len(values)} distinct strings, one per value')
+    return tuple(labels)
 
 
 def _sampled_range(raw: Mapping, where: str, sampled: bool) -> tuple[tuple[float, float], bool]:
@@ -333,7 +365,7 @@ class _Settings:
     """The sweep section, validated."""
 
     name: str
-    base: str
+    bases: tuple[str, ...]
     controller: str
     sampling: str
     samples: int
@@ -344,7 +376,8 @@ class _Settings:
 
     @property
     def sampled(self) -> bool:
-        return self.sampling != 'grid'
+        """Whether range axes are sampled (random, latin_hypercube)."""
+        return self.sampling in ('random', 'latin_hypercube')
 
 
 def load_sweep(path: str | Path) -> Sweep:
@@ -356,21 +389,28 @@ def load_sweep(path: str | Path) -> Sweep:
     overrides = document.get('overrides') or {}
     if not isinstance(overrides, Mapping):
         raise ConfigError(f'{source}: overrides', overrides, 'a mapping of scenario sections')
-    base_path = (path.parent / settings.base).resolve()
-    merged = deep_merge(read_yaml(base_path), overrides)
-    base = _scenario(merged, base_path, f'{source}: overrides on {settings.base}')
-    resolved = resolve_document(merged, base)
     axes = _load_axes(document.get('axes'), source, settings)
-    for i, axis in enumerate(axes):
-        _probe_axis(axis, i, resolved, base_path, source)
     verdict = _load_verdict(document.get('verdict'), f'{source}: verdict')
-    for rule in ('max_err_after_T', 'max_final_err'):
-        if verdict.bounds.get(rule) == 'tolerance' and isinstance(base.tolerance, Mapping):
-            raise ConfigError(f'{source}: verdict.{rule}', 'tolerance',
-                              'a number (the base scenario has one tolerance per task)')
-    runs = _plan_runs(axes, settings, resolved, base, base_path, source)
+    runs: list[Run] = []
+    bases = []
+    for name in settings.bases:
+        base_path = (path.parent / name).resolve()
+        merged = deep_merge(read_yaml(base_path), overrides)
+        base = _scenario(merged, base_path, f'{source}: overrides on {name}')
+        resolved = resolve_document(merged, base)
+        for i, axis in enumerate(axes):
+            _probe_axis(axis, i, resolved, base_path, source)
+        for rule in ('max_err_after_T', 'max_final_err'):
+            if verdict.bounds.get(rule) == 'tolerance' and isinstance(base.tolerance, Mapping):
+                raise ConfigError(f'{source}: verdict.{rule}', 'tolerance',
+                                  f'a number (the base scenario {name} has one tolerance per task)')
+        label = {BASE_AXIS_KEY: name} if len(settings.bases) > 1 else {}
+        runs += _plan_runs(axes, settings, resolved, base, base_path, source, label, len(runs))
+        bases.append(base)
+    if len(settings.bases) > 1:
+        axes = [Axis(key=BASE_AXIS_KEY, label='base scenario', values=settings.bases), *axes]
     return Sweep(name=settings.name, source=source, controller=settings.controller, axes=tuple(axes),
-                 runs=tuple(runs), verdict=verdict, base=base, scaling_runs=settings.scaling_runs,
+                 runs=tuple(runs), verdict=verdict, base=bases[0], scaling_runs=settings.scaling_runs,
                  heatmap_bins=settings.heatmap_bins)
 
 
@@ -393,8 +433,11 @@ def _load_settings(settings: Any, source: str, default_name: str) -> _Settings:
         if key not in SWEEP_KEYS:
             raise ConfigError(f'{source}: sweep.{key}', settings[key], f'one of the keys {sorted(SWEEP_KEYS)}')
     where = f'{source}: sweep'
-    if not isinstance(settings.get('base'), str):
-        raise ConfigError(f'{where}.base', settings.get('base'), 'a scenario file, relative to this file')
+    bases = settings.get('base')
+    bases = [bases] if isinstance(bases, str) else bases
+    if not isinstance(bases, list) or not bases or not all(isinstance(b, str) for b in bases):
+        raise ConfigError(f'{where}.base', settings.get('base'), 'a scenario file, relative to this file, or a '
+                          'non-empty list of them')
     controller = settings.get('controller', 'sit')
     if controller not in CONTROLLER_FACTORIES:
         raise ConfigError(f'{where}.controller', controller, f'one of {sorted(CONTROLLER_FACTORIES)}')
@@ -406,7 +449,7 @@ def _load_settings(settings: Any, source: str, default_name: str) -> _Settings:
     if not sampled and samples:
         raise ConfigError(f'{where}.samples', samples, '0 or absent with sampling grid (samples are drawn '
                           'for range axes)')
-    return _Settings(name=str(settings.get('name', default_name)), base=settings['base'], controller=controller,
+    return _Settings(name=str(settings.get('name', default_name)), bases=tuple(bases), controller=controller,
                      sampling=sampling, samples=samples,
                      seed=_integer(settings, 'seed', 0, 0, 2**31 - 1, where),
                      repeats=_integer(settings, 'repeats', 1, 1, 10_000, where),
@@ -439,26 +482,32 @@ def _probe_axis(axis: Axis, i: int, resolved: dict, base_path: Path, source: str
 
 
 def _plan_runs(axes: list[Axis], settings: _Settings, resolved: dict, base: Scenario, base_path: Path,
-               source: str) -> list[Run]:
-    """The product of the grid axes' values, times the sample points, times the repeats' seeds; each
-    run's scenario validated."""
+               source: str, label: dict, first_index: int) -> list[Run]:
+    """The product of the grid axes' values, times the sample points (or, sampling accepted_set, `samples` gain
+    draws, each its own index from first_index on), times the repeats' seeds; each run's scenario validated."""
     grid_axes = [a for a in axes if a.values is not None]
     range_axes = [a for a in axes if a.range is not None]
-    points = _sample_points(range_axes, settings.sampling, settings.samples, settings.seed)
-    runs = []
+    draws = settings.sampling == 'accepted_set'
+    points = [()] * settings.samples if draws else _sample_points(range_axes, settings.sampling, settings.samples,
+                                                                  settings.seed)
+    runs: list[Run] = []
     for grid_values in itertools.product(*(a.values for a in grid_axes)):
         for point in points:
             for repeat in range(settings.repeats):
                 params = dict(zip([a.key for a in grid_axes], grid_values, strict=True))
                 params.update(zip([a.key for a in range_axes], point, strict=True))
-                params = {a.key: params[a.key] for a in axes}        # in the file's axis order
+                params = {**label, **{a.key: params[a.key] for a in axes}}        # in the file's axis order
                 trial = copy.deepcopy(resolved)
                 for axis in axes:
                     apply_axis_value(trial, axis, params[axis.key], f'{source}: axes')
                 trial.setdefault('scenario', {})['seed'] = base.seed + repeat
                 scenario = _scenario(trial, base_path, f'{source}: run {params} seed {base.seed + repeat}')
-                runs.append(Run(params=params, seed=base.seed + repeat, scenario=scenario,
-                                key=run_key(scenario, settings.controller)))
+                key, draw = run_key(scenario, settings.controller), None
+                if draws:
+                    draw = (settings.seed, first_index + len(runs))
+                    params[DRAW_KEY] = draw[1]
+                    key = hashlib.sha1(f'{key} accepted_set {draw}'.encode()).hexdigest()
+                runs.append(Run(params=params, seed=base.seed + repeat, scenario=scenario, key=key, draw=draw))
     return runs
 
 

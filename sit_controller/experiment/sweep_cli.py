@@ -14,6 +14,7 @@ Exit 2 on a bad sweep file (one line naming file, key, value and what is allowed
 from __future__ import annotations
 
 import argparse
+import dataclasses
 import json
 import logging
 import math
@@ -24,9 +25,11 @@ import time
 from collections.abc import Sequence
 from pathlib import Path
 
+import numpy as np
 from distributed import Client, LocalCluster, WorkerPlugin, as_completed
 from tqdm import tqdm
 
+from sit_controller.core.accepted_set import draw_accepted_gains
 from sit_controller.core.param_spec import ConfigError
 from sit_controller.experiment.compare import provenance
 from sit_controller.experiment.metrics import summarize
@@ -53,15 +56,23 @@ class WarmUpPlugin(WorkerPlugin):
         build_plant(self.base)
 
 
-def execute_run(scenario: Scenario, controller: str) -> dict:
-    """One run on a worker: its summary, or the exception it raised (a crashed run is a result too)."""
+def execute_run(scenario: Scenario, controller: str, draw: tuple[int, int] | None = None) -> dict:
+    """One run on a worker: its summary, or the exception it raised (a crashed run is a result too); with `draw`
+    (seed, index) its gains drawn first from the accepted set (core.accepted_set), returned as `drawn`."""
+    drawn = None
     try:
+        if draw is not None:
+            drawn = draw_accepted_gains(np.random.default_rng(list(draw)), scenario.controller_parameters)
+            scenario = dataclasses.replace(scenario, controller_parameters={**scenario.controller_parameters,
+                                                                           **drawn})
         recording, wall_time_s = run_in_process(scenario, controller)
         outcome = {'summary': summarize(recording, scenario=scenario.name, controller=controller,
                                         tolerance=scenario.tolerance, wall_time_s=wall_time_s)}
     except Exception as err:   # noqa: BLE001  (the run's failure is recorded, the sweep goes on)
         outcome = {'error': f'{type(err).__name__}: {err}'}
     # where it ran, and how often that process has compiled a plant model so far (1: once per worker)
+    if drawn is not None:
+        outcome['drawn'] = drawn
     return {**outcome, 'worker': f'{socket.gethostname()}:{os.getpid()}',
             'worker_model_builds': cached_model.cache_info().misses}
 
@@ -71,6 +82,8 @@ def result_row(sweep: Sweep, run: Run, outcome: dict) -> dict:
     row = {KEY_COLUMN: run.key, 'controller': sweep.controller, **run.params, 'seed': run.seed,
            'error': outcome.get('error'), 'worker': outcome.get('worker'),
            'worker_model_builds': outcome.get('worker_model_builds')}
+    if 'drawn' in outcome:
+        row['drawn'] = outcome['drawn']
     if 'summary' in outcome:
         passed, margin, rule = sweep.verdict.judge(outcome['summary'])
         row.update(passed=passed, margin=margin, binding_rule=rule, **outcome['summary'])
@@ -106,7 +119,7 @@ def run_batch(client: Client, sweep: Sweep, runs: Sequence[Run], tag: str, on_re
     """Submit runs (optionally restricted to `workers`), call on_result(run, outcome) as each one
     finishes; returns (wall time s, runs lost to a dead worker)."""
     started = time.perf_counter()
-    futures = {client.submit(execute_run, run.scenario, sweep.controller, key=f'sit-run-{tag}-{run.key}',
+    futures = {client.submit(execute_run, run.scenario, sweep.controller, run.draw, key=f'sit-run-{tag}-{run.key}',
                              workers=workers, allow_other_workers=False, retries=0): run for run in runs}
     lost = 0
     for future in as_completed(futures):

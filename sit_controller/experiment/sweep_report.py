@@ -28,8 +28,8 @@ def axis_cells(axis: Axis, values: Sequence, bins: int) -> tuple[list[str], np.n
     (log-spaced for a log axis) over a range."""
     if axis.values is not None:
         index = {repr(v): i for i, v in enumerate(axis.values)}
-        return [f'{v:g}' if isinstance(v, float) else str(v) for v in axis.values], \
-            np.array([index[repr(v)] for v in values])
+        names = axis.labels or [f'{v:g}' if isinstance(v, float) else str(v) for v in axis.values]
+        return list(names), np.array([index[repr(v)] for v in values])
     low, high = axis.range
     edges = np.geomspace(low, high, bins + 1) if axis.log else np.linspace(low, high, bins + 1)
     cells = np.clip(np.searchsorted(edges, np.asarray(values, dtype=float), side='right') - 1, 0, bins - 1)

@@ -5,8 +5,16 @@ import pytest
 
 from sit_controller.core.config import ControllerConfig
 from sit_controller.core.gain_bounds import check_admissible_gains
-from sit_controller.core.input_bounds import INPUT_MARGIN_FRACTION, disturbance_max_nm, largest_input_nm
+from sit_controller.core.input_bounds import (
+    INPUT_MARGIN_FRACTION,
+    barrier_authority_nm,
+    barrier_error_max_rad,
+    breach_damping_nm_s,
+    disturbance_max_nm,
+    largest_input_nm,
+)
 from sit_controller.core.law import SitController
+from sit_controller.core.law_tick import braking_surface
 from sit_controller.core.param_spec import ConfigError
 from sit_controller.core.parameters import coerced_parameters
 from sit_controller.core.params_file import read_node_parameters
@@ -83,3 +91,51 @@ def test_the_law_at_the_edge_of_its_barrier_asks_no_more_than_the_bound(joint):
     asked = abs(ctrl.tau[joint])
     bound = largest_input_nm(ctrl.config.parameters)[joint] - ctrl.config.parameters['friction.coulomb_nm'][joint]
     assert 0.97 * bound <= asked <= bound      # |zeta| = 0.999 (1 - f) omega of the bound's omega
+
+
+def _refusal(changes) -> str:
+    with pytest.raises(ConfigError) as refused:
+        ControllerConfig.from_parameters({**SHIPPED_JOINT, **changes})
+    message = str(refused.value)
+    assert '\n' not in message
+    return message
+
+
+def test_a_barrier_that_cannot_hold_the_rated_disturbance_is_refused_naming_omega():
+    p = coerced_parameters(SHIPPED_JOINT)
+    held = barrier_authority_nm(p)
+    weak = 0.9 * float(np.min(disturbance_max_nm(p)[1:4] / held[1:4])) * p['gains.omega']   # same rho / omega
+    message = _refusal({'gains.omega': weak, 'gains.rho': weak / p['gains.omega'] * p['gains.rho'],
+                        'gains.K': [50.0 * weak] * 7})
+    assert "'gains.omega'" in message and 'omega >= ' in message
+
+
+def test_an_error_bound_past_the_reference_margin_is_refused_naming_k():
+    message = _refusal({'gains.K': [25.0, 12.0, 25.0, 25.0, 25.0, 25.0, 25.0]})
+    assert "'gains.K[1]'" in message and 'constraints.reference_margin_rad' in message
+
+
+def test_a_joint_damped_too_little_on_a_breach_is_refused_naming_its_scale():
+    message = _refusal({'gains.joint_scale': [0.3, 1.0, 1.0, 1.0, 0.16, 0.18, 0.15], 'disturbance_estimate.rate': 0.0})
+    assert "'gains.joint_scale[0]'" in message and 'G_i >= ' in message
+
+
+def test_the_breach_damping_of_the_shipped_files_is_above_the_robots_reach_over_its_speed():
+    for name in ('controller_joint_space.yaml', 'controller_task_space.yaml'):
+        p = coerced_parameters(read_node_parameters(CONFIG_DIR / name))
+        assert np.all(breach_damping_nm_s(p) >= p['limits.tau_max_nm'] / p['limits.dq_max_rad_s'])
+
+
+def test_the_error_bound_inside_the_barrier_is_what_the_surface_lets_eps_reach():
+    """eps' = -K phi(eps) + zeta with zeta held at omega from eps = 0 (the worst case inside the barrier) settles at
+    barrier_error_max_rad, on the linear part and on the braking curve."""
+    p = coerced_parameters(SHIPPED_JOINT)
+    for braking in (np.full(7, 1e4), np.full(7, 3.0)):       # linear part only; the curve reached early
+        q = {**p, 'gains.braking_rad_s2': braking}
+        bound = barrier_error_max_rad(q)
+        eps, dt = np.zeros(7), 1e-4
+        for _ in range(20000):
+            speed = np.array([braking_surface(e, k, a) for e, k, a in zip(eps, q['gains.K'], braking, strict=True)])
+            eps += dt * (q['gains.omega'] - speed)
+        np.testing.assert_allclose(eps, bound, rtol=1e-3)
+        assert np.all(eps < bound)

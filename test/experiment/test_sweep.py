@@ -1,6 +1,7 @@
 """sit-sweep: sweep files, the verdict, the Parquet store, a real 2-process LocalCluster, SIGKILL and resume."""
 import math
 import os
+import re
 import signal
 import subprocess
 import sys
@@ -12,11 +13,13 @@ import pyarrow.parquet as pq
 import pytest
 import yaml
 
+from sit_controller.core.accepted_set import draw_accepted_gains
+from sit_controller.core.config import ControllerConfig
 from sit_controller.core.param_spec import ConfigError
 from sit_controller.experiment.metrics import summarize
 from sit_controller.experiment.runner import run_in_process
 from sit_controller.experiment.sweep import Verdict, load_sweep
-from sit_controller.experiment.sweep_cli import main
+from sit_controller.experiment.sweep_cli import execute_run, main
 from sit_controller.experiment.sweep_store import ResultStore
 
 ROOT = Path(__file__).resolve().parents[2]
@@ -46,9 +49,9 @@ def stored(out: Path) -> list[dict]:
 
 def test_runs_are_the_grid_times_samples_times_repeats_and_each_sets_its_values(tmp_path):
     path = write_sweep(tmp_path, [
-        {'key': 'controller.gains.K[6]', 'values': [10.0, 20.0]},
+        {'key': 'controller.gains.K[6]', 'values': [20.0, 24.0]},
         {'key': 'plant.wrench_pulses[0].force_n[2]', 'values': [-5.0, 5.0]},
-        {'key': 'controller.gains.rho', 'range': [1.0, 6.0], 'log': True},
+        {'key': 'controller.gains.rho', 'range': [4.0, 6.0], 'log': True},
         {'key': 'plant.dq_noise_std_rad_s', 'range': [0.0, 0.01]}],
         overrides={**SHORT, 'plant': {'wrench_pulses': [{'start_s': 0.1, 'duration_s': 0.1, 'force_n': [1, 2, 3]}]}},
         sampling='latin_hypercube', samples=5, seed=3, repeats=2)
@@ -68,14 +71,51 @@ def test_runs_are_the_grid_times_samples_times_repeats_and_each_sets_its_values(
     rho = sorted({run.params['controller.gains.rho'] for run in sweep.runs})
     noise = sorted({run.params['plant.dq_noise_std_rad_s'] for run in sweep.runs})
     assert len(rho) == len(noise) == 5
-    assert sorted(np.floor(5 * np.log(rho) / np.log(6.0)).astype(int)) == [0, 1, 2, 3, 4]
+    assert sorted(np.floor(5 * np.log(np.array(rho) / 4.0) / np.log(1.5)).astype(int)) == [0, 1, 2, 3, 4]
     assert sorted(np.floor(np.array(noise) / 0.002).astype(int)) == [0, 1, 2, 3, 4]
     assert [r.key for r in load_sweep(path).runs] == [r.key for r in sweep.runs]   # the seed fixes the samples
 
 
 def test_a_scalar_sets_every_element_of_an_array_parameter(tmp_path):
-    sweep = load_sweep(write_sweep(tmp_path, [{'key': 'controller.gains.K', 'values': [12.0]}]))
-    assert np.asarray(sweep.runs[0].scenario.controller_parameters['gains.K']).tolist() == [12.0] * 7
+    sweep = load_sweep(write_sweep(tmp_path, [{'key': 'controller.gains.K', 'values': [22.0]}]))
+    assert np.asarray(sweep.runs[0].scenario.controller_parameters['gains.K']).tolist() == [22.0] * 7
+
+
+PUSHES = [[{'start_s': 0.1, 'duration_s': 0.1, 'force_n': [5.0, 0.0, 0.0]}],
+          [{'start_s': 0.1, 'duration_s': 0.1, 'force_n': [0.0, 5.0, 0.0]}]]
+
+
+def test_accepted_set_runs_each_draw_their_own_gains_on_every_base(tmp_path):
+    path = write_sweep(tmp_path, [{'key': 'plant.wrench_pulses', 'values': PUSHES, 'labels': ['x', 'y']}],
+                       sampling='accepted_set', samples=3, seed=7, overrides={'scenario': {'duration_s': 0.3}})
+    document = yaml.safe_load(path.read_text())
+    document['sweep']['base'] = [str(BASE), str(BASE.with_name('task_space.yaml'))]
+    path.write_text(yaml.safe_dump(document))
+    sweep = load_sweep(path)
+    assert len(sweep.runs) == 2 * 2 * 3 and sweep.draws
+    assert len({run.key for run in sweep.runs}) == len({run.draw for run in sweep.runs}) == len(sweep.runs)
+    assert {run.params['sweep.base'] for run in sweep.runs} == set(document['sweep']['base'])
+    assert {a.key: a.labels for a in sweep.axes}['plant.wrench_pulses'] == ('x', 'y')
+    for run in sweep.runs[:1] + sweep.runs[-1:]:
+        outcome = execute_run(run.scenario, 'sit', run.draw)
+        drawn = outcome['drawn']
+        assert 'summary' in outcome, outcome.get('error')
+        assert drawn == draw_accepted_gains(np.random.default_rng(list(run.draw)),
+                                            run.scenario.controller_parameters)   # seeded by the run, anywhere
+        ControllerConfig.from_parameters({**run.scenario.controller_parameters, **drawn})
+
+
+@pytest.mark.parametrize('change, named', [
+    ({'sampling': 'accepted_set', 'samples': 2, 'axes': [{'key': 'controller.gains.rho', 'range': [1.0, 2.0]}]},
+     "axes[0].range' = [1.0, 2.0]"),
+    ({'axes': [{'key': 'plant.wrench_pulses', 'values': PUSHES}]}, 'axes[0].labels'),
+    ({'axes': [{'key': 'plant.wrench_pulses', 'values': PUSHES, 'labels': ['x', 'x']}]}, 'axes[0].labels'),
+])
+def test_a_bad_accepted_set_or_structured_axis_is_refused_naming_it(tmp_path, change, named):
+    settings = {k: v for k, v in change.items() if k != 'axes'}
+    path = write_sweep(tmp_path, change['axes'], **settings)
+    with pytest.raises(ConfigError, match=re.escape(named)):
+        load_sweep(path)
 
 
 @pytest.mark.parametrize('change, named', [
@@ -125,7 +165,7 @@ def test_the_verdict_passes_only_inside_every_bound_and_its_margin_is_the_tighte
 def small_sweep(tmp_path_factory):
     """rho x payload on case a (shortened), on 2 worker processes, with the scaling pass (2 runs)."""
     tmp_path = tmp_path_factory.mktemp('sweep')
-    path = write_sweep(tmp_path, [{'key': 'controller.gains.rho', 'values': [2.0, 4.0, 6.0]},
+    path = write_sweep(tmp_path, [{'key': 'controller.gains.rho', 'values': [4.0, 5.0, 6.0]},
                                   {'key': 'plant.payload_mass_kg', 'values': [0.0, 1.0]}], scaling_runs=2)
     out = tmp_path / 'out'
     assert main([str(path), '--out', str(out), '--workers', '2']) == 0
