@@ -35,10 +35,16 @@ FIT_ROUNDS = 6           # G fitted to its window, then rho placed again, this o
 ATTEMPTS = 200           # draws before giving up (a base whose limits leave no accepted set)
 
 
+def _table_range(name: str) -> tuple[float, float]:
+    """[low, high] of a parameter the table bounds on both sides."""
+    low, high = SPECS[name].low, SPECS[name].high
+    assert low is not None and high is not None, name
+    return float(low), float(high)
+
+
 def _uniform(rng: np.random.Generator, name: str, high: float | None = None, size: int | None = None):
-    spec = SPECS[name]
-    top = spec.high if high is None else min(high, spec.high)
-    return rng.uniform(spec.low, top, size)
+    low, top = _table_range(name)
+    return rng.uniform(low, top if high is None else min(high, top), size)
 
 
 def _independent_gains(rng: np.random.Generator, p: Mapping[str, Any]) -> dict[str, Any]:
@@ -54,7 +60,7 @@ def _independent_gains(rng: np.random.Generator, p: Mapping[str, Any]) -> dict[s
     joint = p['task.space'] == 'joint'
     omega_high = p['constraints.reference_margin_rad'] * k_high if joint else TASK_OMEGA_MAX
     omega = float(np.exp(rng.uniform(np.log(OMEGA_MIN), np.log(omega_high))))
-    k_low = max(SPECS['gains.K'].low, omega / p['constraints.reference_margin_rad'] if joint else 0.0)
+    k_low = max(_table_range('gains.K')[0], omega / p['constraints.reference_margin_rad'] if joint else 0.0)
     return {
         'friction.coulomb_nm': coulomb.tolist(),
         'gains.omega': omega,
@@ -109,14 +115,14 @@ def _coupled_gains(rng: np.random.Generator, p: dict[str, Any]) -> dict[str, Any
     rho_share = rng.uniform(WINDOW_EDGE, 1.0 - WINDOW_EDGE)
     estimate_on = rng.random() < 0.5
     p['disturbance_estimate.rate'] = 1e-9 if estimate_on else 0.0     # on (counted in the windows) or off
-    rho_spec = SPECS['gains.rho']
+    rho_low, rho_high = _table_range('gains.rho')
     for _ in range(FIT_ROUNDS):
         rho_min, rho_max = rho_bounds(p)
-        p['gains.rho'] = float(np.clip(rho_min + rho_share * (rho_max - rho_min), rho_spec.low, rho_spec.high))
+        p['gains.rho'] = float(np.clip(rho_min + rho_share * (rho_max - rho_min), rho_low, rho_high))
         p['gains.joint_scale'] = _fit_joint_scale(p, positions)
     if estimate_on:
         rate_max = min(estimate_rate_max({**p, 'disturbance_estimate.rate': 0.0}),
-                       SPECS['disturbance_estimate.rate'].high)
+                       _table_range('disturbance_estimate.rate')[1])
         p['disturbance_estimate.rate'] = float(rng.uniform(WINDOW_EDGE, 1.0 - WINDOW_EDGE) * rate_max)
     return {name: p[name] for name in ('gains.joint_scale', 'gains.rho', 'disturbance_estimate.rate')}
 

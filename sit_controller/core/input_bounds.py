@@ -138,10 +138,11 @@ def check_disturbance_authority(p: Mapping[str, Any]) -> None:
     short = held < rated
     if not np.any(short):
         return
-    i = int(np.argmax(np.where(short, rated / np.maximum(held, 1e-300), 0.0)))
+    joint = int(np.argmax(np.where(short, rated / np.maximum(held, 1e-300), 0.0)))
     omega_min = float(np.max(rated / (held / omega)))
     raise ConfigError('gains.omega', omega,
-                      f'omega >= {omega_min:.4g} at this rho / omega, or a larger gains.joint_scale[{i}]: the barrier '
-                      f'holds at most c_max G_i omega = {held[i]:.4g} Nm on joint {i + 1} before a breach, less than '
-                      f'the rated disturbance d_max_i = {rated[i]:.4g} Nm (disturbance_estimate.max_nm, empty: the '
-                      f'rated payload and friction; docs/theory.md, disturbance authority)')
+                      f'omega >= {omega_min:.4g} at this rho / omega, or a larger gains.joint_scale[{joint}]: the '
+                      f'barrier holds at most c_max G_i omega = {held[joint]:.4g} Nm on joint {joint + 1} before a '
+                      f'breach, less than the rated disturbance d_max_i = {rated[joint]:.4g} Nm '
+                      f'(disturbance_estimate.max_nm, empty: the rated payload and friction; docs/theory.md, '
+                      f'disturbance authority)')
