@@ -21,7 +21,8 @@ from rclpy.parameter import Parameter, parameter_value_to_python
 from rclpy.qos import QoSProfile, ReliabilityPolicy
 
 from sit_controller import models, processes
-from sit_controller.contract.topics import STATE_TOPIC
+from sit_controller.contract.topics import PARAMETERS_TOPIC, STATE_TOPIC, TELEMETRY_TOPIC, own_topic
+from sit_controller.core.params_file import CONTROLLER_NODE_NAME
 from sit_controller.processes import NodeProcess
 from sit_controller.ros.loop.rt import ExecutorThread
 
@@ -30,6 +31,8 @@ CONTROLLER_PARAMS = ROOT / 'config' / 'controller_joint_space.yaml'
 HOME_Q = [float(v) for v in models.HOME_Q]
 JOINTS = list(models.JOINT_NAMES)
 ZERO = [0.0] * len(JOINTS)              # the zero command, as a list of efforts
+TELEMETRY = own_topic(CONTROLLER_NODE_NAME, TELEMETRY_TOPIC)        # /sit_controller/telemetry
+PARAMETERS = own_topic(CONTROLLER_NODE_NAME, PARAMETERS_TOPIC)      # /sit_controller/parameters
 
 processes.use_discovery_range()
 RELIABLE = QoSProfile(depth=1000, reliability=ReliabilityPolicy.RELIABLE)

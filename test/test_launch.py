@@ -89,7 +89,7 @@ def every_node():
         yield from cell.robot_cell(variant).nodes
 
 
-def test_every_executable_and_parameter_file_the_launch_files_name_exists():
+def test_everything_the_launch_files_name_exists():
     assert problems(every_node()) == []
     assert Path(cell.robot_cell().bringup_arguments['controllers_yaml']).is_file()
 
@@ -130,28 +130,42 @@ def test_a_launch_argument_the_node_refuses_fails_the_check():
         cell.sim_cell({'use_sim_time': 'yes'})
 
 
-def test_robot_launch_arguments_parse_and_spawn_the_forwarder_as_franka_bringup_does():
-    robot = cell.robot_cell({'robot_ip': '192.0.2.1', 'arm_id': 'fr3', 'controller_active_at_start': 'false'})
+HELD_ROBOT = {'robot_ip': '192.0.2.1', 'arm_id': 'fr3', 'controller_active_at_start': 'false'}
+
+
+def test_robot_launch_arguments_reach_franka_bringup():
+    robot = cell.robot_cell(HELD_ROBOT)
+    assert robot.bringup_arguments['robot_ip'] == '192.0.2.1' and robot.bringup_arguments['robot_type'] == 'fr3'
+
+
+def test_robot_launch_arguments_parse_with_each_nodes_parameter_tables():
+    robot = cell.robot_cell(HELD_ROBOT)
+    assert [node.name for node in robot.nodes] == [cell.GUARD, cell.CONTROLLER]
     for node in robot.nodes:
         node_values(node)
-    assert robot.bringup_arguments['robot_ip'] == '192.0.2.1' and robot.bringup_arguments['robot_type'] == 'fr3'
+    assert 'use_sim_time' not in robot.nodes[1].parameters      # the robot's clock is the wall's
+
+
+def test_the_forwarder_is_spawned_as_franka_bringup_spawns_its_controllers():
+    robot = cell.robot_cell(HELD_ROBOT)
     assert robot.spawner_arguments[0] == cell.FORWARDER and '--inactive' in robot.spawner_arguments
     assert '--inactive' not in cell.robot_cell().spawner_arguments
-    assert [node.name for node in robot.nodes] == [cell.GUARD, cell.CONTROLLER]
-    assert 'use_sim_time' not in robot.nodes[1].parameters      # the robot's clock is the wall's
-    guard, controller = robot.nodes                             # the watchdog above the controller
+    manager = read_yaml(robot.bringup_arguments['controllers_yaml'])['/**']['controller_manager']['ros__parameters']
+    assert manager[cell.FORWARDER]['type'] == 'effort_controllers/JointGroupEffortController'   # what it spawns
+
+
+def test_the_robot_cells_guard_runs_one_fifo_priority_above_its_controller():
+    guard, controller = cell.robot_cell(HELD_ROBOT).nodes       # the watchdog above the controller
     assert controller.prefix() == ['chrt', '-f', '10'] and guard.prefix() == ['chrt', '-f', '11']
     assert [n.prefix() for n in cell.robot_cell({'fifo_priority': '0'}).nodes] == [[], []]
     with pytest.raises(ValueError, match='fifo_priority'):
         cell.robot_cell({'fifo_priority': '98'})
     assert all(node.prefix() == [] for node in cell.sim_cell())  # the sim: a shared development machine
-    manager = read_yaml(robot.bringup_arguments['controllers_yaml'])['/**']['controller_manager']['ros__parameters']
-    assert manager[cell.FORWARDER]['type'] == 'effort_controllers/JointGroupEffortController'   # what it spawns
 
 
 @pytest.mark.parametrize(('name', 'table', 'builder'), [('sim.launch.py', 'SIM_ARGUMENTS', 'sim_cell'),
                                                         ('robot.launch.py', 'ROBOT_ARGUMENTS', 'robot_cell')])
-def test_launch_files_take_every_node_and_argument_from_the_cell_description(name, table, builder):
+def test_launch_files_write_nothing_the_cell_description_holds(name, table, builder):
     """No executable, package-relative file or argument of ours is written in the launch file itself."""
     tree = ast.parse((LAUNCH / name).read_text())
     imports = {(n.module, a.name) for n in ast.walk(tree) if isinstance(n, ast.ImportFrom) for a in n.names}

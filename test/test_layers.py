@@ -79,7 +79,7 @@ RULES = import_rules(ARCHITECTURE.read_text())
 MODULES = project_modules()
 
 
-def test_the_table_is_there_and_names_only_modules_that_exist():
+def test_the_table_names_only_modules_that_exist():
     assert len(RULES) >= 8, RULES
     for subjects, forbidden in RULES:
         for name in subjects + forbidden:

@@ -26,11 +26,15 @@ def test_the_command_guard_has_a_table_of_its_own():
     assert [row.split('`')[1] for row in rows] == [spec.name for spec in GUARD_PARAMETERS]
 
 
-def test_law_descriptions_are_one_sentence_and_the_rationale_is_kept_apart():
+def test_law_descriptions_are_one_sentence():
     for spec in PARAMETERS:
         body = spec.description.rstrip('.')
         assert spec.description.endswith('.') and '. ' not in body, spec.name
-    assert 'docs/theory.md' in next(s for s in PARAMETERS if s.name == 'gains.alpha').rationale
+
+
+def test_a_law_parameters_rationale_is_kept_apart_from_its_description():
+    alpha = next(s for s in PARAMETERS if s.name == 'gains.alpha')
+    assert 'docs/theory.md' in alpha.rationale and 'docs/theory.md' not in alpha.description
 
 
 def test_a_table_cell_escapes_the_pipe_of_a_norm():

@@ -26,14 +26,17 @@ def poll(condition, timeout_s: float = 20.0) -> bool:
     return bool(condition())
 
 
-def test_each_purpose_has_its_own_range_and_picks_inside_it(clean_env):
+def test_the_purposes_ranges_do_not_overlap():
     ranges = {purpose: set(range(first, first + count)) for purpose, (first, count) in processes.DOMAIN_RANGES.items()}
     purposes = list(ranges)
     for i, a in enumerate(purposes):
         for b in purposes[i + 1:]:
             assert not ranges[a] & ranges[b], (a, b)
-    for purpose in purposes:
-        assert {processes.domain_id(purpose) for _ in range(5)} <= ranges[purpose]
+
+
+def test_each_purpose_picks_inside_its_range(clean_env):
+    for purpose, (first, count) in processes.DOMAIN_RANGES.items():
+        assert {processes.domain_id(purpose) for _ in range(5)} <= set(range(first, first + count))
 
 
 def test_sit_ros_domain_id_sets_the_run_domain_but_not_the_tests(clean_env):
@@ -43,17 +46,22 @@ def test_sit_ros_domain_id_sets_the_run_domain_but_not_the_tests(clean_env):
     assert first <= processes.domain_id('test') < first + count    # one domain per test, whatever the run's
 
 
-def test_sit_test_domain_range_moves_the_test_range_and_each_call_is_a_new_id(clean_env):
+def test_sit_test_domain_range_moves_only_the_test_range(clean_env):
+    clean_env.setenv(processes.TEST_RANGE_ENV, '120:20')
+    assert processes.domain_id('test') in range(120, 140)
+    assert processes.domain_id('experiment') in range(50, 80)     # the runs keep theirs
+
+
+def test_each_test_domain_id_is_a_new_one(clean_env):
     clean_env.setenv(processes.TEST_RANGE_ENV, '120:20')
     ids = [processes.domain_id('test') for _ in range(20)]
     assert set(ids) == set(range(120, 140))                       # consecutive tests never share a domain
-    assert processes.domain_id('experiment') in range(50, 80)     # the runs keep theirs
 
 
 @pytest.mark.parametrize('variable, value', [
     (processes.DOMAIN_ENV, 'abc'), (processes.DOMAIN_ENV, '-1'), (processes.DOMAIN_ENV, '233'),
     (processes.TEST_RANGE_ENV, '120'), (processes.TEST_RANGE_ENV, '120:0'), (processes.TEST_RANGE_ENV, '230:20')])
-def test_an_unusable_override_names_the_variable_the_value_and_what_is_allowed(clean_env, variable, value):
+def test_an_unusable_override_is_refused_in_one_line_saying_what_is_allowed(clean_env, variable, value):
     clean_env.setenv(variable, value)
     purpose = 'test' if variable == processes.TEST_RANGE_ENV else 'bench'
     with pytest.raises(processes.DomainIdError) as err:
@@ -68,9 +76,12 @@ def test_node_environment_is_its_domain_with_localhost_discovery():
                    'PATH': '/bin'}
 
 
-def test_discovery_range_override_is_carried_and_a_typo_is_refused_naming_the_allowed():
+def test_discovery_range_override_is_carried():
     env = processes.ros_environment(7, {processes.DISCOVERY_ENV: 'SUBNET'})
     assert env['ROS_AUTOMATIC_DISCOVERY_RANGE'] == 'SUBNET'
+
+
+def test_a_discovery_range_typo_is_refused_naming_the_allowed():
     with pytest.raises(ValueError) as err:
         processes.ros_environment(7, {processes.DISCOVERY_ENV: 'localhost'})
     assert f"{processes.DISCOVERY_ENV}='localhost'" in str(err.value) and 'LOCALHOST, SUBNET' in str(err.value)

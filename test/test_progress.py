@@ -10,11 +10,14 @@ import termios
 from sit_controller.progress import progress
 
 
-def test_progress_is_silent_off_a_terminal_and_drawn_on_one():
+def test_progress_is_silent_off_a_terminal():
     log = io.StringIO()                                  # not a terminal, like CI's captured stderr
     for _ in progress(range(5), desc='quiet', file=log):
         pass
     assert log.getvalue() == ''
+
+
+def test_progress_is_drawn_on_a_terminal():
     main_fd, terminal_fd = pty.openpty()
     fcntl.ioctl(terminal_fd, termios.TIOCSWINSZ, struct.pack('HHHH', 24, 100, 0, 0))   # a 100-column terminal
     with os.fdopen(terminal_fd, 'w') as terminal:

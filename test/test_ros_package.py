@@ -17,19 +17,25 @@ PIP_SIDE = ('pinocchio', 'mcap-ros2-support')   # exec_depends whose Python side
 EXECUTABLES = ('controller_node', 'sim_bridge', 'sit-controller', 'sit-sim-bridge', 'sit-experiment')
 
 
-def test_package_xml_setup_cfg_and_resource_marker():
+def test_package_xml_declares_an_ament_python_package():
     root = ET.parse(ROOT / 'package.xml').getroot()
     assert root.get('format') == '3'
     assert root.findtext('name') == 'sit_controller'
     assert root.find('export').findtext('build_type') == 'ament_python'
+
+
+def test_setup_cfg_installs_the_scripts_into_the_packages_lib():
     cfg = ConfigParser()
     cfg.read(ROOT / 'setup.cfg')
     assert cfg['develop']['script_dir'] == '$base/lib/sit_controller'
     assert cfg['install']['install_scripts'] == '$base/lib/sit_controller'
-    assert (ROOT / 'resource' / 'sit_controller').is_file()
+
+
+def test_the_resource_marker_is_the_setup_py_package_name():
     name = subprocess.run([sys.executable, 'setup.py', '--name'], cwd=ROOT, capture_output=True, text=True,
                           check=True).stdout.split()
     assert name[-1] == 'sit_controller'
+    assert (ROOT / 'resource' / name[-1]).is_file()
 
 
 def _imported_top_level_modules() -> set[str]:

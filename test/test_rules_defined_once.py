@@ -33,7 +33,7 @@ def found(builder: str) -> set[str]:
     return {where(p) for p in MODULES if calls_of(ast.parse(p.read_text()), builder)} - NOT_YET
 
 
-def test_qos_profiles_are_built_in_the_live_module_and_the_bags():
+def test_qos_profiles_are_built_only_in_ros_qos_or_bag_qos():
     assert found('QoSProfile') == {'sit_controller/ros/qos.py', 'sit_controller/bag/qos.py'}
 
 

@@ -13,6 +13,7 @@ from sensor_msgs.msg import JointState
 
 from sit_controller.bag.controller_log import ControllerLog
 from sit_controller.contract.topics import COMMAND_TOPIC, STATE_TOPIC
+from sit_controller.models import JOINT_NAMES
 from sit_controller.ros.loop import cdr, telemetry
 
 
@@ -20,11 +21,11 @@ def measure_logging_overhead(n_ticks: int = 5000, period_s: float = 0.001) -> di
     """Time the three log calls of n_ticks ticks paced at period_s (the writer thread runs as in the
     node); returns median, p99 and max in microseconds (fast path: bytes), the median of the
     stock path's calls (arrays), and the messages dropped."""
-    state = JointState(name=[f'fr3_joint{i}' for i in range(1, 8)], position=[0.1] * 7, velocity=[0.0] * 7,
-                       effort=[0.0] * 7)
-    command = cdr.Float64ArrayEncoder(7)
+    state = JointState(name=list(JOINT_NAMES), position=[0.1] * len(JOINT_NAMES),
+                       velocity=[0.0] * len(JOINT_NAMES), effort=[0.0] * len(JOINT_NAMES))
+    command = cdr.Float64ArrayEncoder(len(JOINT_NAMES))
     tele = cdr.Float64ArrayEncoder(telemetry.SIZE, telemetry.layout_dims())
-    u, vector = np.full(7, 0.5), np.full(telemetry.SIZE, 0.25)
+    u, vector = np.full(len(JOINT_NAMES), 0.5), np.full(telemetry.SIZE, 0.25)
     costs_s = np.empty(n_ticks)
     stock_s = np.empty(n_ticks)
     with tempfile.TemporaryDirectory() as tmp:

@@ -112,7 +112,7 @@ def test_message_definition_is_concatenated_like_rosbag2():
     assert DELIMITER == '=' * 80 + '\n'
 
 
-def test_full_queue_counts_drops_and_reports_them(tmp_path):
+def test_a_full_queue_counts_its_drops_into_the_metadata(tmp_path):
     writer = BagWriter(tmp_path / 'run', [TopicSpec('/note', 'std_msgs/msg/String', QOS)],
                        queue_capacity=10, drain_period_s=5.0)
     data = serialize_message(String(data='x'))

@@ -19,11 +19,10 @@ from sit_controller.bag.repair import repair
 from sit_controller.bag.replay import offline_replay
 from sit_controller.contract.topics import COMMAND_TOPIC, DIAGNOSTICS_TOPIC
 
-from ros_helpers import CONTROLLER_PARAMS, ROOT, diagnostics_values, wait_for
+from ros_helpers import CONTROLLER_PARAMS, PARAMETERS, ROOT, TELEMETRY, diagnostics_values, wait_for
 
 pytestmark = pytest.mark.ros          # starts ROS processes / contexts (make test-fast skips)
 
-TELEMETRY = '/sit_controller/telemetry'
 
 
 def run_logged_loop(ros_domain, bag, sim_time_s: float, results=None):
@@ -59,7 +58,7 @@ def mcap_counts(bag) -> dict:
 
 
 @pytest.mark.parametrize('signum', [signal.SIGINT, signal.SIGTERM])
-def test_signal_finalizes_the_node_bag_and_replay_is_exact(ros_domain, tmp_path, signum):
+def test_a_signal_finalizes_a_node_bag_that_replays_exactly(ros_domain, tmp_path, signum):
     bag, results = tmp_path / 'run', tmp_path / 'results.json'
     controller = run_logged_loop(ros_domain, bag, 2.0, results)
     controller.signal(signum)
@@ -70,7 +69,7 @@ def test_signal_finalizes_the_node_bag_and_replay_is_exact(ros_domain, tmp_path,
     # machine loaded enough to stall the bridge that long: the node's answer to it, not a lost message)
     assert node['zero_commands'] >= 1
     assert counts[COMMAND_TOPIC] == node['ticks'] + node['zero_commands'], node
-    assert counts['/sit_controller/parameters'] >= 1
+    assert counts[PARAMETERS] >= 1
     result = offline_replay(bag, tmp_path / 'replay')       # recorded parameters, no params file
     assert result['ticks_compared'] == 2000 and result['max_abs_diff_nm'] == 0.0
     changed = yaml.safe_load(CONTROLLER_PARAMS.read_text())
@@ -112,15 +111,20 @@ def _resolve(message, path: str):
     return value
 
 
-def test_foxglove_layout_is_generated_and_plots_what_a_node_bag_holds(ros_domain, tmp_path):
-    """config/foxglove/sit_controller.json is the generator's output (indices follow the telemetry
-    layout), and every path it plots exists in a bag the node writes: telemetry fields resolve in the
+def test_the_committed_foxglove_layout_is_the_generators_output():
+    """config/foxglove/sit_controller.json is foxglove.layout() (its indices follow the telemetry layout)."""
+    from sit_controller.bag import foxglove
+    committed = json.loads((ROOT / 'config' / 'foxglove' / 'sit_controller.json').read_text())
+    assert committed == foxglove.layout(), 'regenerate: python -m sit_controller.bag.foxglove > config/foxglove/...'
+
+
+def test_the_foxglove_layout_plots_only_what_a_node_bag_holds(ros_domain, tmp_path):
+    """Every path the layout plots exists in a bag the node writes: telemetry fields resolve in the
     recorded messages, the user script's inputs are recorded topics (the parameters with every limit
     the script reads), its plotted outputs are fields it publishes. The sim-time bag is dated today."""
     from sit_controller.bag import foxglove
 
-    committed = json.loads((ROOT / 'config' / 'foxglove' / 'sit_controller.json').read_text())
-    assert committed == foxglove.layout(), 'regenerate: python -m sit_controller.bag.foxglove > config/foxglove/...'
+    layout = foxglove.layout()
     bag = tmp_path / 'run'
     started_ns = time.time_ns()
     controller = run_logged_loop(ros_domain, bag, 1.0)
@@ -131,13 +135,13 @@ def test_foxglove_layout_is_generated_and_plots_what_a_node_bag_holds(ros_domain
     last = {}
     for message, decoded in reader.decoded():
         last[message.topic] = decoded
-    script = committed['userNodes']['sit_controller_figures']['sourceCode']
+    script = layout['userNodes']['sit_controller_figures']['sourceCode']
     inputs = json.loads(re.search(r'export const inputs = (\[.*?\]);', script).group(1))
     assert set(inputs) <= set(last), inputs
     for key in ('K', *foxglove.LIMIT_NAMES):
         assert re.search(rf'^\s*{key}:\s*\n\s*- ', last[foxglove.PARAMETERS_TOPIC].data, re.MULTILINE), key
     assert re.search(r'export const output = "(.*?)";', script).group(1) == foxglove.SCRIPT_TOPIC
-    paths = foxglove.plotted_paths(committed)
+    paths = foxglove.plotted_paths(layout)
     assert paths
     for path in paths:
         topic = next(t for t in (*last, foxglove.SCRIPT_TOPIC) if path.startswith(t + '.'))

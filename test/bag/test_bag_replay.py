@@ -7,6 +7,7 @@ node does (docs/safety.md): ignored states are not answered, a fault disarms and
 from pathlib import Path
 
 import numpy as np
+import pytest
 
 from sit_controller.bag.controller_log import ControllerLog, parameters_file
 from sit_controller.bag.replay import offline_replay
@@ -73,11 +74,22 @@ def write_run(bag: Path) -> tuple[dict, int]:
     return counts, ticks
 
 
-def test_offline_replay_judges_like_the_node_and_is_exact(tmp_path):
-    counts, ticks = write_run(tmp_path / 'run')
+@pytest.fixture(scope='module')
+def replayed(tmp_path_factory):
+    """(the run's counts, its ticks, offline_replay's result) of write_run's bag."""
+    path = tmp_path_factory.mktemp('offline')
+    counts, ticks = write_run(path / 'run')
     assert counts['invalid_position_outside_limits'] == 1 and counts['states_while_faulted'] > 1   # the case
     assert counts['faults_cleared'] == 1 and ticks > 200
-    result = offline_replay(tmp_path / 'run', tmp_path / 'replay')
+    return counts, ticks, offline_replay(path / 'run', path / 'replay')
+
+
+def test_offline_replay_judges_the_states_as_the_node_did(replayed):
+    counts, _, result = replayed
     assert result['states_judged'] == counts
-    assert result['ticks_compared'] == ticks and result['max_abs_diff_nm'] == 0.0
     assert result['arming_ticks'] == 2                       # the first state and the ~/rearm
+
+
+def test_offline_replay_recomputes_every_command_exactly(replayed):
+    _, ticks, result = replayed
+    assert result['ticks_compared'] == ticks and result['max_abs_diff_nm'] == 0.0

@@ -19,14 +19,22 @@ from std_srvs.srv import Trigger
 from sit_controller import processes
 from sit_controller.bag.reader import BagReader
 from sit_controller.bag.writer import BagWriter, TopicSpec
-from sit_controller.contract.topics import COMMAND_TOPIC, DIAGNOSTICS_TOPIC, STATE_TOPIC
+from sit_controller.contract.topics import (
+    CLOCK_TOPIC,
+    COMMAND_TOPIC,
+    DIAGNOSTICS_TOPIC,
+    STATE_TOPIC,
+    TELEMETRY_TOPIC,
+    own_topic,
+)
+from sit_controller.core.params_file import CONTROLLER_NODE_NAME
 from sit_controller.ros.loop.telemetry import SLICES
 
 from ros_helpers import CONTROLLER_PARAMS, diagnostics_values, next_domain_id, wait_for
 
 pytestmark = pytest.mark.ros          # starts ROS processes / contexts (make test-fast skips)
 
-STATE, COMMAND, TELEMETRY = STATE_TOPIC, COMMAND_TOPIC, '/sit_controller/telemetry'
+STATE, COMMAND, TELEMETRY = STATE_TOPIC, COMMAND_TOPIC, own_topic(CONTROLLER_NODE_NAME, TELEMETRY_TOPIC)
 DT_S = 0.001                          # the bridge's tick
 
 
@@ -73,7 +81,7 @@ def closed_loop_bag(ros_domain, cli, tmp_path):
     assert wait_for(lambda: len(telemetry) > 0, 60.0), 'the loop never started'   # armed, states flowing
     armed_for_s = lambda: telemetry[-1].data[SLICES['t_since_arming_s'].start]
     assert wait_for(lambda: armed_for_s() >= 0.3, 60.0)          # the first arming runs 0.3 s (sim time)
-    assert probe.call(Trigger, '/sit_controller/rearm', Trigger.Request()).success
+    assert probe.call(Trigger, f'/{CONTROLLER_NODE_NAME}/rearm', Trigger.Request()).success
     # the run is over when the bridge says so (its 8000 steps done), not after a quiet second
     assert wait_for(lambda: diagnostics_values(diagnostics, 'sim_bridge').get('finished') == 'True', 300.0)
     # then the answer to the bridge's last state (stamped one tick before its final sim time) has come
@@ -83,7 +91,7 @@ def closed_loop_bag(ros_domain, cli, tmp_path):
     return bag
 
 
-def test_closed_loop_bag_reads_back_with_the_mcap_library_and_plots(closed_loop_bag, tmp_path):
+def test_the_closed_loop_bag_is_read_by_the_mcap_library_as_by_sit_bag_plot(closed_loop_bag, tmp_path):
     bag = closed_loop_bag
     info = yaml.safe_load((bag / 'metadata.yaml').read_text())['rosbag2_bagfile_information']
     expected = {t['topic_metadata']['name']: (t['topic_metadata']['type'], t['message_count'])
@@ -161,8 +169,8 @@ def play_on_a_fake_clock(monkeypatch, reader: BagReader, **play_kwargs) -> tuple
     def publish(self, message):       # the bag's topics on the fake clock (rclpy's own, e.g. parameter events, go out)
         if self.topic_name == '/notes':
             events.append(('/notes', FakeTime.now_s, None))
-        elif self.topic_name == '/clock':
-            events.append(('/clock', FakeTime.now_s, message.clock.sec * 1_000_000_000 + message.clock.nanosec))
+        elif self.topic_name == CLOCK_TOPIC:
+            events.append((CLOCK_TOPIC, FakeTime.now_s, message.clock.sec * 1_000_000_000 + message.clock.nanosec))
         else:
             real_publish(self, message)
     monkeypatch.setattr(Publisher, 'publish', publish)
@@ -183,21 +191,32 @@ def test_replay_publishes_each_message_at_its_recorded_offset_over_the_rate(tmp_
                                                       abs=1e-9)
 
 
-def test_replay_clock_gives_the_bag_time_before_each_message_and_at_its_rate_between(tmp_path, monkeypatch):
-    """--clock HZ: /clock with a message's log time just before it, and every 1/HZ s of wall time the
-    bag time that wall time maps to (start + elapsed * rate)."""
-    clock_hz, rate = 100.0, 2.0
-    _, events = play_on_a_fake_clock(monkeypatch, irregular_bag(tmp_path / 'irregular'), rate=rate,
-                                     clock_hz=clock_hz)
+def _clock_events(monkeypatch, path):
+    """The events of the irregular bag played at rate 2 with --clock 100 on the fake clock."""
+    _, events = play_on_a_fake_clock(monkeypatch, irregular_bag(path), rate=CLOCK_RATE, clock_hz=CLOCK_HZ)
     notes = [i for i, (topic, _, _) in enumerate(events) if topic == '/notes']
     assert len(notes) == len(IRREGULAR_OFFSETS_NS)
+    return events, notes
+
+
+CLOCK_HZ, CLOCK_RATE = 100.0, 2.0
+
+
+def test_replay_clock_gives_each_messages_log_time_just_before_it(tmp_path, monkeypatch):
+    """--clock HZ: /clock with a message's log time just before it."""
+    events, notes = _clock_events(monkeypatch, tmp_path / 'irregular')
     for i, offset in zip(notes, IRREGULAR_OFFSETS_NS, strict=True):
-        assert events[i - 1][0] == '/clock' and events[i - 1][2] == IRREGULAR_START_NS + offset
-    periodic = [(t, stamp) for i, (topic, t, stamp) in enumerate(events) if topic == '/clock' and i + 1 not in notes]
-    assert len(periodic) == pytest.approx(IRREGULAR_OFFSETS_NS[-1] * 1e-9 / rate * clock_hz, abs=1)
+        assert events[i - 1][0] == CLOCK_TOPIC and events[i - 1][2] == IRREGULAR_START_NS + offset
+
+
+def test_replay_clock_gives_the_mapped_bag_time_at_its_rate_between_messages(tmp_path, monkeypatch):
+    """--clock HZ: every 1/HZ s of wall time the bag time that wall time maps to (start + elapsed * rate)."""
+    events, notes = _clock_events(monkeypatch, tmp_path / 'irregular')
+    periodic = [(t, stamp) for i, (topic, t, stamp) in enumerate(events) if topic == CLOCK_TOPIC and i + 1 not in notes]
+    assert len(periodic) == pytest.approx(IRREGULAR_OFFSETS_NS[-1] * 1e-9 / CLOCK_RATE * CLOCK_HZ, abs=1)
     for j, (t, stamp) in enumerate(periodic):
-        assert t == pytest.approx(100.0 + j / clock_hz, abs=1e-9)
-        assert stamp == pytest.approx(IRREGULAR_START_NS + j / clock_hz * rate * 1e9, abs=1)
+        assert t == pytest.approx(100.0 + j / CLOCK_HZ, abs=1e-9)
+        assert stamp == pytest.approx(IRREGULAR_START_NS + j / CLOCK_HZ * CLOCK_RATE * 1e9, abs=1)
 
 
 @pytest.mark.parametrize('signum', [signal.SIGINT, signal.SIGTERM])

@@ -16,15 +16,27 @@ def result_with(**figures) -> dict:
             'rt_duration_s': 60.0, **figures}
 
 
-def test_each_column_reads_its_condition_and_missing_figures_are_named():
-    table = conditions_table.table(result_with(
-        rt_latency_us_p50=401.0, rt_latency_us_p99=901.0, rt_deadline_miss_fraction=0.02,
-        awake_rt_latency_us_p50=302.0, awake_rt_latency_us_p99=602.0, awake_rt_deadline_miss_fraction=0.001,
-        loaded_rt_latency_us_p50=253.0, loaded_rt_latency_us_p99=703.0, loaded_rt_deadline_miss_fraction=0.003))
-    loop_row = next(line for line in table.splitlines() if line.startswith('| loop p50'))
+LOOP_ONLY = result_with(
+    rt_latency_us_p50=401.0, rt_latency_us_p99=901.0, rt_deadline_miss_fraction=0.02,
+    awake_rt_latency_us_p50=302.0, awake_rt_latency_us_p99=602.0, awake_rt_deadline_miss_fraction=0.001,
+    loaded_rt_latency_us_p50=253.0, loaded_rt_latency_us_p99=703.0, loaded_rt_deadline_miss_fraction=0.003)
+
+
+def _row(table: str, start: str) -> str:
+    return next(line for line in table.splitlines() if line.startswith(start))
+
+
+def test_each_column_reads_its_condition():
+    loop_row = _row(conditions_table.table(LOOP_ONLY), '| loop p50')
     assert loop_row.split(' | ')[1:] == ['401 / 901, 2.00%', '302 / 602, 0.10%', '253 / 703, 0.30% |']
-    floor_row = next(line for line in table.splitlines() if line.startswith('| floor p50'))
-    assert floor_row.count('not measured') == 3
+
+
+def test_missing_figures_are_named_not_measured():
+    assert _row(conditions_table.table(LOOP_ONLY), '| floor p50').count('not measured') == 3
+
+
+def test_the_table_names_the_runs_scheduler_with_its_date():
+    table = conditions_table.table(LOOP_ONLY)
     assert 'SCHED_FIFO 10 (chrt)' in table and '2026-12-17T16:00:00Z' in table
 
 

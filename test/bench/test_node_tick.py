@@ -12,7 +12,7 @@ from ros_helpers import next_domain_id
 pytestmark = pytest.mark.ros          # starts ROS contexts (make test-fast skips)
 
 
-def test_every_state_is_answered_and_the_node_path_is_part_of_the_tick(monkeypatch):
+def test_node_tick_answers_every_state_timing_its_path_inside_the_tick(monkeypatch):
     monkeypatch.setattr(rt, 'tune_process', dict)      # no gc.freeze / switch interval in pytest
     result = node_tick.measure(ticks=60, gap_us=0.0, rounds=1, domain_id=next_domain_id())
     assert result['commands_taken'] == 60

@@ -44,9 +44,13 @@ def test_misses_are_pooled_over_the_ticks_of_every_round():
     assert figures['loaded_floor_deadline_miss_fraction'] == pytest.approx(3 / 27_000)
 
 
-def test_the_figures_are_the_keys_it_names_and_a_missing_run_figure_is_nan():
+def test_the_figures_are_the_keys_it_names():
     runs = rounds((1.0, 1.2, 0.9), (1.1, 1.1, 1.1))
     assert set(paired.paired_figures('awake_', runs)) == {f'awake_{suffix}' for suffix in paired.FIGURES}
+
+
+def test_a_missing_run_figure_is_nan():
+    runs = rounds((1.0, 1.2, 0.9), (1.1, 1.1, 1.1))
     runs[1]['pair']['controller'] = {}                      # a controller that wrote no node path
     assert math.isnan(paired.paired_figures('awake_', runs)['awake_node_path_us_p50'])
 

@@ -45,15 +45,21 @@ def mass_matrix(q):
     return np.triu(mass) + np.triu(mass, 1).T
 
 
-def test_pd_is_franka_joint_impedance_with_coriolis_and_integral_action():
+def test_pd_torque_is_franka_joint_impedance_with_coriolis_feed_forward():
     pd = JointImpedanceBaseline(ControllerConfig.from_parameters(JOINT))
     pd.arm(0.0, HOME_Q, np.zeros(7))
     q, dq = small_state()
     pd.step(0.001, q, dq)
     k, d = np.array(FRANKA_IMPEDANCE_K_NM_RAD), np.array(FRANKA_IMPEDANCE_D_NM_S_RAD)
     np.testing.assert_allclose(pd.tau, k * (HOME_Q - q) - d * dq + coriolis_nm(q, dq), atol=1e-9)
-    assert pd.limiter.rate_limited_any and not pd.tau_integral.any()   # a limited command integrates nothing
     np.testing.assert_allclose(pd.e, q - HOME_Q)
+
+
+def test_a_rate_limited_pd_command_integrates_nothing():
+    pd = JointImpedanceBaseline(ControllerConfig.from_parameters(JOINT))
+    pd.arm(0.0, HOME_Q, np.zeros(7))
+    pd.step(0.001, *small_state())
+    assert pd.limiter.rate_limited_any and not pd.tau_integral.any()
 
 
 def test_ctc_is_mass_matrix_times_pd_plus_coriolis_without_gravity_plus_integral_action():
@@ -99,25 +105,36 @@ def test_task_space_ik_path_starts_at_the_measured_state():
     np.testing.assert_allclose(ctc.joint_reference.x, q0, atol=1e-8)
 
 
-def test_integral_action_is_bounded_and_held_while_the_command_is_limited():
+def _pd_held_off_by(offset_rad: float, ticks: int) -> JointImpedanceBaseline:
+    """Franka's pd armed at HOME_Q, then held `offset_rad` off it on every joint for `ticks` ticks."""
     pd = JointImpedanceBaseline(ControllerConfig.from_parameters(JOINT))
     pd.arm(0.0, HOME_Q, np.zeros(7))
-    small = HOME_Q + 1e-3
-    for k in range(1, 201):
-        pd.step(0.001 * k, small, np.zeros(7))
+    for k in range(1, ticks + 1):
+        pd.step(0.001 * k, HOME_Q + offset_rad, np.zeros(7))
+    return pd
+
+
+def test_integral_action_integrates_the_error_at_its_corner_frequency():
+    pd = _pd_held_off_by(1e-3, 200)
     gain = INTEGRAL_CORNER_1_S * np.array(FRANKA_IMPEDANCE_K_NM_RAD)
     np.testing.assert_allclose(pd.tau_integral, -0.2 * gain * 1e-3, rtol=1e-9)   # 200 ticks of 1 mrad
-    for k in range(201, 20001):
-        pd.step(0.001 * k, small, np.zeros(7))
+
+
+def test_integral_action_is_clamped_at_its_bound():
+    pd = _pd_held_off_by(1e-3, 20000)
     np.testing.assert_allclose(pd.tau_integral, -pd.integral_max_nm)           # clamped, not wound up
+
+
+def test_integral_action_is_held_while_the_command_is_saturated():
+    pd = _pd_held_off_by(1e-3, 200)
     held = pd.tau_integral.copy()
-    for k in range(20001, 20101):                                                 # 0.5 rad: saturated
+    for k in range(201, 301):                                                     # 0.5 rad: saturated
         pd.step(0.001 * k, HOME_Q - 0.5, np.zeros(7))
     assert pd.limiter.saturated_any
     np.testing.assert_array_equal(pd.tau_integral, held)
 
 
-def test_pd_on_case_a_stays_inside_its_limits_and_tracks():
+def test_pd_on_case_a_settles_by_T_within_every_limit():
     """Handed the law's path (not a 30 degree step), Franka's pd settles by T in the plant, within
     every limit, unsaturated (it went into a rate-limited limit cycle at 45 rad/s when stepped)."""
     scenario = load_scenario(config_dir() / 'experiments' / 'joint_space.yaml')

@@ -21,7 +21,7 @@ def _write_through(table):
     return sums
 
 
-def test_a_kernel_reads_and_writes_the_arrays_of_its_table_rows():
+def test_a_kernel_works_in_place_on_the_arrays_of_its_table_rows():
     rng = np.random.default_rng(7)
     vector, matrix, block = rng.normal(size=5), rng.normal(size=(3, 4)), rng.normal(size=(2, 3, 4))
     counts = np.arange(6, dtype=np.uint8)

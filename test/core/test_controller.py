@@ -23,10 +23,16 @@ def test_each_controller_is_a_controller_that_starts_disarmed(name):
 
 
 @pytest.mark.parametrize('name', ['sit', 'pd', 'ctc'])
-def test_arm_records_the_arming_time_and_step_returns_the_command_u(name):
+def test_arm_records_the_arming_time(name):
     controller = _controller(name)
     controller.arm(0.0, HOME_Q, np.zeros(7))
     assert controller.armed and controller.t_armed_s == 0.0
+
+
+@pytest.mark.parametrize('name', ['sit', 'pd', 'ctc'])
+def test_step_returns_the_command_buffer_u(name):
+    controller = _controller(name)
+    controller.arm(0.0, HOME_Q, np.zeros(7))
     for k in range(1, 30):
         u = controller.step(0.001 * k, HOME_Q + 0.05, np.zeros(7))
     assert u is controller.u and np.any(u != 0.0)

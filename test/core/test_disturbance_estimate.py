@@ -45,7 +45,7 @@ def test_estimate_integrates_the_torque_direction_at_rate_times_nominal_gain():
     assert np.all(ctrl.tau < -c0 * G * 25.0 * offset * 0.99)    # d_hat adds to the restoring torque
 
 
-def test_off_keeps_the_estimate_at_zero_and_the_law_unchanged():
+def test_the_estimate_off_adds_nothing_to_the_law():
     on, off = armed(**{'disturbance_estimate.rate': ESTIMATE_RATE}), armed()
     assert off.config.parameters['disturbance_estimate.rate'] == 0.0      # off unless a file turns it on
     offset = np.full(7, 2e-3)
@@ -111,14 +111,27 @@ def test_estimate_is_held_on_a_joint_whose_command_was_rate_limited():
     assert ctrl.disturbance_estimate[0] == held
 
 
-def test_rearming_and_turning_off_clear_the_estimate():
+def test_rearming_clears_the_estimate():
     ctrl = armed(**{'disturbance_estimate.rate': ESTIMATE_RATE})
     hold_offset(ctrl, np.full(7, 1e-3), 50)
+    assert np.all(ctrl.disturbance_estimate != 0.0)
     ctrl.arm(1.0, HOME_Q, np.zeros(7))
     assert np.all(ctrl.disturbance_estimate == 0.0)
-    hold_offset(ctrl, np.full(7, 1e-3), 50, t0_s=1.0)
-    ctrl.apply_parameters({'disturbance_estimate.max_nm': list(0.001 * TAU_MAX_NM)})     # live: projected at once
-    assert np.all(np.abs(ctrl.disturbance_estimate) <= 0.001 * TAU_MAX_NM)
+
+
+def test_a_live_estimate_bound_projects_the_estimate_at_once():
+    ctrl = armed(**{'disturbance_estimate.rate': ESTIMATE_RATE})
+    hold_offset(ctrl, np.full(7, 1e-3), 50)
+    bound_nm = 0.001 * TAU_MAX_NM
+    assert np.any(np.abs(ctrl.disturbance_estimate) > bound_nm)
+    ctrl.apply_parameters({'disturbance_estimate.max_nm': list(bound_nm)})
+    assert np.all(np.abs(ctrl.disturbance_estimate) <= bound_nm)
+
+
+def test_turning_the_estimate_off_clears_it():
+    ctrl = armed(**{'disturbance_estimate.rate': ESTIMATE_RATE})
+    hold_offset(ctrl, np.full(7, 1e-3), 50)
+    assert np.all(ctrl.disturbance_estimate != 0.0)
     ctrl.apply_parameters({'disturbance_estimate.rate': 0.0})
     assert np.all(ctrl.disturbance_estimate == 0.0)
 
@@ -192,10 +205,16 @@ def test_the_continuous_cubic_would_accept_rates_the_discrete_bound_refuses(chan
     assert f'{rate_max:.4g}' in str(refused.value)
 
 
-def test_the_heaviest_mode_weighs_the_payload_and_the_joint_scale():
-    """m_G = max_q lambda_max(G^-1/2 M G^-1/2): at least the joint 1-4 block's largest eigenvalue, and larger
-    when the wrist's G is smaller (its inertia counts 1 / G_i times)."""
+def test_the_heaviest_mode_is_at_least_the_arm_blocks_heaviest_with_the_payload():
+    """m_G = max_q lambda_max(G^-1/2 M G^-1/2) with G = 1: at least the joint 1-4 block's largest eigenvalue
+    over the rated payload's postures."""
     from sit_controller.core.gain_bounds import rated_payload_inertias
     block = np.max(np.linalg.eigvalsh(rated_payload_inertias()[:, :4, :4]))
-    assert block <= heaviest_mode_inertia((1.0,) * 7) < heaviest_mode_inertia(tuple(G))
+    assert block <= heaviest_mode_inertia((1.0,) * 7)
+
+
+def test_a_smaller_joint_scale_makes_the_heaviest_mode_heavier():
+    """A joint's inertia counts 1 / G_i times in m_G: the shipped G (smaller at the wrist) and a wrist G of
+    0.01 give heavier modes than G = 1."""
+    assert heaviest_mode_inertia((1.0,) * 7) < heaviest_mode_inertia(tuple(G))
     assert heaviest_mode_inertia((1.0,) * 4 + (0.01,) * 3) > 2.0 * heaviest_mode_inertia((1.0,) * 7)

@@ -56,7 +56,7 @@ def test_a_wide_barrier_is_refused_in_a_scenario_file_naming_the_override():
         scenario_from_document(document, CONFIG_DIR / 'wide.yaml')
 
 
-def test_a_live_widening_of_the_barrier_is_refused_and_changes_nothing():
+def test_a_live_widening_of_the_barrier_is_refused_leaving_the_gains_unchanged():
     ctrl = SitController(ControllerConfig.from_parameters({**SHIPPED_JOINT, 'reference.type': 'hold'}))
     ctrl.arm(0.0, HOME_Q, np.zeros(7))
     with pytest.raises(ConfigError, match='gains.omega'):

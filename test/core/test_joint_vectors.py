@@ -7,7 +7,7 @@ from sit_controller.core.joint_vectors import all_finite, any_nonzero, extend_en
 
 
 @pytest.mark.parametrize('bad', [np.nan, np.inf, -np.inf])
-def test_all_finite_refuses_nan_and_infinities_anywhere(bad):
+def test_all_finite_refuses_a_non_finite_value_anywhere(bad):
     for i in range(7):
         values = np.array([-1e308, -1.0, -5e-324, 0.0, 5e-324, 1.0, 1e308])    # extreme but finite
         assert all_finite(values)
@@ -20,7 +20,7 @@ def test_any_nonzero_is_numpy_any():
         assert any_nonzero(values) == bool(values.any())
 
 
-def test_extend_envelope_is_the_numpy_running_min_max_and_drift():
+def test_extend_envelope_matches_its_numpy_reference():
     rng = np.random.default_rng(3)
     start = rng.normal(size=7)
     lo, hi, speed = start.copy(), start.copy(), np.zeros(7)

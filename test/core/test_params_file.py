@@ -58,7 +58,7 @@ def test_nested_parameters_are_flattened_to_dotted_names():
     assert node_parameters(document, 'sit_controller', 'p.yaml') == {'gains.rho': 2.0, 'gains.K': [1.0] * 7}
 
 
-def test_file_without_a_matching_section_is_refused_naming_the_file_and_the_sections():
+def test_file_without_a_matching_section_is_refused_naming_the_sections_it_has():
     with pytest.raises(ConfigError) as info:
         node_parameters({'other_node': _section(a=1), '/left/sit_controller': _section(a=2)}, 'sit_controller',
                         'config/p.yaml')
@@ -79,7 +79,7 @@ def test_matching_section_without_ros_parameters_is_refused_naming_the_section()
     assert info.value.field == 'p.yaml: /**'
 
 
-def test_malformed_yaml_names_file_and_line(tmp_path):
+def test_malformed_yaml_is_refused_at_its_file_line_column(tmp_path):
     path = tmp_path / 'bad.yaml'
     path.write_text('a:\n  b: [1, 2\n  c: 3\n')
     with pytest.raises(ConfigError, match=r'bad.yaml:3:\d+'):

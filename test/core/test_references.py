@@ -76,7 +76,7 @@ def test_hypotrochoid_without_centre_starts_at_the_measured_position():
     np.testing.assert_allclose(ref.x, [0.5, 0.1, 0.3])
 
 
-def test_a_stack_of_a_cartesian_quintic_and_a_sine_evaluates_each_in_its_block():
+def test_a_stacked_reference_evaluates_each_member_in_its_block():
     position = QuinticReference([0.4, -0.2, 0.45], [0.45, 0.25, 0.55], 3.0, 3)
     stack = StackedReference([position, SineReference(None, 0.01, 10.0, 2)], (3, 2))
     stack.arm(np.array([9.0, 9.0, 9.0, 0.1, 0.2]))

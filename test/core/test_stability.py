@@ -155,15 +155,24 @@ def test_the_bound_is_below_the_constant_gain_limit_past_which_the_loop_diverges
     assert simulate([0.98 * limit], k_dt, gain, limiter_gain, delay, 0.0, 20000) < 1.0
 
 
-def test_the_bound_shrinks_with_delay_a_lower_cutoff_and_a_larger_k():
-    def bound(k_dt=0.025, cutoff_hz=100.0, delay=2):
-        return stability.loop_gain_max_for_ratio(1.0 / 1.35, k_dt, stability.filter_gain(cutoff_hz, PERIOD_S), delay)
-    assert bound(delay=1) > bound(delay=2) > bound(delay=3)
-    assert bound(cutoff_hz=0.0) > bound(cutoff_hz=100.0) > bound(cutoff_hz=56.0)
-    assert bound(k_dt=0.025) > bound(k_dt=0.1)
+def _bound(k_dt=0.025, cutoff_hz=100.0, delay=2):
+    """L* for a 1 / 1.35 ratio at these k dt, filter cutoff (0: no filter) and delay (ticks)."""
+    return stability.loop_gain_max_for_ratio(1.0 / 1.35, k_dt, stability.filter_gain(cutoff_hz, PERIOD_S), delay)
 
 
-def test_the_filter_and_the_rate_limiters_lag_in_series_lag_more_than_the_slower_one_alone():
+def test_the_bound_shrinks_with_the_delay():
+    assert _bound(delay=1) > _bound(delay=2) > _bound(delay=3)
+
+
+def test_the_bound_shrinks_with_a_lower_cutoff():
+    assert _bound(cutoff_hz=0.0) > _bound(cutoff_hz=100.0) > _bound(cutoff_hz=56.0)
+
+
+def test_the_bound_shrinks_with_a_larger_k():
+    assert _bound(k_dt=0.025) > _bound(k_dt=0.1)
+
+
+def test_the_filter_in_series_with_the_rate_limiter_lags_more_than_the_slower_alone():
     """Both 100 Hz stages in series: a lower constant-gain limit and a lower L* than either alone (the bound of
     the slower one alone was optimistic)."""
     gain = stability.filter_gain(100.0, PERIOD_S)
@@ -277,7 +286,7 @@ def loop_holds_on_both_ends(params):
 
 
 @pytest.mark.parametrize('change', [{'filter.cutoff_hz': 56.0}, {'gains.rho': 7.0}])   # each outside the range
-def test_rho_inside_its_reported_range_is_accepted_and_just_outside_refused(change):
+def test_the_reported_rho_range_is_the_accepted_range(change):
     flat = ControllerConfig.from_parameters({**shipped_admissible(), 'disturbance_estimate.rate': 0.0}).parameters
     flat = {**flat, **change}
     rho_min, rho_max = reported_range(flat)

@@ -75,7 +75,7 @@ def make_stack(**params):
 
 @pytest.mark.parametrize('params', [{}, {'task.stack': ['joints', 'position'], 'task.joint_subset': [3, 5, 6, 7]},
                                     {'task.stack': ['posture', 'joints'], 'task.joint_subset': [1, 2, 3, 4, 6]}])
-def test_mixed_stack_jacobian_x_dot_and_inverse(params):
+def test_a_mixed_stack_evaluates_consistently_in_place(params):
     stack = make_stack(**params)
     assert stack.dim == 7 and sum(stack.task_sizes) == 7 and stack.is_identity is False
     buffers = (stack.x, stack.x_dot, stack.W)

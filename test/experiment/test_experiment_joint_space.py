@@ -30,7 +30,7 @@ def assert_meets_case_a_bounds(summary):
 
 
 @pytest.mark.parametrize('scenario', ['joint_space', 'joint_space_payload'])
-def test_case_a_meets_bounds_and_writes_figures(tmp_path, scenario):
+def test_sit_experiment_on_case_a_meets_the_bounds_writing_figures(tmp_path, scenario):
     out, summary = run_experiment(tmp_path, scenario)
     assert_meets_case_a_bounds(summary)
     assert summary['initial_err_norm'] > 1.3          # 30 degrees on each of 7 joints

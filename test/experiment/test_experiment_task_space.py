@@ -88,12 +88,16 @@ def test_compare_document_has_a_summary_per_controller_of_each_scenario(comparis
                 'max_err_after_T', 'max_torque_rate_nm_s', 'barrier_breaches'} <= set(summary)
 
 
-def test_compare_provenance_names_the_command_and_the_checkouts_commit(comparison):
+def test_compare_provenance_names_the_checkouts_commit(comparison):
     """The commit is git's HEAD of the source tree, and None outside a git checkout (an archive)."""
     _, document = comparison
     root = Path(compare.__file__).resolve().parents[2]
     head = subprocess.run(['git', 'rev-parse', 'HEAD'], cwd=root, capture_output=True, text=True, check=False)
     assert document['provenance']['commit'] == (head.stdout.strip() if head.returncode == 0 else None)
+
+
+def test_compare_provenance_names_the_command(comparison):
+    _, document = comparison
     assert document['provenance']['command'].startswith('sit-compare')
 
 

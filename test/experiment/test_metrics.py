@@ -39,12 +39,15 @@ def test_task_space_settle_is_the_last_task_settle_each_in_its_own_unit():
     assert summary['tolerance_per_task'] == TOLERANCES
 
 
-def test_one_tolerance_applies_to_every_task_and_a_task_that_never_settles_makes_settle_none():
-    rec = task_space_recording()
-    summary = summarize(rec, scenario='s', controller='c', tolerance=0.002, wall_time_s=0.0)
+def test_one_tolerance_applies_to_every_task():
+    summary = summarize(task_space_recording(), scenario='s', controller='c', tolerance=0.002, wall_time_s=0.0)
+    assert summary['tolerance_per_task'] == {'position': 0.002, 'posture': 0.002, 'joints': 0.002}
+
+
+def test_a_task_that_never_settles_makes_settle_none():
+    summary = summarize(task_space_recording(), scenario='s', controller='c', tolerance=0.002, wall_time_s=0.0)
     assert summary['settle_time_s_per_task']['joints'] is None        # 3 mrad > 2 mrad throughout
     assert summary['settle_time_s'] is None
-    assert summary['tolerance_per_task'] == {'position': 0.002, 'posture': 0.002, 'joints': 0.002}
 
 
 def test_within_tolerance_is_every_task_inside_its_tolerance():
@@ -96,7 +99,7 @@ def test_rate_limited_fraction_before_T_counts_only_the_ticks_before_the_horizon
     assert summary['rate_limited_fraction_after_T'] == pytest.approx(0.25)
 
 
-def test_torque_rate_per_term_splits_tau_into_barrier_estimate_and_feedforward():
+def test_torque_rate_per_term_gives_each_law_terms_peak_rate():
     """tau = barrier + d_hat + feedforward: each term's peak rate (Nm/s), the first tick against zero."""
     rec = task_space_recording()
     ticks = rec.t_s.size

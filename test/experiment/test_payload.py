@@ -7,10 +7,11 @@ import pytest
 from sit_controller.experiment.metrics import summarize
 from sit_controller.experiment.runner import run_in_process
 from sit_controller.experiment.scenario import load_scenario
+from sit_controller.models import JOINT_NAMES
 from sit_controller.paths import config_dir
 
 SCENARIOS = config_dir() / 'experiments'
-ESTIMATE_OFF = {'disturbance_estimate.rate': 0.0, 'friction.coulomb_nm': [0.0] * 7}
+ESTIMATE_OFF = {'disturbance_estimate.rate': 0.0, 'friction.coulomb_nm': [0.0] * len(JOINT_NAMES)}
 
 
 def run(name: str, controller: str = 'sit', **parameters):
@@ -24,7 +25,7 @@ def run(name: str, controller: str = 'sit', **parameters):
 
 
 @pytest.mark.parametrize('name', ['joint_space_payload_3kg', 'joint_space_payload_3kg_T2'])
-def test_rated_payload_is_rejected_and_was_not_without_the_estimate(name):
+def test_only_the_estimate_rejects_the_rated_payload(name):
     summary = run(name)
     assert summary['final_err'] <= 0.002
     assert summary['max_err_after_T'] < summary['tolerance']
@@ -33,7 +34,7 @@ def test_rated_payload_is_rejected_and_was_not_without_the_estimate(name):
     assert off['final_err'] > summary['tolerance']           # the stiffness alone leaves the payload's sag
 
 
-def test_suspended_2kg_load_is_rejected_and_was_not_without_the_estimate():
+def test_only_the_estimate_rejects_the_suspended_2kg_load():
     summary = run('task_space_suspended_2kg')
     assert summary['max_pos_err_after_T_m'] <= 0.003
     assert summary['max_pos_violation_rad'] == 0.0

@@ -84,7 +84,7 @@ def test_pushes_during_the_transient_recover_within_RECOVERY_MAX_S():
 
 @pytest.mark.parametrize('name, clean', [('joint_space_noise', 'joint_space'), ('task_space_noise', 'task_space'),
                                          ('task_space_suspended_1kg_noise', 'task_space_suspended_1kg')])
-def test_noise_keeps_the_limiters_quiet_and_the_error_bounded(name, clean):
+def test_noise_barely_engages_the_limiters_keeping_the_error_bounded(name, clean):
     """q noise 2e-4 rad, dq noise 5e-3 rad/s (filter.cutoff_hz = 100): the torque and rate limits act on
     fewer than 5 % of the ticks after T, the error after T stays within 25 % of the noise-free run's plus
     the noise's own footprint in the error the law sees (3 sigma_q sqrt(7))."""
@@ -98,7 +98,7 @@ def test_noise_keeps_the_limiters_quiet_and_the_error_bounded(name, clean):
     assert summary['max_err_after_T'] <= summary['eps_bound']
 
 
-def test_goal_near_the_limits_with_payload_and_pushes_never_crosses():
+def test_a_pushed_payload_at_a_goal_near_the_limits_never_crosses_them():
     """Joints 1 and 6 at the reference margin (+1 mrad) from their limits, 3 kg, 60 N pushes toward them."""
     _, _, summary = run('joint_space_near_limit')
     assert_inside_limits(summary)
@@ -115,7 +115,7 @@ def test_goal_5_mrad_inside_a_limit_is_refused_naming_the_margin():
     assert info.value.field == 'reference.goal_rad[5]'
 
 
-def test_task_path_at_the_margin_with_payload_and_pushes_never_crosses():
+def test_a_pushed_payload_on_a_task_path_at_the_margin_never_crosses_the_limits():
     """Case b's curve moved until its IK joint path folds joint 4 to the reference margin (+1 mrad) of its
     limit, 3 kg, 60 N pushes toward the limit at the closest approaches: the pushes take joint 4 past the
     margin, never past the limit, and each time the error is back within tolerance within T."""
@@ -139,16 +139,24 @@ def test_task_path_inside_the_margin_is_refused_at_arming_naming_the_margin(cent
     assert not controller.armed
 
 
-@pytest.mark.parametrize('changes', [{'gains.omega': 1e-4}, {'gains.omega': 0.01}, {'gains.rho': 1e4},
-                                     {'gains.joint_scale': [1000.0] * 7}, {'gains.K': [400.0] * 7},
-                                     {'gains.beta': 5e4}, {'filter.cutoff_hz': 5.0}])
-def test_gains_outside_the_admissible_set_are_refused_at_start_and_live(changes):
+OUTSIDE_THE_ADMISSIBLE_SET = [{'gains.omega': 1e-4}, {'gains.omega': 0.01}, {'gains.rho': 1e4},
+                              {'gains.joint_scale': [1000.0] * 7}, {'gains.K': [400.0] * 7},
+                              {'gains.beta': 5e4}, {'filter.cutoff_hz': 5.0}]
+
+
+@pytest.mark.parametrize('changes', OUTSIDE_THE_ADMISSIBLE_SET)
+def test_gains_outside_the_admissible_set_are_refused_at_start(changes):
     scenario = load_scenario(SCENARIOS / 'joint_space.yaml')
     name = next(iter(changes))
     with pytest.raises(ConfigError) as info:
         ControllerConfig.from_parameters({**scenario.controller_parameters, **changes})
     assert info.value.field.startswith('gains.rho' if name in ('gains.omega', 'gains.joint_scale') else name)
     assert 'allowed' in str(info.value) and '<=' in str(info.value) or '[' in str(info.value)
+
+
+@pytest.mark.parametrize('changes', OUTSIDE_THE_ADMISSIBLE_SET)
+def test_gains_outside_the_admissible_set_are_refused_live(changes):
+    scenario = load_scenario(SCENARIOS / 'joint_space.yaml')
     controller = SitController(scenario.controller_config())
     with pytest.raises(ConfigError):
         controller.apply_parameters(changes)

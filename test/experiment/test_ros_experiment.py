@@ -31,7 +31,7 @@ def ros_run(tmp_path_factory):
     return out, json.loads((out / 'summary.json').read_text())
 
 
-def test_sit_experiment_transport_ros_writes_summary_and_figures(ros_run):
+def test_sit_experiment_transport_ros_writes_its_outputs(ros_run):
     out, summary = ros_run
     assert summary['transport'] == 'ros' and summary['ticks'] == 8000
     assert summary['node_exit_codes'] == {'bridge': 0, 'controller': 0}
@@ -39,7 +39,7 @@ def test_sit_experiment_transport_ros_writes_summary_and_figures(ros_run):
     assert (out / 'ros' / 'controller_params.yaml').exists() and (out / 'ros' / 'bridge.log').exists()
 
 
-def test_case_a_over_ros_meets_the_bounds_and_matches_in_process(ros_run):
+def test_case_a_over_ros_meets_the_bounds(ros_run):
     _, summary = ros_run
     assert summary['lockstep_misses'] == 0
     assert summary['settle_time_s'] is not None and summary['settle_time_s'] <= summary['T_s'] == 4.0
@@ -47,6 +47,10 @@ def test_case_a_over_ros_meets_the_bounds_and_matches_in_process(ros_run):
     assert summary['max_pos_violation_rad'] == 0.0 and summary['max_vel_violation_rad_s'] == 0.0
     assert summary['max_torque_ratio'] <= 1.0 and summary['max_torque_rate_nm_s'] <= 1000.0
     assert summary['barrier_breaches'] == 0
+
+
+def test_case_a_over_ros_matches_in_process(ros_run):
+    _, summary = ros_run
     recording, wall_time_s = run_in_process(load_scenario(SCENARIO))
     in_process = summarize(recording, scenario='joint_space', controller='sit', tolerance=0.01,
                            wall_time_s=wall_time_s)

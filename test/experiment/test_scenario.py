@@ -67,8 +67,7 @@ BAD = [
 
 @pytest.mark.parametrize('base, section, key, value, words', BAD,
                          ids=[f'{case[1]}.{case[2]}={case[3]!r}'[:60] for case in BAD])
-def test_a_bad_scenario_value_is_refused_in_one_line_and_sit_experiment_exits_2(tmp_path, capsys, base, section,
-                                                                                key, value, words):
+def test_a_bad_scenario_value_is_refused_in_one_line_naming_it(tmp_path, base, section, key, value, words):
     path = write(tmp_path, base, section, key, value)
     with pytest.raises(ConfigError) as err:
         load_scenario(path)
@@ -76,8 +75,16 @@ def test_a_bad_scenario_value_is_refused_in_one_line_and_sit_experiment_exits_2(
     assert '\n' not in message and message.count(str(path)) == 1
     for word in words:
         assert word in message
+
+
+@pytest.mark.parametrize('base, section, key, value', [case[:4] for case in BAD],
+                         ids=[f'{case[1]}.{case[2]}={case[3]!r}'[:60] for case in BAD])
+def test_sit_experiment_exits_2_printing_the_refusal(tmp_path, capsys, base, section, key, value):
+    path = write(tmp_path, base, section, key, value)
+    with pytest.raises(ConfigError) as err:
+        load_scenario(path)
     assert cli.main([str(path), '--out', str(tmp_path / 'out'), '--no-plots']) == 2
-    assert capsys.readouterr().err.strip() == f'sit-experiment: {message}'
+    assert capsys.readouterr().err.strip() == f'sit-experiment: {err.value}'
 
 
 def test_valid_plant_settings_reach_the_plant_normalised(tmp_path):
@@ -94,7 +101,7 @@ def test_valid_plant_settings_reach_the_plant_normalised(tmp_path):
 
 
 @pytest.mark.parametrize('fraction', [None, 0.0, 0.4])
-def test_the_plant_friction_is_the_same_in_process_and_in_the_bridges_parameter_file(tmp_path, fraction):
+def test_the_bridges_parameter_file_carries_the_in_process_plant_friction(tmp_path, fraction):
     """A scenario's friction_residual_fraction (default: the model's, 1) reaches the in-process plant and
     the bridge's parameter file alike, not the bridge's own default (the robot's 0): the same plant both ways."""
     document = copy.deepcopy(JOINT)
@@ -117,7 +124,7 @@ def test_the_plant_friction_is_the_same_in_process_and_in_the_bridges_parameter_
 
 
 @pytest.mark.parametrize('path', sorted(SCENARIOS.glob('*.yaml')), ids=lambda p: p.stem)
-def test_every_scenario_file_loads_and_runs_against_the_baselines(path):
+def test_every_scenario_file_loads_with_its_applicable_controllers(path):
     scenario = load_scenario(path)
     task_space = scenario.controller_parameters.get('task.space') == 'task'
     assert applicable_controllers(scenario) == (['sit', 'pd', 'ctc', 'osc'] if task_space else ['sit', 'pd', 'ctc'])

@@ -44,18 +44,28 @@ def stored(out: Path) -> list[dict]:
 # --- the sweep file
 
 
-def test_runs_are_the_grid_times_samples_times_repeats_and_each_sets_its_values(tmp_path):
-    path = write_sweep(tmp_path, [
+@pytest.fixture(scope='module')
+def sampled_sweep(tmp_path_factory) -> tuple[Path, object]:
+    """(file, load_sweep) of a 2 x 2 grid times 5 Latin-hypercube samples of two ranges, repeated twice."""
+    path = write_sweep(tmp_path_factory.mktemp('sampled'), [
         {'key': 'controller.gains.K[6]', 'values': [10.0, 20.0]},
         {'key': 'plant.wrench_pulses[0].force_n[2]', 'values': [-5.0, 5.0]},
         {'key': 'controller.gains.rho', 'range': [1.0, 6.0], 'log': True},
         {'key': 'plant.dq_noise_std_rad_s', 'range': [0.0, 0.01]}],
         overrides={**SHORT, 'plant': {'wrench_pulses': [{'start_s': 0.1, 'duration_s': 0.1, 'force_n': [1, 2, 3]}]}},
         sampling='latin_hypercube', samples=5, seed=3, repeats=2)
-    sweep = load_sweep(path)
+    return path, load_sweep(path)
+
+
+def test_runs_are_the_grid_times_samples_times_repeats(sampled_sweep):
+    _, sweep = sampled_sweep
     assert len(sweep.runs) == 2 * 2 * 5 * 2
     assert len({run.key for run in sweep.runs}) == len(sweep.runs)
     assert sorted({run.seed for run in sweep.runs}) == [0, 1]
+
+
+def test_each_run_sets_its_axis_values(sampled_sweep):
+    _, sweep = sampled_sweep
     for run in sweep.runs:
         params, sc = run.params, run.scenario
         k = np.asarray(sc.controller_parameters['gains.K'], dtype=float)
@@ -64,13 +74,17 @@ def test_runs_are_the_grid_times_samples_times_repeats_and_each_sets_its_values(
         assert sc.controller_parameters['gains.rho'] == params['controller.gains.rho']
         assert sc.plant['dq_noise_std_rad_s'] == params['plant.dq_noise_std_rad_s']
         assert sc.seed == run.seed and sc.duration_s == 0.6
-    # Latin hypercube: each of the 5 strata of each sampled axis holds exactly one sample point
+
+
+def test_latin_hypercube_puts_one_sample_in_each_stratum_fixed_by_the_seed(sampled_sweep):
+    """Each of the 5 strata of each sampled axis holds exactly one sample point; the seed fixes them."""
+    path, sweep = sampled_sweep
     rho = sorted({run.params['controller.gains.rho'] for run in sweep.runs})
     noise = sorted({run.params['plant.dq_noise_std_rad_s'] for run in sweep.runs})
     assert len(rho) == len(noise) == 5
     assert sorted(np.floor(5 * np.log(rho) / np.log(6.0)).astype(int)) == [0, 1, 2, 3, 4]
     assert sorted(np.floor(np.array(noise) / 0.002).astype(int)) == [0, 1, 2, 3, 4]
-    assert [r.key for r in load_sweep(path).runs] == [r.key for r in sweep.runs]   # the seed fixes the samples
+    assert [r.key for r in load_sweep(path).runs] == [r.key for r in sweep.runs]
 
 
 def test_a_scalar_sets_every_element_of_an_array_parameter(tmp_path):
@@ -103,7 +117,7 @@ def test_a_bad_sweep_file_exits_2_with_one_line_naming_the_key(tmp_path, capsys,
     assert not (tmp_path / 'out').exists()                          # refused before anything ran
 
 
-def test_the_verdict_passes_only_inside_every_bound_and_its_margin_is_the_tightest_ratio():
+def test_the_verdict_passes_only_inside_every_bound_with_the_tightest_ratio_as_margin():
     verdict = Verdict({'settle_by_s': 'T', 'max_err_after_T': 0.01, 'max_pos_violation_rad': 0.0})
     good = {'settle_time_s': 3.0, 'T_s': 4.0, 'max_err_after_T': 0.002, 'max_pos_violation_rad': 0.0}
     assert verdict.judge(good) == (True, pytest.approx(0.25), 'settle_by_s')
@@ -171,30 +185,41 @@ def test_the_best_gain_set_is_the_largest_passing_every_run(small_sweep):
     assert parameters['gains']['K'] == [25.0] * 7 and parameters['tbg']['T_s'] == [0.4]   # the run's, not defaults
 
 
-@pytest.mark.ros
-def test_the_node_starts_with_the_best_gain_file_and_refuses_it_out_of_range(small_sweep, tmp_path):
-    rclpy = pytest.importorskip('rclpy')
+def _node_with_params_file(path: Path):
+    """A ControllerNode in a fresh context on a test domain, started with --params-file path; the ConfigError
+    it raises if it refuses the file."""
+    import rclpy
     from rclpy.context import Context
 
     from sit_controller.ros.controller_node import ControllerNode
 
     from ros_helpers import next_domain_id
+    context = Context()
+    rclpy.init(context=context, domain_id=next_domain_id())
+    try:
+        node = ControllerNode(context=context, cli_args=['--ros-args', '--params-file', str(path)])
+        rho = node.get_parameter('gains.rho').value
+        node.destroy_node()
+        return rho
+    finally:
+        rclpy.shutdown(context=context)
 
+
+@pytest.mark.ros
+def test_the_node_starts_with_the_best_gain_file(small_sweep):
+    _, out, _ = small_sweep
+    best = yaml.safe_load((out / 'best_gains.yaml').read_text())
+    assert _node_with_params_file(out / 'best_gains.yaml') == best['sit_controller']['ros__parameters']['gains']['rho']
+
+
+@pytest.mark.ros
+def test_the_node_refuses_the_best_gain_file_with_rho_out_of_range(small_sweep, tmp_path):
     _, out, _ = small_sweep
     bad = yaml.safe_load((out / 'best_gains.yaml').read_text())
     bad['sit_controller']['ros__parameters']['gains']['rho'] = 1e9
     (tmp_path / 'bad.yaml').write_text(yaml.safe_dump(bad))
-    context = Context()
-    rclpy.init(context=context, domain_id=next_domain_id())
-    try:
-        node = ControllerNode(context=context, cli_args=['--ros-args', '--params-file', str(out / 'best_gains.yaml')])
-        assert node.get_parameter('gains.rho').value == yaml.safe_load(
-            (out / 'best_gains.yaml').read_text())['sit_controller']['ros__parameters']['gains']['rho']
-        node.destroy_node()
-        with pytest.raises(ConfigError, match='gains.rho'):
-            ControllerNode(context=context, cli_args=['--ros-args', '--params-file', str(tmp_path / 'bad.yaml')])
-    finally:
-        rclpy.shutdown(context=context)
+    with pytest.raises(ConfigError, match='gains.rho'):
+        _node_with_params_file(tmp_path / 'bad.yaml')
 
 
 # --- SIGKILL and resume
@@ -212,7 +237,7 @@ def _group_alive(pgid: int) -> bool:
     return False
 
 
-def test_a_sweep_killed_with_sigkill_and_rerun_loses_no_finished_run_and_repeats_none(tmp_path, capsys):
+def test_a_sweep_rerun_after_sigkill_runs_each_unfinished_run_once(tmp_path, capsys):
     path = write_sweep(tmp_path, [{'key': 'controller.gains.rho', 'values': [4.0, 5.0, 6.0]},
                                   {'key': 'plant.payload_mass_kg', 'values': [0.0, 0.5, 1.0, 1.5]}],
                        overrides={**SHORT, 'scenario': {'duration_s': 2.0, 'initial_offset_deg': 10.0}})
@@ -254,7 +279,7 @@ def test_a_sweep_killed_with_sigkill_and_rerun_loses_no_finished_run_and_repeats
     assert not list(parts.glob('*.tmp'))
 
 
-def test_a_sweep_runs_on_an_existing_scheduler_and_its_workers(tmp_path):
+def test_a_sweep_runs_on_an_existing_dask_cluster(tmp_path):
     """`dask scheduler` and `dask worker` as the README starts them on other machines, here on localhost."""
     bin_dir = Path(sys.executable).parent
     scheduler_file = tmp_path / 'scheduler.json'
@@ -290,16 +315,19 @@ def test_a_sweep_runs_on_an_existing_scheduler_and_its_workers(tmp_path):
             log.close()
 
 
-def test_the_shipped_sweeps_load_and_the_robustness_map_has_at_least_100_runs():
-    robustness = load_sweep(ROOT / 'config' / 'sweeps' / 'case_a_robustness.yaml')
+def test_the_shipped_gain_sweep_sweeps_two_gains_then_a_plant_field():
     gains = load_sweep(ROOT / 'config' / 'sweeps' / 'case_a_gains.yaml')
-    assert len(robustness.runs) >= 100 and {a.key for a in robustness.axes} == {
-        'plant.payload_mass_kg', 'plant.wrench_pulses[0].force_n[0]', 'plant.dq_noise_std_rad_s'}
-    assert all(run.scenario.duration_s <= 5.0 for run in robustness.runs)
     assert [a.is_gain for a in gains.axes] == [True, True, False]
 
 
-def test_the_store_reads_each_run_once_whatever_a_kill_left_between_folding_and_removing(tmp_path):
+def test_the_shipped_robustness_map_has_at_least_100_short_runs():
+    robustness = load_sweep(ROOT / 'config' / 'sweeps' / 'case_a_robustness.yaml')
+    assert len(robustness.runs) >= 100 and {a.key for a in robustness.axes} == {
+        'plant.payload_mass_kg', 'plant.wrench_pulses[0].force_n[0]', 'plant.dq_noise_std_rad_s'}
+    assert all(run.scenario.duration_s <= 5.0 for run in robustness.runs)
+
+
+def test_the_store_reads_each_run_once_whatever_a_kill_left_mid_compaction(tmp_path):
     store = ResultStore(tmp_path / 'results.parquet')
     store.append({'run_key': 'a', 'x': 1.0, 'settle_time_s': None, 'error': None})
     store.append({'run_key': 'b', 'x': 2.0, 'settle_time_s': 3.5, 'error': 'ValueError: non-finite torque'})

@@ -36,7 +36,7 @@ def parameters_of(params_file, node_name: str, namespace: str) -> dict:
 
 
 @pytest.mark.parametrize('namespace', ['/', '/NS', '/robot_1/arm'])
-def test_controller_manager_finds_every_controller_type_and_rate(namespace):
+def test_controller_manager_section_holds_every_controller_with_its_settings(namespace):
     parameters = parameters_of(CONTROLLERS_YAML, 'controller_manager', namespace)
     types = {name: parameters.get(f'{name}.type') for name in CONTROLLER_TYPES}
     assert types == CONTROLLER_TYPES

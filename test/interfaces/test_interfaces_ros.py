@@ -45,7 +45,7 @@ def test_error_recovery_action_succeeds_across_processes(served):
     assert probe.spinner.send_goal(client, ErrorRecovery.Goal(), 30.0) == GoalStatus.STATUS_SUCCEEDED
 
 
-def test_switch_controller_deactivates_and_list_controllers_reports_it(served):
+def test_list_controllers_reports_a_switch_controller_deactivation(served):
     probe, _ = served
     listed = probe.call(ListControllers, '/controller_manager/list_controllers', ListControllers.Request(), 30.0)
     assert [(c.name, c.state, c.type) for c in listed.controller] == [

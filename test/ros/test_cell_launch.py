@@ -24,7 +24,7 @@ RUN_LAUNCH = ('import sys, launch; service = launch.LaunchService(argv=sys.argv[
               'launch_arguments=[a.split(":=", 1) for a in sys.argv[2:]])); sys.exit(service.run())')
 
 
-def test_the_cell_started_from_its_description_comes_up_and_the_controller_arms(ros_domain):
+def test_the_cell_started_from_its_description_arms_the_controller(ros_domain):
     _, start, probe = ros_domain
     diagnostics = probe.collect(DiagnosticArray, DIAGNOSTICS_TOPIC)
     nodes = {node.name: start(node.module, node.ros_args(), node.name) for node in cell.sim_cell()}
@@ -49,7 +49,7 @@ def _install(tmp_path):
     return prefix, site
 
 
-def test_sim_launch_py_brings_up_the_cell_and_sigint_ends_it_with_the_arm_held(tmp_path):
+def test_sigint_to_sim_launch_py_ends_the_running_cell_with_the_arm_held(tmp_path):
     pytest.importorskip('launch_ros')
     prefix, site = _install(tmp_path)
     env = processes.ros_environment(next_domain_id())

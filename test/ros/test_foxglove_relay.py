@@ -30,27 +30,48 @@ LATCHED = QoSProfile(depth=1, reliability=ReliabilityPolicy.RELIABLE, durability
 TOPICS = foxglove_relay.role_topics(STATE_TOPIC, COMMAND_TOPIC, '/sit_controller')
 
 
-def test_rate_caps_default_per_role_and_refuse_unknown_topics_naming_the_allowed_ones():
+def test_rate_caps_default_per_role():
     caps = foxglove_relay.parse_rate_caps([], TOPICS)
     assert caps[TOPICS['state']] == caps[TOPICS['telemetry']] == foxglove_relay.DEFAULT_CAP_HZ
     assert caps[TOPICS['parameters']] == caps[TOPICS['diagnostics']] == 0.0
-    caps = foxglove_relay.parse_rate_caps(['/franka/joint_states=20', 'telemetry=0'], TOPICS)
+
+
+def test_a_rate_cap_names_its_topic_or_its_role():
+    caps = foxglove_relay.parse_rate_caps([f'{STATE_TOPIC}=20', 'telemetry=0'], TOPICS)
     assert caps[TOPICS['state']] == 20.0 and caps[TOPICS['telemetry']] == 0.0
-    for bad in ('/elsewhere=10', 'state=-1', 'state=fast', 'state', 'parameters=1'):
-        with pytest.raises(ValueError, match='TOPIC=HZ') as err:
-            foxglove_relay.parse_rate_caps([bad], TOPICS)
-        assert STATE_TOPIC in str(err.value)
 
 
-def test_the_layout_reads_only_topics_the_relay_offers_and_plots_telemetry_inside_its_layout():
+@pytest.mark.parametrize('bad', ['/elsewhere=10', 'state=-1', 'state=fast', 'state', 'parameters=1'])
+def test_a_bad_rate_cap_is_refused_naming_the_allowed_topics(bad):
+    with pytest.raises(ValueError, match='TOPIC=HZ') as err:
+        foxglove_relay.parse_rate_caps([bad], TOPICS)
+    assert STATE_TOPIC in str(err.value)
+
+
+def _plotted_topic(path: str) -> str:
+    """The topic of a plotted path: one the relay offers, or the layout's own script output."""
+    return next(t for t in (*TOPICS.values(), foxglove.SCRIPT_TOPIC) if path.startswith(t + '.'))
+
+
+def test_the_layout_reads_only_topics_the_relay_offers():
     document = foxglove.layout()
     script = document['userNodes']['sit_controller_figures']['sourceCode']
     inputs = json.loads(re.search(r'export const inputs = (\[.*?\]);', script).group(1))
     assert set(inputs) <= set(TOPICS.values())
-    for path in foxglove.plotted_paths(document):
-        topic = next(t for t in (*TOPICS.values(), foxglove.SCRIPT_TOPIC) if path.startswith(t + '.'))
-        if topic == TOPICS['telemetry']:
-            assert int(re.fullmatch(r'\.data\[(\d+)\]', path[len(topic):]).group(1)) < foxglove.telemetry.SIZE
+    assert all(_plotted_topic(path) for path in foxglove.plotted_paths(document))
+
+
+def test_the_layout_plots_telemetry_indices_inside_its_layout():
+    document = foxglove.layout()
+    telemetry_paths = [path for path in foxglove.plotted_paths(document) if _plotted_topic(path) == TOPICS['telemetry']]
+    assert telemetry_paths
+    for path in telemetry_paths:
+        index = re.fullmatch(r'\.data\[(\d+)\]', path[len(TOPICS['telemetry']):]).group(1)
+        assert int(index) < foxglove.telemetry.SIZE, path
+
+
+def test_every_panel_has_one_title_for_foxglove_as_for_lichtblick():
+    document = foxglove.layout()
     for config in document['configById'].values():
         assert config['foxglovePanelTitle'] == config['lichtblickPanelTitle']
     assert 'linkedGlobalVariables' not in document
@@ -91,7 +112,7 @@ class _Client:
 
 
 @pytest.mark.ros
-def test_foxglove_client_decodes_every_channel_and_a_late_subscriber_gets_the_parameters_and_their_change(
+def test_a_foxglove_client_decodes_every_channel_late_parameter_documents_included(
         ros_domain, tmp_path):
     if shutil.which('node') is None or not (JS / 'node_modules').is_dir():
         pytest.fail('node and test/js/node_modules are needed: `make test` installs them (npm ci in test/js)')

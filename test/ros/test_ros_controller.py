@@ -12,7 +12,7 @@ from sit_controller.contract.topics import COMMAND_TOPIC, DIAGNOSTICS_TOPIC
 from sit_controller.core.params_file import read_node_parameters
 from sit_controller.ros.loop import telemetry
 
-from ros_helpers import CONTROLLER_PARAMS, HOME_Q, JOINTS, StateFeeder, diagnostics_values, wait_for
+from ros_helpers import CONTROLLER_PARAMS, HOME_Q, JOINTS, TELEMETRY, ZERO, StateFeeder, diagnostics_values, wait_for
 
 pytestmark = pytest.mark.ros          # starts ROS processes / contexts (make test-fast skips)
 
@@ -43,7 +43,7 @@ def test_zero_until_armed_then_commands_in_joint_order_matched_by_name(ros_domai
     bad = StateFeeder(probe, HOME_Q[:6], names=JOINTS[:6], prefix='left_')
     assert wait_for(lambda: len(commands) >= 5), 'no answer to invalid states'
     bad.stop()
-    assert all(list(c.data) == [0.0] * 7 for c in commands)
+    assert all(list(c.data) == ZERO for c in commands)
     # valid states with the prefix, in reversed order: armed, command in fr3_joint1..7 order
     n_before = len(commands)
     good = StateFeeder(probe, Q_OFF, prefix='left_', order=reversed(range(7)))
@@ -60,9 +60,9 @@ def test_zero_until_armed_then_commands_in_joint_order_matched_by_name(ros_domai
                     >= 5)
 
 
-def test_set_parameters_live_refused_out_of_range_and_read_only(ros_domain):
+def test_set_parameters_live_applies_in_range_values_only(ros_domain):
     _, start, probe = ros_domain
-    rows = probe.collect(Float64MultiArray, '/sit_controller/telemetry')
+    rows = probe.collect(Float64MultiArray, TELEMETRY)
     commands = probe.collect(Float64MultiArray, COMMAND_TOPIC)
     # the estimate off: on a state held still its integral grows the command whatever rho does
     start_controller(start, '-p', 'state_timeout_s:=2.0', '-p', 'disturbance_estimate.rate:=0.0')
@@ -118,13 +118,13 @@ def test_set_parameters_live_refused_out_of_range_and_read_only(ros_domain):
 def test_stale_state_commands_zero_then_rearms(ros_domain):
     _, start, probe = ros_domain
     commands = probe.collect(Float64MultiArray, COMMAND_TOPIC)
-    rows = probe.collect(Float64MultiArray, '/sit_controller/telemetry')
+    rows = probe.collect(Float64MultiArray, TELEMETRY)
     diagnostics = probe.collect(DiagnosticArray, DIAGNOSTICS_TOPIC)
     start_controller(start, '-p', 'diagnostics_period_s:=0.1')      # default state_timeout_s: 20 ms
     feeder = StateFeeder(probe, Q_OFF)
     assert wait_for(lambda: len(commands) > 20 and abs(commands[-1].data[1]) > 0.5, 60.0)   # a node starting
     feeder.stop()
-    assert wait_for(lambda: list(commands[-1].data) == [0.0] * 7), 'no zero after the state went stale'
+    assert wait_for(lambda: list(commands[-1].data) == ZERO), 'no zero after the state went stale'
     assert wait_for(lambda: diagnostics_values(diagnostics, 'sit_controller').get('_level') == 2)
     status = diagnostics_values(diagnostics, 'sit_controller')
     assert status['armed'] == 'False' and int(status['stale_events']) >= 1
@@ -157,7 +157,7 @@ def test_shutdown_publishes_zero(ros_domain, signum):
         assert controller.wait() == 0, controller.log()
     finally:
         feeder.stop()
-    assert wait_for(lambda: list(commands[-1].data) == [0.0] * 7, 5.0), commands[-1].data
+    assert wait_for(lambda: list(commands[-1].data) == ZERO, 5.0), commands[-1].data
     log = controller.log()
     assert 'zero torque commanded' in log
     # no controller manager here: the zero is the stop, and the log says what that means for a payload
@@ -181,7 +181,7 @@ def test_shutdown_stops_the_robot_through_the_controller_manager(ros_domain):
     log = controller.log()
     assert 'zero torque commanded' in log and 'robot stopped at shutdown' in log, log
     assert log.index('zero torque commanded') < log.index("stopping the robot: deactivating 'effort_controller'")
-    assert wait_for(lambda: list(commands[-1].data) == [0.0] * 7)    # acknowledged is not yet taken by the probe
+    assert wait_for(lambda: list(commands[-1].data) == ZERO)    # acknowledged is not yet taken by the probe
     assert wait_for(lambda: bridge_status().get('controller_state') == 'inactive'), bridge_status()
 
 

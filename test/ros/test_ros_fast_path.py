@@ -10,7 +10,7 @@ from sit_controller.contract.topics import COMMAND_TOPIC, STATE_TOPIC
 from sit_controller.experiment.runner import CONTROLLER_FACTORIES, build_plant
 from sit_controller.experiment.scenario import load_scenario
 
-from ros_helpers import CONTROLLER_PARAMS, JOINTS, ROOT, Probe, next_domain_id, start_node, wait_for
+from ros_helpers import CONTROLLER_PARAMS, JOINTS, ROOT, TELEMETRY, Probe, next_domain_id, start_node, wait_for
 
 pytestmark = pytest.mark.ros          # starts ROS processes / contexts (make test-fast skips)
 
@@ -33,7 +33,7 @@ def closed_loop_states(ticks: int):
     return states
 
 
-def test_fast_and_stock_paths_give_identical_commands(ros_domain, tmp_path):
+def test_the_stock_path_gives_the_fast_paths_commands(ros_domain, tmp_path):
     _, start, probe_fast = ros_domain
     probe_stock = Probe(next_domain_id())
     stock = start_node(MODULE, ['--params-file', str(CONTROLLER_PARAMS), '-p', 'executor:=stock',
@@ -45,7 +45,7 @@ def test_fast_and_stock_paths_give_identical_commands(ros_domain, tmp_path):
         sides = {}
         for name, probe in (('fast', probe_fast), ('stock', probe_stock)):
             sides[name] = {'commands': probe.collect(Float64MultiArray, COMMAND_TOPIC),
-                           'telemetry': probe.collect(Float64MultiArray, '/sit_controller/telemetry'),
+                           'telemetry': probe.collect(Float64MultiArray, TELEMETRY),
                            'pub': probe.publisher(JointState, STATE_TOPIC)}
         assert wait_for(lambda: all(s['pub'].get_subscription_count() >= 1 for s in sides.values())), stock.log()
         order = list(reversed(range(7)))           # joints matched by name: a permuted message

@@ -36,7 +36,7 @@ def _has_node(probe, node_name: str) -> bool:
 
 
 @pytest.mark.parametrize('node_name', sorted(NODES))
-def test_param_dump_has_every_parameter_and_is_accepted_back(ros_domain, tmp_path, node_name):
+def test_param_dump_of_every_parameter_is_accepted_back(ros_domain, tmp_path, node_name):
     _, start, probe = ros_domain
     module, params_file = NODES[node_name]
     first = start(module, ['--params-file', str(params_file)], f'{node_name}_first')

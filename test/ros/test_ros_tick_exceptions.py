@@ -39,7 +39,7 @@ def inject_failure(node, calls: dict, monkeypatch) -> None:
 
 
 @pytest.mark.parametrize('executor', ['fast', 'stock'])
-def test_exception_in_a_tick_commands_zero_is_latched_and_the_loop_goes_on(executor, monkeypatch):
+def test_an_exception_in_a_tick_latches_a_zero_command_without_stopping_the_loop(executor, monkeypatch):
     monkeypatch.setattr(rt, 'tune_process', dict)      # no gc.freeze / switch interval in pytest
     domain_id = next_domain_id()
     probe = Probe(domain_id)
@@ -59,7 +59,7 @@ def test_exception_in_a_tick_commands_zero_is_latched_and_the_loop_goes_on(execu
     def send():
         t[0] += 0.001
         n = len(commands)
-        msg = JointState(name=JOINTS, position=Q_OFF, velocity=[0.0] * 7)
+        msg = JointState(name=JOINTS, position=Q_OFF, velocity=[0.0] * len(JOINTS))
         msg.header.stamp.sec, msg.header.stamp.nanosec = 1, round((t[0] - 1.0) * 1e9)
         pub.publish(msg)
         assert wait_for(lambda: len(commands) > n), (executor, len(commands))

@@ -57,7 +57,7 @@ CASES = {   # name -> (parameter file text, fragments the refusal line must cont
 }
 
 
-def test_each_bad_parameter_file_is_refused_naming_key_value_and_allowed(ros_domain, tmp_path):
+def test_each_bad_parameter_file_is_refused_naming_what_is_allowed(ros_domain, tmp_path):
     _, start, probe = ros_domain
     commands = probe.collect(Float64MultiArray, COMMAND_TOPIC)
     feeder = StateFeeder(probe, HOME_Q, rate_hz=100.0)
@@ -88,14 +88,14 @@ def test_each_bad_parameter_file_is_refused_naming_key_value_and_allowed(ros_dom
     (['--params-file', '/nonexistent/controller.yaml'], 'parameter file /nonexistent/controller.yaml'),
     (['-p', 'gains.rho:=-1.0'], "parameter 'gains.rho' = -1.0"),
 ], ids=['missing_file', 'bad_override'])
-def test_missing_file_and_bad_command_line_override_are_refused(ros_domain, args, fragment):
+def test_a_missing_file_or_bad_command_line_override_is_refused(ros_domain, args, fragment):
     _, start, _ = ros_domain
     node = start(MODULE, args, 'controller')
     assert node.wait(60.0) == 2
     assert fragment in node.log() and 'refusing to start' in node.log()
 
 
-def test_bridge_refuses_a_malformed_parameter_file_naming_line_and_column(ros_domain, tmp_path):
+def test_bridge_refuses_a_malformed_parameter_file_naming_its_position(ros_domain, tmp_path):
     """The bridge shares the controller's main() (node_main.run_node): the same clear refusal, exit code 2."""
     _, start, _ = ros_domain
     path = tmp_path / 'bridge.yaml'
@@ -113,7 +113,7 @@ def test_bridge_refuses_an_unknown_parameter_naming_the_closest(ros_domain):
     assert "refusing to start: parameter 'mdoe' = 'realtime'" in node.log() and "did you mean 'mode'?" in node.log()
 
 
-def test_shipped_configs_apply_under_a_namespace_and_a_node_keyed_file_is_refused_there(ros_domain, tmp_path):
+def test_under_a_namespace_only_wildcard_keyed_files_apply(ros_domain, tmp_path):
     """config/*.yaml are keyed '/**': under -r __ns:=/left their values are the node's (rclpy matches a
     'sit_controller:' key only to /sit_controller and would start /left/sit_controller on its defaults)."""
     _, start, probe = ros_domain

@@ -19,7 +19,7 @@ from sit_controller.core.parameters import coerced_parameters
 from sit_controller.core.params_file import read_node_parameters
 from sit_controller.ros.loop import telemetry
 
-from ros_helpers import CONTROLLER_PARAMS, ZERO, diagnostics_values, wait_for
+from ros_helpers import CONTROLLER_PARAMS, TELEMETRY, ZERO, diagnostics_values, wait_for
 
 pytestmark = pytest.mark.ros          # starts ROS processes / contexts (make test-fast skips)
 
@@ -47,7 +47,7 @@ def protocol_gains() -> tuple[float, float, float]:
     0.6 omega once the arm (which does not move) is past T, and within 0.6 + 1.875 0.3 / T = 0.88 omega before."""
     flat = {**read_node_parameters(CONTROLLER_PARAMS), 'limits.tau_max_nm': [TAU_MAX_NM] * 7,
             'limits.dtau_max_nm_s': [DTAU_MAX_NM_S] * 7, 'gains.K': [K_PROTOCOL] * 7,
-            'disturbance_estimate.rate': 0.0, 'friction.coulomb_nm': [0.0] * 7}
+            'disturbance_estimate.rate': 0.0, 'friction.coulomb_nm': ZERO}
     p = coerced_parameters(flat)
     ratio = sum(rho_bounds(p)) / 2.0 / p['gains.omega']                       # rho / omega at mid-range
     p['gains.rho'] = ratio * p['gains.omega']
@@ -62,7 +62,7 @@ CONTROLLER = ['--params-file', str(CONTROLLER_PARAMS), '-p', 'state_timeout_s:=0
               '-p', 'reference.type:=hold', '-p', f'reference.start_rad:={HOLD}', '-p', f'tbg.T_s:=[{T_PROTOCOL_S}]',
               '-p', f'limits.tau_max_nm:={[TAU_MAX_NM] * 7}', '-p', f'limits.dtau_max_nm_s:={[DTAU_MAX_NM_S] * 7}',
               '-p', f'gains.K:={[K_PROTOCOL] * 7}', '-p', f'gains.omega:={OMEGA}', '-p', f'gains.rho:={RHO}',
-              '-p', 'disturbance_estimate.rate:=0.0', '-p', f'friction.coulomb_nm:={[0.0] * 7}']
+              '-p', 'disturbance_estimate.rate:=0.0', '-p', f'friction.coulomb_nm:={ZERO}']
 
 
 def bridge_status(diagnostics):
@@ -79,7 +79,7 @@ def recover_if_stopped(probe, diagnostics):
         assert probe.error_recovery() == GoalStatus.STATUS_SUCCEEDED
 
 
-def test_bridge_killed_controller_goes_stale_commands_zero_and_reports(ros_domain):
+def test_a_killed_bridge_leaves_the_controller_commanding_zero_reporting_stale_states(ros_domain):
     _, start, probe = ros_domain
     commands = probe.collect(Float64MultiArray, COMMAND_TOPIC)
     diagnostics = probe.collect(DiagnosticArray, DIAGNOSTICS_TOPIC)
@@ -98,9 +98,9 @@ def test_bridge_killed_controller_goes_stale_commands_zero_and_reports(ros_domai
     assert controller.proc.poll() is None                               # still up, waiting for states
 
 
-def test_controller_killed_bridge_stops_recovers_and_a_restarted_controller_rearms_without_jump(ros_domain, tmp_path):
+def test_a_restarted_controller_rearms_without_a_jump_after_its_kill_stopped_the_robot(ros_domain, tmp_path):
     _, start, probe = ros_domain
-    rows = probe.collect(Float64MultiArray, '/sit_controller/telemetry')
+    rows = probe.collect(Float64MultiArray, TELEMETRY)
     diagnostics = probe.collect(DiagnosticArray, DIAGNOSTICS_TOPIC)
     bridge = start('sim_bridge.bridge_node', BRIDGE, 'bridge')
     first = start('sit_controller.ros.controller_node', CONTROLLER, 'controller_1')
@@ -132,7 +132,7 @@ def test_controller_killed_bridge_stops_recovers_and_a_restarted_controller_rear
     second.signal(signal.SIGINT)
     assert second.wait(30) == 0, second.log()
     reader = BagReader(bag)
-    ticks = [telemetry.unpack(msg.data) for _, msg in reader.decoded(['/sit_controller/telemetry'])]
+    ticks = [telemetry.unpack(msg.data) for _, msg in reader.decoded([TELEMETRY])]
     new = [list(msg.data) for _, msg in reader.decoded([COMMAND_TOPIC])]
     arming = ticks[0]
     assert arming['t_since_arming_s'] == 0.0                           # generators restarted (t = 0)

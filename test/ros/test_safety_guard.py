@@ -27,7 +27,7 @@ from sit_controller.models import DQ_MAX_RAD_S, Q_MAX_TIGHT_RAD, Q_MIN_TIGHT_RAD
 from sit_controller.ros.loop import telemetry
 from sit_controller.ros.loop.threads import ROBOT_PC_FIFO_PRIORITY, realtime_launch_prefix
 
-from ros_helpers import CONTROLLER_PARAMS, diagnostics_array, diagnostics_values, wait_for
+from ros_helpers import CONTROLLER_PARAMS, TELEMETRY, ZERO, diagnostics_array, diagnostics_values, wait_for
 
 pytestmark = pytest.mark.ros          # starts ROS processes / contexts (make test-fast skips)
 
@@ -72,9 +72,9 @@ def _runs_to(controller, rows: list, armed_s: float, log_mark: int) -> bool:
                          [(signal.SIGKILL, kg, moment) for kg in (0.0, 2.0, 3.0) for moment in KILL_AT_S]
                          + [(signal.SIGSTOP, 2.0, 'at_rest')],
                          ids=lambda v: v.name if isinstance(v, signal.Signals) else str(v))
-def test_command_guard_stops_the_robot_and_the_arm_is_held(ros_domain, fault, payload_kg, moment):
+def test_the_command_guard_stops_the_robot_holding_the_arm(ros_domain, fault, payload_kg, moment):
     _, start, probe = ros_domain
-    rows = probe.collect(Float64MultiArray, '/sit_controller/telemetry')
+    rows = probe.collect(Float64MultiArray, TELEMETRY)
     diagnostics = probe.collect(DiagnosticArray, DIAGNOSTICS_TOPIC)
     # as on the robot PC: the watchdog above the controller (SCHED_FIFO where this user may)
     guard = start('sit_controller.ros.command_guard', GUARD, 'guard',
@@ -127,7 +127,7 @@ def test_command_guard_stops_the_robot_and_the_arm_is_held(ros_domain, fault, pa
                     and int(guard_status().get('controller_stops', 0)) >= 1, 60.0), \
         (bridge_status(), guard_status(), guard.log())
     status = bridge_status()
-    assert status['controller_state'] == 'inactive' and status['held_command_nm'] == str([0.0] * 7), status
+    assert status['controller_state'] == 'inactive' and status['held_command_nm'] == str(ZERO), status
     assert guard_status()['zeros_commanded'] == '0' and 'robot stopped' in guard.log(), guard.log()
     listed, = probe.call(ListControllers, '/controller_manager/list_controllers', ListControllers.Request()).controller
     assert (listed.name, listed.state, listed.claimed_interfaces) == ('effort_controller', 'inactive', [])
@@ -139,7 +139,7 @@ def test_command_guard_stops_the_robot_and_the_arm_is_held(ros_domain, fault, pa
     assert guard.proc.poll() is None
 
 
-def test_guard_repeats_its_zero_until_a_command_comes_and_ignores_its_own_echo(ros_domain):
+def test_guard_repeats_its_zero_until_a_controller_command_not_its_own_echo(ros_domain):
     """A safety stop is not a single sample: after the timeout the guard publishes zero ZERO_REPEATS
     times, command_timeout_s apart (its own zero, echoed back, does not end the repeats); a non-zero
     command from a controller that comes back ends them and starts the watch again. No controller
@@ -169,7 +169,7 @@ def test_guard_repeats_its_zero_until_a_command_comes_and_ignores_its_own_echo(r
             guard.check(t_ns)
             if published and len(published) <= ZERO_REPEATS:
                 guard.on_command(published[-1], t_ns)        # the echo of its own zero
-        assert zeros() == [[0.0] * 7] * ZERO_REPEATS and guard.rules.deadline_ns is None
+        assert zeros() == [ZERO] * ZERO_REPEATS and guard.rules.deadline_ns is None
         counts = guard.rules.counts
         assert counts['zeros_commanded'] == 1 and counts['controller_stops'] == 0   # no manager here
         # a controller back mid-way: its command ends the repeats and re-arms the watch
@@ -226,7 +226,7 @@ def test_guard_warns_while_no_forwarder_is_matched(ros_domain):
 
 
 @pytest.mark.parametrize('manager_ok', [True, False], ids=['switched', 'refused'])
-def test_guard_stops_through_switch_controller_and_commands_zero_only_if_refused(ros_domain, manager_ok):
+def test_guard_commands_zero_only_when_switch_controller_refuses_its_stop(ros_domain, manager_ok):
     """Past the timeout the guard asks the controller manager to deactivate the forwarder (BEST_EFFORT) and
     publishes nothing; a refusal (here: ok false) makes it command zero instead."""
     import rclpy
@@ -267,7 +267,7 @@ def test_guard_stops_through_switch_controller_and_commands_zero_only_if_refused
             assert published == [] and guard.rules.deadline_ns is None
         else:
             assert guard.rules.counts['controller_stops'] == 0 and guard.rules.counts['zeros_commanded'] == 1
-            assert [cdr.float64_array_data(raw).tolist() for raw in published] == [[0.0] * 7]
+            assert [cdr.float64_array_data(raw).tolist() for raw in published] == [ZERO]
             assert guard.rules.zeros_due == ZERO_REPEATS - 1
         spinner.stop()
         guard.destroy_node()

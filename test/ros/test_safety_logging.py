@@ -44,7 +44,7 @@ class FullDisk:
         return getattr(self._file, name)
 
 
-def test_writer_disk_full_sets_error_counts_drops_and_never_raises_on_write(tmp_path, monkeypatch):
+def test_writer_on_a_full_disk_reports_every_drop_without_raising(tmp_path, monkeypatch):
     real_open = open
     monkeypatch.setattr(writer_module, 'open', lambda path, mode='r', *args, **kwargs:
                         FullDisk(path, 4096) if mode == 'wb' else real_open(path, mode, *args, **kwargs),
@@ -70,7 +70,7 @@ def test_writer_unwritable_path_is_an_oserror(tmp_path, path):
 
 
 @pytest.mark.ros
-def test_unwritable_log_path_control_goes_on_and_it_is_reported(ros_domain, tmp_path):
+def test_control_goes_on_with_an_unwritable_log_path_reported(ros_domain, tmp_path):
     _, start, probe = ros_domain
     commands = probe.collect(Float64MultiArray, COMMAND_TOPIC)
     diagnostics = probe.collect(DiagnosticArray, DIAGNOSTICS_TOPIC)
@@ -93,7 +93,7 @@ def test_unwritable_log_path_control_goes_on_and_it_is_reported(ros_domain, tmp_
 
 
 @pytest.mark.ros
-def test_disk_full_during_the_run_control_goes_on_and_it_is_reported(ros_domain, tmp_path):
+def test_control_goes_on_with_a_disk_full_during_the_run_reported(ros_domain, tmp_path):
     """The node's bag hits a file-size limit (RLIMIT_FSIZE: write fails with EFBIG, as with a full
     disk it fails with ENOSPC) during the run: commands go on, diagnostics and log report it."""
     domain_id, _, probe = ros_domain

@@ -14,7 +14,7 @@ from std_msgs.msg import Float64MultiArray
 from sit_controller.contract.topics import COMMAND_TOPIC, DIAGNOSTICS_TOPIC, STATE_TOPIC
 from sit_controller.ros.loop import cdr, telemetry
 
-from ros_helpers import CONTROLLER_PARAMS, HOME_Q, JOINTS, diagnostics_values, wait_for
+from ros_helpers import CONTROLLER_PARAMS, HOME_Q, JOINTS, TELEMETRY, diagnostics_values, wait_for
 
 pytestmark = pytest.mark.ros          # starts ROS processes / contexts (make test-fast skips)
 
@@ -24,7 +24,7 @@ Q[1] += 0.005
 
 
 def serialized_state(stamp_s: float) -> bytes:
-    msg = JointState(name=list(JOINTS), position=Q, velocity=[0.0] * 7, effort=[0.0] * 7)
+    msg = JointState(name=list(JOINTS), position=Q, velocity=[0.0] * len(JOINTS), effort=[0.0] * len(JOINTS))
     msg.header.stamp.sec, msg.header.stamp.nanosec = divmod(round(stamp_s * 1e9), 1_000_000_000)
     return bytes(serialize_message(msg))
 
@@ -55,10 +55,10 @@ def ignored(status: dict) -> int:
 
 
 @pytest.mark.parametrize('executor', ['fast', 'stock'])
-def test_malformed_states_are_counted_and_the_node_stays_up(ros_domain, executor):
+def test_malformed_states_are_counted_by_a_node_that_stays_up(ros_domain, executor):
     _, start, probe = ros_domain
     commands = probe.collect(Float64MultiArray, COMMAND_TOPIC)
-    rows = probe.collect(Float64MultiArray, '/sit_controller/telemetry')
+    rows = probe.collect(Float64MultiArray, TELEMETRY)
     diagnostics = probe.collect(DiagnosticArray, DIAGNOSTICS_TOPIC)
     pub = probe.publisher(JointState, STATE_TOPIC)
     node = start(MODULE, ['--params-file', str(CONTROLLER_PARAMS), '-p', f'executor:={executor}',

@@ -13,14 +13,14 @@ from std_srvs.srv import Trigger
 from sit_controller.contract.topics import COMMAND_TOPIC, DIAGNOSTICS_TOPIC, STATE_TOPIC
 from sit_controller.ros.loop import telemetry
 
-from ros_helpers import CONTROLLER_PARAMS, HOME_Q, JOINTS, ZERO, diagnostics_values, joint_state, wait_for
+from ros_helpers import CONTROLLER_PARAMS, HOME_Q, JOINTS, TELEMETRY, ZERO, diagnostics_values, joint_state, wait_for
 
 pytestmark = pytest.mark.ros          # starts ROS processes / contexts (make test-fast skips)
 
 MODULE = 'sit_controller.ros.controller_node'
 Q_OFF = list(HOME_Q)
 Q_OFF[1] += 0.005
-DQ = [0.0] * 7
+DQ = [0.0] * len(JOINTS)
 
 
 def replace(values, i, value):
@@ -50,7 +50,7 @@ class Session:
         _, start, probe = ros_domain
         self.probe = probe
         self.commands = probe.collect(Float64MultiArray, COMMAND_TOPIC)
-        self.rows = probe.collect(Float64MultiArray, '/sit_controller/telemetry')
+        self.rows = probe.collect(Float64MultiArray, TELEMETRY)
         self._diagnostics = probe.collect(DiagnosticArray, DIAGNOSTICS_TOPIC)
         self.pub = probe.publisher(JointState, STATE_TOPIC)
         self.node = start(MODULE, ['--params-file', str(CONTROLLER_PARAMS), '-p', 'reference.type:=hold',
@@ -79,7 +79,7 @@ class Session:
         assert wait_for(lambda: self.answered(t)), self.node.log()
 
 
-def test_malformed_and_stale_states_are_ignored_counted_and_logged_with_the_last_command_held(ros_domain):
+def test_an_ignored_state_is_counted_in_the_log_holding_the_last_command(ros_domain):
     session = Session(ros_domain)
     status, log = session.status, session.node.log
     expected: dict[str, int] = {}

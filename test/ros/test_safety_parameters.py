@@ -14,7 +14,7 @@ REFUSED_BRIDGE = {'use_sim_time': True, 'lockstep_timeout_s': 10.0, 'comms_loss_
                   'on_command_loss': 'hold', 'no_such_parameter': 1.0}
 
 
-def test_safety_relevant_and_unknown_parameters_are_read_only_while_running(ros_domain):
+def test_safety_relevant_or_unknown_parameters_are_read_only_while_running(ros_domain):
     _, start, probe = ros_domain
     controller = start('sit_controller.ros.controller_node', ['--params-file', str(CONTROLLER_PARAMS)], 'controller')
     bridge = start('sim_bridge.bridge_node', ['-p', 'mode:=lockstep'], 'bridge')

@@ -28,7 +28,7 @@ from sit_controller.models import Q_MAX_TIGHT_RAD, Q_MIN_TIGHT_RAD
 from sit_controller.ros.decisions.state_input import stamp_s
 from sit_controller.ros.loop import telemetry
 
-from ros_helpers import CONTROLLER_PARAMS, HOME_Q, ZERO, StateFeeder, diagnostics_values, wait_for
+from ros_helpers import CONTROLLER_PARAMS, HOME_Q, TELEMETRY, ZERO, StateFeeder, diagnostics_values, wait_for
 
 pytestmark = pytest.mark.ros          # starts ROS processes / contexts (make test-fast skips)
 DU_MAX_NM = 1000.0 * 0.001          # the default torque-rate limit per tick
@@ -43,7 +43,7 @@ def _stalled_until_faulted(ros_domain) -> SimpleNamespace:
     the goal: stalled while the reference moves); the controller stopped 100 ms (SIGSTOP / SIGCONT)
     until it latches arm_not_following. Returns the nodes, the probe and the collected topics."""
     _, start, probe = ros_domain
-    run = SimpleNamespace(probe=probe, rows=probe.collect(Float64MultiArray, '/sit_controller/telemetry'),
+    run = SimpleNamespace(probe=probe, rows=probe.collect(Float64MultiArray, TELEMETRY),
                           commands=probe.collect(Float64MultiArray, COMMAND_TOPIC),
                           states=probe.collect(JointState, STATE_TOPIC))
     diagnostics = probe.collect(DiagnosticArray, DIAGNOSTICS_TOPIC)
@@ -141,9 +141,9 @@ def test_rearm_after_arm_not_following_starts_from_zero_torque_at_the_present_po
         (run.bridge_status(), run.controller.log())
 
 
-def test_another_commander_blocks_arming_while_it_lasts_and_the_log_names_the_remapped_topic(ros_domain):
+def test_another_commander_blocks_arming_on_a_remapped_state_topic_while_it_lasts(ros_domain):
     _, start, probe = ros_domain
-    rows = probe.collect(Float64MultiArray, '/sit_controller/telemetry')
+    rows = probe.collect(Float64MultiArray, TELEMETRY)
     commands = probe.collect(Float64MultiArray, COMMAND_TOPIC)
     diagnostics = probe.collect(DiagnosticArray, DIAGNOSTICS_TOPIC)
     intruder = probe.publisher(Float64MultiArray, COMMAND_TOPIC)

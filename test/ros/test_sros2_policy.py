@@ -53,7 +53,7 @@ def node_entities(node, actions=()) -> dict:
             'execute': set(actions)}
 
 
-def test_policy_names_every_topic_and_service_of_each_node_and_nothing_else():
+def test_the_policy_names_exactly_the_entities_of_each_node():
     from sim_bridge.bridge_node import BridgeNode
     from sit_controller.ros.command_guard import CommandGuard
     from sit_controller.ros.controller_node import ControllerNode

@@ -29,7 +29,7 @@ def test_no_prefix_when_not_asked():
     assert realtime_launch_prefix(0) == ([], 'SCHED_OTHER (not asked)')
 
 
-def test_background_thread_goes_below_the_fifo_loop_and_stays_real_time():
+def test_the_background_thread_runs_one_fifo_priority_below_the_loop():
     prefix, scheduler = realtime_launch_prefix(5)
     if not prefix:
         pytest.skip(f'this user cannot use SCHED_FIFO: {scheduler}')
@@ -50,7 +50,7 @@ def test_background_thread_without_fifo_gets_a_higher_nice_value():
 
 
 @pytest.mark.ros
-def test_run_in_thread_calls_in_the_spinning_thread_and_raises_on_a_timeout(ros_domain):
+def test_run_in_thread_runs_the_call_in_the_spinning_thread(ros_domain):
     """ExecutorThread.run_in_thread (what send_goal sends its action requests through): the function runs in
     the executor's thread and its value comes back; its exception is raised in the caller; a thread that
     does not spin makes it time out."""

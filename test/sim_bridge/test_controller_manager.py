@@ -17,12 +17,15 @@ from sim_bridge.controller_manager import (
 NAME = 'effort_controller'
 
 
-def test_deactivate_an_active_controller_and_activate_an_inactive_one():
+def test_deactivating_an_active_controller_is_planned():
     assert plan_switch({NAME: True}, [], [NAME], STRICT) == SwitchPlan(True, '', deactivate=(NAME,))
+
+
+def test_activating_an_inactive_controller_is_planned():
     assert plan_switch({NAME: False}, [NAME], [], STRICT) == SwitchPlan(True, '', activate=(NAME,))
 
 
-def test_deactivate_and_activate_in_one_request_restarts_the_controller():
+def test_a_request_naming_the_controller_on_both_sides_restarts_it():
     assert plan_switch({NAME: True}, [NAME], [NAME], STRICT) == SwitchPlan(True, '', (NAME,), (NAME,))
 
 
@@ -32,7 +35,7 @@ def test_everything_but_strict_is_best_effort(strictness):
     assert effective_strictness(STRICT) == STRICT
 
 
-def test_an_unknown_controller_is_refused_under_strict_and_nothing_switches():
+def test_an_unknown_controller_under_strict_refuses_the_whole_switch():
     plan = plan_switch({NAME: True}, [], [NAME, 'other'], STRICT)
     assert not plan.ok and plan.deactivate == () and plan.activate == ()
     assert plan.message == ("Could not deactivate controller with name 'other' because no controller with "
@@ -47,13 +50,19 @@ def test_best_effort_skips_an_unknown_name_unless_the_list_ends_on_one_with_noth
     assert not plan.ok and 'activate' in plan.message and "'other'" in plan.message
 
 
-def test_switching_to_the_present_state_is_an_error_under_strict_and_a_no_op_under_best_effort():
+def test_switching_to_the_present_state_is_an_error_under_strict():
     plan = plan_switch({NAME: True}, [NAME], [], STRICT)
     assert plan == SwitchPlan(False, f"Controller with name '{NAME}' is already active.")
     plan = plan_switch({NAME: False}, [], [NAME], STRICT)
     assert plan == SwitchPlan(False, f"Controller with name '{NAME}' can not be deactivated since it is not active.")
+
+
+def test_switching_to_the_present_state_is_a_no_op_under_best_effort():
     assert plan_switch({NAME: True}, [NAME], [], BEST_EFFORT) == SwitchPlan(True, NOTHING_TO_SWITCH)
     assert plan_switch({NAME: False}, [], [NAME], 0) == SwitchPlan(True, NOTHING_TO_SWITCH)
+
+
+def test_an_empty_request_has_nothing_to_switch():
     assert plan_switch({NAME: False}, [], [], STRICT) == SwitchPlan(True, NOTHING_TO_SWITCH)
 
 

@@ -70,7 +70,7 @@ def test_a_non_finite_command_is_dropped_leaving_the_last_one_held():
     assert forwarder.counts[CommandVerdict.DROPPED_NON_FINITE.value] == 3
 
 
-def test_wrong_size_command_is_rejected_and_the_last_one_held_without_deactivation():
+def test_wrong_size_command_is_rejected_holding_the_last_one_active():
     forwarder = commanded(2.0, wrong_size_deactivates=False)
     assert forwarder.command(np.ones(N - 4)) is CommandVerdict.REJECTED_WRONG_SIZE
     assert forwarder.command(np.ones(N + 1)) is CommandVerdict.REJECTED_WRONG_SIZE

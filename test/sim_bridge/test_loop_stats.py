@@ -10,7 +10,7 @@ from sit_controller.bench.pair import CpuSampler
 MS = 1_000_000
 
 
-def test_latency_misses_and_window_are_counted_from_the_warmup_command():
+def test_statistics_count_from_the_command_that_ends_the_warmup():
     stats = LoopStatistics(warmup_commands=3)
     t = 0
     for _ in range(3):                      # warm-up: answered 200 us after each publish, not counted

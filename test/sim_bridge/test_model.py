@@ -92,7 +92,7 @@ def test_pinocchio_matches_mujoco_pose_jacobian_gravity(mj, pino):
                                    atol=1e-8)
 
 
-def test_limits_and_actuators_match_official_tables(mj, pino):
+def test_joint_limits_match_official_tables(mj, pino):
     model, _, _ = mj
     pmodel, _, _ = pino
     assert tuple(model.joint(i).name for i in range(model.njnt)) == JOINT_NAMES
@@ -102,6 +102,14 @@ def test_limits_and_actuators_match_official_tables(mj, pino):
                                                                     Q_MAX_OFFICIAL_RAD]))
     np.testing.assert_array_equal(pmodel.lowerPositionLimit, Q_MIN_OFFICIAL_RAD)
     np.testing.assert_array_equal(pmodel.upperPositionLimit, Q_MAX_OFFICIAL_RAD)
+    assert np.all(Q_MIN_OFFICIAL_RAD <= Q_MIN_TIGHT_RAD)
+    assert np.all(Q_MAX_TIGHT_RAD <= Q_MAX_OFFICIAL_RAD)
+    assert np.all((Q_MIN_TIGHT_RAD < HOME_Q) & (HOME_Q < Q_MAX_TIGHT_RAD))
+
+
+def test_actuators_match_official_torque_limits(mj, pino):
+    model, _, _ = mj
+    pmodel, _, _ = pino
     assert [model.actuator(i).name for i in range(model.nu)] == [f"{n}_motor" for n in JOINT_NAMES]
     np.testing.assert_array_equal(model.actuator_trnid[:, 0], np.arange(7))
     np.testing.assert_array_equal(model.actuator_gear[:, 0], np.ones(7))
@@ -110,25 +118,31 @@ def test_limits_and_actuators_match_official_tables(mj, pino):
         assert np.all(limited == 1)
         np.testing.assert_array_equal(limits, np.column_stack([-TAU_MAX_NM, TAU_MAX_NM]))
     np.testing.assert_array_equal(pmodel.effortLimit, TAU_MAX_NM)
-    assert np.all(Q_MIN_OFFICIAL_RAD <= Q_MIN_TIGHT_RAD)
-    assert np.all(Q_MAX_TIGHT_RAD <= Q_MAX_OFFICIAL_RAD)
-    assert np.all((Q_MIN_TIGHT_RAD < HOME_Q) & (HOME_Q < Q_MAX_TIGHT_RAD))
 
 
-def test_simulation_options_masses_and_gravity_compensation(mj, pino):
+def test_simulation_steps_1_ms_implicitfast_without_contacts(mj):
     model, _, _ = mj
-    pmodel, _, _ = pino
     assert model.opt.timestep == 0.001
     assert model.opt.integrator == mujoco.mjtIntegrator.mjINT_IMPLICITFAST
+    assert np.all(model.geom_contype == 0) and np.all(model.geom_conaffinity == 0)
+
+
+def test_link_masses_match_the_official_table_with_a_massless_payload_body(mj, pino):
+    model, _, _ = mj
+    pmodel, _, _ = pino
     links = [model.body(f"fr3_link{i}").id for i in range(1, 8)]
     payload = model.body("payload").id
     np.testing.assert_array_equal(model.body_mass[links], LINK_MASSES_KG)
-    np.testing.assert_array_equal(model.body_gravcomp[links], np.ones(7))
-    assert model.body_gravcomp[payload] == 0.0 and model.body_mass[payload] <= 1e-6
-    assert model.body_parentid[payload] == links[-1]
+    assert model.body_mass[payload] <= 1e-6 and model.body_parentid[payload] == links[-1]
     # Pinocchio merges the near-zero payload into link7: the controller does not know a payload.
     assert abs(pmodel.inertias[7].mass - LINK_MASSES_KG[-1]) < 2e-6
-    assert np.all(model.geom_contype == 0) and np.all(model.geom_conaffinity == 0)
+
+
+def test_gravity_compensation_covers_the_links_not_the_payload(mj):
+    model, _, _ = mj
+    links = [model.body(f"fr3_link{i}").id for i in range(1, 8)]
+    np.testing.assert_array_equal(model.body_gravcomp[links], np.ones(7))
+    assert model.body_gravcomp[model.body("payload").id] == 0.0
 
 
 def test_inertia_floor_is_the_model_armature():

@@ -54,18 +54,24 @@ def test_a_step_command_rises_one_newton_metre_per_tick_up_to_tau_max():
         assert np.all(np.abs(plant.data.ctrl) <= TAU_MAX_NM)
 
 
-def test_clipped_and_rate_limited_ticks_are_counted():
-    plant = _stepped_87_nm()
-    assert plant.clipped_ticks == 100  # joints 5-7: 87 > 12 Nm on every tick
-    assert plant.rate_limited_ticks == 86  # ticks 1..86, until joints 1-4 reach 87 Nm
+def test_clipped_ticks_are_counted():
+    assert _stepped_87_nm().clipped_ticks == 100  # joints 5-7: 87 > 12 Nm on every tick
 
 
-def test_reset_zeroes_the_counters_and_the_last_command():
+def test_rate_limited_ticks_are_counted():
+    assert _stepped_87_nm().rate_limited_ticks == 86  # ticks 1..86, until joints 1-4 reach 87 Nm
+
+
+def test_reset_zeroes_the_counters():
     plant = _stepped_87_nm()
-    step_nm = np.full(7, 87.0)
     plant.reset(HOME_Q)
     assert plant.clipped_ticks == plant.rate_limited_ticks == 0
-    plant.step(-step_nm)  # after reset the last command is zero again
+
+
+def test_reset_zeroes_the_last_command():
+    plant = _stepped_87_nm()
+    plant.reset(HOME_Q)
+    plant.step(np.full(7, -87.0))  # rate-limited from zero again, not from the 87 Nm before the reset
     np.testing.assert_array_equal(plant.last_applied_torque_nm, -np.ones(7))
 
 
@@ -111,7 +117,7 @@ def test_a_non_finite_command_raises_leaving_the_plant_unchanged(bad):
 
 
 @pytest.mark.parametrize("delay_ticks", [0, 1, 2, 3])
-def test_command_k_acts_on_tick_k_plus_the_delay_and_zero_before(delay_ticks):
+def test_command_k_acts_on_tick_k_plus_the_delay_after_zeros(delay_ticks):
     plant = Fr3Plant(command_delay_ticks=delay_ticks)
     commands_nm = [np.full(7, 0.1 * (k + 1)) for k in range(8)]   # each step inside the 1 Nm/tick rate
     for _ in range(2):                                                         # reset empties the delay line

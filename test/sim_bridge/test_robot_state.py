@@ -36,13 +36,19 @@ def test_fields_written_in_place_decode_as_written():
 
 
 @pytest.mark.parametrize('error', list(RobotError))
-def test_a_reflex_sets_its_flag_and_last_motion_errors_keep_it_after_recovery(error):
+def test_a_reflex_sets_its_mode_with_its_error_flag(error):
     encoder = RobotStateEncoder(NAMES)
     encoder.set_mode(FrankaRobotState.ROBOT_MODE_REFLEX, error)
     msg = decoded(encoder)
     assert msg.robot_mode == FrankaRobotState.ROBOT_MODE_REFLEX
     assert {e for e in RobotError if getattr(msg.current_errors, e.value)} == {error}
     assert {e for e in RobotError if getattr(msg.last_motion_errors, e.value)} == {error}
+
+
+@pytest.mark.parametrize('error', list(RobotError))
+def test_last_motion_errors_keep_a_reflex_after_recovery(error):
+    encoder = RobotStateEncoder(NAMES)
+    encoder.set_mode(FrankaRobotState.ROBOT_MODE_REFLEX, error)
     encoder.set_mode(FrankaRobotState.ROBOT_MODE_MOVE, None)
     msg = decoded(encoder)
     assert msg.robot_mode == FrankaRobotState.ROBOT_MODE_MOVE

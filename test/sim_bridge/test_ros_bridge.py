@@ -17,10 +17,10 @@ from rosgraph_msgs.msg import Clock
 from sensor_msgs.msg import JointState
 from std_msgs.msg import Float64MultiArray
 
-from sit_controller.contract.topics import COMMAND_TOPIC, DIAGNOSTICS_TOPIC, ROBOT_STATE_TOPIC, STATE_TOPIC
+from sit_controller.contract.topics import CLOCK_TOPIC, COMMAND_TOPIC, DIAGNOSTICS_TOPIC, ROBOT_STATE_TOPIC, STATE_TOPIC
 from sit_controller.ros.decisions.state_input import stamp_s
 
-from ros_helpers import diagnostics_array, diagnostics_values, wait_for
+from ros_helpers import ZERO, diagnostics_array, diagnostics_values, wait_for
 
 pytestmark = pytest.mark.ros          # starts ROS processes / contexts (make test-fast skips)
 
@@ -51,7 +51,7 @@ def matched_both_ways(pub, diagnostics) -> bool:
 def test_lockstep_forwarder_zero_start_nan_dropped_last_held(ros_domain):
     _, start, probe = ros_domain
     states = probe.collect(JointState, STATE_TOPIC)
-    clocks = probe.collect(Clock, '/clock')
+    clocks = probe.collect(Clock, CLOCK_TOPIC)
     diagnostics = probe.collect(DiagnosticArray, DIAGNOSTICS_TOPIC)
     pub = probe.publisher(Float64MultiArray, COMMAND_TOPIC)
     bridge = start_bridge(start, 'lockstep', '-p', 'lockstep_timeout_s:=0.005', '-p', 'arm_prefix:=left_')
@@ -87,7 +87,7 @@ def switch_controller(probe, activate=(), deactivate=(), strictness=SwitchContro
     return probe.call(SwitchController, '/controller_manager/switch_controller', request)
 
 
-def test_wrong_size_deactivates_the_controller_the_robot_holds_the_arm_and_reactivation_starts_from_zero(ros_domain):
+def test_a_wrong_size_command_stops_the_robot_until_reactivated_from_zero_torque(ros_domain):
     """As on Jazzy: a wrong-size command makes the forwarder's update() fail, controller_manager
     deactivates it, franka_hardware stops the robot and its joint controllers hold the arm (here
     against a 2 kg payload the gravity compensation does not know, which a floating arm drops);
@@ -115,7 +115,7 @@ def test_wrong_size_deactivates_the_controller_the_robot_holds_the_arm_and_react
     assert wait_for(lambda: int(status(diagnostics).get('ticks_since_nonzero_command', 0)) >= 1000), bridge.log()
     held = status(diagnostics)
     assert float(held['drift_since_nonzero_command_rad']) < 0.02, held      # held, not dropped by the payload
-    assert held['held_command_nm'] == str([0.0] * 7)
+    assert held['held_command_nm'] == str(ZERO)
 
     response = switch_controller(probe, deactivate=['no_such_controller'])     # STRICT: refused, nothing switched
     assert not response.ok and 'no_such_controller' in response.message
@@ -152,7 +152,7 @@ def test_realtime_default_holds_the_last_command_for_ever_like_the_forwarder(ros
     assert values['comms_violation'] == 'False' and values['on_command_loss'] == 'hold'
     assert int(values['held_nonzero_ticks_max']) >= int(values['held_nonzero_ticks'])
     assert wait_for(lambda: states[-1].effort[0] == pytest.approx(2.0, abs=1e-9)), states[-1].effort   # the probe lags
-    pub.publish(command([0.0] * 7))            # a zero ends the count: nothing non-zero is held
+    pub.publish(command(ZERO))            # a zero ends the count: nothing non-zero is held
     assert wait_for(lambda: status(diagnostics).get('held_nonzero_ticks') == '0'), bridge.log()
 
 
@@ -177,7 +177,7 @@ def test_realtime_reflex_stop_after_20_missed_ticks_until_error_recovery(ros_dom
     assert not robot_states[-1].current_errors.joint_velocity_violation
     pub.publish(command([4.0] + [0.0] * 6))
     assert wait_for(lambda: int(status(diagnostics).get('rejected_while_stopped', 0)) >= 1)
-    assert status(diagnostics)['held_command_nm'] == str([0.0] * 7)     # zero commanded while stopped
+    assert status(diagnostics)['held_command_nm'] == str(ZERO)     # zero commanded while stopped
     assert wait_for(lambda: abs(states[-1].velocity[0]) < 0.01)          # at rest (held: the velocity reflex test)
 
     assert probe.error_recovery() == GoalStatus.STATUS_SUCCEEDED      # /action_server/error_recovery
@@ -219,7 +219,7 @@ def test_joint_velocity_reflex_when_a_raw_command_drives_joint_7_into_its_end(ro
     assert errors.joint_velocity_violation and not errors.communication_constraints_violation
     pub.publish(command([0.0] * 6 + [-1.0]))
     assert wait_for(lambda: int(status(diagnostics).get('rejected_while_stopped', 0)) >= 1)
-    assert status(diagnostics)['held_command_nm'] == str([0.0] * 7)     # zero while stopped
+    assert status(diagnostics)['held_command_nm'] == str(ZERO)     # zero while stopped
     # it was moving fast: the bridge's own peak since the 12 Nm (the -1 was refused: no new command), not the
     # probe's samples, whose few fast ones a loaded probe can lose
     assert diagnostics_array(status(diagnostics), 'speed_max_since_nonzero_command_rad_s')[6] > 2.0
@@ -321,7 +321,7 @@ def test_error_recovery_action_moves_with_the_arm_prefix_like_franka_hardware(ro
     assert names == {'': '/action_server/error_recovery', 'left_': '/left/action_server/error_recovery'}
 
 
-def test_sigint_stops_the_robot_and_answers_switch_controller_while_commands_are_published(ros_domain):
+def test_sigint_stops_the_robot_serving_switch_controller_while_a_commander_remains(ros_domain):
     """As controller_manager at its shutdown: the forwarder deactivated (the arm held); and a controller
     stopped by the same Ctrl-C (a launch's nodes all get it) still has its switch_controller answered."""
     _, start, probe = ros_domain

@@ -22,7 +22,7 @@ JOINTS = range(7)
 
 
 @pytest.mark.parametrize('joint', JOINTS)
-def test_reflex_names_the_joint_beyond_the_robot_limit_and_only_beyond_it(joint):
+def test_reflex_fires_exactly_beyond_the_robot_limit_naming_the_joint(joint):
     q = HOME_Q.copy()
     q[joint] = Q_MAX_TIGHT_RAD[joint] - 0.05
     upper = upper_joint_velocity_limits_rad_s(q, 0.0)[joint]

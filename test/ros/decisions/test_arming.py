@@ -58,7 +58,7 @@ def test_a_refused_arming_does_not_count():
     assert tracker.armings == 1
 
 
-def test_disarm_stops_the_law_and_its_next_command_starts_from_zero():
+def test_disarm_leaves_the_law_disarmed_commanding_zero():
     tracker, _ = running_law()
     tracker.disarm()
     assert not tracker.law.armed and np.all(tracker.law.u == 0.0)

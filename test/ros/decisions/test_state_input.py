@@ -53,7 +53,7 @@ REACTIONS = {'stamp_jump': Action.RESTART, 'position_outside_limits': Action.FAU
 
 
 @pytest.mark.parametrize('reason', sorted(BAD))
-def test_each_bad_message_gets_its_verdict_and_reaction(reason):
+def test_each_bad_message_gets_its_own_verdict(reason):
     r = make_input()
     assert r.check(NAMES, 1.0, HOME, DQ) is ACCEPTED
     q_before, t_before = r.q.copy(), r.t_s
@@ -70,7 +70,7 @@ def test_each_bad_message_gets_its_verdict_and_reaction(reason):
     assert (r.fault == reason) == (verdict.action == Action.FAULT)
 
 
-def test_non_finite_values_in_each_form_are_rejected_and_named():
+def test_a_non_finite_value_is_rejected_naming_its_joint():
     for value in (math.nan, math.inf, -math.inf):
         for where in ('position', 'velocity'):
             r = make_input()
@@ -89,7 +89,7 @@ def test_the_details_name_the_problem():
     assert 'fr3_joint4' in r.detail and '-0.05' in r.detail and '-0.1518' in r.detail
 
 
-def test_reordered_joints_and_extra_names_give_identical_commands():
+def test_joints_are_matched_by_name_ignoring_extra_ones():
     """Reordered joints are handled (matched by name), extra names ignored: same q, dq, same u."""
     rng = np.random.default_rng(3)
     order = [6, 2, 0, 5, 1, 4, 3]
@@ -130,7 +130,7 @@ def read_only_view(values) -> np.ndarray:
 
 
 @pytest.mark.parametrize('reason', [None, *sorted(BAD)])
-def test_lists_arrays_and_read_only_views_are_judged_alike(reason):
+def test_every_array_form_is_judged_alike(reason):
     """The compiled gather of float64 vectors (bounds.gather_inside) gives the verdict, detail and
     q, dq of the list path, for the good state and every bad one, with reordered joints."""
     order = [6, 2, 0, 5, 1, 4, 3]
@@ -194,7 +194,7 @@ def test_without_limits_only_content_is_judged():
     assert r.check(NAMES, 1.0, [10.0] * 7, [100.0] * 7).accepted
 
 
-def test_reporter_throttles_per_reason_and_counts_the_rest():
+def test_reporter_throttles_each_reason_counting_what_it_held_back():
     rep = Reporter(period_s=1.0)
     v_nan, v_old = VERDICTS['non_finite'], VERDICTS['stamp_backwards']
     assert 'non_finite' in rep.line(v_nan, 'x', 0.0)
@@ -247,7 +247,7 @@ def messages(draw, near_home: bool = False):
 
 @SETTINGS
 @given(batch=st.lists(messages(), min_size=1, max_size=8), as_array=st.booleans())
-def test_judgement_never_raises_and_accepts_only_finite_ordered_states(batch, as_array):
+def test_judgement_of_any_message_uses_only_finite_ordered_states(batch, as_array):
     r = make_input()
     with warnings.catch_warnings():
         warnings.simplefilter('error')                  # no numpy overflow / invalid-value warnings either

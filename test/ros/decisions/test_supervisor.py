@@ -202,49 +202,69 @@ def test_a_persistent_breach_latches_arm_not_following_reported_at_once():
     assert s.breach_since_s is None and s.stepped(True, 1.043, 'x') == ()   # a new arming, a new run
 
 
-def test_another_commander_disarms_blocks_arming_and_rearm_while_it_lasts():
-    s, log = armed()
+def test_another_commander_disarms_the_law_reporting_an_error():
+    s, _ = armed()
     assert s.commanders_seen('/other_controller') == (Operation.DISARM, Operation.REPORT)
     assert s.mode == Mode.WAITING and s.counts['foreign_commander_events'] == 1
     level, message = s.status()
     assert level == 'ERROR' and '/other_controller' in message
     assert s.commanders_seen('/other_controller') == ()          # once per appearance
-    assert s.state(Action.STEP, None, '', 1001 * MS) == (Operation.ZERO,)      # no arming while it lasts
-    operations, why = s.rearm(1001 * MS, lambda: None)
-    assert operations == () and 'another publisher' in why
+
+
+def test_another_commander_blocks_arming_while_it_lasts():
+    s, log = armed()
+    s.commanders_seen('/other_controller')
+    assert s.state(Action.STEP, None, '', 1001 * MS) == (Operation.ZERO,)
     assert s.commanders_seen('') == () and 'no other publisher' in log[-1][1]
     assert s.state(Action.STEP, None, '', 1002 * MS) == (Operation.ARM, Operation.STEP)
+
+
+def test_another_commander_blocks_rearm_while_it_lasts():
+    s, _ = armed()
+    s.commanders_seen('/other_controller')
+    operations, why = s.rearm(1001 * MS, lambda: None)
+    assert operations == () and 'another publisher' in why
+
+
+def test_a_commander_seen_while_not_armed_is_only_reported():
     s, _ = make()
     assert s.commanders_seen('/x') == (Operation.REPORT,)               # not armed: nothing to disarm
     assert s.state(Action.STEP, None, '', MS) == (Operation.ZERO,)
 
 
-def test_other_commanders_skip_this_node_the_guard_and_a_writer_not_yet_named_for_its_grace():
-    """What the node's graph check feeds commanders_seen (ros.decisions.commanders): its own writer (once) and the
-    guard's are not others; an unnamed writer (the graph has not yet received its node's name) counts only
-    once it has stayed unnamed for UNNAMED_GRACE_S over successive checks."""
+def _endpoint(namespace: str, name: str):
+    """A publisher's graph entry as rclpy's get_publishers_info_by_topic gives it (namespace and name)."""
     from types import SimpleNamespace
+    return SimpleNamespace(node_namespace=namespace, node_name=name)
 
-    from sit_controller.ros.decisions.commanders import UNNAMED, UNNAMED_GRACE_S, CommanderWatch, other_commanders
-    endpoint = lambda ns, name: SimpleNamespace(node_namespace=ns, node_name=name)
-    publishers = [endpoint('/', 'sit_controller'), endpoint('/', 'command_guard'), endpoint('/', UNNAMED),
-                  endpoint('/left', 'sit_controller'), endpoint('/', 'sit_controller')]
+
+def test_other_commanders_are_neither_this_node_nor_the_guard():
+    """What the node's graph check feeds commanders_seen (ros.decisions.commanders): its own writer (once) and
+    the guard's are not others; a namesake elsewhere, a second writer of its own name and, once counted, an
+    unnamed writer are."""
+    from sit_controller.ros.decisions.commanders import UNNAMED, other_commanders
+    publishers = [_endpoint('/', 'sit_controller'), _endpoint('/', 'command_guard'), _endpoint('/', UNNAMED),
+                  _endpoint('/left', 'sit_controller'), _endpoint('/', 'sit_controller')]
     assert other_commanders(publishers, '/sit_controller', 'command_guard', unnamed_counts=False) == \
         ['/left/sit_controller', '/sit_controller']                      # a namesake elsewhere still counts
     assert other_commanders(publishers, '/sit_controller', 'command_guard', unnamed_counts=True) == \
         ['/_NODE_NAME_UNKNOWN_', '/left/sit_controller', '/sit_controller']
+
+
+def test_a_writer_not_yet_named_counts_only_after_its_grace():
+    """An unnamed writer (the graph has not yet received its node's name) counts only once it has stayed
+    unnamed for UNNAMED_GRACE_S over successive checks."""
+    from sit_controller.ros.decisions.commanders import UNNAMED, UNNAMED_GRACE_S, CommanderWatch
     watch = CommanderWatch('/sit_controller', 'command_guard')
-    mine = publishers[:3]
+    mine = [_endpoint('/', 'sit_controller'), _endpoint('/', 'command_guard'), _endpoint('/', UNNAMED)]
     assert watch.others(mine, 10.0) == '' and watch.others(mine, 10.0 + UNNAMED_GRACE_S / 2) == ''
     assert watch.others(mine[:2], 11.0 + UNNAMED_GRACE_S / 2) == ''      # named now: the grace starts again
     assert watch.others(mine, 12.0) == '' and watch.others(mine, 12.0 + UNNAMED_GRACE_S) == '/_NODE_NAME_UNKNOWN_'
 
 
-def test_rearm_while_not_armed_starts_the_robot_and_arms_only_on_its_answer():
-    """~/rearm on a held state while waiting (a robot started held) or faulted: START, zero on every tick
-    and state until started() (the controller manager's answer), which arms on the held state; a fault
-    latched meanwhile, or another commander, leaves started() nothing to arm. Armed, ~/rearm arms at once
-(and starts a robot that may be held, without waiting)."""
+def test_rearm_while_not_armed_arms_only_on_the_robots_start_answer():
+    """~/rearm on a held state while waiting (a robot started held): START, zero on every tick and state
+    until started() (the controller manager's answer), which arms on the held state, once."""
     s, _ = make()
     assert s.state(Action.STEP, None, '', MS) == (Operation.ARM, Operation.STEP)
     s.arm_failed()
@@ -257,8 +277,17 @@ def test_rearm_while_not_armed_starts_the_robot_and_arms_only_on_its_answer():
     assert s.started() == (Operation.ARM,) and not s.starting and s.started() == ()   # answered once
     s.arm_done(0.004)
     assert s.armed and s.counts['rearms_service'] == 1
-    assert s.rearm(5 * MS, lambda: None) == ((Operation.ARM, Operation.START), '')   # armed: u continuous
-    assert not s.starting and s.started() == ()                      # the law does not wait for the answer
+
+
+def test_rearm_while_armed_arms_at_once_starting_the_robot_without_waiting():
+    """Armed, ~/rearm arms at once (u continuous) and starts a robot that may be held; the law does not wait
+    for the answer."""
+    s, _ = armed()
+    assert s.rearm(1001 * MS, lambda: None) == ((Operation.ARM, Operation.START), '')
+    assert not s.starting and s.started() == ()
+
+
+def test_a_fault_before_the_start_answer_leaves_it_nothing_to_arm():
     s, _ = armed()
     s.state(Action.FAULT, 'position_outside_limits', 'a', 1001 * MS)
     s.state(Action.ZERO, 'fault_latched', '', 1002 * MS)

@@ -6,9 +6,10 @@ from rosgraph_msgs.msg import Clock
 from sensor_msgs.msg import JointState
 from std_msgs.msg import Float64MultiArray
 
+from sit_controller.models import JOINT_NAMES
 from sit_controller.ros.loop import cdr, telemetry
 
-NAMES = [f'fr3_joint{i}' for i in range(1, 8)]
+NAMES = list(JOINT_NAMES)
 
 
 @pytest.mark.parametrize('frame_id,names,n_effort', [('', NAMES, 7), ('base', ['a', 'bc', 'def'], 0),
@@ -53,7 +54,7 @@ def test_same_length_with_other_counts_is_decoded_by_its_own_layout():
 
 
 def test_truncated_joint_state_is_an_error():
-    raw = bytes(serialize_message(JointState(name=NAMES, position=[0.0] * 7, velocity=[0.0] * 7)))
+    raw = bytes(serialize_message(JointState(name=NAMES, position=[0.0] * len(NAMES), velocity=[0.0] * len(NAMES))))
     with pytest.raises(cdr.CdrError):
         cdr.JointStateDecoder().decode(raw[:-9])
 

@@ -12,13 +12,15 @@ from rclpy.serialization import deserialize_message, serialize_message
 from sensor_msgs.msg import JointState
 from std_msgs.msg import Float64MultiArray, MultiArrayDimension
 
+from sit_controller.models import JOINT_NAMES
 from sit_controller.ros.loop import cdr
 
-NAMES = [f'fr3_joint{i}' for i in range(1, 8)]
+NAMES = list(JOINT_NAMES)
 
 
 def _joint_state_bytes() -> bytes:
-    msg = JointState(name=NAMES, position=[0.1 * i for i in range(7)], velocity=[0.0] * 7, effort=[1.0] * 7)
+    msg = JointState(name=NAMES, position=[0.1 * i for i in range(len(NAMES))], velocity=[0.0] * len(NAMES),
+                     effort=[1.0] * len(NAMES))
     msg.header.stamp.sec, msg.header.stamp.nanosec = 12, 345
     msg.header.frame_id = 'base'
     return bytes(serialize_message(msg))
@@ -101,7 +103,7 @@ def test_mutated_joint_states_decode_or_raise_cdr_error(changes, cut):
     _check_state(raw)
     _check_state(raw[:len(raw) - cut % len(raw)])
     LIVE.decode(VALID_STATE)             # and a valid message after any of them decodes right
-    assert LIVE.names == NAMES and LIVE.position.tolist() == [0.1 * i for i in range(7)]
+    assert LIVE.names == NAMES and LIVE.position.tolist() == [0.1 * i for i in range(len(NAMES))]
 
 
 @settings(max_examples=400, deadline=None)

@@ -95,9 +95,16 @@ def test_a_live_change_of_a_name_outside_the_table_is_refused_naming_it(name, re
     assert refusal is not None and refusal.field == name and reason in str(refusal)
 
 
-def test_a_node_with_no_live_parameters_refuses_the_first_and_accepts_an_empty_set():
-    class Set:
-        name, value = 'diagnostics_period_s', 1.0
-    result = live.refuse_live_changes(SPECS, [Set()])
+class _Set:
+    """One rcl_interfaces Parameter as set_parameters hands it to the callback."""
+
+    name, value = 'diagnostics_period_s', 1.0
+
+
+def test_a_node_with_no_live_parameters_refuses_any_change():
+    result = live.refuse_live_changes(SPECS, [_Set()])
     assert not result.successful and 'diagnostics_period_s' in result.reason
+
+
+def test_a_node_with_no_live_parameters_accepts_an_empty_set():
     assert live.refuse_live_changes(SPECS, []).successful

@@ -89,13 +89,20 @@ def test_a_queued_stop_is_sent_after_a_start_that_failed_too():
     assert len(client.sent) == 2 and list(client.sent[-1][0].deactivate_controllers) == ['effort_controller']
 
 
-def test_shutdown_leaves_a_robot_the_node_stopped_and_stops_one_it_started():
-    stop, node, counts, _ = robot_stop()
+def test_shutdown_leaves_a_robot_the_node_stopped_held_without_a_second_switch():
+    stop, node, _, _ = robot_stop()
     client = node.client
     stop.stop()
     client.answer()
     stop.stop_at_shutdown(lambda timeout_s: None)
-    assert len(client.sent) == 1 and stop.held     # held already: no second switch
+    assert len(client.sent) == 1 and stop.held
+
+
+def test_shutdown_stops_a_robot_the_node_started():
+    stop, node, counts, _ = robot_stop()
+    client = node.client
+    stop.stop()
+    client.answer()
     stop.start()
     client.answer()
     assert not stop.held
