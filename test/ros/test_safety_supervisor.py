@@ -1,7 +1,7 @@
 """The supervisor's faults over ROS:
 
-- an arm that does not follow: the controller stalled 100 ms (SIGSTOP/SIGCONT) against the
-  real-time bridge in reflex_stop mode (the bare libfranka link), which latches
+- an arm that does not follow: the controller stalled (SIGSTOP, SIGCONT once the bridge reports the
+  stop) against the real-time bridge in reflex_stop mode (the bare libfranka link), which latches
   communication_constraints_violation and holds zero. The
   controller must not wind up against the stopped arm: a persistent breach latches
   `arm_not_following` (zero, ERROR, the robot stopped: the forwarder deactivated), the bridge's
@@ -12,7 +12,6 @@
 """
 import math
 import signal
-import time
 from types import SimpleNamespace
 
 import numpy as np
@@ -40,8 +39,9 @@ def status(diagnostics, name):
 
 def _stalled_until_faulted(ros_domain) -> SimpleNamespace:
     """The realtime bridge (reflex_stop) and the controller in closed loop on the shipped quintic (5 s to
-    the goal: stalled while the reference moves); the controller stopped 100 ms (SIGSTOP / SIGCONT)
-    until it latches arm_not_following. Returns the nodes, the probe and the collected topics."""
+    the goal: stalled while the reference moves); the controller stopped (SIGSTOP) until the bridge reports
+    communication_constraints_violation, then resumed (SIGCONT) until it latches arm_not_following. Returns
+    the nodes, the probe and the collected topics."""
     _, start, probe = ros_domain
     run = SimpleNamespace(probe=probe, rows=probe.collect(Float64MultiArray, TELEMETRY),
                           commands=probe.collect(Float64MultiArray, COMMAND_TOPIC),
@@ -71,10 +71,10 @@ def _stalled_until_faulted(ros_domain) -> SimpleNamespace:
             break
     assert running(), run.controller.log()
     run.stops_before = int(run.controller_status().get('robot_stops', 0))    # a start-up fault stops it too
-    run.controller.signal(signal.SIGSTOP)
-    time.sleep(0.1)
+    run.controller.signal(signal.SIGSTOP)             # stalled until the bridge has stopped the robot for it
+    stopped = wait_for(lambda: bridge_status().get('comms_violation') == 'True')
     run.controller.signal(signal.SIGCONT)
-    assert wait_for(lambda: bridge_status().get('comms_violation') == 'True'), run.bridge.log()
+    assert stopped, run.bridge.log()
     assert wait_for(lambda: run.controller_status().get('fault') == 'arm_not_following', 30.0), run.controller.log()
     run.bridge_status = bridge_status
     return run
