@@ -152,12 +152,24 @@ def _wiring(namespace: str) -> dict[str, Value]:
             'controller_manager': namespaced(namespace, CONTROLLER_MANAGER)}
 
 
+def controller_node(params_files: tuple[Path, ...] = (), parameters: Mapping[str, Value] | None = None,
+                    namespace: str = '') -> CellNode:
+    """The controller node (sit_controller.ros.controller_node) with these parameter files and parameters."""
+    return CellNode(CONTROLLER, 'controller_node', 'sit_controller.ros.controller_node', params_files,
+                    dict(parameters or {}), namespace)
+
+
+def bridge_node(params_files: tuple[Path, ...] = (), parameters: Mapping[str, Value] | None = None,
+                namespace: str = '') -> CellNode:
+    """The simulated robot (sim_bridge.bridge_node) with these parameter files and parameters."""
+    return CellNode(BRIDGE, 'sim_bridge', 'sim_bridge.bridge_node', params_files, dict(parameters or {}), namespace)
+
+
 def _controller(args: Mapping[str, str], wiring: Mapping[str, Value], extra: Mapping[str, Value]) -> CellNode:
     parameters: dict[str, Value] = {**extra, **wiring, 'log.enabled': parse_bool('log', args['log'])}
     if args['log_path']:
         parameters['log.path'] = args['log_path']
-    return CellNode(CONTROLLER, 'controller_node', 'sit_controller.ros.controller_node', (Path(args['params_file']),),
-                    parameters, _namespace(args['namespace']))
+    return controller_node((Path(args['params_file']),), parameters, _namespace(args['namespace']))
 
 
 def _guard(args: Mapping[str, str], wiring: Mapping[str, Value]) -> CellNode:
@@ -184,8 +196,7 @@ def sim_cell(arguments: Mapping[str, str] | None = None) -> list[CellNode]:
         **{key: value for key, value in wiring.items() if key != 'controller_manager'}}
     if namespace:
         bridge_parameters['robot_state_topic'] = namespaced(namespace, ROBOT_STATE_TOPIC)
-    nodes = [CellNode(BRIDGE, 'sim_bridge', 'sim_bridge.bridge_node', (Path(args['bridge_params_file']),),
-                      bridge_parameters, namespace),
+    nodes = [bridge_node((Path(args['bridge_params_file']),), bridge_parameters, namespace),
              _guard(args, wiring),
              _controller(args, wiring, {'use_sim_time': parse_bool('use_sim_time', args['use_sim_time'])})]
     if parse_bool('foxglove', args['foxglove']):

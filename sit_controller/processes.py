@@ -1,6 +1,10 @@
 """Node processes and their ROS domain: the one launcher and the one domain-id policy of
 `sit-experiment --transport ros`, sit-bench, the soak and the tests (no rclpy import).
 
+`NodeGroup` starts the nodes of one run (the controller and the bridge: sit_controller.cell describes
+them; the bench's probes, a relay) in order, each a NodeProcess with its log `<log_dir>/<stem><name>.log`,
+says which one has exited while the run waits (`exited`), and stops or kills them all.
+
 Domain ids (ROS_DOMAIN_ID) by purpose, so that runs side by side on one machine never share a domain:
 
     purpose      ids      override
@@ -25,6 +29,7 @@ import subprocess
 import sys
 from collections.abc import Mapping, Sequence
 from pathlib import Path
+from typing import Protocol
 
 DOMAIN_ENV = 'SIT_ROS_DOMAIN_ID'
 DISCOVERY_ENV = 'SIT_ROS_DISCOVERY_RANGE'
@@ -182,3 +187,62 @@ class NodeProcess:
             except subprocess.TimeoutExpired:
                 pass
         return self.kill()
+
+
+class DescribedNode(Protocol):
+    """What NodeGroup.start needs of a node's description (sit_controller.cell.CellNode)."""
+
+    module: str
+
+    def ros_args(self) -> list[str]:
+        """The command line after --ros-args."""
+
+    def prefix(self) -> list[str]:
+        """The command prefix (chrt) of its priority."""
+
+
+def described_node_argv(node: DescribedNode, prefix: Sequence[str] | None = None) -> list[str]:
+    """node_argv of a described node, under `prefix` (default the node's own: its fifo_priority's chrt)."""
+    return node_argv(node.module, node.ros_args(), node.prefix() if prefix is None else prefix)
+
+
+class NodeGroup:
+    """The node processes of one run, by name in start order; the caller owns the clean-up (stop() or
+    kill(), both idempotent)."""
+
+    def __init__(self, env: Mapping[str, str], log_dir: Path, log_stem: str = ''):
+        """env: every node's environment (ros_environment); their logs log_dir/<log_stem><name>.log."""
+        self.env, self.log_dir, self.log_stem = dict(env), Path(log_dir), log_stem
+        self.nodes: dict[str, NodeProcess] = {}
+
+    def launch(self, name: str, argv: Sequence[str]) -> NodeProcess:
+        """Start argv as the group's node `name` (ValueError if the group has one of that name: its log)."""
+        if name in self.nodes:
+            raise ValueError(f'node {name!r} started twice in one group (its log {self.log_stem}{name}.log)')
+        process = NodeProcess(name, argv, self.env, self.log_dir / f'{self.log_stem}{name}.log')
+        self.nodes[name] = process
+        return process
+
+    def start(self, name: str, node: DescribedNode, prefix: Sequence[str] | None = None) -> NodeProcess:
+        """Start a described node (`python -m module --ros-args ...`) as `name`, under `prefix` (default the
+        node's own, its fifo_priority's chrt)."""
+        return self.launch(name, described_node_argv(node, prefix))
+
+    def exited(self, what: str) -> str | None:
+        """'<name> exited with <code> while <what>:' and its log's tail for the first node no longer running,
+        None while all run."""
+        for process in self.nodes.values():
+            if not process.alive():
+                return f'{process.name} exited with {process.returncode} while {what}:\n{process.tail()}'
+        return None
+
+    def stop(self, timeout_s: float = 10.0, reverse: bool = False) -> dict[str, int]:
+        """stop() each node (SIGINT, then SIGKILL after timeout_s) in start order (reverse: the last first);
+        {name: exit code}."""
+        order = reversed(self.nodes.values()) if reverse else self.nodes.values()
+        return {process.name: process.stop(timeout_s) for process in order}
+
+    def kill(self) -> None:
+        """SIGKILL every node's process group (those still running)."""
+        for process in self.nodes.values():
+            process.kill()

@@ -24,6 +24,7 @@ from sit_controller import models, processes
 from sit_controller.contract.topics import PARAMETERS_TOPIC, STATE_TOPIC, TELEMETRY_TOPIC, own_topic
 from sit_controller.core.params_file import CONTROLLER_NODE_NAME
 from sit_controller.processes import NodeProcess
+from sit_controller.ros.diagnostics import status_values
 from sit_controller.ros.loop.rt import ExecutorThread
 
 ROOT = Path(__file__).resolve().parents[1]
@@ -191,15 +192,11 @@ class StateFeeder:
 
 
 def diagnostics_values(messages: list, prefix: str) -> dict:
-    """key -> value of the latest DiagnosticStatus whose name starts with prefix ({} if none)."""
+    """ros.diagnostics.status_values of the latest DiagnosticStatus whose name starts with prefix ({} if none)."""
     for array in reversed(messages):
         for status in array.status:
             if status.name.startswith(prefix):
-                values = {kv.key: kv.value for kv in status.values}
-                values['_level'] = int.from_bytes(status.level, 'little') if isinstance(status.level, bytes) \
-                    else int(status.level)
-                values['_message'] = status.message
-                return values
+                return status_values(status)
     return {}
 
 
@@ -210,19 +207,17 @@ def diagnostics_array(values: dict, key: str) -> np.ndarray:
 
 @pytest.fixture
 def ros_domain(tmp_path):
-    """(domain_id, start(module, ros_args, name) -> NodeProcess, probe); everything cleaned up."""
+    """(domain_id, start(module, ros_args, name) -> NodeProcess, probe); everything cleaned up. The nodes are
+    one processes.NodeGroup, their logs tmp_path/<name>.log."""
     domain_id = next_domain_id()
-    processes: list[NodeProcess] = []
+    nodes = processes.NodeGroup(processes.ros_environment(domain_id), tmp_path)
     probe = Probe(domain_id)
 
     def start(module: str, ros_args: list[str], name: str, prefix=()) -> NodeProcess:
-        process = start_node(module, ros_args, domain_id, tmp_path / f'{name}.log', prefix)
-        processes.append(process)
-        return process
+        return nodes.launch(name, processes.node_argv(module, ros_args, prefix))
 
     try:
         yield domain_id, start, probe
     finally:
-        for process in processes:
-            process.kill()
+        nodes.kill()
         probe.close()

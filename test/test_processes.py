@@ -129,3 +129,48 @@ def test_stop_kills_the_whole_group_of_a_node_that_ignores_sigint(tmp_path):
         assert node.stop() == -signal.SIGKILL and node.kill() == -signal.SIGKILL    # again: no error
     finally:
         node.kill()
+
+
+class Described:
+    """A node's description as sit_controller.cell.CellNode gives it to NodeGroup.start."""
+
+    module, ros_args, prefix = 'sit_controller.ros.controller_node', lambda self: ['-p', 'a:=1'], lambda self: []
+
+
+def test_a_group_names_the_node_that_exited_with_its_log(tmp_path):
+    group = processes.NodeGroup(processes.ros_environment(1), tmp_path, 'run_')
+    try:
+        group.launch('quiet', [sys.executable, '-c', 'import time; time.sleep(600)'])
+        assert group.exited('warming up') is None
+        failed = group.launch('failing', [sys.executable, '-c', 'print("no robot"); raise SystemExit(3)'])
+        assert poll(lambda: not failed.alive())
+        assert group.exited('warming up') == 'failing exited with 3 while warming up:\nno robot'
+        assert (tmp_path / 'run_failing.log').read_text() == 'no robot\n'
+    finally:
+        group.kill()
+
+
+def test_a_group_stops_its_nodes_in_start_order_or_reversed(tmp_path):
+    group = processes.NodeGroup(processes.ros_environment(1), tmp_path)
+    for name in ('controller', 'bridge'):
+        group.launch(name, [sys.executable, '-c', 'import time; time.sleep(600)'])
+    assert list(group.stop(reverse=True)) == ['bridge', 'controller']
+    assert not any(node.alive() for node in group.nodes.values())
+
+
+def test_a_group_refuses_a_second_node_of_one_name(tmp_path):
+    group = processes.NodeGroup(processes.ros_environment(1), tmp_path)
+    try:
+        group.launch('bridge', [sys.executable, '-c', 'pass'])
+        with pytest.raises(ValueError, match="'bridge' started twice"):
+            group.launch('bridge', [sys.executable, '-c', 'pass'])
+    finally:
+        group.kill()
+
+
+def test_a_described_node_runs_as_python_dash_m_its_module(monkeypatch):
+    monkeypatch.setattr(processes, 'node_argv', lambda module, ros_args, prefix: [*prefix, 'python', '-m', module,
+                                                                                   '--ros-args', *ros_args])
+    assert processes.described_node_argv(Described()) == ['python', '-m', 'sit_controller.ros.controller_node',
+                                                          '--ros-args', '-p', 'a:=1']
+    assert processes.described_node_argv(Described(), ['chrt', '-f', '10'])[:3] == ['chrt', '-f', '10']

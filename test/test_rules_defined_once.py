@@ -14,9 +14,6 @@ from sit_controller.contract import topics
 ROOT = Path(__file__).resolve().parents[1]
 MODULES = sorted(p for package in ('sit_controller', 'sim_bridge') for p in (ROOT / package).rglob('*.py'))
 TOPIC_NAMES = {value for name, value in vars(topics).items() if name.endswith('_TOPIC')}
-# not yet moved to the shared definitions: the ROS runner's own recording profile and /diagnostics
-# watcher, the soak's /diagnostics watcher and topic counts (the node pair's one launcher is to come)
-NOT_YET = {'sit_controller/experiment/ros_runner.py', 'sit_controller/bench/soak.py'}
 
 
 def where(path: Path) -> str:
@@ -30,7 +27,7 @@ def calls_of(tree: ast.AST, name: str) -> list[int]:
 
 
 def found(builder: str) -> set[str]:
-    return {where(p) for p in MODULES if calls_of(ast.parse(p.read_text()), builder)} - NOT_YET
+    return {where(p) for p in MODULES if calls_of(ast.parse(p.read_text()), builder)}
 
 
 def test_qos_profiles_are_built_only_in_ros_qos_or_bag_qos():
@@ -45,7 +42,7 @@ def test_diagnostics_are_built_in_one_module(builder):
 def test_topic_names_are_written_out_in_the_contract_only():
     literal = {where(p) for p in MODULES for node in ast.walk(ast.parse(p.read_text()))
                if isinstance(node, ast.Constant) and node.value in TOPIC_NAMES}
-    assert literal - NOT_YET == {'sit_controller/contract/topics.py'}
+    assert literal == {'sit_controller/contract/topics.py'}
 
 
 def test_enums_of_strings_are_str_enums():

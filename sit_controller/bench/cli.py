@@ -66,7 +66,7 @@ from pathlib import Path
 
 import yaml
 
-from sit_controller import processes
+from sit_controller import cell, processes
 from sit_controller.bench import paired
 from sit_controller.bench.paired import paired_runs
 from sit_controller.paths import config_dir
@@ -118,12 +118,11 @@ def realtime_loop(executor: str, duration_s: float, work_dir: Path, domain_id: i
     bridge_params.write_text(yaml.safe_dump({'sim_bridge': {'ros__parameters': {
         'mode': 'realtime', 'duration_s': float(duration_s), 'results_path': str(bridge_results),
         'comms_loss_ticks': 100000}}}))
-    controller_argv = processes.node_argv(
-        'sit_controller.ros.controller_node',
-        ['--params-file', str(CONFIG / 'controller_joint_space.yaml'), '-p', f'executor:={executor}',
-         '-p', f'results_path:={node_results}', '-p', 'state_timeout_s:=1.0',
-         '-p', f'spin_before_state_us:={float(spin_before_state_us)}'], launch_prefix)
-    bridge_argv = processes.node_argv('sim_bridge.bridge_node', ['--params-file', str(bridge_params)], launch_prefix)
+    controller = cell.controller_node((CONFIG / 'controller_joint_space.yaml',), {
+        'executor': executor, 'results_path': str(node_results), 'state_timeout_s': 1.0,
+        'spin_before_state_us': float(spin_before_state_us)})
+    controller_argv = processes.described_node_argv(controller, launch_prefix)
+    bridge_argv = processes.described_node_argv(cell.bridge_node((bridge_params,)), launch_prefix)
     return run_pair(label or executor, ('controller', controller_argv), ('bridge', bridge_argv), bridge_results,
                     duration_s, work_dir, processes.ros_environment(domain_id), Condition(condition),
                     answering_results=node_results, beside=beside)

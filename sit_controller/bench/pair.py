@@ -128,26 +128,25 @@ def run_pair(label: str, answering: tuple[str, list[str]], measuring: tuple[str,
     work_dir.mkdir(parents=True, exist_ok=True)
     (answer_name, answer_argv), (measure_name, measure_argv) = answering, measuring
     load: list[subprocess.Popen] = []
-    nodes: list[processes.NodeProcess] = []
+    nodes = processes.NodeGroup(env, work_dir)
     sampler = None
     try:
-        nodes.append(processes.NodeProcess(answer_name, answer_argv, env, work_dir / f'{answer_name}.log'))
+        nodes.launch(answer_name, answer_argv)
         if beside is not None:
-            nodes.append(processes.NodeProcess(beside[0], beside[1], env, work_dir / f'{beside[0]}.log'))
+            nodes.launch(*beside)
         time.sleep(START_ANSWERING_S)
         load = start_load(condition)
-        nodes.append(processes.NodeProcess(measure_name, measure_argv, env, work_dir / f'{measure_name}.log'))
-        sampler = CpuSampler({p.name: p.pid for p in nodes}).start()
+        measuring_node = nodes.launch(measure_name, measure_argv)
+        sampler = CpuSampler({p.name: p.pid for p in nodes.nodes.values()}).start()
         started = time.monotonic()
         limit_s = expected_s + 60.0
         with tqdm(total=round(expected_s), desc=label, unit='s', disable=None, leave=False) as progress:
             while not results.exists():
-                for p in nodes:
-                    if not p.alive():
-                        raise RuntimeError(f'{p.name} exited with {p.returncode}:\n{p.tail()}')
+                if exited := nodes.exited(f'{measure_name} ran its ticks'):
+                    raise RuntimeError(exited)
                 elapsed = time.monotonic() - started
                 if elapsed > limit_s:
-                    raise RuntimeError(f'{measure_name} wrote no results in {limit_s:.0f} s:\n{nodes[-1].tail()}')
+                    raise RuntimeError(f'{measure_name} wrote no results in {limit_s:.0f} s:\n{measuring_node.tail()}')
                 progress.update(min(round(elapsed), progress.total) - progress.n)
                 time.sleep(0.1)
         sampler.stop()
@@ -155,7 +154,7 @@ def run_pair(label: str, answering: tuple[str, list[str]], measuring: tuple[str,
         if sampler is not None:
             sampler.stop()
         stop_load(load)
-        codes = {p.name: p.stop() for p in reversed(nodes)}
+        codes = nodes.stop(reverse=True)
     measured = json.loads(results.read_text())
     answered = {}
     if answering_results is not None and answering_results.exists():

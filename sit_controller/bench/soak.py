@@ -35,7 +35,9 @@ from pathlib import Path
 
 import yaml
 
-from sit_controller import processes
+from sit_controller import cell, processes
+from sit_controller.contract.topics import COMMAND_TOPIC, TELEMETRY_TOPIC, own_topic
+from sit_controller.core.params_file import CONTROLLER_NODE_NAME
 from sit_controller.paths import config_dir
 from sit_controller.progress import progress
 from sit_controller.ros.loop.threads import ROBOT_PC_FIFO_PRIORITY, realtime_launch_prefix
@@ -56,34 +58,29 @@ def rss_kb(pid: int) -> int | None:
     return None
 
 
-class DiagnosticsWatcher:
-    """Latest /diagnostics values per status-name prefix, with wall times, in a background thread."""
+class SoakMonitor:
+    """This process's node on the soak's domain, spun in a background thread: the nodes' latest /diagnostics
+    (ros.diagnostics.DiagnosticsWatch: node name -> (monotonic time, values)) and the error recovery."""
 
     def __init__(self, domain_id: int):
         import rclpy
-        from diagnostic_msgs.msg import DiagnosticArray
         from rclpy.context import Context
 
+        from sit_controller.ros.diagnostics import DiagnosticsWatch
         from sit_controller.ros.loop.rt import ExecutorThread
         self._rclpy = rclpy
         self.context = Context()
         rclpy.init(context=self.context, domain_id=domain_id)
         self.node = rclpy.create_node('sit_soak', context=self.context)
-        self.latest: dict[str, tuple[float, dict]] = {}
+        self.diagnostics = DiagnosticsWatch(self.node)
         self.first: dict[str, tuple[float, dict]] = {}
-        self.node.create_subscription(DiagnosticArray, '/diagnostics', self._on_diagnostics, 10)
         self._spinner = ExecutorThread(self.node, period_s=0.1).start()
         self._recovery_client = None          # the ErrorRecovery ActionClient, made on first use
 
-    def _on_diagnostics(self, array) -> None:
-        now = time.monotonic()
-        for status in array.status:
-            key = status.name.split(':')[0]
-            values = {kv.key: kv.value for kv in status.values}
-            values['_message'] = status.message
-            values['_level'] = int.from_bytes(status.level, 'little') if isinstance(status.level, bytes) \
-                else int(status.level)
-            self.latest[key] = (now, values)
+    @property
+    def latest(self) -> dict[str, tuple[float, dict]]:
+        """The latest diagnostics of each node: name -> (monotonic time it arrived, its values)."""
+        return self.diagnostics.latest
 
     def error_recovery(self, timeout_s: float = 10.0) -> bool:
         """Send the bridge's /action_server/error_recovery goal (franka_msgs/action/ErrorRecovery, what an
@@ -116,11 +113,11 @@ def _num(values: dict, key: str, default=0.0) -> float:
 
 
 def _values(snapshot: dict[str, tuple[float, dict]], key: str) -> dict:
-    """The diagnostics values of status `key` in a DiagnosticsWatcher snapshot ({} if none arrived)."""
+    """The diagnostics values of node `key` in a SoakMonitor snapshot ({} if none arrived)."""
     return snapshot.get(key, (0, {}))[1]
 
 
-def wait_for_commands(watcher: DiagnosticsWatcher, commands: int, nodes, timeout_s: float) -> int:
+def wait_for_commands(watcher: SoakMonitor, commands: int, nodes: processes.NodeGroup, timeout_s: float) -> int:
     """Until the bridge's diagnostics report `commands` accepted commands (or timeout_s; a node that
     exits: RuntimeError); returns the count reached."""
     deadline = time.monotonic() + timeout_s
@@ -128,9 +125,8 @@ def wait_for_commands(watcher: DiagnosticsWatcher, commands: int, nodes, timeout
         accepted = int(_num(_values(watcher.latest, 'sim_bridge'), 'commands_accepted'))
         if accepted >= commands or time.monotonic() > deadline:
             return accepted
-        for node in nodes:
-            if not node.alive():
-                raise RuntimeError(f'{node.name} exited during the warm-up (code {node.returncode}):\n{node.tail()}')
+        if exited := nodes.exited('warming up'):
+            raise RuntimeError(exited)
         time.sleep(0.1)
 
 
@@ -145,17 +141,17 @@ def run(minutes: float, out: Path, *, warmup_commands: int = 10_000, sample_s: f
     work = Path(tempfile.mkdtemp(prefix='sit_soak_'))
     bag = work / 'soak_bag'
     prefix, scheduler = realtime_launch_prefix(fifo_priority)
-    watcher = DiagnosticsWatcher(domain_id)
-    controller, bridge = start_nodes(env, bag, prefix, out.parent / out.stem)
+    watcher = SoakMonitor(domain_id)
+    nodes = start_nodes(env, bag, prefix, out.parent / out.stem)
+    bridge, controller = nodes.nodes['bridge'], nodes.nodes['controller']
     report = report_header(minutes, domain_id, scheduler)
     try:
-        report.update(warm_up(watcher, warmup_commands, (bridge, controller)))
+        report.update(warm_up(watcher, warmup_commands, nodes))
         watcher.mark_start()
         report.update(measure_window(watcher, {'bridge': bridge, 'controller': controller}, minutes, sample_s))
         report.update(stop_cleanly(watcher, bridge, controller, bag))
     finally:
-        bridge.kill()
-        controller.kill()
+        nodes.kill()
         watcher.close()
         if not keep_bag:
             shutil.rmtree(work, ignore_errors=True)
@@ -166,21 +162,18 @@ def run(minutes: float, out: Path, *, warmup_commands: int = 10_000, sample_s: f
     return report
 
 
-def start_nodes(env: dict, bag: Path, prefix, log_stem: Path) -> tuple[processes.NodeProcess, processes.NodeProcess]:
-    """(controller, bridge): the controller first (it waits for states, logging into `bag`), then the
-    bridge in realtime mode (its loop starts with commands coming); their logs LOG_STEM_<name>.log."""
-    controller = processes.NodeProcess('controller', processes.node_argv(
-        'sit_controller.ros.controller_node',
-        ['--params-file', str(CONTROLLER_PARAMS), '-p', 'log.enabled:=true', '-p', f'log.path:={bag}',
-         '-p', 'diagnostics_period_s:=1.0'], prefix), env, Path(f'{log_stem}_controller.log'))
+def start_nodes(env: dict, bag: Path, prefix, log_stem: Path) -> processes.NodeGroup:
+    """The controller first (it waits for states, logging into `bag`), then the bridge in realtime mode
+    (its loop starts with commands coming); their logs LOG_STEM_<name>.log."""
+    nodes = processes.NodeGroup(env, log_stem.parent, f'{log_stem.name}_')
+    nodes.start('controller', cell.controller_node((CONTROLLER_PARAMS,), {
+        'log.enabled': True, 'log.path': str(bag), 'diagnostics_period_s': 1.0}), prefix)
     time.sleep(3.0)
-    bridge = processes.NodeProcess('bridge', processes.node_argv(
-        'sim_bridge.bridge_node', ['-p', 'mode:=realtime', '-p', 'diagnostics_period_s:=1.0',
-                                   # a 20-tick gap stops the robot and is counted (comms_violations): the
-                                   # default hold, like the forwarder, would never report one
-                                   '-p', 'on_command_loss:=reflex_stop'], prefix),
-        env, Path(f'{log_stem}_bridge.log'))
-    return controller, bridge
+    # a 20-tick gap stops the robot and is counted (comms_violations): the default hold, like the forwarder,
+    # would never report one
+    nodes.start('bridge', cell.bridge_node((), {
+        'mode': 'realtime', 'diagnostics_period_s': 1.0, 'on_command_loss': 'reflex_stop'}), prefix)
+    return nodes
 
 
 def report_header(minutes: float, domain_id: int, scheduler: str) -> dict:
@@ -193,7 +186,7 @@ def report_header(minutes: float, domain_id: int, scheduler: str) -> dict:
             'minutes': minutes, 'domain_id': domain_id, 'scheduler': scheduler}
 
 
-def warm_up(watcher: DiagnosticsWatcher, commands: int, nodes) -> dict:
+def warm_up(watcher: SoakMonitor, commands: int, nodes) -> dict:
     """Until the bridge has accepted `commands` commands. A communication_constraints_violation during
     start-up (first ticks slow) is recovered once, as an operator would, and reported; violations
     during the measured window are counted by window_figures."""
@@ -205,7 +198,7 @@ def warm_up(watcher: DiagnosticsWatcher, commands: int, nodes) -> dict:
     return report
 
 
-def measure_window(watcher: DiagnosticsWatcher, nodes: dict[str, processes.NodeProcess], minutes: float,
+def measure_window(watcher: SoakMonitor, nodes: dict[str, processes.NodeProcess], minutes: float,
                    sample_s: float) -> dict:
     """The measured window (from watcher.mark_start): memory sampled for `minutes`, then one more
     diagnostics round; memory, rates and deadline figures ('aborted' if a node exited)."""
@@ -276,7 +269,7 @@ def window_figures(first: dict[str, tuple[float, dict]], last: dict[str, tuple[f
     }
 
 
-def stop_cleanly(watcher: DiagnosticsWatcher, bridge: processes.NodeProcess, controller: processes.NodeProcess,
+def stop_cleanly(watcher: SoakMonitor, bridge: processes.NodeProcess, controller: processes.NodeProcess,
                  bag: Path) -> dict:
     """The bridge first (no more states), one diagnostics round, then the controller (its bag
     finalized); both exit codes and the log's completeness against the last ticks count."""
@@ -313,8 +306,8 @@ def log_completeness(bag: Path, ticks: int, final_diagnostics: dict) -> dict:
     counts = {t['topic_metadata']['name']: t['message_count'] for t in info['topics_with_message_count']}
     custom = info.get('custom_data') or {}
     dropped = int(custom.get('sit_controller.dropped_messages', 0))
-    telemetry = counts.get('/sit_controller/telemetry', 0)
-    commands = counts.get('/effort_controller/commands', 0)
+    telemetry = counts.get(own_topic(CONTROLLER_NODE_NAME, TELEMETRY_TOPIC), 0)
+    commands = counts.get(COMMAND_TOPIC, 0)
     zeros = int(final_diagnostics.get('zero_commands', 0))
     result.update(counts=counts, dropped_in_bag=dropped, size_mb=sum(
         f.stat().st_size for f in bag.iterdir()) / 2**20,

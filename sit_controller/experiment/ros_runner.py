@@ -18,7 +18,9 @@ import yaml
 
 from sim_bridge.params import BRIDGE_PARAMETERS
 from sim_bridge.plant import MODEL_FRICTION_RESIDUAL_FRACTION
-from sit_controller import processes
+from sit_controller import cell, processes
+from sit_controller.contract.topics import TELEMETRY_TOPIC as OWN_TELEMETRY_TOPIC
+from sit_controller.contract.topics import own_topic
 from sit_controller.core.params_file import CONTROLLER_NODE_NAME
 from sit_controller.experiment.metrics import disturbance_end_s
 from sit_controller.experiment.recording import Recording, recording_for
@@ -26,9 +28,9 @@ from sit_controller.experiment.scenario import Scenario
 from sit_controller.ros.loop import cdr, rt, telemetry
 from sit_controller.ros.parameters.declaration import ros_parameters_document
 
-BRIDGE_NODE_NAME = 'sim_bridge'
+BRIDGE_NODE_NAME = cell.BRIDGE
 BRIDGE_DEFAULTS = {spec.name: spec.default for spec in BRIDGE_PARAMETERS}
-TELEMETRY_TOPIC = f'/{CONTROLLER_NODE_NAME}/telemetry'
+TELEMETRY_TOPIC = own_topic(CONTROLLER_NODE_NAME, OWN_TELEMETRY_TOPIC)
 PLANT_DT_S = 0.001
 
 
@@ -67,11 +69,6 @@ def bridge_parameters(scenario: Scenario, results_path: Path | None = None) -> d
         else:
             flat[key] = float(value)
     return ros_parameters_document(BRIDGE_NODE_NAME, flat)
-
-
-def _start_node(name: str, module: str, params_file: Path, env: dict, work_dir: Path) -> processes.NodeProcess:
-    return processes.NodeProcess(name, processes.node_argv(module, ['--params-file', str(params_file)]), env,
-                                 work_dir / f'{name}.log')
 
 
 BUDGET_OVER_DURATION_S = 60.0     # the whole run, start-up to stopped nodes, ends within duration + this
@@ -150,27 +147,30 @@ class RosRun:
         self.domain_id = domain_id
         self.ticks = round(scenario.duration_s / PLANT_DT_S)
         self.rows: list[np.ndarray] = []               # telemetry, one row per tick
-        self.bridge_status: dict[str, str] = {}        # the bridge's latest diagnostics values
-        self.nodes: list[processes.NodeProcess] = []
+        self.nodes: processes.NodeGroup | None = None  # the controller and the bridge, once run() starts them
         self.started = self.next_executor_pass_s = 0.0
+
+    @property
+    def bridge_status(self) -> dict[str, str]:
+        """The bridge's latest diagnostics values ({} before the first)."""
+        return self.diagnostics.values(BRIDGE_NODE_NAME)
 
     def run(self, files: dict[str, Path], work_dir: Path) -> tuple[np.ndarray, float, dict[str, int | None]]:
         """Start the controller, then (its telemetry matched) the bridge; receive every tick; stop both.
         Returns (telemetry rows of the ticks, wall time from the bridge's start to the last row (s),
         the nodes' exit codes)."""
-        env = processes.ros_environment(self.domain_id)
+        self.nodes = nodes = processes.NodeGroup(processes.ros_environment(self.domain_id), work_dir)
         processes.use_discovery_range()          # this process's participant too
         self._open_graph()
         try:
-            self.nodes.append(_start_node('controller', 'sit_controller.ros.controller_node', files['controller'],
-                                          env, work_dir))
+            nodes.start('controller', cell.controller_node((files['controller'],)))
             # the telemetry must be matched before the first state exists: start the bridge after
             self.spin_until(lambda: self.subscription.get_publisher_count() >= 1, self.timeout_s,
                             lambda: 'waiting for the controller')
             settle = time.monotonic() + DISCOVERY_SETTLE_S
             self.spin_until(lambda: time.monotonic() > settle, 5.0, lambda: 'letting discovery settle')
             self.started = time.monotonic()
-            self.nodes.append(_start_node('bridge', 'sim_bridge.bridge_node', files['bridge'], env, work_dir))
+            nodes.start('bridge', cell.bridge_node((files['bridge'],)))
             self.spin_until(lambda: len(self.rows) >= self.ticks, self.timeout_s, self.receiving)
             wall_time_s = time.monotonic() - self.started
             # the bridge's diagnostics once it has stepped its last tick: the final lockstep_misses
@@ -179,7 +179,7 @@ class RosRun:
                             lambda: 'waiting for the bridge to finish')
         finally:
             # the controller first, as on the robot: its shutdown stops the robot through the bridge's manager
-            codes = {p.name: p.stop(STOP_RESERVE_S / 2 - 1.0) for p in self.nodes}
+            codes = nodes.stop(STOP_RESERVE_S / 2 - 1.0)
             self._close_graph()
         return np.vstack(self.rows[:self.ticks]), wall_time_s, codes
 
@@ -187,22 +187,22 @@ class RosRun:
         """This process's context and node: the telemetry (reliable, keep all) drained by its own wait
         set, /diagnostics through an executor."""
         import rclpy
-        from diagnostic_msgs.msg import DiagnosticArray
         from rclpy.context import Context
         from rclpy.executors import SingleThreadedExecutor
-        from rclpy.qos import HistoryPolicy, QoSProfile, ReliabilityPolicy
         from std_msgs.msg import Float64MultiArray
+
+        from sit_controller.ros.diagnostics import DiagnosticsWatch
+        from sit_controller.ros.qos import RECORDING_QOS
 
         self.context = Context()
         rclpy.init(context=self.context, domain_id=self.domain_id)
         self.node = rclpy.create_node('sit_experiment', context=self.context)
-        qos = QoSProfile(history=HistoryPolicy.KEEP_ALL, reliability=ReliabilityPolicy.RELIABLE)
         # serialized, and drained by our own wait set: decoding 1000 messages/s, or an executor pass per
         # message, costs more than a loaded core gives this process (rows then arrive slower than lockstep runs)
         self.subscription = self.node.create_subscription(Float64MultiArray, TELEMETRY_TOPIC, lambda raw: None,
-                                                          qos, raw=True, callback_group=rt.DedicatedGroup())
+                                                          RECORDING_QOS, raw=True, callback_group=rt.DedicatedGroup())
         self.telemetry_waiter = rt.RawSubscriptionWaiter(self.subscription, self.context)
-        self.node.create_subscription(DiagnosticArray, '/diagnostics', self._on_diagnostics, 10)
+        self.diagnostics = DiagnosticsWatch(self.node)
         self.executor = SingleThreadedExecutor(context=self.context)
         self.executor.add_node(self.node)
 
@@ -211,11 +211,6 @@ class RosRun:
         self.executor.shutdown()
         self.node.destroy_node()
         rclpy.shutdown(context=self.context)
-
-    def _on_diagnostics(self, msg) -> None:
-        for status in msg.status:
-            if status.name.startswith(BRIDGE_NODE_NAME):
-                self.bridge_status.update({kv.key: kv.value for kv in status.values})
 
     def spin_until(self, condition, limit_s: float, what) -> None:
         """Take telemetry and spin until condition(); RosTransportError when a node exits or at limit_s
@@ -235,9 +230,8 @@ class RosRun:
                 self.next_executor_pass_s = time.monotonic() + EXECUTOR_PERIOD_S
 
     def _check_nodes_alive(self, what) -> None:
-        for p in self.nodes:
-            if not p.alive():
-                raise RosTransportError(f'{p.name} exited with {p.returncode} while {what()}:\n{p.tail()}')
+        if self.nodes is not None and (exited := self.nodes.exited(what())):
+            raise RosTransportError(exited)
 
     def _budget_note(self, deadline: float) -> str:
         """' (the run is bounded by ...)' when the run's deadline, not the wait's own limit, ended a wait."""

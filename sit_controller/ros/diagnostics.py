@@ -1,6 +1,8 @@
 """/diagnostics of every node: `status()` builds a DiagnosticStatus from a Level (the one vocabulary,
-sit_controller.contract.health), a message and key-values, `array()` the message of one; and the controller
-node's own status, one DiagnosticStatus 'sit_controller: control loop'.
+sit_controller.contract.health), a message and key-values, `array()` the message of one; the controller
+node's own status, one DiagnosticStatus 'sit_controller: control loop'; and the one reader:
+`status_values()` of a received status, `DiagnosticsWatch` the latest values of each node (the experiment's
+ROS runner, the soak and the tests watch the nodes through it).
 
 Level and message: the supervisor's life cycle first (fault latched, stale: ERROR; not armed:
 WARN), then a barrier breach (WARN), then a logging failure (WARN), else OK 'armed'. Values: the
@@ -9,13 +11,15 @@ node's counters, the bag's state.
 """
 from __future__ import annotations
 
-from collections.abc import Mapping
+import time
+from collections.abc import Callable, Mapping
 from typing import Any
 
 import numpy as np
 from diagnostic_msgs.msg import DiagnosticArray, DiagnosticStatus, KeyValue
 
 from sit_controller.contract.health import Level
+from sit_controller.contract.topics import DIAGNOSTICS_TOPIC
 from sit_controller.ros.decisions.state_verdicts import COUNTERS as STATE_COUNTERS
 
 LEVELS = {Level.OK: DiagnosticStatus.OK, Level.WARN: DiagnosticStatus.WARN, Level.ERROR: DiagnosticStatus.ERROR}
@@ -81,3 +85,37 @@ def array(one: DiagnosticStatus, stamp) -> DiagnosticArray:
     message = DiagnosticArray(status=[one])
     message.header.stamp = stamp
     return message
+
+
+def node_of(one: DiagnosticStatus) -> str:
+    """The publishing node's name: the status name up to its ':' ('sim_bridge: simulated FR3' -> 'sim_bridge')."""
+    return one.name.split(':')[0]
+
+
+def status_values(one: DiagnosticStatus) -> dict[str, Any]:
+    """key -> value (text) of a received status, with '_level' (its level as an int) and '_message'."""
+    values: dict[str, Any] = {kv.key: kv.value for kv in one.values}
+    level = one.level
+    values['_level'] = int.from_bytes(level, 'little') if isinstance(level, bytes) else int(level)
+    values['_message'] = one.message
+    return values
+
+
+class DiagnosticsWatch:
+    """The latest /diagnostics values of each node (node_of -> (arrival time on `clock` (s), status_values)),
+    from a subscription on `node`, whose executor the caller spins."""
+
+    def __init__(self, node, topic: str = DIAGNOSTICS_TOPIC, clock: Callable[[], float] = time.monotonic):
+        self.latest: dict[str, tuple[float, dict[str, Any]]] = {}
+        self._clock = clock
+        self.subscription = node.create_subscription(DiagnosticArray, topic, self.on_array, 10)
+
+    def on_array(self, message: DiagnosticArray) -> None:
+        """Keep each status of the array as its node's latest."""
+        now_s = self._clock()
+        for one in message.status:
+            self.latest[node_of(one)] = (now_s, status_values(one))
+
+    def values(self, node_name: str) -> dict[str, Any]:
+        """The latest values of node_name's status ({} before its first)."""
+        return self.latest.get(node_name, (0.0, {}))[1]

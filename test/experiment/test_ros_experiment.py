@@ -72,15 +72,14 @@ def test_a_run_that_cannot_progress_ends_within_its_duration_plus_60_s_naming_th
     from sit_controller.experiment import ros_runner
 
     scenario = dataclasses.replace(load_scenario(SCENARIO), duration_s=1.0)
-    start_node = ros_runner._start_node
+    launch = processes.NodeGroup.launch
 
-    def stalled_bridge(name, module, params_file, env, work_dir):
-        if module == 'sim_bridge.bridge_node':
-            return processes.NodeProcess(name, [sys.executable, '-c', 'import time; time.sleep(600)'], env,
-                                         work_dir / f'{name}.log')
-        return start_node(name, module, params_file, env, work_dir)
+    def stalled_bridge(group, name, argv):
+        if name == 'bridge':
+            argv = [sys.executable, '-c', 'import time; time.sleep(600)']
+        return launch(group, name, argv)
 
-    monkeypatch.setattr(ros_runner, '_start_node', stalled_bridge)
+    monkeypatch.setattr(processes.NodeGroup, 'launch', stalled_bridge)
     burners = [subprocess.Popen([sys.executable, '-c', 'while True: pass']) for _ in range(os.cpu_count() or 1)]
     try:
         started = time.monotonic()
