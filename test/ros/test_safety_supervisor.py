@@ -1,7 +1,7 @@
 """The supervisor's faults over ROS:
 
-- an arm that does not follow: the controller stalled 100 ms (SIGSTOP/SIGCONT) against the
-  real-time bridge in reflex_stop mode (the bare libfranka link), which latches
+- an arm that does not follow: the controller stalled (SIGSTOP, SIGCONT once the bridge reports the
+  stop) against the real-time bridge in reflex_stop mode (the bare libfranka link), which latches
   communication_constraints_violation and holds zero. The
   controller must not wind up against the stopped arm: a persistent breach latches
   `arm_not_following` (zero, ERROR, the robot stopped: the forwarder deactivated), the bridge's
@@ -12,7 +12,6 @@
 """
 import math
 import signal
-import time
 from types import SimpleNamespace
 
 import numpy as np
@@ -28,7 +27,7 @@ from sit_controller.models import Q_MAX_TIGHT_RAD, Q_MIN_TIGHT_RAD
 from sit_controller.ros.decisions.state_input import stamp_s
 from sit_controller.ros.loop import telemetry
 
-from ros_helpers import CONTROLLER_PARAMS, HOME_Q, ZERO, StateFeeder, diagnostics_values, wait_for
+from ros_helpers import CONTROLLER_PARAMS, HOME_Q, TELEMETRY, ZERO, StateFeeder, diagnostics_values, wait_for
 
 pytestmark = pytest.mark.ros          # starts ROS processes / contexts (make test-fast skips)
 DU_MAX_NM = 1000.0 * 0.001          # the default torque-rate limit per tick
@@ -40,10 +39,11 @@ def status(diagnostics, name):
 
 def _stalled_until_faulted(ros_domain) -> SimpleNamespace:
     """The realtime bridge (reflex_stop) and the controller in closed loop on the shipped quintic (5 s to
-    the goal: stalled while the reference moves); the controller stopped 100 ms (SIGSTOP / SIGCONT)
-    until it latches arm_not_following. Returns the nodes, the probe and the collected topics."""
+    the goal: stalled while the reference moves); the controller stopped (SIGSTOP) until the bridge reports
+    communication_constraints_violation, then resumed (SIGCONT) until it latches arm_not_following. Returns
+    the nodes, the probe and the collected topics."""
     _, start, probe = ros_domain
-    run = SimpleNamespace(probe=probe, rows=probe.collect(Float64MultiArray, '/sit_controller/telemetry'),
+    run = SimpleNamespace(probe=probe, rows=probe.collect(Float64MultiArray, TELEMETRY),
                           commands=probe.collect(Float64MultiArray, COMMAND_TOPIC),
                           states=probe.collect(JointState, STATE_TOPIC))
     diagnostics = probe.collect(DiagnosticArray, DIAGNOSTICS_TOPIC)
@@ -71,10 +71,10 @@ def _stalled_until_faulted(ros_domain) -> SimpleNamespace:
             break
     assert running(), run.controller.log()
     run.stops_before = int(run.controller_status().get('robot_stops', 0))    # a start-up fault stops it too
-    run.controller.signal(signal.SIGSTOP)
-    time.sleep(0.1)
+    run.controller.signal(signal.SIGSTOP)             # stalled until the bridge has stopped the robot for it
+    stopped = wait_for(lambda: bridge_status().get('comms_violation') == 'True')
     run.controller.signal(signal.SIGCONT)
-    assert wait_for(lambda: bridge_status().get('comms_violation') == 'True'), run.bridge.log()
+    assert stopped, run.bridge.log()
     assert wait_for(lambda: run.controller_status().get('fault') == 'arm_not_following', 30.0), run.controller.log()
     run.bridge_status = bridge_status
     return run
@@ -141,9 +141,9 @@ def test_rearm_after_arm_not_following_starts_from_zero_torque_at_the_present_po
         (run.bridge_status(), run.controller.log())
 
 
-def test_another_commander_blocks_arming_while_it_lasts_and_the_log_names_the_remapped_topic(ros_domain):
+def test_another_commander_blocks_arming_on_a_remapped_state_topic_while_it_lasts(ros_domain):
     _, start, probe = ros_domain
-    rows = probe.collect(Float64MultiArray, '/sit_controller/telemetry')
+    rows = probe.collect(Float64MultiArray, TELEMETRY)
     commands = probe.collect(Float64MultiArray, COMMAND_TOPIC)
     diagnostics = probe.collect(DiagnosticArray, DIAGNOSTICS_TOPIC)
     intruder = probe.publisher(Float64MultiArray, COMMAND_TOPIC)
