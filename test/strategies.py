@@ -37,3 +37,9 @@ def inside_the_input_limits(values, fraction):
 valid_gains = st.tuples(st.integers(0, 2**32 - 1).map(_admissible_values),
                         st.lists(st.floats(0.01, 10.0), min_size=1, max_size=1)).map(
     lambda pair: {**pair[0], 'tbg.T_s': pair[1]})
+
+
+# declarations that leave only the sampled loop's checks binding (tests of the loop's math, not of the disturbance
+# authority): no rated disturbance to hold, a wide reference margin, joints whose speed limit no push reaches
+LOOP_CHECKS_ONLY = {'disturbance_estimate.max_nm': [0.0] * 7, 'constraints.reference_margin_rad': 0.5,
+                    'limits.dq_max_rad_s': [10.0] * 7}

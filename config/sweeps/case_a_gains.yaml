@@ -13,7 +13,7 @@ sweep:
 overrides:
   scenario:
     duration_s: 5.0
-  controller:   # the estimate's rate inside its bound over the whole box (estimate_rate_max: 0.98 1/s at rho 2, K 25)
+  controller:   # the estimate's rate inside its bound over the whole box (estimate_rate_max: 2.85 1/s at rho 4, K 25)
     parameters: {disturbance_estimate: {rate: 0.9}}
   plant:
     dq_noise_std_rad_s: 0.002
@@ -21,11 +21,11 @@ overrides:
 axes:
   - key: controller.gains.K
     label: K [1/s] (every joint)
-    range: [8.0, 25.0]
+    range: [18.5, 25.0]     # from the error-in-the-margin bound at omega 0.55 (docs/theory.md, disturbance authority)
     log: true
   - key: controller.gains.rho
     label: rho [Nm s/rad]
-    range: [2.0, 6.0]
+    range: [4.0, 6.0]       # from the breach damping and the holding bound up to the sampled-data bound
     log: true
   - key: plant.wrench_pulses[0].force_n[0]
     label: push along x [N]

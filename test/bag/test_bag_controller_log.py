@@ -21,12 +21,12 @@ from ros_helpers import PARAMETERS, TELEMETRY
 
 
 def _ten_tick_log(path) -> BagReader:
-    """A ControllerLog of the parameters (gains.rho 2.5) and ten ticks of state, command and telemetry, read back."""
+    """A ControllerLog of the parameters (gains.rho 4.5) and ten ticks of state, command and telemetry, read back."""
     clock = iter(range(1_000_000_000, 2_000_000_000, 1_000_000))
     log = ControllerLog(path, node_name=CONTROLLER_NODE_NAME, fully_qualified_name='/' + CONTROLLER_NODE_NAME,
                         state_topic=STATE_TOPIC, command_topic=COMMAND_TOPIC,
                         qos={}, clock_ns=lambda: next(clock))
-    config = ControllerConfig.from_parameters({'gains.rho': 2.5})
+    config = ControllerConfig.from_parameters({'gains.rho': 4.5})
     assert log.parameters(config.parameters)
     for _ in range(10):
         log.state(JointState(name=['a'], position=[0.0], velocity=[0.0]))
@@ -48,7 +48,7 @@ def test_controller_log_records_every_telemetry_message(tmp_path):
 def test_controller_log_records_the_parameter_document(tmp_path):
     _, msg = next(_ten_tick_log(tmp_path / 'log').decoded([PARAMETERS]))
     document = yaml.safe_load(msg.data)
-    assert document[CONTROLLER_NODE_NAME]['ros__parameters']['gains']['rho'] == 2.5
+    assert document[CONTROLLER_NODE_NAME]['ros__parameters']['gains']['rho'] == 4.5
 
 
 def test_sit_plot_breaks_lines_between_two_armings(tmp_path):

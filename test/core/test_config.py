@@ -49,5 +49,5 @@ def test_reference_outside_limits_is_refused():
 
 
 def test_theorem_bound():
-    config = ControllerConfig.from_parameters({'gains.K': [20.0] * 6 + [25.0], 'gains.omega': 0.5})
-    assert config.theorem_error_bound() == pytest.approx(np.sqrt((0.5 / 20) ** 2 + 0.25 * (1 + 25 / 20) ** 2))
+    config = ControllerConfig.from_parameters({'gains.K': [20.0] * 6 + [25.0], 'gains.omega': 0.55})
+    assert config.theorem_error_bound() == pytest.approx(np.sqrt((0.55 / 20) ** 2 + 0.55**2 * (1 + 25 / 20) ** 2))

@@ -13,6 +13,8 @@ from sit_controller.core.params_file import read_node_parameters
 from sit_controller.core.warmup import CONFIG_DIR
 from sit_controller.models import HOME_Q, TAU_MAX_NM
 
+from strategies import LOOP_CHECKS_ONLY
+
 SHIPPED = read_node_parameters(CONFIG_DIR / 'controller_joint_space.yaml')
 HOLD = {'reference.type': 'hold', 'tbg.T_s': [2.0],
         **{name: SHIPPED[name] for name in ('gains.rho', 'gains.omega', 'gains.K', 'gains.joint_scale')}}
@@ -195,12 +197,13 @@ def heaviest_mode_roots(params, rate):
 def test_the_continuous_cubic_would_accept_rates_the_discrete_bound_refuses(changes):
     """The sampled loop's delay and lags take margin the continuous Routh condition does not see: just above
     estimate_rate_max the cubic is still stable, and the rate is refused naming it and the bound."""
-    params = ControllerConfig.from_parameters({**HOLD, **changes}).parameters
+    base = {**HOLD, **LOOP_CHECKS_ONLY, **changes}
+    params = ControllerConfig.from_parameters(base).parameters
     rate_max = estimate_rate_max(params)
     assert np.all(heaviest_mode_roots(params, 1.01 * rate_max).real < 0.0)
-    ControllerConfig.from_parameters({**HOLD, **changes, 'disturbance_estimate.rate': 0.99 * rate_max})
+    ControllerConfig.from_parameters({**base, 'disturbance_estimate.rate': 0.99 * rate_max})
     with pytest.raises(ConfigError) as refused:
-        ControllerConfig.from_parameters({**HOLD, **changes, 'disturbance_estimate.rate': 1.01 * rate_max})
+        ControllerConfig.from_parameters({**base, 'disturbance_estimate.rate': 1.01 * rate_max})
     assert "parameter 'disturbance_estimate.rate'" in str(refused.value) and '\n' not in str(refused.value)
     assert f'{rate_max:.4g}' in str(refused.value)
 

@@ -7,6 +7,7 @@ import pytest
 
 from sit_controller.core.config import ControllerConfig
 from sit_controller.core.constraints import ConstraintLaw
+from sit_controller.core.input_bounds import braking_rad_s2
 from sit_controller.core.law import SitController, sit_tick
 from sit_controller.core.law_tick import FEEDFORWARD_TRANSITION_S, FRICTION_SMOOTHING_RAD_S
 from sit_controller.core.param_spec import ConfigError
@@ -90,7 +91,7 @@ def test_velocity_bounds_shrink_near_position_limit():
 
 def _driven_through_the_barrier():
     """A controller stepped from rest through states ever farther outside the barrier and back."""
-    ctrl = make_controller(**{'gains.omega': 0.05, 'gains.rho': 0.2})
+    ctrl = make_controller()
     ctrl.arm(0.0, HOME_Q, np.zeros(7))
     commands = [ctrl.step(0.001 * (k + 1), HOME_Q + scale * 1e-3, np.full(7, scale)).copy()
                 for k, scale in enumerate([0.0, 1.0, 10.0, 1e3, 1e6, 0.0])]
@@ -112,8 +113,8 @@ def test_barrier_guard_counts_breached_ticks_per_breach_run():
 def test_a_live_retune_applies_the_gain():
     ctrl = make_controller()
     ctrl.arm(0.0, HOME_Q, np.zeros(7))
-    ctrl.apply_parameters({'gains.rho': 2.5})
-    assert ctrl.rho == 2.5
+    ctrl.apply_parameters({'gains.rho': 4.5})
+    assert ctrl.rho == 4.5
 
 
 def test_a_live_retune_with_one_value_out_of_range_changes_nothing():
@@ -133,46 +134,47 @@ def test_a_live_retune_of_a_read_only_parameter_is_refused():
 
 
 def test_omega_below_current_zeta_is_refused():
-    ctrl = make_controller(**{'gains.omega': 1.0})
+    ctrl = make_controller(**{'gains.omega': 0.65})
     ctrl.arm(0.0, HOME_Q, np.zeros(7))
-    ctrl.step(0.001, HOME_Q, np.full(7, 0.2))       # |zeta| = 0.2 sqrt(7) = 0.53
-    with pytest.raises(ConfigError, match='gains.omega'):
-        ctrl.apply_parameters({'gains.omega': 0.5})
-    assert ctrl.omega == 1.0
+    ctrl.step(0.001, HOME_Q, np.full(7, 0.23))      # |zeta| = 0.23 sqrt(7) = 0.61
+    with pytest.raises(ConfigError, match="'gains.omega'.*keeps the present state inside the barrier"):
+        ctrl.apply_parameters({'gains.omega': 0.57})   # an accepted value, but inside the present |zeta|
+    assert ctrl.omega == 0.65
 
 
 def _breached():
-    ctrl = make_controller(**{'gains.omega': 0.5})
+    ctrl = make_controller(**{'gains.omega': 0.57})
     ctrl.arm(0.0, HOME_Q, np.zeros(7))
-    ctrl.step(0.001, HOME_Q, np.full(7, 0.2))       # |zeta| = 0.53 > omega: breached
+    ctrl.step(0.001, HOME_Q, np.full(7, 0.23))      # |zeta| = 0.61 > omega: breached
     assert ctrl.in_breach
     return ctrl
 
 
 def test_in_breach_gains_that_do_not_tighten_the_barrier_still_change():
     ctrl = _breached()
-    ctrl.apply_parameters({'gains.rho': 2.5})       # rho does not move the state against the barrier
-    assert ctrl.rho == 2.5
-    ctrl.apply_parameters({'gains.omega': 0.52})    # widens the barrier, though not enough yet: accepted
-    assert ctrl.omega == 0.52
+    ctrl.apply_parameters({'gains.rho': 4.5})       # rho does not move the state against the barrier
+    assert ctrl.rho == 4.5
+    ctrl.apply_parameters({'gains.omega': 0.6})     # widens the barrier, though not enough yet: accepted
+    assert ctrl.omega == 0.6
 
 
 def test_in_breach_a_set_that_tightens_the_barrier_is_refused_naming_omega():
     ctrl = _breached()
-    ctrl.apply_parameters({'gains.rho': 2.5, 'gains.omega': 0.52})
+    ctrl.apply_parameters({'gains.rho': 4.5, 'gains.omega': 0.6})
     with pytest.raises(ConfigError) as refused:
-        ctrl.apply_parameters({'gains.rho': 2.0, 'gains.omega': 0.4})
-    assert "parameter 'gains.omega' = 0.4" in str(refused.value) and 'barrier' in str(refused.value)
-    assert ctrl.rho == 2.5 and ctrl.omega == 0.52
+        ctrl.apply_parameters({'gains.rho': 4.0, 'gains.omega': 0.55})      # accepted alone, tighter than |zeta|
+    assert "parameter 'gains.omega' = 0.55" in str(refused.value)
+    assert 'keeps the present state inside the barrier' in str(refused.value)
+    assert ctrl.rho == 4.5 and ctrl.omega == 0.6
 
 
 def test_gains_K_that_would_put_the_state_outside_the_barrier_is_refused_by_name():
-    ctrl = make_controller(**{'gains.omega': 1.2, 'gains.K': [1.0] * 7})
+    ctrl = make_controller(**{'gains.K': [19.0] * 7})
     ctrl.arm(0.0, HOME_Q, np.zeros(7))
-    ctrl.step(0.001, HOME_Q + 0.1, np.zeros(7))     # zeta = K eps: |zeta| = 0.1 sqrt(7) K = 0.26 K
-    with pytest.raises(ConfigError, match="'gains.K'"):
-        ctrl.apply_parameters({'gains.K': [10.0] * 7})
-    assert list(ctrl.K) == [1.0] * 7
+    ctrl.step(0.001, HOME_Q + 0.009, np.zeros(7))   # zeta = K eps: |zeta| = 0.009 sqrt(7) K: 0.45 at 19, 0.60 at 25
+    with pytest.raises(ConfigError, match="'gains.K'.*keeps the present state inside the barrier"):
+        ctrl.apply_parameters({'gains.K': [25.0] * 7})
+    assert list(ctrl.K) == [19.0] * 7
 
 
 def test_reference_outside_limits_is_refused_at_arming():
@@ -244,7 +246,13 @@ def _formula_tick(ctrl, t_rel_s, dt_s, q, dq, w, w_dot, d_hat, held, feedforward
     r_dot = h1d * ctrl.tbg.e0 + h2d * ctrl.tbg.e_dot0
     eps = e - (h1 * ctrl.tbg.e0 + h2 * ctrl.tbg.e_dot0)
     eps_dot = e_dot - r_dot
-    zeta = eps_dot + g.K * eps
+    braking = braking_rad_s2(ctrl.config.parameters)                     # a_j; per row min_j a_j / |W_ji|
+    row = braking if task.is_identity else np.array(
+        [np.min(braking[task.W[:, i] != 0] / np.abs(task.W[task.W[:, i] != 0, i])) for i in range(eps.size)])
+    linear_end = row / g.K**2
+    shaped = np.where(np.abs(eps) <= linear_end, g.K * eps,
+                      np.sign(eps) * np.sqrt(2.0 * row * np.maximum(np.abs(eps) - 0.5 * linear_end, 0.0)))
+    zeta = eps_dot + shaped
     s = np.array([[-1.0], [1.0]])                                         # D = [-I; I]
     speed_bound = np.minimum(lim.dq_max_rad_s, np.stack([-lower_joint_velocity_limits_rad_s(q),
                                                          upper_joint_velocity_limits_rad_s(q)]))
@@ -282,8 +290,9 @@ def test_compiled_tick_equals_the_law_written_in_numpy(space):
         assert ctrl.config.parameters['disturbance_estimate.rate'] > 0.0          # on as shipped
     else:
         ctrl = make_controller(**{'reference.type': 'quintic', 'reference.goal_rad': list(HOME_Q + 0.2),
-                                  'reference.duration_s': 3.0, 'gains.omega': 1.0, 'gains.rho': 7.0,
-                                  'disturbance_estimate.rate': 3.0,
+                                  'reference.duration_s': 3.0, 'gains.braking_rad_s2': [1.0] * 7,
+                                  'constraints.reference_margin_rad': 0.2,
+                                  'disturbance_estimate.rate': 2.0,
                                   'disturbance_estimate.max_nm': [2 * d for d in SMALL_D_MAX_NM],
                                   'friction.coulomb_nm': [1.0, 0.9, 0.8, 0.7, 0.6, 0.5, 0.4]})
     rng = np.random.default_rng(11)
@@ -292,7 +301,7 @@ def test_compiled_tick_equals_the_law_written_in_numpy(space):
     cutoff_hz = ctrl.config.parameters['filter.cutoff_hz']           # the measurement low-pass, if on
     gain = 1.0 - np.exp(-2.0 * np.pi * cutoff_hz * ctrl.config.control_period_s) if cutoff_hz else 1.0
     filtered = np.stack([q, dq])
-    checked = capped = estimated = projected = 0
+    checked = capped = estimated = projected = curved = 0
     d_max = ctrl.config.parameters['disturbance_estimate.max_nm']
     for k in range(1, 40):
         t_s = 0.001 * k + (0.5 if k > 20 else 0.0)                      # a dt jump too
@@ -320,9 +329,11 @@ def test_compiled_tick_equals_the_law_written_in_numpy(space):
         capped += ctrl.gain_capped
         estimated += bool(np.any(ctrl.disturbance_estimate != d_hat))
         projected += bool(np.any(np.abs(ctrl.disturbance_estimate) == d_max))
+        curved += bool(np.any(np.abs(ctrl.eps) > braking_rad_s2(ctrl.config.parameters) / ctrl.config.gains.K**2))
     assert checked > 30                        # the ticks commanded something
     assert capped > 0                          # and the gain bound took part
     assert estimated > 0 and projected > 0     # the estimate moved, and its bound acted
+    assert curved > 0 or space == 'task'       # joint space: the braking curve took part
 
 
 def test_kernel_parameter_groups_cannot_be_swapped():

@@ -16,7 +16,7 @@ def test_the_surface_is_the_papers_up_to_its_linear_end(eps):
     assert braking_surface(eps, GAIN_K, BRAKING) == pytest.approx(GAIN_K * eps)
 
 
-def test_the_surface_joins_the_curve_with_its_value_and_slope():
+def test_the_surface_is_continuously_differentiable_where_the_curve_starts():
     h = 1e-9
     below, above = braking_surface(LINEAR_END - h, GAIN_K, BRAKING), braking_surface(LINEAR_END + h, GAIN_K, BRAKING)
     assert above == pytest.approx(below, abs=1e-7)

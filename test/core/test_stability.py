@@ -21,10 +21,11 @@ from sit_controller.core.gain_bounds import (
     sliding_gain_max,
 )
 from sit_controller.core.param_spec import ConfigError
-from sit_controller.core.parameters import SPECS
 from sit_controller.core.params_file import read_node_parameters
 from sit_controller.core.warmup import CONFIG_DIR
 from sit_controller.models import JOINT_INERTIA_FLOOR_KG_M2
+
+from strategies import LOOP_CHECKS_ONLY
 
 PERIOD_S = 0.001
 LIMITER = stability.filter_gain(RATE_LIMIT_CUTOFF_HZ, PERIOD_S)
@@ -287,12 +288,16 @@ def loop_holds_on_both_ends(params):
 
 @pytest.mark.parametrize('change', [{'filter.cutoff_hz': 56.0}, {'gains.rho': 7.0}])   # each outside the range
 def test_the_reported_rho_range_is_the_accepted_range(change):
-    flat = ControllerConfig.from_parameters({**shipped_admissible(), 'disturbance_estimate.rate': 0.0}).parameters
+    flat = ControllerConfig.from_parameters({**shipped_admissible(), **LOOP_CHECKS_ONLY,
+                                             'disturbance_estimate.rate': 0.0}).parameters
     flat = {**flat, **change}
     rho_min, rho_max = reported_range(flat)
     assert (rho_min, rho_max) == pytest.approx(rho_bounds(flat), rel=1e-3)
     for rho in (1.01 * rho_min, 0.99 * rho_max):
-        ControllerConfig.from_parameters({**flat, 'gains.rho': rho})
+        try:
+            ControllerConfig.from_parameters({**flat, 'gains.rho': rho})
+        except ConfigError as refused:   # near rho_min the breach damping may bind: not the loop's range
+            assert "'gains.rho'" not in str(refused) and 'on a breach the law damps' in str(refused)
         assert loop_holds_on_both_ends({**flat, 'gains.rho': rho}) == [True, True]
     for rho, failing_end in ((0.99 * rho_min, 1), (1.01 * rho_max, 0)):
         with pytest.raises(ConfigError):
@@ -302,7 +307,7 @@ def test_the_reported_rho_range_is_the_accepted_range(change):
 
 def test_a_lightly_damped_heaviest_mode_is_refused_though_the_lightest_holds():
     """rho = 1 at omega = 5: c_lo mu = 0.8 / m_G on the heaviest mode, below about 0.02 K."""
-    params = {**ControllerConfig.from_parameters(shipped_admissible()).parameters,
+    params = {**ControllerConfig.from_parameters({**shipped_admissible(), **LOOP_CHECKS_ONLY}).parameters,
               'gains.rho': 1.0, 'gains.omega': 5.0, 'disturbance_estimate.rate': 0.0}
     assert loop_holds_on_both_ends(params) == [True, False]
     _, heaviest = mode_loop_gains(params)
@@ -321,13 +326,13 @@ def every_mode(params, modes=40):
 
 
 ESTIMATE_CASES = [{}, {'gains.K': [10.0] * 7},
-                  {'gains.rho': 1.8, 'gains.joint_scale': list(SPECS['gains.joint_scale'].default)},
+                  {'gains.rho': 4.0, 'gains.joint_scale': [1.0, 1.0, 1.0, 1.0, 0.138, 0.138, 0.138]},
                   {'limits.worst_case_delay_ticks': 0}, {'limits.worst_case_delay_ticks': 1}]
 
 
 def estimate_base(changes):
-    return ControllerConfig.from_parameters({**shipped_admissible(), 'disturbance_estimate.rate': 0.0,
-                                             **changes}).parameters
+    return ControllerConfig.from_parameters({**shipped_admissible(), **LOOP_CHECKS_ONLY,
+                                             'disturbance_estimate.rate': 0.0, **changes}).parameters
 
 
 @pytest.mark.parametrize('changes', ESTIMATE_CASES)

@@ -147,8 +147,10 @@ def test_joint_quintic_too_fast_near_an_end_is_refused_with_the_shortest_duratio
 
 
 def test_joint_path_into_the_band_where_rest_is_outside_the_limits_is_refused():
-    """With no reference margin a goal on joint 1's tight limit sits where dq_upper - m_v < 0."""
-    limits = ControllerConfig.from_parameters({'constraints.reference_margin_rad': 0.0}).reference_limits()
+    """With no reference margin a goal on joint 1's tight limit sits where dq_upper - m_v < 0 (task space: joint
+    space refuses a zero margin, which no error bound inside the barrier fits)."""
+    limits = ControllerConfig.from_parameters({'task.space': 'task',
+                                               'constraints.reference_margin_rad': 0.0}).reference_limits()
     goal = HOME_Q.copy()
     goal[0] = Q_MAX_TIGHT_RAD[0]
     reference = QuinticJointReference(HOME_Q, goal, 5.0, 7)

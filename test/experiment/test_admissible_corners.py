@@ -67,11 +67,17 @@ CORNERS = {   # the others at their worst: no filter gives the largest c_max, G 
 }
 
 
-# (scenario, corner, whether every push is checked back within tolerance before the next); at G = 1 in task
-# space rho's bound is 2.4: no limit crossed, no divergence, but the posture and joints tasks take longer
-# than the 1.2 s between two pushes to come back within 2 mrad (open: docs/theory.md)
-CASES = [(name, corner_name, not (name == 'task_space_push' and corner_name == 'joint_scale_1'))
-         for name in ('joint_space_push', 'task_space_push') for corner_name in CORNERS]
+# (scenario, corner, whether every push is checked back within tolerance before the next); G = 1 in task space is
+# outside the accepted set (rho's sampled-data bound there, 2.4, leaves joint 1 less breach damping than
+# tau_max / dq_max: docs/theory.md, disturbance authority)
+CASES = [(name, corner_name, True) for name in ('joint_space_push', 'task_space_push') for corner_name in CORNERS
+         if not (name == 'task_space_push' and corner_name == 'joint_scale_1')]
+
+
+def test_g_1_in_task_space_is_outside_the_accepted_set():
+    scenario = load_scenario(SCENARIOS / 'task_space_push.yaml')
+    with pytest.raises(ConfigError, match=r"'gains.joint_scale\[0\]'.*on a breach the law damps"):
+        ControllerConfig.from_parameters(corner(scenario, **CORNERS['joint_scale_1']))
 
 
 @pytest.mark.parametrize('name, corner_name, back_before_the_next', CASES, ids=[f'{c[0]}-{c[1]}' for c in CASES])

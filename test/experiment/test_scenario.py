@@ -134,6 +134,7 @@ def test_every_scenario_file_loads_with_its_applicable_controllers(path):
 
 def test_sit_experiment_runs_a_scenario_whose_params_file_has_a_glob_section(tmp_path):
     params = read_yaml(SCENARIOS.parent / 'controller_joint_space.yaml')
+    params['/**']['ros__parameters']['gains']['K'] = [22.0] * 7          # not the table's default K
     document = {'/**/sit_controller': params['/**'],
                 '/other_node': {'ros__parameters': {'gains': {'rho': -1.0}}}}     # not this node's: ignored
     (tmp_path / 'params.yaml').write_text(yaml.safe_dump(document))

@@ -101,7 +101,8 @@ PUSHES = [[{'start_s': 0.1, 'duration_s': 0.1, 'force_n': [5.0, 0.0, 0.0]}],
 
 def test_accepted_set_runs_each_draw_their_own_gains_on_every_base(tmp_path):
     path = write_sweep(tmp_path, [{'key': 'plant.wrench_pulses', 'values': PUSHES, 'labels': ['x', 'y']}],
-                       sampling='accepted_set', samples=3, seed=7, overrides={'scenario': {'duration_s': 0.3}})
+                       sampling='accepted_set', samples=3, seed=7, overrides={'scenario': {'duration_s': 0.3}},
+                       verdict={'max_pos_violation_rad': 0.0})
     document = yaml.safe_load(path.read_text())
     document['sweep']['base'] = [str(BASE), str(BASE.with_name('task_space.yaml'))]
     path.write_text(yaml.safe_dump(document))
@@ -180,7 +181,7 @@ def small_sweep(tmp_path_factory):
     """rho x payload on case a (shortened), on 2 worker processes, with the scaling pass (2 runs)."""
     tmp_path = tmp_path_factory.mktemp('sweep')
     path = write_sweep(tmp_path, [{'key': 'controller.gains.rho', 'values': [4.0, 5.0, 6.0]},
-                                  {'key': 'plant.payload_mass_kg', 'values': [0.0, 1.0]}], scaling_runs=2)
+                                  {'key': 'plant.payload_mass_kg', 'values': [0.0, 1.2]}], scaling_runs=2)
     out = tmp_path / 'out'
     assert main([str(path), '--out', str(out), '--workers', '2']) == 0
     return load_sweep(path), out, yaml.safe_load((out / 'summary.json').read_text())
@@ -205,7 +206,7 @@ def test_a_sweep_on_two_worker_processes_stores_every_run_once_as_run_in_process
         assert (row['passed'], row['binding_rule']) == sweep.verdict.judge(local)[::2]
     passed = [row['passed'] for row in rows.values()]
     assert summary['pass_fraction'] == pytest.approx(sum(passed) / len(passed))
-    assert 0 < summary['pass_fraction'] < 1                         # rho = 2 with 1 kg settles late
+    assert 0 < summary['pass_fraction'] < 1                         # 1.2 kg settles late below rho = 6
     assert (out / 'heatmap_controller_gains_rho__plant_payload_mass_kg.png').stat().st_size > 0
     files = [p.name for p in (out / 'results.parquet').iterdir()]
     assert len(files) == 1 and files[0].startswith('table-')            # folded into one table at the end
@@ -215,9 +216,9 @@ def test_a_sweep_on_two_worker_processes_stores_every_run_once_as_run_in_process
 def test_the_best_gain_set_is_the_largest_passing_every_run(small_sweep):
     _, out, summary = small_sweep
     rows = stored(out)
-    passing = [rho for rho in (2.0, 4.0, 6.0)
+    passing = [rho for rho in (4.0, 5.0, 6.0)
                if all(r['passed'] for r in rows if r['controller.gains.rho'] == rho)]
-    assert passing and passing != [2.0, 4.0, 6.0]
+    assert passing and passing != [4.0, 5.0, 6.0]
     assert summary['best_gain_set']['params'] == {'controller.gains.rho': max(passing)}
     document = yaml.safe_load((out / 'best_gains.yaml').read_text())
     parameters = document['sit_controller']['ros__parameters']

@@ -73,17 +73,17 @@ def test_set_parameters_live_applies_in_range_values_only(ros_domain):
         assert rho_seen(rows[-1].data) == pytest.approx(shipped_rho)
         u_before = commands[-1].data[1]
 
-        result, = probe.set_parameters('sit_controller', {'gains.rho': 3.0})   # (a larger rho puts a(t) on its bound)
+        result, = probe.set_parameters('sit_controller', {'gains.rho': 4.0})   # (a larger rho puts a(t) on its bound)
         assert result.successful, result.reason
         n = len(rows)
         assert wait_for(lambda: len(rows) > n + 30)
         # the next tick: a row published before the set can still come after the reply (another topic), so
-        # rows[n:] is a few of the shipped rho at most, then rho 3 for good
+        # rows[n:] is a few of the shipped rho at most, then rho 4 for good
         seen = [rho_seen(row.data) for row in rows[n:]]
-        first = next((i for i, rho in enumerate(seen) if rho == pytest.approx(3.0)), len(seen))
+        first = next((i for i, rho in enumerate(seen) if rho == pytest.approx(4.0)), len(seen))
         assert first <= 10, seen
         assert all(rho == pytest.approx(shipped_rho) for rho in seen[:first]), seen
-        assert all(rho == pytest.approx(3.0) for rho in seen[first:]), seen
+        assert all(rho == pytest.approx(4.0) for rho in seen[first:]), seen
         assert abs(commands[-1].data[1]) < 0.8 * abs(u_before)
         # outside the admissible set (the nominal damping beyond the sampled-data bound)
         result, = probe.set_parameters('sit_controller', {'gains.rho': 12.0})
@@ -96,21 +96,21 @@ def test_set_parameters_live_applies_in_range_values_only(ros_domain):
         assert not result.successful
         assert 'gains.K' in result.reason and '[0.1, 500.0]' in result.reason
         # a batch with one bad value changes nothing
-        # an atomic batch with one bad value (omega below the current |zeta|, at the shipped c_lo = 4 rho / omega,
-        # which the admissible set keeps) changes nothing
+        # an atomic batch with one bad value (omega far below the current |zeta| at the shipped c_lo = 4 rho /
+        # omega: a barrier too narrow to hold the rated disturbance) changes nothing
         shipped_omega = read_node_parameters(CONTROLLER_PARAMS)['gains.omega']
         result = probe.set_parameters_atomically('sit_controller', {'gains.rho': 0.01 * shipped_rho / shipped_omega,
                                                                     'gains.omega': 0.01})
-        assert not result.successful and 'gains.omega' in result.reason and 'zeta' in result.reason
+        assert not result.successful and 'gains.omega' in result.reason and 'barrier' in result.reason
         # read-only
         result, = probe.set_parameters('sit_controller', {'limits.tau_max_nm': [10.0] * 7})
         assert not result.successful and 'read-only' in result.reason
         values = probe.get_parameters('sit_controller', ['gains.rho', 'gains.K', 'limits.tau_max_nm'])
-        assert values['gains.rho'] == 3.0 and list(values['gains.K']) == [25.0] * 7
+        assert values['gains.rho'] == 4.0 and list(values['gains.K']) == [25.0] * 7
         assert values['limits.tau_max_nm'][0] == 87.0
         n = len(rows)
         assert wait_for(lambda: len(rows) > n + 5)
-        assert rho_seen(rows[-1].data) == pytest.approx(3.0)
+        assert rho_seen(rows[-1].data) == pytest.approx(4.0)
     finally:
         feeder.stop()
 
