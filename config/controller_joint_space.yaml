@@ -7,14 +7,15 @@
       # Tuning (docs/theory.md, tuning): near zeta = 0 the law is a PD with damping 4 rho G / omega and
       # stiffness K times that: 38.5 Nm s/rad and 964 Nm/rad on joints 1-4. rho inside its admissible range
       # [0.67, 6.13] (the sampled loop with the filter, the rate limiter's lag, the estimate and 2 ticks of
-      # declared delay, every mode down to the rated payload's heaviest); G_5, G_6 at the input check's bound
-      # (c_max G_i omega + d_max_i + f_c,i <= 0.95 tau_max_i: 12 Nm on the wrist).
+      # declared delay, every mode down to the rated payload's heaviest); G_5, G_6 between the disturbance
+      # authority and the input check, d_max_i <= c_max G_i omega <= 0.95 tau_max_i - d_max_i - f_c,i (12 Nm on the
+      # wrist: H_5 = 5.3 Nm in [4.8, 5.8]); the breach damping 55 Nm s/rad on joints 1-4 (>= tau_max / dq_max = 33).
       K: [25.0, 25.0, 25.0, 25.0, 25.0, 25.0, 25.0]
       rho: 5.3
       omega: 0.55
       alpha: 0.01
       beta: 50.0
-      joint_scale: [1.0, 1.0, 1.0, 1.0, 0.16, 0.18, 0.15]
+      joint_scale: [1.0, 1.0, 1.0, 1.0, 0.175, 0.18, 0.15]
     barrier:
       min_margin_fraction: 0.02
     disturbance_estimate:

@@ -14,6 +14,7 @@ from sit_controller.core.param_spec import ConfigError
 from sit_controller.models import rated_payload
 
 INPUT_MARGIN_FRACTION = 0.05   # the largest input inside the barrier stays within (1 - this) tau_max_i
+BRAKING_TORQUE_MIN_NM = 1e-6   # below, a joint has no torque left to brake (check_disturbance_authority refuses)
 
 
 def rated_disturbance_nm() -> np.ndarray:
@@ -37,8 +38,12 @@ def braking_rad_s2(p: Mapping[str, Any]) -> np.ndarray:
     if given.size:
         return given
     heaviest = np.max(np.diagonal(rated_payload_inertias(), axis1=1, axis2=2), axis=0)
-    room = np.asarray(p['limits.tau_max_nm']) - disturbance_max_nm(p) - np.asarray(p['friction.coulomb_nm'])
-    return np.maximum(room, 0.0) / heaviest
+    return np.maximum(braking_torque_nm(p), BRAKING_TORQUE_MIN_NM) / heaviest
+
+
+def braking_torque_nm(p: Mapping[str, Any]) -> np.ndarray:
+    """tau_max_j - d_max_j - f_c,j (Nm): the torque joint j has left against the rated disturbance."""
+    return np.asarray(p['limits.tau_max_nm']) - disturbance_max_nm(p) - np.asarray(p['friction.coulomb_nm'])
 
 
 def linear_surface_end_rad(p: Mapping[str, Any]) -> np.ndarray:
@@ -121,7 +126,14 @@ def check_disturbance_authority(p: Mapping[str, Any]) -> None:
     omega / K_i <= constraints.reference_margin_rad (while |zeta| < omega, eps_i' = -K_i eps_i + zeta_i from
     eps_i(0) = 0 keeps |eps_i| < omega / K_i, inside the margin every reference keeps from the limits). Else
     ConfigError naming gains.K[i], or gains.omega and its lower bound at this rho / omega. On the braking surface
-    the error bound is barrier_error_max_rad. Then, in both spaces, check_breach_damping."""
+    the error bound is barrier_error_max_rad. First, in both spaces, a rated disturbance that leaves every joint
+    torque to brake (else ConfigError naming disturbance_estimate.max_nm[i]), and check_breach_damping."""
+    left = braking_torque_nm(p)
+    for i in np.flatnonzero(left < BRAKING_TORQUE_MIN_NM):
+        raise ConfigError(f'disturbance_estimate.max_nm[{i}]', float(disturbance_max_nm(p)[i]),
+                          f'a rated disturbance below tau_max_i - f_c,i = {left[i] + disturbance_max_nm(p)[i]:.4g} Nm: '
+                          f'joint {i + 1} would have no torque left against it (empty: the rated payload and '
+                          f'friction; docs/theory.md, braking surface)')
     check_breach_damping(p)
     if p['task.space'] != 'joint':
         return

@@ -62,7 +62,7 @@ PARAMETERS: tuple[ParamSpec, ...] = (
     ParamSpec('gains.beta', 'double', 50.0, 'beta (1/s): convergence rate of xi in the constraint law (8).',
               0.0, 1e5, rationale='beta dt <= 1 keeps the explicit Euler step of the slack monotone '
                                   '(gain_bounds.SLACK_STEP_MAX).'),
-    _joint_array('gains.joint_scale', [1.0, 1.0, 1.0, 1.0, 0.16, 0.18, 0.15],
+    _joint_array('gains.joint_scale', [1.0, 1.0, 1.0, 1.0, 0.175, 0.18, 0.15],
                  'G (1): positive per-joint scaling of the torque direction in tau = -c G W zeta; default '
                  'the shipped joint-space tuning.', 1e-6, 1e3,
                  rationale='Our addition (G = I is the paper): it evens the joint damping c G_i / m_i over '

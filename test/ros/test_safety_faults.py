@@ -37,6 +37,7 @@ BRIDGE = ['-p', 'mode:=realtime', '-p', 'diagnostics_period_s:=0.1', '-p', 'on_c
 # on joint 2 at 0.6 of its barrier (past T), so its command is non-zero and |zeta| stays inside the barrier: a
 # posture the arm cannot reach would be a persistent breach, the fault arm_not_following.
 TAU_MAX_NM, DTAU_MAX_NM_S, K_PROTOCOL, T_PROTOCOL_S = 0.2, 20.0, 2.0, 2.0
+RATED_DISTURBANCE_NM = [0.01] * 7           # what a 0.2 Nm robot is rated to hold (the barrier must hold it)
 DU_MAX_NM = DTAU_MAX_NM_S * 0.001            # the torque-rate limit per 1 ms tick
 
 
@@ -47,7 +48,8 @@ def protocol_gains() -> tuple[float, float, float]:
     0.6 omega once the arm (which does not move) is past T, and within 0.6 + 1.875 0.3 / T = 0.88 omega before."""
     flat = {**read_node_parameters(CONTROLLER_PARAMS), 'limits.tau_max_nm': [TAU_MAX_NM] * 7,
             'limits.dtau_max_nm_s': [DTAU_MAX_NM_S] * 7, 'gains.K': [K_PROTOCOL] * 7,
-            'disturbance_estimate.rate': 0.0, 'friction.coulomb_nm': ZERO}
+            'disturbance_estimate.rate': 0.0, 'friction.coulomb_nm': ZERO,
+            'disturbance_estimate.max_nm': RATED_DISTURBANCE_NM}
     p = coerced_parameters(flat)
     ratio = sum(rho_bounds(p)) / 2.0 / p['gains.omega']                       # rho / omega at mid-range
     p['gains.rho'] = ratio * p['gains.omega']
@@ -62,7 +64,8 @@ CONTROLLER = ['--params-file', str(CONTROLLER_PARAMS), '-p', 'state_timeout_s:=0
               '-p', 'reference.type:=hold', '-p', f'reference.start_rad:={HOLD}', '-p', f'tbg.T_s:=[{T_PROTOCOL_S}]',
               '-p', f'limits.tau_max_nm:={[TAU_MAX_NM] * 7}', '-p', f'limits.dtau_max_nm_s:={[DTAU_MAX_NM_S] * 7}',
               '-p', f'gains.K:={[K_PROTOCOL] * 7}', '-p', f'gains.omega:={OMEGA}', '-p', f'gains.rho:={RHO}',
-              '-p', 'disturbance_estimate.rate:=0.0', '-p', f'friction.coulomb_nm:={ZERO}']
+              '-p', 'disturbance_estimate.rate:=0.0', '-p', f'friction.coulomb_nm:={ZERO}',
+              '-p', f'disturbance_estimate.max_nm:={RATED_DISTURBANCE_NM}']
 
 
 def bridge_status(diagnostics):
