@@ -25,7 +25,7 @@ axes:
     log: true
   - key: controller.gains.rho
     label: rho [Nm s/rad]
-    range: [4.0, 6.0]       # from the breach damping and the holding bound up to the sampled-data bound
+    range: [4.0, 5.5]       # from the breach damping and the holding bound up to the input check on joint 5
     log: true
   - key: plant.wrench_pulses[0].force_n[0]
     label: push along x [N]
