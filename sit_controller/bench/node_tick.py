@@ -132,7 +132,7 @@ def wrap_steps(timers: StepTimers, node) -> None:
     timers.wrap(transport, 'publish_command_buffer', 'command publish (good path)')
     timers.wrap(transport, 'judge', 'decode + judge')
     timers.wrap(node.supervisor, 'state', 'supervise')
-    timers.wrap(node.controller, 'step', 'law')
+    timers.wrap(node.controller, 'tick', 'law')
     timers.wrap(transport, 'publish_command', 'command (encode + publish)')
     timers.wrap(transport.command_pub, 'publish', 'command publish call')
     timers.wrap(transport, 'publish_telemetry', 'telemetry (pack + publish)')

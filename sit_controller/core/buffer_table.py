@@ -69,11 +69,14 @@ class BufferTable:
     arrays: tuple
 
 
-def buffer_table(*entries: tuple[str, np.ndarray, type, int]) -> BufferTable:
-    """The table of entries (name, array, dtype, ndim), in order: row k views entries[k] as a C-contiguous
-    array of that dtype and ndim. ValueError naming the entry if its array is not exactly that."""
-    table = np.zeros((len(entries), 1 + MAX_DIMS), np.int64)
-    for row, (name, array, dtype, ndim) in enumerate(entries):
+def buffer_table(rows: tuple[tuple[str, type, int], ...], arrays: tuple) -> BufferTable:
+    """The table of arrays, in order: row k views arrays[k] as the C-contiguous array rows[k] = (name,
+    dtype, ndim) says (the kernel's one list of its rows). ValueError naming the row if its array is
+    not exactly that, or if there are not as many arrays as rows."""
+    if len(arrays) != len(rows):
+        raise ValueError(f'{len(arrays)} arrays for the {len(rows)} rows {[name for name, _, _ in rows]}')
+    table = np.zeros((len(rows), 1 + MAX_DIMS), np.int64)
+    for row, ((name, dtype, ndim), array) in enumerate(zip(rows, arrays, strict=True)):
         if not isinstance(array, np.ndarray) or array.dtype != np.dtype(dtype) or array.ndim != ndim \
                 or not array.flags.c_contiguous:
             found = (f'{array.dtype} {array.ndim}-D{"" if array.flags.c_contiguous else " strided"}'
@@ -82,4 +85,4 @@ def buffer_table(*entries: tuple[str, np.ndarray, type, int]) -> BufferTable:
                              f'is what the kernel reads, got {found}')
         table[row, ADDRESS] = array.ctypes.data
         table[row, DIMS:DIMS + ndim] = array.shape
-    return BufferTable(table, tuple(array for _, array, _, _ in entries))
+    return BufferTable(table, tuple(arrays))

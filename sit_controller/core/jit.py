@@ -28,7 +28,8 @@ _PACKAGE = Path(__file__).resolve().parents[1]
 KERNEL_SOURCES = tuple(_PACKAGE / name for name in (
     'core/jit.py', 'core/generators.py', 'core/constraints.py', 'core/saturation.py', 'core/references.py',
     'core/tasks.py', 'core/law_tick.py', 'core/bounds.py', 'models/velocity_limits.py',
-    'core/buffer_table.py', 'core/joint_vectors.py', 'ros/loop/raw_state.py', 'ros/loop/good_path.py'))
+    'core/buffer_table.py', 'core/joint_vectors.py', 'core/law_table.py', 'ros/decisions/stamp_rule.py',
+    'ros/loop/raw_state.py', 'ros/loop/good_path.py'))
 
 
 def cache_dir() -> Path:

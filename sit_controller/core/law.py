@@ -15,9 +15,10 @@ q and dq are first low-passed when filter.cutoff_hz > 0. The denominator is floo
 (f = min_margin_fraction); a tick on the floor is a barrier breach (counted, never a NaN). c_max is
 the sampled-data gain bound (gain_bounds.sampled_gain_max): the recovery from a breach (docs/theory.md).
 t = 0 of the generators is the arming instant.
-A tick is one compiled call (core.law_tick): sit_tick after the task and reference are evaluated,
-or, for the joint-space task tracking a joint quintic, joint_sit_tick with the low-pass, the task and
-the reference inside (a Python call costs several us on the cold caches of a 1 kHz loop: docs/realtime.md).
+A tick is one compiled call, law_table.law_tick_on_table on the controller's buffer table: sit_tick
+after the task and reference are evaluated, or, for the joint-space task tracking a joint quintic,
+joint_sit_tick with the low-pass, the task and the reference inside (a Python call costs several us
+on the cold caches of a 1 kHz loop: docs/realtime.md).
 """
 from __future__ import annotations
 
@@ -27,12 +28,15 @@ from typing import Any
 
 import numpy as np
 
+from sit_controller.core import law_table
+from sit_controller.core.buffer_table import buffer_table
 from sit_controller.core.config import ControllerConfig
 from sit_controller.core.constraints import D_NORM, ConstraintLaw
 from sit_controller.core.controller import TrackingController, build_joint_reference
 from sit_controller.core.generators import TimeBasedGenerator
 from sit_controller.core.input_bounds import disturbance_max_nm
 from sit_controller.core.jit import compiled_entry
+from sit_controller.core.law_table import FILTER_GAIN, JOINT_QUINTIC, T_ARMED_S, T_PREV_S
 from sit_controller.core.law_tick import (
     E_DOT,
     EPS,
@@ -41,10 +45,8 @@ from sit_controller.core.law_tick import (
     ZETA,
     E,
     feedforward_rate_nm_s,
-    joint_sit_tick,
     low_pass,
     params_dtype,
-    sit_tick,
     state_dtype,
 )
 from sit_controller.core.param_spec import ConfigError
@@ -69,9 +71,12 @@ BARRIER_PARAMETERS = ('gains.omega', 'gains.K', 'barrier.min_margin_fraction')  
 
 
 class SitController(TrackingController):
-    """One `step(t, q, dq) -> u` per tick, preallocated; telemetry stays readable after each step."""
+    """One `step(t, q, dq) -> u` per tick, preallocated; telemetry stays readable after each step.
 
-    def __init__(self, config: ControllerConfig, task=None, reference=None):
+    measured: the (2, n) float64 buffer [q; dq] (rad, rad/s) a tick reads (default: its own); a caller
+    that updates it in place before each tick (the node's held state) steps with `tick(t_s)`."""
+
+    def __init__(self, config: ControllerConfig, task=None, reference=None, measured: np.ndarray | None = None):
         n = len(config.joint_names)
         if task is None and config.parameters['task.space'] == 'task':
             task, reference = build_task_and_reference(config)
@@ -81,6 +86,7 @@ class SitController(TrackingController):
             raise ConfigError('task', self.task.dim, f'a task stack of total dimension {n}')
         self.params = np.zeros(1, dtype=params_dtype(n))
         self.state = np.zeros(1, dtype=state_dtype(n))
+        self._scalars = np.zeros(law_table.SCALARS_SIZE)    # the tick's clock and switches (law_table)
         super().__init__(config, self.params, self.state)
         lim = config.limits
         self.tbg = TimeBasedGenerator(horizons_per_component(config, self.task))
@@ -92,20 +98,8 @@ class SitController(TrackingController):
         self._q_filtered, self._dq_filtered = self.state_filtered
         self.disturbance_estimate = self.state['d_hat'][0]   # d_hat (Nm), per joint
         self.friction_feedforward = self.state['feedforward'][0]   # f (Nm), per joint
-        # a joint-space task with a quintic: the whole tick in one kernel (joint_sit_tick)
-        self._joint_quintic: QuinticJointReference | None = (
-            self.reference if type(self.task) is JointSpaceTask and type(self.reference) is QuinticJointReference
-            else None)
-        self._kernel = sit_tick if self._joint_quintic is None else joint_sit_tick
-        # joint_sit_tick's array arguments after (filter_gain, reference_duration_s), fixed for life
-        self._joint_buffers: tuple = () if self._joint_quintic is None else (
-            self.state_filtered, self.task.stacked, self._joint_quintic.basis, self._joint_quintic.stacked,
-            self.task.W, self.tbg.horizon_s, self.tbg.e0_stacked, self.tbg.r_stacked, self.params, self.state)
-        self._tick_on_own_buffers = self._kernel     # the tick's compiled entry for the filtered state, from arming
-        self._bound_state: tuple = (None, None)      # bind_state_buffers: q, dq and their compiled entry
-        self._tick_on_bound_state = self._kernel
+        self._build_tick(n, measured)
         self._set_gains(config)
-        self.t_prev_s = 0.0          # stamp (s) of the last tick's state: the next tick's dt is measured from it
         # telemetry, overwritten every tick: rows of one buffer the compiled tick writes
         self._rows = self.state['rows'][0]
         self.e, self.e_dot, self.eps, self.eps_dot, self.zeta, self.tau = (
@@ -119,6 +113,45 @@ class SitController(TrackingController):
         self.breach_events = 0
         self.gain_capped = False
         self.replans = 0
+
+    def _build_tick(self, n: int, measured: np.ndarray | None) -> None:
+        """The buffer table (law_table.LAW_BUFFERS) and its one compiled entry, law_tick_on_table."""
+        self.measured = np.zeros((2, n)) if measured is None else measured
+        if self.measured.shape != (2, n):
+            raise ValueError(f'measured: a (2, {n}) buffer [q; dq], got shape {self.measured.shape}')
+        self._q_measured, self._dq_measured = self.measured[0], self.measured[1]
+        # a joint-space task with a quintic: the whole tick in the kernel (joint_sit_tick)
+        quintic = self.reference if type(self.task) is JointSpaceTask and \
+            type(self.reference) is QuinticJointReference else None
+        self._joint_quintic = quintic is not None
+        self._scalars[JOINT_QUINTIC] = self._joint_quintic
+        self._scalars[law_table.W_IS_IDENTITY] = self.task.is_identity
+        self._scalars[law_table.QUINTIC_DURATION_S] = quintic.duration_s if quintic is not None else 0.0
+        self._buffers = buffer_table(law_table.LAW_BUFFERS, (
+            self._scalars, self.measured, self.state_filtered, self.task.stacked,
+            quintic.basis if quintic is not None else np.zeros((2, n)),     # (read by the joint quintic's tick only)
+            self.reference.stacked, self.task.W, self.tbg.horizon_s, self.tbg.e0_stacked, self.tbg.r_stacked))
+        self._table_arguments = (self._buffers.table, self.params, self.state)   # self._buffers: the arrays kept
+        self._tick = compiled_entry(law_table.law_tick_on_table, 0.0, *self._table_arguments)
+
+    @property
+    def t_armed_s(self) -> float:
+        """State time (s) of the arming: t = 0 of the generators."""
+        return float(self._scalars[T_ARMED_S])
+
+    @t_armed_s.setter
+    def t_armed_s(self, t_s: float) -> None:
+        self._scalars[T_ARMED_S] = t_s
+
+    @property
+    def t_prev_s(self) -> float:
+        """State time (s) of the last tick: the next tick's dt is measured from it."""
+        return float(self._scalars[T_PREV_S])
+
+    @property
+    def filter_gain(self) -> float:
+        """g of the measurement low-pass y += g (x - y) (1: off)."""
+        return float(self._scalars[FILTER_GAIN])
 
     def warm_up(self) -> None:
         """One tick of a scratch copy (not armed, this controller untouched), so that the compiled
@@ -147,7 +180,8 @@ class SitController(TrackingController):
         if rate == 0.0:
             self.disturbance_estimate[:] = 0.0
         cutoff_hz = config.parameters['filter.cutoff_hz']
-        self.filter_gain = 1.0 - math.exp(-2.0 * math.pi * cutoff_hz * config.control_period_s) if cutoff_hz else 1.0
+        self._scalars[FILTER_GAIN] = (1.0 - math.exp(-2.0 * math.pi * cutoff_hz * config.control_period_s)
+                                      if cutoff_hz else 1.0)
         self.constraints.set_gains(g.kappa, g.margin_c, g.alpha, g.beta)
 
     def _on_arm(self, t_s: float, q: np.ndarray, dq: np.ndarray) -> None:
@@ -157,68 +191,38 @@ class SitController(TrackingController):
         np.subtract(self.task.x, self.reference.x, out=self.e)
         np.subtract(self.task.x_dot, self.reference.x_dot, out=self.e_dot)
         self.tbg.start(self.e, self.e_dot)
-        self.t_prev_s = float(t_s)
+        self._scalars[T_PREV_S] = t_s
         self.zeta[:] = 0.0
         self.disturbance_estimate[:] = 0.0
         self.friction_feedforward[:] = 0.0
         self.constraints.start(q, dq, self.zeta)
         self.in_breach = self.gain_capped = False
-        if self._joint_quintic is None:          # (joint_sit_tick filters in the call)
-            self._tick_on_own_buffers = self._tick_entry(self._q_filtered, self._dq_filtered)
 
-    def bind_state_buffers(self, q: np.ndarray, dq: np.ndarray) -> None:
-        """The caller's q and dq buffers (rad, rad/s), updated in place before every step (the node's
-        state judgement): a step with these very arrays calls the tick's compiled entry for their types
-        (jit.compiled_entry), any other the type-checking dispatcher."""
-        self._bound_state = (q, dq)
-        self._tick_on_bound_state = self._tick_entry(q, dq)
-
-    def joint_tick_inputs(self) -> tuple[float, tuple] | None:
-        """(reference_duration_s, joint_sit_tick's array arguments after it: this controller's own buffers,
-        fixed at construction, filtered ... state) for a caller that runs the tick inside a larger
-        compiled call and then `record_tick`; None unless the task is joint space with a quintic."""
-        quintic = self._joint_quintic
-        return None if quintic is None else (quintic.duration_s, self._joint_buffers)
-
-    def _tick_entry(self, q: np.ndarray, dq: np.ndarray):
-        """The tick's kernel (joint_sit_tick or sit_tick) compiled for q, dq and this controller's own
-        buffers (every one fixed at construction)."""
-        task, tbg, quintic = self.task, self.tbg, self._joint_quintic
-        if quintic is not None:
-            return compiled_entry(joint_sit_tick, 0.0, 0.0, q, dq, self.filter_gain, quintic.duration_s,
-                                  *self._joint_buffers)
-        return compiled_entry(sit_tick, 0.0, 0.0, q, dq, task.stacked, self.reference.stacked, task.W,
-                              task.is_identity, tbg.horizon_s, tbg.e0_stacked, tbg.r_stacked, self.params, self.state)
+    def table_arguments(self) -> tuple | None:
+        """(table, params, state): law_table.law_tick_on_table's arguments after t_s, fixed at construction,
+        for a caller that runs the whole tick inside its own compiled call and then `record_outputs`;
+        None unless the whole tick is in the kernel (a joint-space task tracking a joint quintic)."""
+        return self._table_arguments if self._joint_quintic else None
 
     def step(self, t_s: float, q: np.ndarray, dq: np.ndarray) -> np.ndarray:
         """One control tick at time t_s (s) from measured q (rad), dq (rad/s): returns u (Nm)."""
-        dt_s = max(t_s - self.t_prev_s, 0.0)
-        self.t_prev_s = t_s
-        bound_q, bound_dq = self._bound_state
-        tick = self._tick_on_bound_state if q is bound_q and dq is bound_dq else self._kernel
-        task, tbg, quintic = self.task, self.tbg, self._joint_quintic
-        t_rel = t_s - self.t_armed_s
-        if quintic is not None:          # the filter, the task and the reference in the same compiled call
-            out = tick(t_rel, dt_s, q, dq, self.filter_gain, quintic.duration_s, *self._joint_buffers)
-        else:
+        np.copyto(self._q_measured, q)
+        np.copyto(self._dq_measured, dq)
+        return self.tick(t_s)
+
+    def tick(self, t_s: float) -> np.ndarray:
+        """One control tick at time t_s (s) on `measured` as it stands: returns u (Nm)."""
+        if not self._joint_quintic:      # the task and reference evaluated here (Pinocchio), on the filtered state
+            q, dq = self._q_measured, self._dq_measured
             if self.filter_gain < 1.0:
                 low_pass(q, dq, self.filter_gain, self.state_filtered)
                 q, dq = self._q_filtered, self._dq_filtered
-                tick = self._tick_on_own_buffers     # every argument now this controller's own
             self._observe(t_s, q, dq)
-            out = tick(t_rel, dt_s, q, dq, task.stacked, self.reference.stacked, task.W, task.is_identity,
-                       tbg.horizon_s, tbg.e0_stacked, tbg.r_stacked, self.params, self.state)
-        self._record_outputs(out)
+        self.record_outputs(self._tick(t_s, *self._table_arguments))
         return self.limiter.u
 
-    def record_tick(self, t_s: float, out: Sequence) -> None:
-        """The tick on the state stamped t_s (s) was run by the caller (joint_sit_tick on
-        joint_tick_inputs, inside its own compiled call; out: what it returned): recorded as step() does."""
-        self.t_prev_s = t_s
-        self._record_outputs(out)
-
-    def _record_outputs(self, out: Sequence) -> None:
-        """The tick kernel's outputs into the telemetry attributes, the breach and recovery counts."""
+    def record_outputs(self, out: Sequence) -> None:
+        """law_tick_on_table's outputs into the telemetry attributes, the breach and recovery counts."""
         con, lim = self.constraints, self.limiter
         (self.zeta_norm, self.gamma, con.xi_norm, coefficient, breach, capped, lim.saturated_any,
          lim.rate_limited_any) = out

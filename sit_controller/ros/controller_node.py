@@ -12,15 +12,15 @@
                                                  start at ~/rearm
 
 The life cycle is ros.decisions.supervisor's state machine: the node feeds it the judged states
-(ros.decisions.state_input), ticks, stale checks and service calls, and carries out the operations it
-returns; states come in and commands go out through ros.loop.transport (fast or stock; an armed node's
-usual tick in one compiled call, ros.loop.good_path). An exception in a tick commands zero first, is
-counted (`tick_exceptions`), logged and latched until ~/rearm. A latched fault commands zero and stops
-the robot (ros.robot_stop.controller_stop: the forwarder deactivated, the robot holds the arm whatever its payload;
-zero alone where no manager answers, and the log says so); so does a shutdown (SIGINT, SIGTERM), after
-its zero; ~/rearm while not armed starts the robot and arms the law on the held posture when the manager
-answers. Parameters: core.parameters.PARAMETERS plus ros.parameters.tables.CONTROLLER_NODE_PARAMETERS, a set
-validated as a whole and applied at the next tick.
+(ros.decisions.state_input), ticks, stale checks and service calls, and carries out the operations it returns;
+states come in and commands go out through ros.loop.transport (fast or stock; an armed node's usual state
+judged and ticked in one compiled call, ros.loop.good_path, before its STEP publishes it). An exception in a
+tick commands zero first, is counted (`tick_exceptions`), logged and latched until ~/rearm. A latched fault
+commands zero and stops the robot (ros.robot_stop.controller_stop: the forwarder deactivated, the robot holds
+the arm whatever its payload; zero alone where no manager answers, and the log says so); so does a shutdown
+(SIGINT, SIGTERM), after its zero; ~/rearm while not armed starts the robot and arms the law on the held
+posture when the manager answers. Parameters: core.parameters.PARAMETERS plus
+ros.parameters.tables.CONTROLLER_NODE_PARAMETERS, a set validated as a whole and applied at the next tick.
 """
 from __future__ import annotations
 
@@ -84,16 +84,14 @@ class ControllerNode(Node):
         return config, declaration.read(self, CONTROLLER_NODE_PARAMETERS)
 
     def _build_law(self, config, wiring) -> None:
-        """The law (kernels loaded now, not on the first tick), its arming rules and the state judgement
-        whose buffers it steps on."""
-        self.controller = SitController(config)
-        self.controller.warm_up()
-        self.arming = ArmingTracker(self.controller)   # which arming is a re-arming; what a disarm resets
+        """The state judgement, the law ticking on its held state (kernels loaded now), its arming rules."""
         self._joints = tuple(wiring['arm_prefix'] + name for name in config.joint_names)
         lim = config.limits
         self.state_input = StateInput(self._joints, lim.q_min_rad, lim.q_max_rad, lim.dq_max_rad_s,
                                       max_gap_s=wiring['state_timeout_s'])   # all state judgement: state_input.py
-        self.controller.bind_state_buffers(self.state_input.q, self.state_input.dq)
+        self.controller = SitController(config, measured=self.state_input.held)   # it ticks on the held state
+        self.controller.warm_up()
+        self.arming = ArmingTracker(self.controller)   # which arming is a re-arming; what a disarm resets
 
     def _build_loop(self, config, wiring) -> None:
         """The life cycle (supervisor), the transport of states and commands, the compiled usual tick."""
@@ -133,8 +131,7 @@ class ControllerNode(Node):
         return self.get_clock().now().nanoseconds
 
     def _rx_now_ns(self, t_s: float) -> int:
-        """Reception time of a state on the node clock. Under sim time the /clock that goes with a state
-        can lag it (another thread spins it); its stamp is sim time too: the later of the two."""
+        """Reception time of a state on the node clock; under sim time the later of it and the stamp (/clock lags)."""
         if self._ros_time_active:
             return max(self.get_clock().now().nanoseconds, int(t_s * 1e9))
         return time.time_ns()
@@ -159,17 +156,15 @@ class ControllerNode(Node):
                                 throttle_duration_sec=1.0)
 
     def _on_state(self, message) -> None:
-        """One received state: logged, judged, the supervisor's operations done (armed, the usual one in
-        one compiled call: ros.loop.good_path). Guarded as by _guarded, inline: one Python call less."""
+        """One received state: logged, judged, the supervisor's operations done (the usual one judged and
+        ticked in one call, ros.loop.good_path, then its STEP). Guarded as by _guarded, inline."""
         try:
             if self.bag:
                 self.bag.state(message)
             good_path = self.good_path
             if good_path is not None and self.supervisor.steps_every_state and good_path.tick(message):
-                self.transport.publish_command_buffer()
-                good_path.record()
-                self.supervisor.state(Action.STEP, None, '', self._rx_now_ns(self.state_input.t_s))  # (STEP,)
-                self._after_command()
+                self._carry_out(self.supervisor.state(Action.STEP, None, '', self._rx_now_ns(self.state_input.t_s)),
+                                stepped=True)
             else:
                 self._judge_and_carry_out(message)
         except Exception as err:  # noqa: BLE001  (the loop must outlive any bug or input)
@@ -195,13 +190,12 @@ class ControllerNode(Node):
         self._carry_out(self.supervisor.state(verdict.action, verdict.reason, state_input.detail,
                                               self._rx_now_ns(state_input.t_s)))
 
-    def _carry_out(self, operations) -> bool:
-        """The supervisor's operations, in order; False if an arming was refused."""
-        controller, state_input = self.controller, self.state_input
+    def _carry_out(self, operations, stepped: bool = False) -> bool:
+        """The supervisor's operations, in order (stepped: a STEP's tick is done); False if an arming was refused."""
+        state_input = self.state_input
         for op in operations:
             if op == Operation.STEP:
-                self.transport.publish_command(controller.step(state_input.t_s, state_input.q, state_input.dq))
-                self._after_command()
+                self._step(stepped)
             elif op == Operation.ARM:
                 try:
                     self.arming.arm(state_input.t_s, state_input.q, state_input.dq)
@@ -225,9 +219,15 @@ class ControllerNode(Node):
                 self.robot_stop.start()
         return True
 
-    def _after_command(self) -> None:
-        """After a law step's command: counted, its telemetry published, the supervisor told of its breach."""
+    def _step(self, stepped: bool) -> None:
+        """STEP: the law's tick on the held state (stepped: the good path ran it), its command and telemetry
+        published, counted, the supervisor told of its breach."""
         controller, state_input, counts = self.controller, self.state_input, self.counts
+        if stepped:
+            self.transport.publish_command_buffer()
+            controller.record_outputs(self.good_path.outputs)
+        else:
+            self.transport.publish_command(controller.tick(state_input.t_s))
         counts['ticks'] += 1
         counts['saturated_ticks'] += controller.limiter.saturated_any
         counts['rate_limited_ticks'] += controller.limiter.rate_limited_any

@@ -26,8 +26,8 @@ def test_a_kernel_reads_and_writes_the_arrays_of_its_table_rows():
     vector, matrix, block = rng.normal(size=5), rng.normal(size=(3, 4)), rng.normal(size=(2, 3, 4))
     counts = np.arange(6, dtype=np.uint8)
     before = [a.copy() for a in (vector, matrix, block, counts)]
-    table = buffer_table(('vector', vector, np.float64, 1), ('matrix', matrix, np.float64, 2),
-                         ('block', block, np.float64, 3), ('counts', counts, np.uint8, 1))
+    table = buffer_table((('vector', np.float64, 1), ('matrix', np.float64, 2), ('block', np.float64, 3),
+                          ('counts', np.uint8, 1)), (vector, matrix, block, counts))
     sums = _write_through(table.table)
     assert list(sums) == pytest.approx([a.astype(float).sum() for a in before], rel=1e-12)
     for increment, (after, original) in enumerate(zip((vector, matrix, block, counts), before, strict=True), 1):
@@ -44,4 +44,4 @@ def test_a_kernel_reads_and_writes_the_arrays_of_its_table_rows():
 def test_a_table_refuses_an_array_the_kernel_would_misread_naming_it(array, found):
     wanted = r"buffer 'W': a C-contiguous float64 array of 2 dimension\(s\) is what the kernel reads, got "
     with pytest.raises(ValueError, match=wanted + found):
-        buffer_table(('layout', np.zeros(3, np.int64), np.int64, 1), ('W', array, np.float64, 2))
+        buffer_table((('layout', np.int64, 1), ('W', np.float64, 2)), (np.zeros(3, np.int64), array))

@@ -27,30 +27,30 @@ def test_every_module_with_a_kernel_is_in_the_key():
     assert with_kernels <= set(jit.KERNEL_SOURCES)
 
 
-def test_a_filtered_controller_ticks_through_the_compiled_entry_with_the_dispatchers_result():
-    """With the measurement filter on (the joint-space file), a controller stepping on its bound
-    state buffers calls its tick's compiled entry (joint_sit_tick, the filter inside: no per-call
-    dispatch); its commands equal those of the same controller ticking through the dispatcher."""
+def test_a_filtered_controller_ticks_on_its_one_compiled_entry_as_the_dispatcher_does():
+    """With the measurement filter on (the joint-space file), the controller's tick is its one compiled
+    entry of law_table.law_tick_on_table (joint_sit_tick, the filter inside: no per-call dispatch);
+    its commands and filtered state equal those of the dispatcher called on the same table."""
     import numpy as np
 
-    from sit_controller.core import law
+    from sit_controller.core import law, law_table
     from sit_controller.core.config import ControllerConfig
     from sit_controller.core.params_file import read_node_parameters
     from sit_controller.core.warmup import CONFIG_DIR
     config = ControllerConfig.from_parameters(read_node_parameters(CONFIG_DIR / 'controller_joint_space.yaml'))
     assert config.parameters['filter.cutoff_hz'] > 0.0
     entry, dispatched = law.SitController(config), law.SitController(config)
+    assert entry._tick is not law_table.law_tick_on_table
+    dispatched._tick = law_table.law_tick_on_table          # numba's type-checking dispatcher
     rng = np.random.default_rng(3)
     state = np.zeros((2, 7))
     q, dq = state
     q[:] = config.limits.q_min_rad * 0.3 + config.limits.q_max_rad * 0.7
-    entry.bind_state_buffers(q, dq)
     entry.arm(0.0, q, dq)
     dispatched.arm(0.0, q, dq)
-    assert entry._kernel is law.joint_sit_tick and entry._tick_on_bound_state is not law.joint_sit_tick
     for k in range(1, 200):
         q += 0.001 * dq
         dq += rng.normal(scale=0.05, size=7)
-        assert np.array_equal(entry.step(0.001 * k, q, dq), dispatched.step(0.001 * k, q.copy(), dq.copy()))
+        assert np.array_equal(entry.step(0.001 * k, q, dq), dispatched.step(0.001 * k, q, dq))
         assert np.array_equal(entry.state_filtered, dispatched.state_filtered)
     assert np.any(entry.u != 0.0)

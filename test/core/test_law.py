@@ -7,8 +7,8 @@ import pytest
 
 from sit_controller.core.config import ControllerConfig
 from sit_controller.core.constraints import ConstraintLaw
-from sit_controller.core.law import SitController, sit_tick
-from sit_controller.core.law_tick import FEEDFORWARD_TRANSITION_S, FRICTION_SMOOTHING_RAD_S
+from sit_controller.core.law import SitController
+from sit_controller.core.law_tick import FEEDFORWARD_TRANSITION_S, FRICTION_SMOOTHING_RAD_S, sit_tick
 from sit_controller.core.param_spec import ConfigError
 from sit_controller.models import HOME_Q, Q_MAX_TIGHT_RAD, Q_MIN_TIGHT_RAD
 from sit_controller.models.velocity_limits import lower_joint_velocity_limits_rad_s, upper_joint_velocity_limits_rad_s
@@ -201,31 +201,34 @@ def test_step_allocates_no_arrays():
 
 
 @pytest.mark.parametrize('space', ['joint', 'task'])
-def test_a_step_on_bound_buffers_is_the_dispatched_step_bit_for_bit(space):
-    """bind_state_buffers: the compiled entry for the caller's own q, dq arrays gives what the
-    type-checking dispatcher gives, tick after tick, also with arrays that are not the bound ones."""
+def test_a_tick_on_the_callers_measured_buffer_is_a_step_on_other_arrays_bit_for_bit(space):
+    """measured: a controller reading the caller's (2, n) buffer, updated in place as the node's held
+    state is, and ticked with tick(t), gives what step(t, q, dq) on other arrays (copies, strided
+    views) gives, tick after tick: one compiled entry, whatever the caller's arrays."""
     changes = {'reference.type': 'quintic', 'reference.goal_rad': list(HOME_Q + 0.1), 'reference.duration_s': 0.5}
     if space == 'task':
         changes = {'task.space': 'task'}
-    bound, dispatched = make_controller(**changes), make_controller(**changes)
-    q, dq = np.zeros((2, 7))                       # the bound buffers, updated in place as the node's are
-    bound.bind_state_buffers(q, dq)
+    held = np.zeros((2, 7))                        # the caller's buffer, updated in place as the node's is
+    shared = SitController(make_controller(**changes).config, measured=held)
+    stepped = make_controller(**changes)
     rng = np.random.default_rng(3)
     for k in range(300):
         state = HOME_Q + 0.02 * np.sin(0.01 * k + np.arange(7)), 0.05 * rng.standard_normal(7)
-        if k % 7 == 3:                             # now and then other arrays (strided views; the bound ones stale)
-            given = tuple(np.repeat(x, 2)[::2] for x in state)
-        else:
-            q[:], dq[:] = state
-            given = q, dq
+        held[:] = state
+        given = tuple(np.repeat(x, 2)[::2] for x in state) if k % 7 == 3 else (state[0].copy(), state[1].copy())
         if k == 0:
-            bound.arm(0.0, q, dq)
-            dispatched.arm(0.0, q.copy(), dq.copy())
-        u_bound = bound.step(0.001 * k, *given).copy()
-        u_dispatched = dispatched.step(0.001 * k, state[0].copy(), state[1].copy())
-        assert u_bound.tobytes() == u_dispatched.tobytes(), k
-        assert bound.state.tobytes() == dispatched.state.tobytes(), k
-    assert np.abs(u_bound).max() > 0.1             # the law was commanding
+            shared.arm(0.0, held[0], held[1])
+            stepped.arm(0.0, *given)
+        u_shared = shared.tick(0.001 * k).copy()
+        u_stepped = stepped.step(0.001 * k, *given)
+        assert u_shared.tobytes() == u_stepped.tobytes(), k
+        assert shared.state.tobytes() == stepped.state.tobytes(), k
+    assert np.abs(u_shared).max() > 0.1            # the law was commanding
+
+
+def test_a_measured_buffer_of_the_wrong_shape_is_refused_naming_it():
+    with pytest.raises(ValueError, match=r'measured: a \(2, 7\) buffer'):
+        SitController(ControllerConfig.from_parameters({}), measured=np.zeros((2, 6)))
 
 
 SMALL_D_MAX_NM = [0.087] * 4 + [0.012] * 3     # 0.1 % of tau_max: the estimate's bound acts within a few ticks

@@ -23,7 +23,7 @@ Q_OFF[1] += 0.005
 
 
 def inject_failure(node, calls: dict, monkeypatch) -> None:
-    """The 6th law tick raises: the law ticks in controller.step, and on the fast path's usual states in
+    """The 6th law tick raises: the law ticks in controller.tick, and on the fast path's usual states in
     the good path's one call (ros.loop.good_path)."""
     def failing(law_tick):
         def tick(*args):
@@ -33,7 +33,7 @@ def inject_failure(node, calls: dict, monkeypatch) -> None:
             return law_tick(*args)
         return tick
 
-    monkeypatch.setattr(node.controller, 'step', failing(node.controller.step))
+    monkeypatch.setattr(node.controller, 'tick', failing(node.controller.tick))
     if node.good_path is not None:
         monkeypatch.setattr(node.good_path, 'tick', failing(node.good_path.tick))
 

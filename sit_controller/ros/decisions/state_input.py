@@ -11,7 +11,8 @@ Checks, in this order (the first failing one names the verdict): stamp finite; n
 names length; velocity present and of that length; the configured joints' values finite; stamp
 newer than the last used one (equal: `not_newer`, older: `stamp_backwards`); positions inside
 [q_min - tol, q_max + tol] and |dq| <= velocity_factor * dq_max (when limits are given); a forward
-stamp gap > max_gap_s since the last used state (`stamp_jump`).
+stamp gap > max_gap_s since the last used state (`stamp_jump`). From the stamp's order on, the rule and
+the state it holds are ros.decisions.stamp_rule's kernels, which the good path's one call runs too.
 
 On the good path nothing is allocated: the name -> index map is cached (recomputed only when the
 names change) and the verdict is a shared constant. `detail` holds a human-readable description
@@ -25,6 +26,9 @@ from collections.abc import Sequence
 import numpy as np
 
 from sit_controller.core.bounds import all_inside, gather_inside
+from sit_controller.core.jit import compiled_entry
+from sit_controller.ros.decisions import stamp_rule
+from sit_controller.ros.decisions.stamp_rule import ACCEPTED_WITH_UNKNOWN_NAMES, LAST_UNSAFE, MAX_GAP_S, T_LAST_S
 from sit_controller.ros.decisions.state_verdicts import ACCEPTED, VERDICTS, StateVerdict
 
 VELOCITY_FACTOR = 2.0          # |dq| above this multiple of dq_max is not a speed the robot can have
@@ -56,14 +60,14 @@ class StateInput:
         self._rows = np.zeros((4, 2, n))
         self._new, self._state, self._lo, self._hi = self._rows
         self.q, self.dq = self._state         # views, updated in place
-        self.t_s = -math.inf                  # stamp of the last used state
-        self.max_gap_s = float(max_gap_s)
+        # what the stamp rule reads and writes (stamp_rule's record: the last used stamp, the gap, ...)
+        self.record = np.zeros(stamp_rule.RECORD_SIZE)
+        self.record[T_LAST_S], self.record[MAX_GAP_S] = -math.inf, max_gap_s
         self.velocity_factor = float(velocity_factor)
         self.fault: str | None = None         # latched FAULT reason
         self.fault_detail = ''
         self.detail = ''                      # description of the last non-accepted verdict
         self.unknown_names: tuple[str, ...] = ()   # names in the message that are not configured
-        self.messages_with_unknown_names = 0         # accepted messages that carried such names
         # the safe set as stacked bounds lo <= [q; dq] <= hi. Without limits: finiteness only, with
         # bounds +-1e200 (finite: inf - inf and overflow warnings cannot happen on any float input)
         self._limits = q_min is not None
@@ -73,7 +77,6 @@ class StateInput:
             self._hi[0] = np.asarray(q_max, dtype=float) + position_tolerance_rad
             self._hi[1] = self.velocity_factor * np.asarray(dq_max, dtype=float)
             self._lo[1] = -self._hi[1]
-        self._last_unsafe = False             # the last well-formed state was outside the safe set
         self.shape_accepted = False           # the last message's names and lengths passed (judge_contents)
         self._names_list: list[str] | None = None
         self._index: list[int] = []
@@ -82,6 +85,7 @@ class StateInput:
         self._name_problem: tuple[str, str] | None = None
         self._q_new, self._dq_new = self._new
         self._inside = all_inside(self._new, self._lo, self._hi)   # loads the compiled tests now
+        self._take = compiled_entry(stamp_rule.take_state, 0.0, self.record, False, False, self._rows)
         for writeable in (True, False):       # decoded views into message bytes are read-only
             values = np.zeros(n)
             values.flags.writeable = writeable
@@ -111,6 +115,22 @@ class StateInput:
         self._identity = self._index == list(range(len(self.joint_names)))
         known = set(self.joint_names)
         self.unknown_names = tuple(name for name in names_list if name not in known)
+        self.record[stamp_rule.UNKNOWN_NAMES] = bool(self.unknown_names)
+
+    @property
+    def t_s(self) -> float:
+        """Stamp (s) of the last used state (-inf: none since the start or forget_time)."""
+        return float(self.record[T_LAST_S])
+
+    @property
+    def max_gap_s(self) -> float:
+        """A forward stamp gap above it (s) is `stamp_jump`."""
+        return float(self.record[MAX_GAP_S])
+
+    @property
+    def messages_with_unknown_names(self) -> int:
+        """Accepted messages that carried names not configured."""
+        return int(self.record[ACCEPTED_WITH_UNKNOWN_NAMES])
 
     def _names_changed(self, names) -> bool:
         if self._names_list is None:
@@ -189,10 +209,6 @@ class StateInput:
                                     f'{self._hi[1, i]:.6g} rad/s ({self.velocity_factor:g} x dq_max)')
         return None
 
-    def _use(self, stamp_s: float) -> None:
-        np.copyto(self._state, self._new)
-        self.t_s = stamp_s
-
     def check(self, names, stamp_s: float, position, velocity) -> StateVerdict:
         """Judge one message; see the module docstring for the verdicts. Never raises."""
         try:
@@ -229,60 +245,42 @@ class StateInput:
         """(4, 2, n): [gather_target()'s out; held; lo; hi], one array (the good path's)."""
         return self._rows
 
-    def accept_gathered(self, stamp_s: float) -> StateVerdict:
-        """The ACCEPTED case of check_gathered, for a caller that has itself tested it in a compiled call
-        (ros.loop.good_path): the gathered state inside the safe set, stamp_s newer than t_s and at most
-        max_gap_s after it, no fault latched, and the state copied into `held`."""
-        self._last_unsafe = False
-        self.t_s = stamp_s
-        if self.unknown_names:
-            self.messages_with_unknown_names += 1
-        return ACCEPTED
-
     def _judge_in_time(self, stamp_s: float) -> StateVerdict:
-        """After the contents were judged well-formed: the stamp's order and gap, the safe set, the latch."""
-        t_last = self.t_s
-        if stamp_s <= t_last:
-            if stamp_s == t_last:
-                return self._reject('not_newer', f'stamp {stamp_s:.9f} s repeats the last used state')
+        """After the contents were judged well-formed: stamp_rule.take_state (the stamp's order and gap,
+        the safe set, the latch; the state held when used), then the verdict's detail and the latch."""
+        t_last, unsafe = self.t_s, self._unsafe()
+        outcome = self._take(stamp_s, self.record, unsafe is not None, self.fault is not None, self._rows)
+        if outcome == stamp_rule.ACCEPTED:
+            return ACCEPTED
+        if outcome == stamp_rule.NOT_NEWER:
+            return self._reject('not_newer', f'stamp {stamp_s:.9f} s repeats the last used state')
+        if outcome == stamp_rule.STAMP_BACKWARDS:
             return self._reject('stamp_backwards', f'stamp {stamp_s:.9f} s is {t_last - stamp_s:.6g} s older '
                                 f'than the last used state ({t_last:.9f} s)')
-        unsafe = self._unsafe()
-        if unsafe is not None:
-            self._last_unsafe = True
+        if outcome == stamp_rule.OUTSIDE_SAFE_SET and unsafe is not None:
             if self.fault is None:
                 self.fault, self.fault_detail = unsafe.reason, self.detail
-            self._use(stamp_s)
             return unsafe
-        self._last_unsafe = False
-        if self.fault is not None:
-            self._use(stamp_s)
+        if outcome == stamp_rule.FAULT_LATCHED:
             self.detail = f'fault {self.fault} latched ({self.fault_detail}): zero torque until re-armed'
             return VERDICTS['fault_latched']
-        jump = t_last != -math.inf and stamp_s - t_last > self.max_gap_s   # -inf: nothing used yet
-        if jump:
-            self.detail = (f'stamp jumped {stamp_s - t_last:.6g} s forward (> {self.max_gap_s:.6g} s): '
-                           'treated as a stale gap, re-arming from this state')
-        self._use(stamp_s)
-        if jump:
-            return VERDICTS['stamp_jump']
-        if self.unknown_names:
-            self.messages_with_unknown_names += 1
-        return ACCEPTED
+        self.detail = (f'stamp jumped {stamp_s - t_last:.6g} s forward (> {self.max_gap_s:.6g} s): '
+                       'treated as a stale gap, re-arming from this state')
+        return VERDICTS['stamp_jump']
 
     # ------------------------------------------------------------------ node-side controls
     def clear_fault(self) -> str | None:
         """Leave the latched fault (the node's ~/rearm); returns why not, or None if cleared or none."""
         if self.fault is None:
             return None
-        if self._last_unsafe:
+        if self.record[LAST_UNSAFE]:
             return f'still outside the safe set: {self.detail}'
         self.fault, self.fault_detail = None, ''
         return None
 
     def forget_time(self) -> None:
         """After a stale gap (the node disarmed): the next valid state arms, whatever its stamp."""
-        self.t_s = -math.inf
+        self.record[T_LAST_S] = -math.inf
 
 
 _F8 = np.dtype(np.float64)

@@ -177,7 +177,7 @@ class FastTransport(Transport):
 
     def good_path(self, state_input, controller) -> GoodPath | None:
         """The good path writing into the serialized command (a joint-space controller with a quintic), else None."""
-        if controller.joint_tick_inputs() is None:
+        if controller.table_arguments() is None:
             return None
         return GoodPath(self._raw, state_input, controller, self._command.data)
 

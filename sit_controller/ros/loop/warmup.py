@@ -1,10 +1,11 @@
 """python -m sit_controller.ros.loop.warmup [PARAMS_FILE ...]: compile the controller node's own kernels now.
 
-The node compiles, at construction, the fast path's compiled entries (`ros.loop.raw_state.RawStateJudge`:
-gather_known_state; `ros.loop.good_path.GoodPath`: good_path_tick) beside the core's (`core.warmup`). A
-first start after an install or an edit of a kernel source would compile them for seconds (8 s on
-this project's VM) before its first command; `make` runs this after `core.warmup` so that it loads
-them from numba's cache. Default: the shipped joint- and task-space parameter files (`core.warmup`).
+The node compiles, at construction, its own compiled entries (`ros.loop.raw_state.RawStateJudge`:
+gather_known_state; `ros.loop.good_path.GoodPath`: good_path_tick; `ros.decisions.state_input.StateInput`:
+stamp_rule.take_state) beside the core's (`core.warmup`). A first start after an install or an edit
+of a kernel source would compile them for seconds (8 s on this project's VM) before its first command;
+`make` runs this after `core.warmup` so that it loads them from numba's cache. Default: the shipped
+joint- and task-space parameter files (`core.warmup`).
 """
 from __future__ import annotations
 
@@ -29,10 +30,9 @@ def warm_up(params_files=DEFAULT_FILES) -> float:
         config = ControllerConfig.from_parameters(read_node_parameters(path))
         lim = config.limits
         state_input = StateInput(config.joint_names, lim.q_min_rad, lim.q_max_rad, lim.dq_max_rad_s, max_gap_s=1.0)
-        controller = SitController(config)
-        controller.bind_state_buffers(state_input.q, state_input.dq)
+        controller = SitController(config, measured=state_input.held)
         judge = RawStateJudge()                     # compiles its entry at construction
-        if controller.joint_tick_inputs() is not None:
+        if controller.table_arguments() is not None:
             GoodPath(judge, state_input, controller, cdr.Float64ArrayEncoder(len(config.joint_names)).data)
     return time.monotonic() - started
 

@@ -33,8 +33,7 @@ class Side:
     def __init__(self, config: ControllerConfig, good: bool):
         lim = config.limits
         self.state_input = StateInput(NAMES, lim.q_min_rad, lim.q_max_rad, lim.dq_max_rad_s, max_gap_s=0.1)
-        self.controller = SitController(config)
-        self.controller.bind_state_buffers(self.state_input.q, self.state_input.dq)
+        self.controller = SitController(config, measured=self.state_input.held)
         self.judge = RawStateJudge()
         self.command = cdr.Float64ArrayEncoder(7)
         self.good = GoodPath(self.judge, self.state_input, self.controller, self.command.data) if good else None
@@ -44,7 +43,7 @@ class Side:
         """The command bytes this state is answered with (None: ignored, the last command held)."""
         controller, state_input = self.controller, self.state_input
         if self.good is not None and controller.armed and self.good.tick(raw):
-            self.good.record()
+            controller.record_outputs(self.good.outputs)
         else:
             verdict = self.judge.judge(raw, state_input)
             if verdict.action == Action.IGNORE:
@@ -52,7 +51,7 @@ class Side:
             assert verdict.action in (Action.STEP, Action.RESTART), verdict
             if verdict.action == Action.RESTART or not controller.armed:
                 controller.arm(state_input.t_s, state_input.q, state_input.dq)
-            np.copyto(self.command.data, controller.step(state_input.t_s, state_input.q, state_input.dq))
+            np.copyto(self.command.data, controller.tick(state_input.t_s))
         self.rows.append(telemetry.pack(controller, state_input.t_s, state_input.q, state_input.dq,
                                         np.zeros(telemetry.SIZE)).tobytes() + state_input.held.tobytes())
         return self.command.to_bytes()
