@@ -45,3 +45,8 @@ def test_a_table_refuses_an_array_the_kernel_would_misread_naming_it(array, foun
     wanted = r"buffer 'W': a C-contiguous float64 array of 2 dimension\(s\) is what the kernel reads, got "
     with pytest.raises(ValueError, match=wanted + found):
         buffer_table((('layout', np.int64, 1), ('W', np.float64, 2)), (np.zeros(3, np.int64), array))
+
+
+def test_a_table_refuses_arrays_that_do_not_match_its_rows_in_number():
+    with pytest.raises(ValueError, match=r"1 arrays for the 2 rows \['layout', 'W'\]"):
+        buffer_table((('layout', np.int64, 1), ('W', np.float64, 2)), (np.zeros(3, np.int64),))
