@@ -200,7 +200,7 @@ def state_sequence(count: int, seed: int):
 
 
 @pytest.mark.parametrize('seed', [1, 2, 3])
-def test_the_good_path_and_the_two_step_path_route_every_state_alike(seed):
+def test_every_state_is_routed_alike_with_the_good_path_or_without_it(seed):
     """The same states through the node's routing with the good path and without it: every state ends
     with the same commands, verdict record (last stamp, gap, unknown names), held state, detail,
     supervisor mode and faults, and law state, bit for bit. A second copy of the stamp rule or of the
