@@ -4,10 +4,8 @@ import numpy as np
 from hypothesis import strategies as st
 
 from sit_controller.core.accepted_set import draw_accepted_gains
-from sit_controller.core.gain_bounds import sampled_gain_max
-from sit_controller.core.input_bounds import INPUT_MARGIN_FRACTION, largest_input_nm
+from sit_controller.core.input_bounds import barrier_authority_nm, barrier_room_nm
 from sit_controller.core.parameters import coerced_parameters
-from sit_controller.models import TAU_MAX_NM
 
 
 def _admissible_values(seed: int) -> dict:
@@ -18,14 +16,13 @@ def _admissible_values(seed: int) -> dict:
 
 def inside_the_input_limits(values, fraction):
     """values with each G_i lowered where needed so that the barrier term takes at most `fraction` of the room
-    input_bounds.largest_input_nm leaves it (the input feasibility check), repeated while lowering the joint of
+    input_bounds.barrier_room_nm leaves it (the input feasibility check), repeated while lowering the joint of
     max_i G_i / m_i raises c_max."""
     for _ in range(4):
         p = coerced_parameters(values)
         if p['task.space'] != 'joint':
             break
-        barrier = sampled_gain_max(p) * p['gains.joint_scale'] * p['gains.omega']
-        room = (1.0 - INPUT_MARGIN_FRACTION) * TAU_MAX_NM - (largest_input_nm(p) - barrier)
+        barrier, room = barrier_authority_nm(p), barrier_room_nm(p)
         if np.all(barrier <= room):
             break
         values['gains.joint_scale'] = list(np.minimum(p['gains.joint_scale'],

@@ -20,7 +20,7 @@ from sit_controller.core.gain_bounds import (
     sampled_gain_max,
     sliding_gain_max,
 )
-from sit_controller.core.input_bounds import INPUT_MARGIN_FRACTION, disturbance_max_nm
+from sit_controller.core.input_bounds import barrier_room_nm, breach_coefficient, disturbance_max_nm
 from sit_controller.core.law_tick import FEEDFORWARD_TRANSITION_S
 from sit_controller.core.param_spec import ConfigError
 from sit_controller.core.parameters import SPECS, coerced_parameters
@@ -84,15 +84,12 @@ def _fit_joint_scale(p: dict[str, Any], positions: np.ndarray) -> list[float]:
     mu_max = float(np.max(scale / JOINT_INERTIA_FLOOR_KG_M2))
     c_max = sampled_gain_max(p)
     at_top = mu_max * JOINT_INERTIA_FLOOR_KG_M2          # G_i at x_i = 1
-    tau_max = np.asarray(p['limits.tau_max_nm'])
-    breach = min(4.0 * p['gains.rho'] / p['gains.omega'] / p['barrier.min_margin_fraction'], c_max)
-    low, high = tau_max / np.asarray(p['limits.dq_max_rad_s']) / (breach * at_top), np.ones(scale.size)
+    needed = np.asarray(p['limits.tau_max_nm']) / np.asarray(p['limits.dq_max_rad_s'])
+    low, high = needed / (breach_coefficient(p, c_max) * at_top), np.ones(scale.size)
     if p['task.space'] == 'joint':
-        rated = disturbance_max_nm(p)
-        estimate = rated if p['disturbance_estimate.rate'] > 0.0 else 0.0
-        room = (1.0 - INPUT_MARGIN_FRACTION) * tau_max - estimate - np.asarray(p['friction.coulomb_nm'])
         held_at_top = c_max * at_top * p['gains.omega']
-        low, high = np.maximum(low, rated / held_at_top), np.minimum(high, room / held_at_top)
+        low = np.maximum(low, disturbance_max_nm(p) / held_at_top)
+        high = np.minimum(high, barrier_room_nm(p) / held_at_top)
     if np.any(low > high) or not np.any(high >= 1.0):
         raise ConfigError('gains.joint_scale', scale.tolist(), 'a shape inside the windows of the breach damping '
                           '(and in joint space the authority and the input check) at these gains')
@@ -133,10 +130,9 @@ def draw_accepted_gains(rng: np.random.Generator, base: Mapping[str, Any]) -> di
     (the fits are iterated, not solved) is drawn again, at most ATTEMPTS times."""
     last: ConfigError | None = None
     for _ in range(ATTEMPTS):
-        p = coerced_parameters(base)
         try:
-            values = _independent_gains(rng, p)
-            p.update(coerced_parameters({**base, **values}))
+            values = _independent_gains(rng, coerced_parameters(base))
+            p = coerced_parameters({**base, **values})
             values.update(_coupled_gains(rng, p))
             ControllerConfig.from_parameters({**base, **values})
         except ConfigError as err:

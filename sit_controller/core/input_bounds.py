@@ -46,26 +46,36 @@ def braking_torque_nm(p: Mapping[str, Any]) -> np.ndarray:
     return np.asarray(p['limits.tau_max_nm']) - disturbance_max_nm(p) - np.asarray(p['friction.coulomb_nm'])
 
 
-def linear_surface_end_rad(p: Mapping[str, Any]) -> np.ndarray:
-    """e1_j = a_j / K_j^2 (rad): up to this |eps_j| the sliding variable is the paper's eps_dot + K eps."""
-    return braking_rad_s2(p) / np.asarray(p['gains.K']) ** 2
-
-
 def barrier_error_max_rad(p: Mapping[str, Any]) -> np.ndarray:
     """The largest |eps_j| (rad) with |zeta| < omega and eps_j(0) = 0 on the braking surface: omega / K_j where it
     ends inside the linear part, else omega^2 / (2 a_j) + e1_j / 2 (K phi(eps) = omega on the curve)."""
     omega, gains_k, braking = p['gains.omega'], np.asarray(p['gains.K']), braking_rad_s2(p)
-    linear_end = linear_surface_end_rad(p)
+    linear_end = braking / gains_k**2           # e1_j = a_j / K_j^2: the end of the linear part
     return np.where(omega / gains_k <= linear_end, omega / gains_k, omega**2 / (2.0 * braking) + 0.5 * linear_end)
+
+
+def barrier_authority_nm(p: Mapping[str, Any]) -> np.ndarray:
+    """H_i = c_max G_i omega (Nm): the largest joint torque the barrier term gives before a breach (joint space)."""
+    return sampled_gain_max(p) * np.asarray(p['gains.joint_scale']) * p['gains.omega']
+
+
+def _estimate_and_feedforward_nm(p: Mapping[str, Any]) -> np.ndarray:
+    """d_max_i (with the estimate on) + f_c,i (Nm): what the estimate and the feed-forward can add to the torque."""
+    estimate = disturbance_max_nm(p) if p['disturbance_estimate.rate'] > 0.0 else 0.0
+    return estimate + np.asarray(p['friction.coulomb_nm'])
 
 
 def largest_input_nm(p: Mapping[str, Any]) -> np.ndarray:
     """U_i = c_max G_i omega + d_max_i + f_c,i (Nm; d_max only with the estimate on): the largest |tau_i| the law
     can ask in joint space while |zeta| < omega (|zeta_i| <= |zeta|, c <= c_max, |d_hat_i| <= d_max_i, the
     feed-forward within f_c,i)."""
-    estimate = disturbance_max_nm(p) if p['disturbance_estimate.rate'] > 0.0 else 0.0
-    barrier = sampled_gain_max(p) * np.asarray(p['gains.joint_scale']) * p['gains.omega']
-    return barrier + estimate + np.asarray(p['friction.coulomb_nm'])
+    return barrier_authority_nm(p) + _estimate_and_feedforward_nm(p)
+
+
+def barrier_room_nm(p: Mapping[str, Any]) -> np.ndarray:
+    """(1 - INPUT_MARGIN_FRACTION) tau_max_i - d_max_i (estimate on) - f_c,i (Nm): what the input check leaves the
+    barrier term, c_max G_i omega <= this."""
+    return (1.0 - INPUT_MARGIN_FRACTION) * np.asarray(p['limits.tau_max_nm']) - _estimate_and_feedforward_nm(p)
 
 
 def check_input_feasibility(p: Mapping[str, Any]) -> None:
@@ -80,7 +90,7 @@ def check_input_feasibility(p: Mapping[str, Any]) -> None:
     if np.all(asked <= available):
         return
     c_max, scale, omega = sampled_gain_max(p), np.asarray(p['gains.joint_scale']), p['gains.omega']
-    barrier_room = available - (asked - c_max * scale * omega)      # what the estimate and feed-forward leave
+    barrier_room = barrier_room_nm(p)                               # what the estimate and feed-forward leave
     i = int(np.argmin(barrier_room / scale))                        # the joint that bounds omega the most
     where = (f'inside the barrier the law can ask c_max G_i omega + d_max_i + f_c,i = {asked[i]:.4g} Nm on joint '
              f'{i + 1} (c_max = {c_max:.4g} Nm s/rad, G_i = {scale[i]:g}), more than (1 - {INPUT_MARGIN_FRACTION:g}) '
@@ -92,16 +102,15 @@ def check_input_feasibility(p: Mapping[str, Any]) -> None:
                       f'or a smaller gains.joint_scale[{i}]: {where}')
 
 
-def barrier_authority_nm(p: Mapping[str, Any]) -> np.ndarray:
-    """H_i = c_max G_i omega (Nm): the largest joint torque the barrier term gives before a breach (joint space)."""
-    return sampled_gain_max(p) * np.asarray(p['gains.joint_scale']) * p['gains.omega']
+def breach_coefficient(p: Mapping[str, Any], c_max: float) -> float:
+    """min(c_lo / f, c_max) (Nm s/rad): the law's coefficient on a breach, its denominator on the floor f omega
+    (c_lo = 4 rho / omega, f = barrier.min_margin_fraction; c_max = gain_bounds.sampled_gain_max(p))."""
+    return min(4.0 * p['gains.rho'] / p['gains.omega'] / p['barrier.min_margin_fraction'], c_max)
 
 
 def breach_damping_nm_s(p: Mapping[str, Any]) -> np.ndarray:
-    """D_i = min(c_lo / f, c_max) G_i (Nm s/rad): the joint damping of the law on a breach, its denominator on the
-    floor f omega (c_lo = 4 rho / omega, f = barrier.min_margin_fraction)."""
-    coefficient = min(4.0 * p['gains.rho'] / p['gains.omega'] / p['barrier.min_margin_fraction'], sampled_gain_max(p))
-    return coefficient * np.asarray(p['gains.joint_scale'])
+    """D_i = min(c_lo / f, c_max) G_i (Nm s/rad): the joint damping of the law on a breach (breach_coefficient)."""
+    return breach_coefficient(p, sampled_gain_max(p)) * np.asarray(p['gains.joint_scale'])
 
 
 def check_breach_damping(p: Mapping[str, Any]) -> None:
@@ -139,10 +148,11 @@ def check_disturbance_authority(p: Mapping[str, Any]) -> None:
         return
     omega, gains_k = p['gains.omega'], np.asarray(p['gains.K'])
     margin = p['constraints.reference_margin_rad']
-    for i in np.flatnonzero(barrier_error_max_rad(p) > margin):
+    error_max = barrier_error_max_rad(p)
+    for i in np.flatnonzero(error_max > margin):
         raise ConfigError(f'gains.K[{i}]', float(gains_k[i]),
                           f'a larger K_i (or a smaller omega): inside the barrier |eps_i| stays below '
-                          f'{barrier_error_max_rad(p)[i]:.4g} rad (omega / K_i on the linear part of the surface, '
+                          f'{error_max[i]:.4g} rad (omega / K_i on the linear part of the surface, '
                           f'omega^2 / (2 a_i) + a_i / (2 K_i^2) past it), more than the margin {margin:g} rad every '
                           f'reference keeps from the limits (constraints.reference_margin_rad; docs/theory.md, '
                           f'disturbance authority)')
